@@ -1,0 +1,517 @@
+//! The graph file format (RON). Saved files are their own types: a `version` field with
+//! migrations from older versions, layout (positions, view) optional so headless tools read the
+//! same file, and unknown fields and node types kept so a round trip loses nothing.
+//!
+//! ```ron
+//! (
+//!     version: 2,
+//!     name: "Sphere",
+//!     settings: (dims: (64, 64, 64), seed: 1),
+//!     nodes: [
+//!         (id: 0, type: "sphere", params: {"radius": 0.8}, pos: (0.0, 0.0)),
+//!         (id: 1, type: "density_output"),
+//!     ],
+//!     // from node, from output, to node, to input
+//!     edges: [(0, "d", 1, "density")],
+//! )
+//! ```
+
+use super::{Edge, Extra, Graph, Node, NodeId, PortRef, Settings, DEFAULT_DIMS};
+use crate::nodes::ParamValue;
+use ron::extensions::Extensions;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// The version this program writes. Older files are migrated on load.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// A graph file that could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The text is not a graph file (syntax or structure), at a position.
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// Written by a newer version of the program.
+    #[error("{path}: format version {found} is newer than this program's {FORMAT_VERSION}")]
+    TooNew {
+        /// The file.
+        path: PathBuf,
+        /// The version found.
+        found: u32,
+    },
+    /// Well-formed but inconsistent (duplicate ids, edges to missing nodes...).
+    #[error("{path}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// A graph file that could not be written. The previous file, if any, is untouched.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot save {path}: {source}")]
+pub struct SaveError {
+    /// The destination.
+    pub path: PathBuf,
+    /// The cause.
+    pub source: std::io::Error,
+}
+
+#[derive(Deserialize)]
+struct FileV2 {
+    version: u32,
+    #[serde(default)]
+    name: String,
+    #[serde(default)]
+    settings: SettingsFile,
+    #[serde(default)]
+    nodes: Vec<NodeFile>,
+    #[serde(default)]
+    edges: Vec<(u32, String, u32, String)>,
+    #[serde(default)]
+    view: Option<ron::Value>,
+}
+
+#[derive(Deserialize)]
+struct SettingsFile {
+    #[serde(default = "default_dims")]
+    dims: [u32; 3],
+    #[serde(default = "default_seed")]
+    seed: u32,
+}
+
+impl Default for SettingsFile {
+    fn default() -> Self {
+        SettingsFile {
+            dims: DEFAULT_DIMS,
+            seed: default_seed(),
+        }
+    }
+}
+
+fn default_dims() -> [u32; 3] {
+    DEFAULT_DIMS
+}
+
+fn default_seed() -> u32 {
+    Settings::default().seed
+}
+
+#[derive(Deserialize)]
+struct NodeFile {
+    id: u32,
+    #[serde(rename = "type")]
+    kind: String,
+    #[serde(default)]
+    params: BTreeMap<String, ParamValue>,
+    #[serde(default)]
+    pos: Option<[f32; 2]>,
+}
+
+const TOP_FIELDS: &[&str] = &["version", "name", "settings", "nodes", "edges", "view"];
+const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
+const NODE_FIELDS: &[&str] = &["id", "type", "params", "pos"];
+
+fn options() -> ron::Options {
+    ron::Options::default().with_default_extension(Extensions::IMPLICIT_SOME)
+}
+
+/// Reads and parses a graph file.
+pub fn load(path: &Path) -> Result<Graph, LoadError> {
+    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    parse(&text, path)
+}
+
+/// Parses graph file text; `path` names the file in messages.
+pub fn parse(text: &str, path: &Path) -> Result<Graph, LoadError> {
+    let spanned = |e: ron::error::SpannedError| LoadError::Parse {
+        path: path.to_owned(),
+        line: e.span.start.line,
+        column: e.span.start.col,
+        message: e.code.to_string(),
+    };
+    let mut value: ron::Value = options().from_str(text).map_err(spanned)?;
+    let version = match field(&value, "version") {
+        Some(ron::Value::Number(n)) => n.into_f64() as u32,
+        _ => {
+            return Err(LoadError::Invalid {
+                path: path.to_owned(),
+                message: "missing `version` field (expected `version: 2`)".into(),
+            })
+        }
+    };
+    if version > FORMAT_VERSION {
+        return Err(LoadError::TooNew {
+            path: path.to_owned(),
+            found: version,
+        });
+    }
+    let file: FileV2 = if version == FORMAT_VERSION {
+        // Typed parse of the text itself, so structural errors carry line:column.
+        options().from_str(text).map_err(spanned)?
+    } else {
+        migrate(&mut value, version).map_err(|message| LoadError::Invalid {
+            path: path.to_owned(),
+            message,
+        })?;
+        value.clone().into_rust().map_err(|e| LoadError::Invalid {
+            path: path.to_owned(),
+            message: format!("after migrating from version {version}: {e}"),
+        })?
+    };
+    build(file, &value).map_err(|message| LoadError::Invalid {
+        path: path.to_owned(),
+        message,
+    })
+}
+
+/// Upgrades an older file's value tree to [`FORMAT_VERSION`], one version at a time.
+fn migrate(value: &mut ron::Value, from: u32) -> Result<(), String> {
+    let mut version = from;
+    while version < FORMAT_VERSION {
+        match version {
+            // Version 1 stored params as a list of (name, value) pairs.
+            1 => {
+                for node in seq_mut(value, "nodes") {
+                    if let Some(params) = field_mut(node, "params") {
+                        if let ron::Value::Seq(pairs) = params {
+                            let map = pairs
+                                .drain(..)
+                                .map(|pair| match pair {
+                                    ron::Value::Seq(mut kv) if kv.len() == 2 => {
+                                        let v = kv.pop().unwrap_or(ron::Value::Unit);
+                                        let k = kv.pop().unwrap_or(ron::Value::Unit);
+                                        Ok((k, v))
+                                    }
+                                    other => Err(format!(
+                                        "version 1 params must be (name, value) pairs, found {other:?}"
+                                    )),
+                                })
+                                .collect::<Result<ron::Map, String>>()?;
+                            *params = ron::Value::Map(map);
+                        }
+                    }
+                }
+            }
+            v => return Err(format!("no migration from format version {v}")),
+        }
+        version += 1;
+    }
+    if let Some(v) = field_mut(value, "version") {
+        *v = ron::Value::Number(ron::value::Number::U32(FORMAT_VERSION));
+    }
+    Ok(())
+}
+
+fn key(name: &str) -> ron::Value {
+    ron::Value::String(name.to_owned())
+}
+
+fn field<'a>(value: &'a ron::Value, name: &str) -> Option<&'a ron::Value> {
+    match value {
+        ron::Value::Map(m) => m.get(&key(name)),
+        _ => None,
+    }
+}
+
+fn field_mut<'a>(value: &'a mut ron::Value, name: &str) -> Option<&'a mut ron::Value> {
+    match value {
+        ron::Value::Map(m) => m.get_mut(&key(name)),
+        _ => None,
+    }
+}
+
+fn seq_mut<'a>(value: &'a mut ron::Value, name: &str) -> impl Iterator<Item = &'a mut ron::Value> {
+    match field_mut(value, name) {
+        Some(ron::Value::Seq(items)) => items.iter_mut(),
+        _ => [].iter_mut(),
+    }
+}
+
+/// The fields of a struct-like value that are not in `known`.
+fn extra_fields(value: Option<&ron::Value>, known: &[&str]) -> Extra {
+    let mut extra = Extra::new();
+    if let Some(ron::Value::Map(m)) = value {
+        for (k, v) in m.iter() {
+            if let ron::Value::String(k) = k {
+                if !known.contains(&k.as_str()) {
+                    extra.insert(k.clone(), v.clone());
+                }
+            }
+        }
+    }
+    extra
+}
+
+fn build(file: FileV2, value: &ron::Value) -> Result<Graph, String> {
+    debug_assert_eq!(file.version, FORMAT_VERSION);
+    let mut graph = Graph::new(file.name);
+    graph.settings = Settings {
+        dims: file.settings.dims,
+        seed: file.settings.seed,
+        extra: extra_fields(field(value, "settings"), SETTINGS_FIELDS),
+    };
+    graph.view = file.view;
+    graph.extra = extra_fields(Some(value), TOP_FIELDS);
+    let node_values: Vec<&ron::Value> = match field(value, "nodes") {
+        Some(ron::Value::Seq(items)) => items.iter().collect(),
+        _ => Vec::new(),
+    };
+    for (i, n) in file.nodes.into_iter().enumerate() {
+        let id = NodeId(n.id);
+        let node = Node {
+            id,
+            kind: n.kind,
+            params: n.params,
+            pos: n.pos,
+            extra: extra_fields(node_values.get(i).copied(), NODE_FIELDS),
+        };
+        if graph.nodes.insert(id, node).is_some() {
+            return Err(format!("node id {} is used twice", n.id));
+        }
+    }
+    for (from, out, to, inp) in file.edges {
+        for n in [from, to] {
+            if !graph.nodes.contains_key(&NodeId(n)) {
+                return Err(format!(
+                    "edge ({from}, \"{out}\", {to}, \"{inp}\") names node {n}, which does not exist"
+                ));
+            }
+        }
+        let to = PortRef::new(NodeId(to), inp);
+        if let Some(e) = graph.edge_into(&to) {
+            return Err(format!(
+                "input '{}' of node {} has two edges (from node {} and node {from})",
+                to.port, to.node.0, e.from.node.0
+            ));
+        }
+        graph.connect(PortRef::new(NodeId(from), out), to);
+    }
+    Ok(graph)
+}
+
+fn ron_str<T: serde::Serialize + ?Sized>(v: &T) -> String {
+    // Serialising plain data (numbers, strings, maps of them) cannot fail.
+    ron::to_string(v).unwrap_or_else(|e| format!("() /* {e} */"))
+}
+
+fn write_extra(out: &mut String, extra: &Extra, indent: &str) {
+    for (k, v) in extra {
+        let _ = writeln!(out, "{indent}{k}: {},", ron_str(v));
+    }
+}
+
+/// Serialises a graph in the current format (deterministic: same graph, same bytes).
+pub fn to_ron(graph: &Graph) -> String {
+    let mut out = String::new();
+    let s = &graph.settings;
+    let _ = writeln!(out, "(");
+    let _ = writeln!(out, "    version: {FORMAT_VERSION},");
+    let _ = writeln!(out, "    name: {},", ron_str(&graph.name));
+    let mut settings = format!("dims: {}, seed: {}", ron_str(&s.dims), s.seed);
+    for (k, v) in &s.extra {
+        let _ = write!(settings, ", {k}: {}", ron_str(v));
+    }
+    let _ = writeln!(out, "    settings: ({settings}),");
+    let _ = writeln!(out, "    nodes: [");
+    for node in graph.nodes.values() {
+        let mut line = format!("id: {}, type: {}", node.id.0, ron_str(&node.kind));
+        if !node.params.is_empty() {
+            let _ = write!(line, ", params: {}", ron_str(&node.params));
+        }
+        if let Some(pos) = node.pos {
+            let _ = write!(line, ", pos: ({}, {})", ron_str(&pos[0]), ron_str(&pos[1]));
+        }
+        for (k, v) in &node.extra {
+            let _ = write!(line, ", {k}: {}", ron_str(v));
+        }
+        let _ = writeln!(out, "        ({line}),");
+    }
+    let _ = writeln!(out, "    ],");
+    let _ = writeln!(out, "    edges: [");
+    for Edge { from, to } in &graph.edges {
+        let _ = writeln!(
+            out,
+            "        ({}, {}, {}, {}),",
+            from.node.0,
+            ron_str(&from.port),
+            to.node.0,
+            ron_str(&to.port)
+        );
+    }
+    let _ = writeln!(out, "    ],");
+    if let Some(view) = &graph.view {
+        let _ = writeln!(out, "    view: {},", ron_str(view));
+    }
+    write_extra(&mut out, &graph.extra, "    ");
+    let _ = writeln!(out, ")");
+    out
+}
+
+/// Writes `graph` to `path` atomically: a temporary file beside it, flushed, then renamed over
+/// the destination. On any failure the old file is untouched and the temporary is removed.
+pub fn save(graph: &Graph, path: &Path) -> Result<(), SaveError> {
+    write_atomic(path, to_ron(graph).as_bytes()).map_err(|source| SaveError {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// Writes bytes to `path` through a temporary file and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        drop(f);
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SMALL: &str = r#"(
+    version: 2,
+    name: "Small",
+    settings: (dims: (32, 32, 32), seed: 3, future_setting: "keep me"),
+    nodes: [
+        (id: 0, type: "sphere", params: {"radius": 0.5}, pos: (10.0, 20.0)),
+        (id: 1, type: "density_output", colour_tag: 7),
+        (id: 5, type: "node_from_the_future", params: {"k": [1.0, 2.0]}),
+    ],
+    edges: [(0, "d", 1, "density")],
+    future_top: [1, 2, 3],
+)"#;
+
+    #[test]
+    fn round_trip_keeps_unknown_fields_and_nodes() {
+        let g = parse(SMALL, Path::new("small.ron")).unwrap();
+        assert_eq!(g.settings.dims, [32, 32, 32]);
+        assert_eq!(g.nodes[&NodeId(0)].pos, Some([10.0, 20.0]));
+        assert_eq!(g.nodes[&NodeId(5)].kind, "node_from_the_future");
+        assert!(g.nodes[&NodeId(1)].extra.contains_key("colour_tag"));
+        assert!(g.settings.extra.contains_key("future_setting"));
+        assert!(g.extra.contains_key("future_top"));
+        let text = to_ron(&g);
+        let g2 = parse(&text, Path::new("again.ron")).unwrap();
+        assert_eq!(g, g2);
+        assert_eq!(text, to_ron(&g2), "writing is deterministic");
+    }
+
+    #[test]
+    fn layout_is_optional() {
+        let g = parse(
+            r#"(version: 2, nodes: [(id: 0, type: "sphere")], edges: [])"#,
+            Path::new("x.ron"),
+        )
+        .unwrap();
+        assert_eq!(g.nodes[&NodeId(0)].pos, None);
+        assert_eq!(g.settings.dims, DEFAULT_DIMS);
+    }
+
+    #[test]
+    fn version_1_params_migrate() {
+        let v1 = r#"(version: 1, nodes: [(id: 0, type: "sphere", params: [("radius", 0.25)])], edges: [])"#;
+        let g = parse(v1, Path::new("old.ron")).unwrap();
+        assert_eq!(
+            g.nodes[&NodeId(0)].params["radius"],
+            ParamValue::Scalar(0.25)
+        );
+    }
+
+    #[test]
+    fn errors_name_the_place() {
+        let err = parse("(version: 2, nodes: [(id: 0, type: ", Path::new("cut.ron")).unwrap_err();
+        assert!(err.to_string().starts_with("cut.ron:1:"), "{err}");
+        let err = parse(
+            "(version: 2,\n nodes: [(id: \"zero\", type: \"x\")])",
+            Path::new("t.ron"),
+        )
+        .unwrap_err();
+        assert!(err.to_string().starts_with("t.ron:2:"), "{err}");
+        let err = parse("(version: 9, nodes: [])", Path::new("new.ron")).unwrap_err();
+        assert!(err.to_string().contains("newer"), "{err}");
+        let err = parse(
+            "(version: 2, nodes: [(id: 0, type: \"a\")], edges: [(0, \"d\", 4, \"x\")])",
+            Path::new("e.ron"),
+        )
+        .unwrap_err();
+        assert!(
+            err.to_string().contains("node 4, which does not exist"),
+            "{err}"
+        );
+        let err = load(Path::new("/nonexistent/dir/graph.ron")).unwrap_err();
+        assert!(
+            err.to_string().contains("/nonexistent/dir/graph.ron"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn failed_save_leaves_old_file() {
+        let dir = std::env::temp_dir().join(format!("cascades-save-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("g.ron");
+        std::fs::write(&path, "old").unwrap();
+        let g = parse(SMALL, Path::new("small.ron")).unwrap();
+        save(&g, &path).unwrap();
+        assert_eq!(
+            parse(&std::fs::read_to_string(&path).unwrap(), &path).unwrap(),
+            g
+        );
+        // A directory where the file should go: the rename fails, nothing else changes.
+        let blocked = dir.join("blocked.ron");
+        std::fs::create_dir_all(blocked.join("inner")).unwrap();
+        assert!(save(&g, &blocked).is_err());
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

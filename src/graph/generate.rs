@@ -1,0 +1,115 @@
+//! Random well-typed graphs, for property tests and the compile benchmark.
+
+use super::{Graph, PortRef};
+use crate::nodes::{NodeRegistry, NodeRole, ParamType, ParamValue, PortType};
+
+/// A small deterministic PRNG (SplitMix64), so generated graphs depend only on the seed.
+#[derive(Debug, Clone)]
+pub struct SplitMix(pub u64);
+
+impl SplitMix {
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (n > 0).
+    pub fn below(&mut self, n: usize) -> usize {
+        (self.next_u64() % n as u64) as usize
+    }
+
+    /// Uniform in [lo, hi].
+    pub fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        let t = (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+        lo + (hi - lo) * t
+    }
+}
+
+/// A graph of `function_nodes` random function nodes, wired with matching types only, whose
+/// dangling scalar outputs are summed into the Density Output (so nearly every node is live),
+/// plus a Material Output fed by the last colour, if any. Params are random within range.
+pub fn random_graph(reg: &NodeRegistry, function_nodes: usize, seed: u64) -> Graph {
+    let mut rng = SplitMix(seed);
+    let kinds: Vec<_> = reg
+        .iter()
+        .filter(|d| d.role == NodeRole::Function)
+        .collect();
+    let mut g = Graph::new(format!("random-{function_nodes}-{seed}"));
+    g.settings.seed = (seed % 1000) as u32;
+    // Outputs available so far, by type.
+    let mut outputs: Vec<(PortRef, PortType)> = Vec::new();
+    let mut used = std::collections::BTreeSet::new();
+    for _ in 0..function_nodes {
+        let def = kinds[rng.below(kinds.len())];
+        let id = g.add(&def.id);
+        for p in &def.params {
+            let comps: Vec<f32> = (0..p.ty.components())
+                .map(|_| {
+                    let v = rng.range(p.min, p.max.min(p.min + 20.0));
+                    if p.ty == ParamType::Int {
+                        v.round().clamp(p.min, p.max)
+                    } else {
+                        v
+                    }
+                })
+                .collect();
+            if rng.below(2) == 0 {
+                if let Some(n) = g.nodes.get_mut(&id) {
+                    n.params
+                        .insert(p.name.clone(), ParamValue::from_components(&comps));
+                }
+            }
+        }
+        for input in &def.inputs {
+            // Prefer recent outputs so chains grow deep; leave some inputs on their defaults.
+            let candidates: Vec<&(PortRef, PortType)> = outputs
+                .iter()
+                .rev()
+                .take(12)
+                .filter(|(_, t)| *t == input.ty)
+                .collect();
+            let must = input.default.is_none();
+            if !candidates.is_empty() && (must || rng.below(4) != 0) {
+                let (from, _) = candidates[rng.below(candidates.len())].clone();
+                used.insert(from.clone());
+                g.connect(from, PortRef::new(id, &input.name));
+            } else if must {
+                let c = g.add("constant");
+                g.connect(PortRef::new(c, "value_out"), PortRef::new(id, &input.name));
+            }
+        }
+        for o in &def.outputs {
+            outputs.push((PortRef::new(id, &o.name), o.ty));
+        }
+    }
+    let mut total: Option<PortRef> = None;
+    for (port, ty) in &outputs {
+        if *ty != PortType::Scalar || used.contains(port) {
+            continue;
+        }
+        total = Some(match total {
+            None => port.clone(),
+            Some(acc) => {
+                let add = g.add("add");
+                g.connect(acc, PortRef::new(add, "a"));
+                g.connect(port.clone(), PortRef::new(add, "b"));
+                PortRef::new(add, "sum")
+            }
+        });
+    }
+    let out = g.add("density_output");
+    let src = total.unwrap_or_else(|| {
+        let c = g.add("constant");
+        PortRef::new(c, "value_out")
+    });
+    g.connect(src, PortRef::new(out, "density"));
+    if let Some((color, _)) = outputs.iter().rev().find(|(_, t)| *t == PortType::Color) {
+        let m = g.add("material_output");
+        g.connect(color.clone(), PortRef::new(m, "albedo"));
+    }
+    g
+}

@@ -1,0 +1,188 @@
+//! The graph model: nodes with stable ids, typed edges, param values, optional positions and
+//! graph settings; edit commands that return their inverse (undo for free); validation as its
+//! own pass; the RON file format with a version and migrations. No egui, no wgpu.
+
+mod edit;
+mod file;
+pub mod generate;
+mod validate;
+
+pub use edit::{Command, EditError};
+pub use file::{load, parse, save, to_ron, write_atomic, LoadError, SaveError, FORMAT_VERSION};
+pub use validate::{live_nodes, upstream, validate, Diagnostic, Severity};
+
+use crate::nodes::{NodeDef, NodeRegistry, ParamValue};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Stable id of a node within its graph. Never reused after a removal within a session.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct NodeId(pub u32);
+
+impl fmt::Display for NodeId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "#{}", self.0)
+    }
+}
+
+/// A port of a node: the node and the port's name.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct PortRef {
+    /// The node.
+    pub node: NodeId,
+    /// Input or output name, as in the node's definition.
+    pub port: String,
+}
+
+impl PortRef {
+    /// Shorthand constructor.
+    pub fn new(node: NodeId, port: impl Into<String>) -> Self {
+        PortRef {
+            node,
+            port: port.into(),
+        }
+    }
+}
+
+/// A connection from an output port to an input port.
+#[derive(Debug, Clone, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct Edge {
+    /// Output port.
+    pub from: PortRef,
+    /// Input port.
+    pub to: PortRef,
+}
+
+/// Unknown fields read from a file, kept verbatim so a load/save round trip does not drop them.
+pub type Extra = BTreeMap<String, ron::Value>;
+
+/// One node instance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Node {
+    /// Stable id.
+    pub id: NodeId,
+    /// Node type id (a key of the [`NodeRegistry`]); may be unknown (an opaque node).
+    pub kind: String,
+    /// Param values that differ from (or restate) the definition's defaults.
+    pub params: BTreeMap<String, ParamValue>,
+    /// Position in the editor's graph view, if any.
+    pub pos: Option<[f32; 2]>,
+    /// Fields this version does not know.
+    pub extra: Extra,
+}
+
+impl Node {
+    /// A node of type `kind` with default params.
+    pub fn new(id: NodeId, kind: impl Into<String>) -> Self {
+        Node {
+            id,
+            kind: kind.into(),
+            params: BTreeMap::new(),
+            pos: None,
+            extra: Extra::new(),
+        }
+    }
+
+    /// The value of a param: the node's own, else the definition's default.
+    pub fn param<'a>(&'a self, def: &'a NodeDef, name: &str) -> Option<&'a ParamValue> {
+        self.params
+            .get(name)
+            .or_else(|| def.param(name).map(|p| &p.default))
+    }
+}
+
+/// The volume's sample counts along world X, Y, Z. Texels sit at cell corners.
+pub const DEFAULT_DIMS: [u32; 3] = [96, 256, 96];
+
+/// Graph-wide settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Density volume samples along X, Y, Z.
+    pub dims: [u32; 3],
+    /// Seed of the random noise volumes.
+    pub seed: u32,
+    /// Fields this version does not know (e.g. scene data of later versions).
+    pub extra: Extra,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            dims: DEFAULT_DIMS,
+            seed: 1,
+            extra: Extra::new(),
+        }
+    }
+}
+
+/// A graph of procedural nodes: the document the editor edits and the compiler reads.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Graph {
+    /// Display name.
+    pub name: String,
+    /// Graph settings.
+    pub settings: Settings,
+    /// Nodes by id (sorted, so iteration and codegen are deterministic).
+    pub nodes: BTreeMap<NodeId, Node>,
+    /// Edges, at most one per input port, kept sorted.
+    pub edges: Vec<Edge>,
+    /// Editor view (pan/zoom), kept opaque here.
+    pub view: Option<ron::Value>,
+    /// Top-level fields this version does not know.
+    pub extra: Extra,
+    next_id: u32,
+}
+
+impl Graph {
+    /// An empty graph.
+    pub fn new(name: impl Into<String>) -> Self {
+        Graph {
+            name: name.into(),
+            ..Graph::default()
+        }
+    }
+
+    /// A fresh id, never handed out before in this graph.
+    pub fn next_id(&mut self) -> NodeId {
+        let used = self.nodes.keys().next_back().map_or(0, |id| id.0 + 1);
+        self.next_id = self.next_id.max(used);
+        let id = NodeId(self.next_id);
+        self.next_id += 1;
+        id
+    }
+
+    /// Adds a node of type `kind` with default params and returns its id (no undo record;
+    /// editors use [`Command::AddNode`]).
+    pub fn add(&mut self, kind: &str) -> NodeId {
+        let id = self.next_id();
+        self.nodes.insert(id, Node::new(id, kind));
+        id
+    }
+
+    /// Connects `from` (an output) to `to` (an input), replacing any edge into `to`.
+    pub fn connect(&mut self, from: PortRef, to: PortRef) {
+        self.edges.retain(|e| e.to != to);
+        self.edges.push(Edge { from, to });
+        self.edges.sort();
+    }
+
+    /// The edge into an input port, if any.
+    pub fn edge_into(&self, to: &PortRef) -> Option<&Edge> {
+        self.edges.iter().find(|e| &e.to == to)
+    }
+
+    /// Title of a node for messages: the definition's title, or the raw type id when unknown.
+    pub fn title<'a>(&'a self, reg: &'a NodeRegistry, id: NodeId) -> &'a str {
+        match self.nodes.get(&id) {
+            Some(node) => reg.get(&node.kind).map_or(node.kind.as_str(), |d| &d.title),
+            None => "?",
+        }
+    }
+
+    /// Nodes whose type is not in the registry (kept as opaque nodes).
+    pub fn unknown_nodes<'a>(&'a self, reg: &'a NodeRegistry) -> impl Iterator<Item = &'a Node> {
+        self.nodes.values().filter(|n| reg.get(&n.kind).is_none())
+    }
+}

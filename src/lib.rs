@@ -1,0 +1,39 @@
+//! Cascades Studio: a node-graph tool for authoring procedural GPU rock and waterfalls.
+//!
+//! Data flows one way: `nodes/*.ron` -> [`nodes::NodeRegistry`], `graphs/*.ron` ->
+//! [`graph::Graph`]; both -> [`compile`] -> WGSL + parameter layout. `graph`, `nodes` and
+//! `compile` import neither egui nor wgpu.
+
+pub mod compile;
+pub mod graph;
+pub mod nodes;
+
+use std::path::{Path, PathBuf};
+
+/// The folder holding `nodes/`, `shaders/` and `graphs/`: `$CASCADES_HOME` if set, else the
+/// current directory if it has a `nodes/` folder, else the source tree the program was built
+/// from.
+pub fn data_dir() -> PathBuf {
+    if let Some(home) = std::env::var_os("CASCADES_HOME") {
+        return PathBuf::from(home);
+    }
+    if Path::new("nodes").is_dir() {
+        return PathBuf::new();
+    }
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Loads the node library from [`data_dir`]`/nodes`.
+pub fn load_registry() -> Result<nodes::NodeRegistry, nodes::NodeLoadError> {
+    nodes::NodeRegistry::load_dir(&data_dir().join("nodes"))
+}
+
+/// Loads the shader library from [`data_dir`]`/shaders` when present, else the embedded copy.
+pub fn load_shaders() -> Result<compile::shaders::ShaderLibrary, compile::shaders::ShaderError> {
+    let dir = data_dir().join("shaders");
+    if dir.is_dir() {
+        compile::shaders::ShaderLibrary::load_dir(&dir)
+    } else {
+        Ok(compile::shaders::ShaderLibrary::embedded())
+    }
+}

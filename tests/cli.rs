@@ -1,0 +1,258 @@
+//! The command line on good and bad input: clear messages, non-zero exits, nothing written.
+
+mod common;
+
+use common::*;
+use std::path::Path;
+
+fn run_export(graph: &Path, out: &Path) -> (bool, String) {
+    let o = cascades(&[
+        "export",
+        graph.to_str().unwrap(),
+        "--target",
+        "all",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o.status.success(), text)
+}
+
+/// Writes `text` to a graph file, runs `check` and `export`, and returns check's output. Both
+/// must fail, and export must leave no output folder behind.
+fn bad(name: &str, text: &str) -> String {
+    let dir = temp_dir(name);
+    let path = dir.join(format!("{name}.ron"));
+    std::fs::write(&path, text).unwrap();
+    let o = cascades(&["check", path.to_str().unwrap()]);
+    assert!(!o.status.success(), "{name}: check passed");
+    assert_eq!(o.status.code(), Some(1));
+    let out = dir.join("out");
+    let (ok, _) = run_export(&path, &out);
+    assert!(!ok, "{name}: export passed");
+    assert!(!out.exists(), "{name}: export wrote {}", out.display());
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        text.contains(path.to_str().unwrap()),
+        "{name}: path not named: {text}"
+    );
+    text
+}
+
+const GOOD: &str = r#"(
+    version: 2,
+    name: "t",
+    nodes: [
+        (id: 0, type: "sphere", params: {"radius": 0.5}),
+        (id: 1, type: "density_output"),
+    ],
+    edges: [(0, "d", 1, "density")],
+)"#;
+
+#[test]
+fn truncated_file_gives_position() {
+    let text = bad("truncated", &GOOD[..GOOD.len() / 2]);
+    assert!(text.contains("truncated.ron:"), "{text}");
+    let after = text.split("truncated.ron:").nth(1).unwrap();
+    let mut parts = after.split(':');
+    let line: usize = parts.next().unwrap().parse().unwrap();
+    let col: usize = parts.next().unwrap().parse().unwrap();
+    assert!(line >= 1 && col >= 1, "{text}");
+}
+
+#[test]
+fn garbage_file_gives_position() {
+    let text = bad("garbage", "\u{1}\u{2} this is not RON {{{");
+    assert!(text.contains("garbage.ron:1:"), "{text}");
+}
+
+#[test]
+fn missing_file_is_named() {
+    let o = cascades(&["check", "/no/such/dir/graph.ron"]);
+    assert_eq!(o.status.code(), Some(1));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("/no/such/dir/graph.ron") && text.contains("No such file"),
+        "{text}"
+    );
+}
+
+#[test]
+fn unknown_node_type_is_named() {
+    let text = bad("unknown", &GOOD.replace("\"sphere\"", "\"spherre\""));
+    assert!(text.contains("unknown node type 'spherre'"), "{text}");
+}
+
+#[test]
+fn cycle_names_the_nodes() {
+    let text = bad(
+        "cycle",
+        r#"(version: 2, nodes: [(id: 0, type: "add"), (id: 1, type: "negate"), (id: 2, type: "density_output")],
+            edges: [(0, "sum", 1, "a"), (1, "negated", 0, "a"), (0, "sum", 2, "density")])"#,
+    );
+    assert!(
+        text.contains("cycle: #0 'Add' -> #1 'Negate' -> back"),
+        "{text}"
+    );
+}
+
+#[test]
+fn type_mismatch_names_the_port() {
+    let text = bad(
+        "mismatch",
+        r#"(version: 2, nodes: [(id: 0, type: "position"), (id: 1, type: "density_output")],
+            edges: [(0, "p", 1, "density")])"#,
+    );
+    assert!(
+        text.contains("node #1 'Density Output', 'density': type mismatch"),
+        "{text}"
+    );
+}
+
+#[test]
+fn nan_param_is_refused() {
+    let text = bad("nan", &GOOD.replace("0.5", "NaN"));
+    assert!(
+        text.contains("node #0 'Sphere', 'radius': value NaN is not a finite number"),
+        "{text}"
+    );
+}
+
+#[test]
+fn export_writes_every_target_with_a_header() {
+    let out = temp_dir("export-ok");
+    let (ok, text) = run_export(&root().join("graphs/cascades.ron"), &out);
+    assert!(ok, "{text}");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    for want in [
+        "cascades.density.comp",
+        "cascades.density.hlsl",
+        "cascades.density.metal",
+        "cascades.density.spv",
+        "cascades.density.wgsl",
+        "cascades.lib.wgsl",
+        "cascades.material.frag",
+        "cascades.material.hlsl",
+        "cascades.material.metal",
+        "cascades.material.spv",
+        "cascades.material.vert",
+        "cascades.material.wgsl",
+    ] {
+        assert!(
+            names.iter().any(|n| n == want),
+            "missing {want} in {names:?}"
+        );
+    }
+    for n in &names {
+        let bytes = std::fs::read(out.join(n)).unwrap();
+        if n.ends_with(".spv") {
+            assert_eq!(
+                &bytes[..4],
+                &0x0723_0203u32.to_le_bytes(),
+                "{n} is not SPIR-V"
+            );
+            let s = String::from_utf8_lossy(&bytes);
+            assert!(
+                s.contains("Generated by Cascades Studio"),
+                "{n}: no provenance"
+            );
+            continue;
+        }
+        let text = String::from_utf8(bytes).unwrap();
+        let head: String = text.lines().take(2).collect::<Vec<_>>().join("\n");
+        assert!(
+            head.contains("Generated by Cascades Studio") && head.contains("\"Cascades\""),
+            "{n}: {head}"
+        );
+    }
+    let validate = |tool: &str, args: &[&str], file: &str| {
+        if let Some(t) = common::tool(tool) {
+            let o = std::process::Command::new(t)
+                .args(args)
+                .arg(out.join(file))
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "{tool} {file}: {}{}",
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+    };
+    for f in ["cascades.density.spv", "cascades.material.spv"] {
+        validate("spirv-val", &[], f);
+    }
+    for f in [
+        "cascades.density.comp",
+        "cascades.material.vert",
+        "cascades.material.frag",
+    ] {
+        validate("glslangValidator", &[], f);
+    }
+    for f in [
+        "cascades.density.wgsl",
+        "cascades.material.wgsl",
+        "cascades.lib.wgsl",
+    ] {
+        validate("naga", &[], f);
+    }
+}
+
+#[test]
+fn nodes_lists_the_library_as_json() {
+    let o = cascades(&["nodes", "--json"]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let arr = v.as_array().unwrap();
+    assert!(arr.len() >= 30);
+    let pillar = arr.iter().find(|d| d["id"] == "pillar").unwrap();
+    assert_eq!(pillar["category"], "basis");
+    assert!(pillar["params"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|p| p["name"] == "roam"));
+}
+
+#[test]
+fn every_command_has_help() {
+    for cmd in ["check", "nodes", "export", "bench"] {
+        let o = cascades(&[cmd, "--help"]);
+        assert!(o.status.success(), "{cmd} --help");
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("Usage"),
+            "{cmd}"
+        );
+    }
+}
+
+#[test]
+fn bench_compile_prints_json_lines() {
+    let o = cascades(&[
+        "bench",
+        "--compile",
+        "--json",
+        "--runs",
+        "2",
+        "graphs/caves.ron",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 2);
+    assert!(lines
+        .iter()
+        .all(|l| l["stage"] == "compile" && l["ms"].as_f64().unwrap() > 0.0));
+    assert!(lines[1]["nodes"].as_u64().unwrap() >= 200);
+}

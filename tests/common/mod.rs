@@ -1,0 +1,69 @@
+//! Helpers shared by the integration tests.
+#![allow(dead_code)]
+
+use cascades::compile::shaders::ShaderLibrary;
+use cascades::nodes::NodeRegistry;
+use std::path::{Path, PathBuf};
+
+pub fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn registry() -> NodeRegistry {
+    NodeRegistry::load_dir(&root().join("nodes")).expect("node library loads")
+}
+
+pub fn shaders() -> ShaderLibrary {
+    ShaderLibrary::load_dir(&root().join("shaders")).expect("shaders load")
+}
+
+pub fn presets() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(root().join("graphs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+        .collect();
+    v.sort();
+    v
+}
+
+/// A fresh empty folder under the system temp dir.
+pub fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cascades-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs the `cascades` binary.
+pub fn cascades(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_cascades"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("cascades runs")
+}
+
+/// Whether external validators must be present (CI sets this).
+pub fn tools_required() -> bool {
+    std::env::var_os("CASCADES_REQUIRE_TOOLS").is_some()
+}
+
+/// Finds an external tool on PATH (or ~/.cargo/bin); panics in CI when it is missing.
+pub fn tool(name: &str) -> Option<PathBuf> {
+    let mut dirs: Vec<PathBuf> = std::env::var_os("PATH")
+        .map(|p| std::env::split_paths(&p).collect())
+        .unwrap_or_default();
+    if let Some(home) = std::env::var_os("HOME") {
+        dirs.push(Path::new(&home).join(".cargo/bin"));
+    }
+    let found = dirs.into_iter().map(|d| d.join(name)).find(|p| p.is_file());
+    if found.is_none() {
+        assert!(
+            !tools_required(),
+            "{name} is required (CASCADES_REQUIRE_TOOLS is set) but not installed"
+        );
+        eprintln!("note: {name} not installed; its check is skipped (set CASCADES_REQUIRE_TOOLS to fail instead)");
+    }
+    found
+}

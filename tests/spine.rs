@@ -1,0 +1,415 @@
+//! The spine: node library, graph files, compiler, export, CLI.
+
+mod common;
+
+use cascades::compile::{self, CompileError};
+use cascades::graph::{self, Graph, NodeId, PortRef};
+use cascades::nodes::{NodeRegistry, NodeRole, ParamValue, PortType};
+use common::*;
+use proptest::prelude::*;
+
+/// A minimal graph around one node of type `kind`: required inputs fed by constants of the
+/// right type, and its first output routed to an output node.
+fn alone(reg: &NodeRegistry, kind: &str) -> Graph {
+    let def = reg.get(kind).unwrap();
+    let mut g = Graph::new(format!("alone-{kind}"));
+    g.settings.dims = [32, 32, 32];
+    let id = g.add(kind);
+    for input in def.inputs.iter().filter(|i| i.default.is_none()) {
+        let (src, port) = match input.ty {
+            PortType::Scalar => ("constant", "value_out"),
+            PortType::Vec3 => ("constant_vec3", "value_out"),
+            PortType::Color => ("color", "color_out"),
+            PortType::Vec2 => panic!("no vec2 source node for {kind}"),
+        };
+        let c = g.add(src);
+        g.connect(PortRef::new(c, port), PortRef::new(id, &input.name));
+    }
+    match def.role {
+        NodeRole::DensityOutput => {}
+        NodeRole::MaterialOutput => {
+            let d = g.add("density_output");
+            let c = g.add("constant");
+            g.connect(PortRef::new(c, "value_out"), PortRef::new(d, "density"));
+        }
+        NodeRole::Function => {
+            let out = &def.outputs[0];
+            let d = g.add("density_output");
+            match out.ty {
+                PortType::Scalar => {
+                    g.connect(PortRef::new(id, &out.name), PortRef::new(d, "density"))
+                }
+                PortType::Vec3 => {
+                    let l = g.add("length");
+                    g.connect(PortRef::new(id, &out.name), PortRef::new(l, "v"));
+                    g.connect(PortRef::new(l, "len"), PortRef::new(d, "density"));
+                }
+                PortType::Color => {
+                    let m = g.add("material_output");
+                    g.connect(PortRef::new(id, &out.name), PortRef::new(m, "albedo"));
+                    let c = g.add("constant");
+                    g.connect(PortRef::new(c, "value_out"), PortRef::new(d, "density"));
+                }
+                PortType::Vec2 => panic!("no vec2 consumer for {kind}"),
+            }
+        }
+    }
+    g
+}
+
+#[test]
+fn node_library_is_complete() {
+    let reg = registry();
+    assert!(reg.len() >= 30, "only {} node types", reg.len());
+    for id in [
+        "position",
+        "constant",
+        "graph_seed",
+        "pillar",
+        "negative_channel",
+        "outer_wall",
+        "helix",
+        "shelves",
+        "sphere",
+        "box",
+        "plane",
+        "cylinder",
+        "torus",
+        "noise_octave",
+        "fbm",
+        "ridged",
+        "turbulence",
+        "domain_warp",
+        "twist",
+        "transform",
+        "repeat",
+        "terrace",
+        "add",
+        "subtract",
+        "multiply",
+        "scale",
+        "min",
+        "max",
+        "smooth_union",
+        "smooth_subtract",
+        "clamp",
+        "remap",
+        "abs",
+        "negate",
+        "mix",
+        "triplanar",
+        "color",
+        "height_gradient",
+        "slope_moss",
+        "occlusion",
+        "color_noise",
+        "wetness_response",
+        "material_output",
+        "density_output",
+    ] {
+        assert!(reg.get(id).is_some(), "missing node type {id}");
+    }
+}
+
+#[test]
+fn every_node_type_compiles_alone() {
+    let reg = registry();
+    let lib = shaders();
+    for def in reg.iter() {
+        let g = alone(&reg, &def.id);
+        let c = compile::compile(&g, &reg, &lib)
+            .unwrap_or_else(|e| panic!("{} ({}): {e}", def.id, def.source.display()));
+        if def.role == NodeRole::Function {
+            assert!(
+                c.code.contains(&format!("fn {}(", def.fn_name())),
+                "{}",
+                def.id
+            );
+        }
+    }
+}
+
+#[test]
+fn every_preset_checks_is_small_and_round_trips() {
+    let reg = registry();
+    let lib = shaders();
+    let presets = presets();
+    assert!(presets.len() >= 5);
+    for path in presets {
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size <= 16 * 1024, "{} is {size} bytes", path.display());
+        let g = graph::load(&path).unwrap();
+        let c =
+            compile::compile(&g, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            c.warnings.is_empty(),
+            "{}: {:?}",
+            path.display(),
+            c.warnings
+        );
+        let again = graph::parse(&graph::to_ron(&g), &path).unwrap();
+        assert_eq!(g, again, "{}", path.display());
+    }
+    let out = cascades(&["check", "graphs/cascades.ron", "graphs/caves.ron"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.starts_with("ok"))
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn cascades_preset_has_the_seeds_shapes() {
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let count = |k: &str| g.nodes.values().filter(|n| n.kind == k).count();
+    assert_eq!(count("pillar"), 3);
+    assert_eq!(count("negative_channel"), 1);
+    assert_eq!(count("outer_wall"), 1);
+    assert_eq!(count("helix"), 1);
+    assert_eq!(count("shelves"), 1);
+    assert_eq!(count("noise_octave"), 4);
+    let rotations: std::collections::BTreeSet<String> = g
+        .nodes
+        .values()
+        .filter(|n| n.kind == "noise_octave")
+        .map(|n| format!("{:?}", n.params.get("rotation")))
+        .collect();
+    assert_eq!(rotations.len(), 4, "each octave has its own rotation");
+}
+
+#[test]
+fn output_is_deterministic_and_params_live_in_the_buffer() {
+    let reg = registry();
+    let lib = shaders();
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let a = compile::compile(&g, &reg, &lib).unwrap();
+    let b = compile::compile(&g, &reg, &lib).unwrap();
+    assert_eq!(a.library, b.library);
+    let pillar = g.nodes.values().find(|n| n.kind == "pillar").unwrap().id;
+    let before = a.layout.fill(&g, &reg, 0.0);
+    g.apply(graph::Command::SetParam {
+        node: pillar,
+        name: "roam".into(),
+        value: Some(ParamValue::Scalar(0.9)),
+    })
+    .unwrap();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    assert_eq!(
+        a.library, c.library,
+        "a param edit must not change the WGSL"
+    );
+    let after = c.layout.fill(&g, &reg, 0.0);
+    let slot = c.layout.slot_of(pillar, "roam").unwrap() as usize;
+    assert_ne!(before[slot], after[slot]);
+    assert_eq!(after[slot][0], 0.9);
+    assert_eq!(after[0][0], g.settings.seed as f32);
+}
+
+#[test]
+fn only_nodes_feeding_an_output_are_emitted() {
+    let reg = registry();
+    let mut g = alone(&reg, "sphere");
+    let stray = g.add("torus");
+    let c = compile::compile(&g, &reg, &shaders()).unwrap();
+    assert!(!c.live.contains(&stray));
+    assert!(!c.code.contains("fn node_torus"));
+}
+
+#[test]
+fn snapshot_sphere() {
+    let reg = registry();
+    let g = alone(&reg, "sphere");
+    insta::assert_snapshot!(compile::compile(&g, &reg, &shaders()).unwrap().code);
+}
+
+#[test]
+fn snapshot_warped_pillar_with_material() {
+    let reg = registry();
+    let mut g = Graph::new("warped pillar");
+    let w = g.add("domain_warp");
+    let p = g.add("pillar");
+    let s = g.add("shelves");
+    let add = g.add("add");
+    let out = g.add("density_output");
+    let tri = g.add("triplanar");
+    let wet = g.add("wetness_response");
+    let mat = g.add("material_output");
+    g.connect(PortRef::new(w, "p"), PortRef::new(p, "p"));
+    g.connect(PortRef::new(p, "d"), PortRef::new(add, "a"));
+    g.connect(PortRef::new(s, "d"), PortRef::new(add, "b"));
+    g.connect(PortRef::new(add, "sum"), PortRef::new(out, "density"));
+    g.connect(PortRef::new(tri, "color"), PortRef::new(wet, "albedo"));
+    g.connect(PortRef::new(wet, "wet_albedo"), PortRef::new(mat, "albedo"));
+    g.connect(
+        PortRef::new(wet, "wet_specular"),
+        PortRef::new(mat, "specular"),
+    );
+    g.connect(PortRef::new(tri, "height"), PortRef::new(mat, "bump"));
+    insta::assert_snapshot!(compile::compile(&g, &reg, &shaders()).unwrap().code);
+}
+
+#[test]
+fn snapshot_preview_of_a_node() {
+    let reg = registry();
+    let mut g = alone(&reg, "sphere");
+    let t = g.add("twist");
+    let b = g.add("box");
+    g.connect(PortRef::new(t, "p"), PortRef::new(b, "p"));
+    let opts = compile::CompileOptions {
+        density_from: Some(PortRef::new(b, "d")),
+    };
+    insta::assert_snapshot!(
+        compile::compile_with(&g, &reg, &shaders(), &opts)
+            .unwrap()
+            .code
+    );
+}
+
+#[test]
+fn naga_errors_land_on_the_node() {
+    let mut reg = registry();
+    let text = r#"(id: "broken", title: "Broken", category: "math", doc: "bad body",
+        inputs: [(name: "a", ty: Scalar)], outputs: [(name: "r", ty: Scalar)],
+        body: "return a + vec2<f32>(1.0);")"#;
+    reg.insert(
+        NodeRegistry::parse_def(std::path::Path::new("nodes/math/broken.ron"), text).unwrap(),
+    )
+    .unwrap();
+    let mut g = alone(&reg, "sphere");
+    let sphere = g.nodes.values().find(|n| n.kind == "sphere").unwrap().id;
+    let out = g
+        .nodes
+        .values()
+        .find(|n| n.kind == "density_output")
+        .unwrap()
+        .id;
+    let broken = g.add("broken");
+    g.connect(PortRef::new(sphere, "d"), PortRef::new(broken, "a"));
+    g.connect(PortRef::new(broken, "r"), PortRef::new(out, "density"));
+    match compile::compile(&g, &reg, &shaders()) {
+        Err(CompileError::Wgsl {
+            node: Some((id, title)),
+            message,
+        }) => {
+            assert_eq!(id, broken);
+            assert_eq!(title, "Broken");
+            assert!(!message.is_empty());
+        }
+        other => panic!("expected a WGSL error on the Broken node, got {other:?}"),
+    }
+}
+
+#[test]
+fn validation_names_nodes_and_ports() {
+    let reg = registry();
+    let lib = shaders();
+    let errors = |g: &Graph| match compile::compile(g, &reg, &lib) {
+        Err(CompileError::Invalid(d)) => d
+            .iter()
+            .map(|d| d.to_string())
+            .collect::<Vec<_>>()
+            .join("\n"),
+        Err(e) => panic!("unexpected {e}"),
+        Ok(_) => panic!("compiled"),
+    };
+    // Type mismatch: a vec3 into a scalar input.
+    let mut g = alone(&reg, "sphere");
+    let out = NodeId(1);
+    let pos = g.add("position");
+    g.connect(PortRef::new(pos, "p"), PortRef::new(out, "density"));
+    let e = errors(&g);
+    assert!(e.contains("node #1 'Density Output', 'density': type mismatch: input is scalar but node #2 'Position' output 'p' is vec3"), "{e}");
+    // Cycle.
+    let mut g = Graph::new("cycle");
+    let a = g.add("add");
+    let b = g.add("scale");
+    let o = g.add("density_output");
+    g.connect(PortRef::new(a, "sum"), PortRef::new(b, "a"));
+    g.connect(PortRef::new(b, "scaled"), PortRef::new(a, "a"));
+    g.connect(PortRef::new(a, "sum"), PortRef::new(o, "density"));
+    let e = errors(&g);
+    assert!(e.contains("cycle: #0 'Add' -> #1 'Scale' -> back"), "{e}");
+    // Missing required input, zero and two density outputs.
+    let mut g = Graph::new("missing");
+    let s = g.add("scale");
+    let o = g.add("density_output");
+    g.connect(PortRef::new(s, "scaled"), PortRef::new(o, "density"));
+    g.add("density_output");
+    let e = errors(&g);
+    assert!(
+        e.contains("node #0 'Scale', 'a': required input is not connected"),
+        "{e}"
+    );
+    assert!(
+        e.contains("node #2 'Density Output': a graph has exactly one Density Output"),
+        "{e}"
+    );
+    let e = errors(&Graph::new("empty"));
+    assert!(e.contains("no Density Output"), "{e}");
+    // NaN, infinite and out-of-range params.
+    let mut g = alone(&reg, "sphere");
+    let sp = NodeId(0);
+    g.nodes
+        .get_mut(&sp)
+        .unwrap()
+        .params
+        .insert("radius".into(), ParamValue::Scalar(f32::NAN));
+    g.nodes
+        .get_mut(&sp)
+        .unwrap()
+        .params
+        .insert("center".into(), ParamValue::Vector(vec![0.0, 99.0, 0.0]));
+    let e = errors(&g);
+    assert!(
+        e.contains("node #0 'Sphere', 'radius': value NaN is not a finite number"),
+        "{e}"
+    );
+    assert!(
+        e.contains("node #0 'Sphere', 'center': value [0, 99, 0] is outside [-10, 10]"),
+        "{e}"
+    );
+    // Unknown node type feeding the output.
+    let mut g = alone(&reg, "sphere");
+    let u = g.add("from_the_future");
+    g.connect(PortRef::new(u, "x"), PortRef::new(NodeId(1), "density"));
+    let e = errors(&g);
+    assert!(
+        e.contains(
+            "node #2 'from_the_future': unknown node type 'from_the_future' (feeds an output"
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn unknown_unused_node_is_kept_and_reported() {
+    let reg = registry();
+    let mut g = alone(&reg, "sphere");
+    g.add("from_the_future");
+    let c = compile::compile(&g, &reg, &shaders()).unwrap();
+    assert_eq!(c.warnings.len(), 1);
+    assert!(c.warnings[0].to_string().contains("kept as-is"));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1000, .. ProptestConfig::default() })]
+    #[test]
+    fn random_well_typed_graphs_compile(seed in any::<u64>(), n in 1usize..24) {
+        thread_local! {
+            static LIB: (NodeRegistry, cascades::compile::shaders::ShaderLibrary) = (registry(), shaders());
+        }
+        LIB.with(|(reg, lib)| {
+            let g = graph::generate::random_graph(reg, n, seed);
+            let c = compile::compile(&g, reg, lib);
+            prop_assert!(c.is_ok(), "seed {seed}, {n} nodes: {}", c.err().map(|e| e.to_string()).unwrap_or_default());
+            Ok(())
+        })?;
+    }
+}
