@@ -1,7 +1,8 @@
 //! The `cascades` command line.
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use cascades::compile::{self, export::Target, shaders::ShaderLibrary};
+use cascades::gpu::{GpuContext, Quality, RenderTarget, Scene, SceneConfig, Work};
 use cascades::graph::{self, Graph};
 use cascades::nodes::NodeRegistry;
 use clap::{Args, Parser, Subcommand};
@@ -42,8 +43,71 @@ enum Command {
         #[arg(long, short)]
         out: PathBuf,
     },
+    /// Render a lit picture of a graph's rock, headless.
+    Render {
+        /// Graph file (RON).
+        graph: PathBuf,
+        /// Output PNG.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Image size.
+        #[arg(long, value_parser = parse_size, default_value = "1280x720")]
+        size: [u32; 2],
+        #[command(flatten)]
+        volume: VolumeArgs,
+        /// Shading quality.
+        #[arg(long, value_enum, default_value_t = Quality::Medium)]
+        quality: Quality,
+    },
+    /// Export the GPU mesh (with normals and occlusion), headless.
+    Mesh {
+        /// Graph file (RON).
+        graph: PathBuf,
+        /// Output .glb, .obj or .ply.
+        #[arg(long, short)]
+        out: PathBuf,
+        #[command(flatten)]
+        volume: VolumeArgs,
+    },
+    /// Export the density volume, headless.
+    Volume {
+        /// Graph file (RON).
+        graph: PathBuf,
+        /// Output .npy (NumPy, shape (x, y, z)) or .vti (ParaView).
+        #[arg(long, short)]
+        out: PathBuf,
+        #[command(flatten)]
+        volume: VolumeArgs,
+    },
     /// Measure stages and print one JSON object per line.
     Bench(BenchArgs),
+}
+
+#[derive(Args, Clone)]
+struct VolumeArgs {
+    /// Volume samples along X,Y,Z (default: the graph's settings.dims).
+    #[arg(long, value_parser = parse_dims)]
+    dims: Option<[u32; 3]>,
+    /// Mesh vertex capacity (default: 36 per texel of the volume's three faces).
+    #[arg(long)]
+    vertex_capacity: Option<u64>,
+}
+
+fn parse_dims(s: &str) -> Result<[u32; 3], String> {
+    let parts: Vec<&str> = s.split([',', 'x']).collect();
+    let nums: Result<Vec<u32>, _> = parts.iter().map(|p| p.trim().parse::<u32>()).collect();
+    match nums {
+        Ok(n) if n.len() == 3 => Ok([n[0], n[1], n[2]]),
+        _ => Err(format!("expected X,Y,Z (three whole numbers), got '{s}'")),
+    }
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let nums: Result<Vec<u32>, _> = s.split('x').map(|p| p.trim().parse::<u32>()).collect();
+    match nums {
+        Ok(n) if n.len() == 2 && n[0] > 0 && n[1] > 0 => Ok([n[0], n[1]]),
+        _ => Err(format!("expected WIDTHxHEIGHT, got '{s}'")),
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -67,6 +131,12 @@ struct BenchArgs {
     /// Print JSON lines (the default and only format; accepted for scripts).
     #[arg(long)]
     json: bool,
+    /// Volume dims to measure (repeat for several; default 96,256,96).
+    #[arg(long = "dims", value_parser = parse_dims)]
+    dims: Vec<[u32; 3]>,
+    /// Image size of the render stage.
+    #[arg(long, value_parser = parse_size, default_value = "1920x1080")]
+    size: [u32; 2],
     /// Timed repetitions per measurement (after one warm-up).
     #[arg(long, default_value_t = 15)]
     runs: usize,
@@ -89,6 +159,15 @@ fn main() -> ExitCode {
         Command::Check { graphs } => check(&graphs),
         Command::Nodes { json } => list_nodes(json),
         Command::Export { graph, target, out } => export(&graph, &target, &out),
+        Command::Render {
+            graph,
+            out,
+            size,
+            volume,
+            quality,
+        } => render(&graph, &out, size, &volume, quality),
+        Command::Mesh { graph, out, volume } => mesh(&graph, &out, &volume),
+        Command::Volume { graph, out, volume } => export_volume(&graph, &out, &volume),
         Command::Bench(args) => bench(&args),
     };
     match result {
@@ -217,7 +296,7 @@ fn export(path: &Path, targets: &[TargetArg], out: &Path) -> Result<ExitCode> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     for f in &files {
         let dest = out.join(&f.name);
-        graph::write_atomic(&dest, &f.bytes)
+        cascades::write_atomic(&dest, &f.bytes)
             .with_context(|| format!("writing {}", dest.display()))?;
         println!("wrote {}", dest.display());
     }
@@ -250,11 +329,239 @@ fn graph_paths(given: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(paths)
 }
 
-fn bench(args: &BenchArgs) -> Result<ExitCode> {
-    if !args.compile {
-        bail!("choose what to measure: --compile");
+/// A graph loaded, compiled, and its scene on the GPU.
+struct Opened {
+    graph: Graph,
+    ctx: GpuContext,
+    scene: Scene,
+    generator: String,
+}
+
+fn gpu() -> Result<GpuContext> {
+    let ctx = GpuContext::headless()?;
+    eprintln!("adapter: {}", ctx.adapter_name());
+    Ok(ctx)
+}
+
+fn open(lib: &Library, path: &Path, args: &VolumeArgs) -> Result<Opened> {
+    let mut graph = graph::load(path)?;
+    if let Some(d) = args.dims {
+        graph.settings.dims = d;
     }
+    let compiled = compile::compile(&graph, &lib.reg, &lib.shaders)?;
+    let ctx = gpu()?;
+    let mut cfg = SceneConfig::new(graph.settings.dims);
+    cfg.vertex_capacity = args.vertex_capacity;
+    let params = compiled.layout.fill(&graph, &lib.reg, 0.0);
+    let scene = Scene::new(&ctx, &compiled, &lib.shaders, cfg, &params)?;
+    let generator = compile::export::header(&compiled, &path.display().to_string());
+    Ok(Opened {
+        graph,
+        ctx,
+        scene,
+        generator,
+    })
+}
+
+fn report_mesh(o: &Opened) -> Result<cascades::gpu::MeshStats> {
+    let stats = o.scene.mesh_stats(&o.ctx)?;
+    if stats.overflowed_chunks > 0 {
+        eprintln!(
+            "warning: the mesh needed {} vertices but {} chunk(s) overflowed the capacity of {}; {} drawn (raise --vertex-capacity)",
+            stats.needed, stats.overflowed_chunks, stats.capacity, stats.vertices
+        );
+    }
+    Ok(stats)
+}
+
+fn render(
+    path: &Path,
+    out: &Path,
+    size: [u32; 2],
+    args: &VolumeArgs,
+    quality: Quality,
+) -> Result<ExitCode> {
+    cascades::export::check_png(out)?;
     let lib = library()?;
+    let mut o = open(&lib, path, args)?;
+    o.scene.quality = quality;
+    let target = RenderTarget::new(&o.ctx, size)?;
+    let camera = o.scene.framing_camera();
+    let img = target.render_image(&o.ctx, &o.scene, &camera)?;
+    let stats = report_mesh(&o)?;
+    cascades::export::write_png(out, &img)?;
+    println!(
+        "wrote {} ({}x{}, {} triangles, graph \"{}\")",
+        out.display(),
+        size[0],
+        size[1],
+        stats.triangles(),
+        o.graph.name
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn mesh(path: &Path, out: &Path, args: &VolumeArgs) -> Result<ExitCode> {
+    cascades::export::MeshFormat::from_path(out)?;
+    let lib = library()?;
+    let o = open(&lib, path, args)?;
+    report_mesh(&o)?;
+    let soup = o.scene.read_mesh(&o.ctx)?;
+    let mesh = cascades::export::IndexedMesh::weld(&soup);
+    cascades::export::write_mesh(out, &mesh, &o.generator)?;
+    println!(
+        "wrote {} ({} triangles, {} vertices)",
+        out.display(),
+        mesh.triangles(),
+        mesh.vertices.len()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn export_volume(path: &Path, out: &Path, args: &VolumeArgs) -> Result<ExitCode> {
+    cascades::export::VolumeFormat::from_path(out)?;
+    let lib = library()?;
+    let o = open(&lib, path, args)?;
+    let vol = o.scene.read_density(&o.ctx)?;
+    cascades::export::write_volume(out, &vol, &o.generator)?;
+    let [x, y, z] = vol.dims;
+    println!("wrote {} ({x}x{y}x{z} float32 density)", out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+fn bench(args: &BenchArgs) -> Result<ExitCode> {
+    let lib = library()?;
+    if args.compile {
+        return bench_compile(args, &lib);
+    }
+    let paths = if args.graphs.is_empty() {
+        vec![cascades::data_dir().join("graphs/cascades.ron")]
+    } else {
+        args.graphs.clone()
+    };
+    let dims_list = if args.dims.is_empty() {
+        vec![graph::DEFAULT_DIMS]
+    } else {
+        args.dims.clone()
+    };
+    let ctx = gpu()?;
+    let adapter = ctx.adapter_name();
+    for path in &paths {
+        let mut g = graph::load(path)?;
+        for dims in &dims_list {
+            g.settings.dims = *dims;
+            let compiled = compile::compile(&g, &lib.reg, &lib.shaders)?;
+            let params = compiled.layout.fill(&g, &lib.reg, 0.0);
+            let scene = Scene::new(
+                &ctx,
+                &compiled,
+                &lib.shaders,
+                SceneConfig::new(*dims),
+                &params,
+            )?;
+            let stats = scene.mesh_stats(&ctx)?;
+            let full = scene.full_work();
+            let stages: [(&str, Work); 4] = [
+                (
+                    "density",
+                    Work {
+                        density: full.density.clone(),
+                        ..Default::default()
+                    },
+                ),
+                (
+                    "lighting",
+                    Work {
+                        lighting: full.lighting.clone(),
+                        ..Default::default()
+                    },
+                ),
+                (
+                    "mesh",
+                    Work {
+                        chunks: full.chunks.clone(),
+                        ..Default::default()
+                    },
+                ),
+                ("rebuild", full.clone()),
+            ];
+            let timed = scene.has_timestamps();
+            for (name, work) in &stages {
+                for _ in 0..3 {
+                    scene.submit(&ctx, work, false);
+                }
+                ctx.wait();
+                let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+                for _ in 0..args.runs.max(1) {
+                    let t = Instant::now();
+                    let times = scene.submit(&ctx, work, timed);
+                    ctx.wait();
+                    wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                    if let Some(t) = times {
+                        gpu_ms.push(match *name {
+                            "density" => t.density_ms,
+                            "lighting" => t.lighting_ms,
+                            "mesh" => t.mesh_ms,
+                            _ => t.total_ms,
+                        });
+                    }
+                }
+                let wall = median(wall_ms);
+                let (ms, timer) = if gpu_ms.is_empty() {
+                    (wall, "wall")
+                } else {
+                    (median(gpu_ms), "gpu")
+                };
+                println!(
+                    "{}",
+                    serde_json::json!({"stage": name, "graph": path.display().to_string(), "dims": dims,
+                        "ms": round3(ms), "timer": timer, "wall_ms": round3(wall),
+                        "triangles": stats.triangles(), "adapter": adapter,
+                        "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
+                );
+            }
+            let target = RenderTarget::new(&ctx, args.size)?;
+            let camera = scene.framing_camera();
+            let mut wall_ms = Vec::new();
+            for i in 0..args.runs.max(1) + 2 {
+                let t = Instant::now();
+                let mut enc = ctx.device.create_command_encoder(&Default::default());
+                scene.render(
+                    &ctx,
+                    &mut enc,
+                    &target.color_view,
+                    &target.depth_view,
+                    target.size,
+                    &camera,
+                );
+                ctx.queue.submit([enc.finish()]);
+                ctx.wait();
+                if i >= 2 {
+                    wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            println!(
+                "{}",
+                serde_json::json!({"stage": "render", "graph": path.display().to_string(), "dims": dims,
+                    "size": args.size, "ms": round3(median(wall_ms)), "timer": "wall",
+                    "triangles": stats.triangles(), "adapter": adapter,
+                    "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
     let mut graphs: Vec<(String, Graph)> = Vec::new();
     for path in graph_paths(&args.graphs)? {
         graphs.push((path.display().to_string(), graph::load(&path)?));

@@ -19,7 +19,13 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "shared/math",
     "shared/noise",
     "shared/rock",
+    "shared/volume",
+    "shared/frame",
     "density",
+    "lighting",
+    "mesher",
+    "rock",
+    "sky",
     "export/material",
 ];
 

@@ -375,38 +375,10 @@ pub fn to_ron(graph: &Graph) -> String {
 /// Writes `graph` to `path` atomically: a temporary file beside it, flushed, then renamed over
 /// the destination. On any failure the old file is untouched and the temporary is removed.
 pub fn save(graph: &Graph, path: &Path) -> Result<(), SaveError> {
-    write_atomic(path, to_ron(graph).as_bytes()).map_err(|source| SaveError {
+    crate::write_atomic(path, to_ron(graph).as_bytes()).map_err(|source| SaveError {
         path: path.to_owned(),
         source,
     })
-}
-
-/// Writes bytes to `path` through a temporary file and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
 }
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ pub mod generate;
 mod validate;
 
 pub use edit::{Command, EditError};
-pub use file::{load, parse, save, to_ron, write_atomic, LoadError, SaveError, FORMAT_VERSION};
+pub use file::{load, parse, save, to_ron, LoadError, SaveError, FORMAT_VERSION};
 pub use validate::{live_nodes, upstream, validate, Diagnostic, Severity};
 
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};

@@ -1,0 +1,118 @@
+// Rock rendering: the mesher's triangles shaded by the graph's `material()`. Three directional
+// lights, diffuse and Phong specular; occlusion darkens diffuse as-is and specular faster
+// (saturate((occ - 0.2) / 0.2)); low-frequency colour noise comes from the graph. Quality 1 adds
+// a procedural detail bump map (tri-planar, the seed's narrowed blend) scaled by the material's
+// bump strength; quality 2 adds displacement mapping: 10 linear ray-march steps into the detail
+// height field plus 5 refinement steps, and the material is evaluated at the displaced point.
+// Distance fog blends into the sky colour. Keep Frame in sync with src/gpu/stages.rs.
+
+//#import graph
+//#import shared/rock
+//#import shared/frame
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) occlusion: f32,
+    @location(2) normal: vec3<f32>,
+}
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) occlusion: f32,
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    var out: VertexOut;
+    out.clip = frame.view_proj * vec4<f32>(v.position, 1.0);
+    out.world = v.position;
+    out.normal = v.normal;
+    out.occlusion = v.occlusion;
+    return out;
+}
+
+const DETAIL_SCALE: f32 = 6.0;
+const DISPLACEMENT_DEPTH: f32 = 0.02;
+
+fn detail_height(p: vec3<f32>, n: vec3<f32>) -> f32 {
+    return rock_triplanar(p, n, DETAIL_SCALE, 2u).a;
+}
+
+// Normal perturbed by the gradient of the detail height, projected onto the surface.
+fn bumped_normal(p: vec3<f32>, n: vec3<f32>, strength: f32) -> vec3<f32> {
+    let e = 0.004;
+    let h = detail_height(p, n);
+    let g = vec3<f32>(
+        detail_height(p + vec3<f32>(e, 0.0, 0.0), n) - h,
+        detail_height(p + vec3<f32>(0.0, e, 0.0), n) - h,
+        detail_height(p + vec3<f32>(0.0, 0.0, e), n) - h,
+    ) / e;
+    let tangential = g - n * dot(g, n);
+    return normalize(n - 0.02 * strength * tangential);
+}
+
+// March the eye ray below the surface until it passes under the detail height field.
+fn displaced_point(p: vec3<f32>, n: vec3<f32>, eye_dir: vec3<f32>) -> vec3<f32> {
+    let cos_in = max(dot(eye_dir, n), 0.2);
+    let step = DISPLACEMENT_DEPTH / cos_in / 10.0;
+    var t = 0.0;
+    var hit = -1.0;
+    for (var i = 0; i < 10; i++) {
+        t += step;
+        let q = p - eye_dir * t;
+        let depth = t * cos_in;
+        if hit < 0.0 && depth >= (1.0 - detail_height(q, n)) * DISPLACEMENT_DEPTH {
+            hit = t;
+        }
+    }
+    if hit < 0.0 {
+        return p - eye_dir * t;
+    }
+    var lo = hit - step;
+    var hi = hit;
+    for (var i = 0; i < 5; i++) {
+        let mid = 0.5 * (lo + hi);
+        let q = p - eye_dir * mid;
+        if mid * cos_in >= (1.0 - detail_height(q, n)) * DISPLACEMENT_DEPTH {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    return p - eye_dir * hi;
+}
+
+@fragment
+fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
+    let n0 = normalize(v.normal);
+    let eye_dir = normalize(frame.eye.xyz - v.world);
+    let quality = u32(frame.params.y);
+    let dist = length(frame.eye.xyz - v.world);
+    var p = v.world;
+    if quality >= 2u && dist < 4.0 {
+        p = displaced_point(v.world, n0, eye_dir);
+    }
+    let occ = saturate(v.occlusion);
+    // Dry rock: no wetness volume is bound to this stage.
+    let m = material(Surface(p, n0, occ, 0.0));
+    var n = n0;
+    if quality >= 1u {
+        n = bumped_normal(p, n0, m.bump);
+    }
+    var diffuse = vec3<f32>(0.0);
+    var spec = vec3<f32>(0.0);
+    for (var i = 0; i < 3; i++) {
+        let l = normalize(frame.light_dirs[i].xyz);
+        let c = frame.light_colors[i].rgb;
+        diffuse += c * max(dot(n, l), 0.0);
+        spec += c * pow(max(dot(reflect(-l, n), eye_dir), 0.0), m.spec_power);
+    }
+    let ambient = sky_color(n) * 0.35;
+    let spec_occ = saturate((occ - 0.2) / 0.2);
+    var color = m.albedo * (diffuse + ambient) * occ + m.specular * spec * spec_occ;
+    let fog = 1.0 - exp(-max(dist - 2.5, 0.0) * frame.params.z);
+    color = mix(color, sky_color(-eye_dir), saturate(fog));
+    return vec4<f32>(tonemap(color), 1.0);
+}

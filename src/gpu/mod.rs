@@ -1,0 +1,144 @@
+//! GPU stages on wgpu: the density volume, the lighting volume (normals + occlusion), the
+//! marching-cubes mesher, the rock renderer, and the [`Scene`] that owns them. Runs headless on
+//! any adapter (`WGPU_BACKEND` picks the backend). No egui here.
+
+pub mod camera;
+pub mod mc;
+mod readback;
+pub mod scene;
+mod stages;
+
+pub use camera::Camera;
+pub use scene::{MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+
+use std::fmt;
+
+/// A GPU failure with a message fit for the user.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuError {
+    /// No adapter matched (none installed, or not the one `WGPU_BACKEND` asked for).
+    #[error("no GPU adapter found{0}; install a Vulkan driver (e.g. `apt-get install mesa-vulkan-drivers` for the lavapipe software adapter) or set WGPU_BACKEND")]
+    NoAdapter(String),
+    /// The adapter refused the device.
+    #[error("the adapter refused a device: {0}")]
+    Device(String),
+    /// The request exceeds what the adapter can do.
+    #[error("{0}")]
+    Limits(String),
+    /// A shader or pipeline failed wgpu validation.
+    #[error("{stage}: {message}")]
+    Pipeline {
+        /// Which stage.
+        stage: String,
+        /// wgpu's message.
+        message: String,
+    },
+    /// Reading results back failed.
+    #[error("reading back {what}: {message}")]
+    Readback {
+        /// What was read.
+        what: String,
+        /// The cause.
+        message: String,
+    },
+    /// A shader import could not be resolved.
+    #[error(transparent)]
+    Shader(#[from] crate::compile::shaders::ShaderError),
+}
+
+/// The device and queue every stage uses, and what the adapter can do.
+#[derive(Clone)]
+pub struct GpuContext {
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+    /// The adapter's name, backend and driver.
+    pub info: wgpu::AdapterInfo,
+    /// Whether r32float textures can be sampled with linear filtering.
+    pub float32_filterable: bool,
+    /// Whether GPU timestamp queries are available.
+    pub timestamps: bool,
+}
+
+impl fmt::Debug for GpuContext {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "GpuContext({})", self.adapter_name())
+    }
+}
+
+impl GpuContext {
+    /// A headless device on the best adapter (`WGPU_BACKEND` = vulkan, gl, metal, dx12 honoured).
+    pub fn headless() -> Result<Self, GpuError> {
+        pollster::block_on(Self::headless_async())
+    }
+
+    async fn headless_async() -> Result<Self, GpuError> {
+        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        let backends = desc.backends;
+        let instance = wgpu::Instance::new(desc);
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::from_env()
+                    .unwrap_or(wgpu::PowerPreference::HighPerformance),
+                force_fallback_adapter: false,
+                compatible_surface: None,
+            })
+            .await
+            .map_err(|e| GpuError::NoAdapter(format!(" (backends {backends:?}: {e})")))?;
+        let wanted = wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
+        let features = adapter.features() & wanted;
+        let limits = adapter.limits();
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("cascades"),
+                required_features: features,
+                required_limits: limits,
+                ..Default::default()
+            })
+            .await
+            .map_err(|e| GpuError::Device(e.to_string()))?;
+        Ok(Self::from_parts(device, queue, adapter.get_info()))
+    }
+
+    /// Wraps a device made elsewhere (e.g. by the editor's window).
+    pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
+        let f = device.features();
+        GpuContext {
+            float32_filterable: f.contains(wgpu::Features::FLOAT32_FILTERABLE),
+            timestamps: f.contains(wgpu::Features::TIMESTAMP_QUERY),
+            device,
+            queue,
+            info,
+        }
+    }
+
+    /// "name (backend, driver)".
+    pub fn adapter_name(&self) -> String {
+        let i = &self.info;
+        let driver = if i.driver.is_empty() {
+            String::new()
+        } else {
+            format!(", {} {}", i.driver, i.driver_info)
+        };
+        format!("{} ({:?}{driver})", i.name, i.backend)
+    }
+
+    /// Blocks until the GPU is idle.
+    pub fn wait(&self) {
+        let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+    }
+
+    /// Runs `f` inside a validation error scope and returns its first error.
+    pub(crate) fn scoped<T>(&self, stage: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(GpuError::Pipeline {
+                stage: stage.into(),
+                message: e.to_string(),
+            }),
+            None => Ok(value),
+        }
+    }
+}

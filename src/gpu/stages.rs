@@ -1,0 +1,365 @@
+//! Pipelines of the volume stages (density, lighting, mesher) and the renderers (sky, rock),
+//! with the Rust mirrors of their uniforms. Explicit bind group layouts: the density sampler is
+//! filtering only where the adapter can filter r32float.
+
+use super::{GpuContext, GpuError};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
+
+/// Mirror of `VolumeConfig` in shaders/shared/volume.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct VolumeConfig {
+    pub dims: [u32; 3],
+    pub window_first: i32,
+    pub voxel_size: f32,
+    pub first: i32,
+    pub count: u32,
+    pub slot: u32,
+    pub ray_length: f32,
+    pub samples: u32,
+    pub rays: u32,
+    pub vertex_capacity: u32,
+}
+
+/// Mirror of `Frame` in shaders/shared/frame.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniform {
+    pub view_proj: [[f32; 4]; 4],
+    pub inv_view_proj: [[f32; 4]; 4],
+    pub eye: [f32; 4],
+    pub light_dirs: [[f32; 4]; 3],
+    pub light_colors: [[f32; 4]; 3],
+    pub params: [f32; 4],
+}
+
+/// Bytes between two configs in the config ring (the dynamic offset alignment).
+pub const CONFIG_STRIDE: u64 = 256;
+/// Most rays the lighting stage's uniform holds.
+pub const MAX_RAYS: usize = 64;
+/// Formats of the volumes.
+pub const DENSITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// See [`DENSITY_FORMAT`].
+pub const LIGHTING_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// Colour target of the renderers.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+/// Depth target of the renderers.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+fn uniform_entry(
+    binding: u32,
+    dynamic: bool,
+    vis: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: vis,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Uniform,
+            has_dynamic_offset: dynamic,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty: wgpu::BufferBindingType::Storage { read_only },
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    }
+}
+
+fn texture_entry(binding: u32, filterable: bool) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable },
+            view_dimension: wgpu::TextureViewDimension::D3,
+            multisampled: false,
+        },
+        count: None,
+    }
+}
+
+fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format,
+            view_dimension: wgpu::TextureViewDimension::D3,
+        },
+        count: None,
+    }
+}
+
+/// The layouts every pipeline is built against (made once per device).
+pub struct Layouts {
+    pub params: wgpu::BindGroupLayout,
+    pub density: wgpu::BindGroupLayout,
+    pub lighting: wgpu::BindGroupLayout,
+    pub mesher: wgpu::BindGroupLayout,
+    pub frame: wgpu::BindGroupLayout,
+}
+
+impl Layouts {
+    pub fn new(ctx: &GpuContext) -> Self {
+        let d = &ctx.device;
+        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
+            d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some(label),
+                entries,
+            })
+        };
+        let all = wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::VERTEX_FRAGMENT;
+        let compute = wgpu::ShaderStages::COMPUTE;
+        Layouts {
+            params: layout("graph params", &[uniform_entry(PARAMS_BINDING, false, all)]),
+            density: layout(
+                "density",
+                &[
+                    uniform_entry(0, true, compute),
+                    storage_texture_entry(1, DENSITY_FORMAT),
+                ],
+            ),
+            lighting: layout(
+                "lighting",
+                &[
+                    uniform_entry(0, true, compute),
+                    texture_entry(1, ctx.float32_filterable),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 2,
+                        visibility: compute,
+                        ty: wgpu::BindingType::Sampler(if ctx.float32_filterable {
+                            wgpu::SamplerBindingType::Filtering
+                        } else {
+                            wgpu::SamplerBindingType::NonFiltering
+                        }),
+                        count: None,
+                    },
+                    uniform_entry(3, false, compute),
+                    storage_texture_entry(4, LIGHTING_FORMAT),
+                ],
+            ),
+            mesher: layout(
+                "mesher",
+                &[
+                    uniform_entry(0, true, compute),
+                    texture_entry(1, false),
+                    texture_entry(2, false),
+                    storage_entry(3, true),
+                    storage_entry(4, false),
+                    storage_entry(5, false),
+                    storage_entry(6, false),
+                ],
+            ),
+            frame: layout(
+                "frame",
+                &[uniform_entry(0, false, wgpu::ShaderStages::VERTEX_FRAGMENT)],
+            ),
+        }
+    }
+}
+
+fn module(ctx: &GpuContext, label: &str, source: &str) -> wgpu::ShaderModule {
+    ctx.device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(label),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        })
+}
+
+fn compute_pipeline(
+    ctx: &GpuContext,
+    label: &str,
+    source: &str,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    entry: &str,
+) -> Result<wgpu::ComputePipeline, GpuError> {
+    ctx.scoped(label, || {
+        let m = module(ctx, label, source);
+        let layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: layouts,
+                immediate_size: 0,
+            });
+        ctx.device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                module: &m,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            })
+    })
+}
+
+/// The graph-independent pipelines.
+pub struct FixedPipelines {
+    pub lighting: wgpu::ComputePipeline,
+    pub mesher: wgpu::ComputePipeline,
+    pub finalize: wgpu::ComputePipeline,
+    pub sky: wgpu::RenderPipeline,
+}
+
+/// The pipelines generated from a graph: `density()` in the density stage, `material()` in the
+/// rock renderer. A failed build leaves the previous set in use.
+pub struct GraphPipelines {
+    pub density: wgpu::ComputePipeline,
+    pub rock: wgpu::RenderPipeline,
+}
+
+impl FixedPipelines {
+    pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
+        let lighting = lib.resolve("lighting", &[])?;
+        let mesher = lib.resolve("mesher", &[])?;
+        let sky = lib.resolve("sky", &[])?;
+        Ok(FixedPipelines {
+            lighting: compute_pipeline(ctx, "lighting", &lighting, &[Some(&l.lighting)], "main")?,
+            mesher: compute_pipeline(ctx, "mesher", &mesher, &[Some(&l.mesher)], "main")?,
+            finalize: compute_pipeline(
+                ctx,
+                "mesher finalize",
+                &mesher,
+                &[Some(&l.mesher)],
+                "finalize",
+            )?,
+            sky: render_pipeline(ctx, "sky", &sky, &[Some(&l.frame)], &[], false)?,
+        })
+    }
+}
+
+impl GraphPipelines {
+    pub fn new(
+        ctx: &GpuContext,
+        lib: &ShaderLibrary,
+        l: &Layouts,
+        compiled: &CompiledGraph,
+    ) -> Result<Self, GpuError> {
+        debug_assert_eq!(PARAMS_GROUP, 1);
+        let density = compiled.stage(lib, "density")?;
+        let rock = compiled.stage(lib, "rock")?;
+        let vertex = wgpu::VertexBufferLayout {
+            array_stride: std::mem::size_of::<super::mc::Vertex>() as u64,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
+        };
+        Ok(GraphPipelines {
+            density: compute_pipeline(
+                ctx,
+                "density",
+                &density,
+                &[Some(&l.density), Some(&l.params)],
+                "main",
+            )?,
+            rock: render_pipeline(
+                ctx,
+                "rock",
+                &rock,
+                &[Some(&l.frame), Some(&l.params)],
+                &[vertex],
+                true,
+            )?,
+        })
+    }
+}
+
+fn render_pipeline(
+    ctx: &GpuContext,
+    label: &str,
+    source: &str,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    buffers: &[wgpu::VertexBufferLayout<'_>],
+    depth_write: bool,
+) -> Result<wgpu::RenderPipeline, GpuError> {
+    ctx.scoped(label, || {
+        let m = module(ctx, label, source);
+        let layout = ctx
+            .device
+            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some(label),
+                bind_group_layouts: layouts,
+                immediate_size: 0,
+            });
+        ctx.device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &m,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(depth_write),
+                    depth_compare: Some(if depth_write {
+                        wgpu::CompareFunction::Less
+                    } else {
+                        wgpu::CompareFunction::Always
+                    }),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &m,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: COLOR_FORMAT,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+    })
+}
+
+/// 3D directions in a Poisson distribution on the sphere (dart throwing with a minimum angle,
+/// from a fixed seed): the occlusion rays.
+pub fn poisson_directions(count: usize) -> Vec<[f32; 4]> {
+    let mut rng = crate::graph::generate::SplitMix(0x0cc1_0510);
+    // Spacing of a Poisson-disk set: a little under the angle each point's share of the
+    // sphere would span.
+    let spacing = 0.8 * (4.0 * std::f32::consts::PI / count.max(1) as f32).sqrt();
+    let min_dot = spacing.cos();
+    let mut dirs: Vec<[f32; 3]> = Vec::with_capacity(count);
+    let mut tries = 0;
+    while dirs.len() < count {
+        let z = rng.range(-1.0, 1.0);
+        let a = rng.range(0.0, std::f32::consts::TAU);
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let d = [r * a.cos(), r * a.sin(), z];
+        tries += 1;
+        // Relax the spacing if dart throwing stalls, so any count terminates.
+        let limit = if tries > 20_000 { 1.0 } else { min_dot };
+        if dirs
+            .iter()
+            .all(|o| o[0] * d[0] + o[1] * d[1] + o[2] * d[2] < limit)
+        {
+            dirs.push(d);
+        }
+    }
+    dirs.into_iter().map(|d| [d[0], d[1], d[2], 0.0]).collect()
+}

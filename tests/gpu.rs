@@ -1,0 +1,354 @@
+//! GPU stages on the software adapter: exact density, GPU marching cubes against the CPU
+//! reference, a closed mesh, roaming on Y, a golden picture, and bad input.
+//!
+//! These tests need a GPU adapter (lavapipe: `apt-get install mesa-vulkan-drivers`); they fail,
+//! never skip, when there is none.
+
+mod common;
+
+use cascades::compile;
+use cascades::gpu::mc::{cpu_marching_cubes, Vertex};
+use cascades::gpu::{GpuContext, RenderTarget, Scene, SceneConfig};
+use cascades::graph::{self, Graph, PortRef};
+use cascades::nodes::ParamValue;
+use common::*;
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
+
+fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| match GpuContext::headless() {
+        Ok(c) => {
+            eprintln!("adapter: {}", c.adapter_name());
+            c
+        }
+        Err(e) => panic!("GPU tests need an adapter: {e}"),
+    })
+}
+
+fn scene_for(g: &Graph) -> Scene {
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(g, &reg, &lib).unwrap();
+    let params = c.layout.fill(g, &reg, 0.0);
+    Scene::new(ctx(), &c, &lib, SceneConfig::new(g.settings.dims), &params).unwrap()
+}
+
+/// The seed's basis shapes, summed, with non-default params.
+fn basis_graph(dims: [u32; 3]) -> Graph {
+    let mut g = Graph::new("basis");
+    g.settings.dims = dims;
+    let p1 = g.add("pillar");
+    let p2 = g.add("pillar");
+    let ch = g.add("negative_channel");
+    let wall = g.add("outer_wall");
+    let hx = g.add("helix");
+    let sh = g.add("shelves");
+    let set = |g: &mut Graph, n, k: &str, v: ParamValue| {
+        g.nodes.get_mut(&n).unwrap().params.insert(k.into(), v);
+    };
+    set(&mut g, p1, "center", ParamValue::Vector(vec![0.5, 0.1]));
+    set(&mut g, p1, "roam", ParamValue::Scalar(0.3));
+    set(&mut g, p2, "center", ParamValue::Vector(vec![-0.4, -0.3]));
+    set(&mut g, p2, "phase", ParamValue::Scalar(1.5));
+    set(&mut g, hx, "freq", ParamValue::Scalar(1.7));
+    set(&mut g, sh, "freq", ParamValue::Scalar(2.5));
+    set(&mut g, sh, "strength", ParamValue::Scalar(0.6));
+    let mut acc = PortRef::new(p1, "d");
+    for n in [p2, ch, wall, hx, sh] {
+        let a = g.add("add");
+        g.connect(acc, PortRef::new(a, "a"));
+        g.connect(PortRef::new(n, "d"), PortRef::new(a, "b"));
+        acc = PortRef::new(a, "sum");
+    }
+    let out = g.add("density_output");
+    g.connect(acc, PortRef::new(out, "density"));
+    g
+}
+
+/// The same field, written out by hand from the seed's formulas.
+fn basis_reference(p: [f32; 3]) -> f32 {
+    let [x, y, z] = p;
+    let pillar = |cx: f32, cz: f32, roam: f32, freq: f32, phase: f32| {
+        let c = (
+            cx + roam * (y * freq + phase).sin(),
+            cz + roam * (y * freq * 0.73 + phase * 1.7).cos(),
+        );
+        1.0 / ((x - c.0).hypot(z - c.1)).max(1e-3) - 1.0
+    };
+    let r = x.hypot(z);
+    pillar(0.5, 0.1, 0.3, 0.7, 0.0) + pillar(-0.4, -0.3, 0.25, 0.7, 1.5)
+        - (1.0 / r.max(1e-3) - 1.0)
+        - r.powf(3.0)
+        + (y * 1.7).cos() * x
+        + (y * 1.7).sin() * z
+        + 0.6 * (y * 2.5).cos()
+}
+
+#[test]
+fn gpu_density_matches_the_seeds_formulas() {
+    let g = basis_graph([32, 48, 32]);
+    let s = scene_for(&g);
+    let vol = s.read_density(ctx()).unwrap();
+    let [nx, ny, nz] = vol.dims;
+    let mut worst = 0.0f32;
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let p = [
+                    vol.origin[0] + x as f32 * vol.voxel_size,
+                    vol.origin[1] + y as f32 * vol.voxel_size,
+                    vol.origin[2] + z as f32 * vol.voxel_size,
+                ];
+                let want = basis_reference(p);
+                let got = vol.at(x.into(), y.into(), z.into());
+                let err = (got - want).abs() / want.abs().max(1.0);
+                worst = worst.max(err);
+                assert!(err < 1e-4, "at {p:?}: GPU {got}, reference {want}");
+            }
+        }
+    }
+    eprintln!(
+        "worst relative error {worst:e} over {} samples",
+        nx * ny * nz
+    );
+}
+
+fn quantised_triangles(verts: &[Vertex]) -> Vec<[[i64; 3]; 3]> {
+    let q = |v: &Vertex| v.position.map(|c| (c * 1e4).round() as i64);
+    let mut tris: Vec<[[i64; 3]; 3]> = verts
+        .chunks(3)
+        .map(|t| {
+            let mut k = [q(&t[0]), q(&t[1]), q(&t[2])];
+            // Rotate so the smallest vertex leads (keeps the winding).
+            let m = (0..3).min_by_key(|i| k[*i]).unwrap();
+            k.rotate_left(m);
+            k
+        })
+        .collect();
+    tris.sort();
+    tris
+}
+
+#[test]
+fn gpu_marching_cubes_equals_the_cpu_reference_and_is_closed() {
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let mut g = g;
+    g.settings.dims = [40, 56, 40];
+    let s = scene_for(&g);
+    let gpu = s.read_mesh(ctx()).unwrap();
+    let stats = s.mesh_stats(ctx()).unwrap();
+    assert_eq!(stats.overflowed_chunks, 0);
+    assert_eq!(stats.vertices as usize, gpu.len());
+    let vol = s.read_density(ctx()).unwrap();
+    let cpu = cpu_marching_cubes(&vol);
+    assert!(
+        cpu.len() > 3000,
+        "too few triangles to be a test: {}",
+        cpu.len()
+    );
+    assert_eq!(gpu.len(), cpu.len(), "triangle count");
+    let (a, b) = (quantised_triangles(&gpu), quantised_triangles(&cpu));
+    let mismatched = a.iter().zip(&b).filter(|(x, y)| {
+        x.iter()
+            .flatten()
+            .zip(y.iter().flatten())
+            .any(|(p, q)| (p - q).abs() > 1)
+    });
+    assert_eq!(
+        mismatched.count(),
+        0,
+        "GPU and CPU vertices differ by more than 1e-4"
+    );
+    for v in &gpu {
+        let len = v.normal.iter().map(|c| c * c).sum::<f32>().sqrt();
+        assert!((len - 1.0).abs() < 1e-3 && (0.0..=1.0).contains(&v.occlusion));
+    }
+
+    // Closed away from the boundary: every edge not lying on the volume's faces is shared by
+    // exactly two triangles.
+    let (lo, hi) = s.bounds();
+    let (lo, hi) = (
+        lo.to_array().map(|c| (c * 1e4).round() as i64),
+        hi.to_array().map(|c| (c * 1e4).round() as i64),
+    );
+    let on_face =
+        |p: &[i64; 3]| (0..3).any(|k| (p[k] - lo[k]).abs() <= 1 || (p[k] - hi[k]).abs() <= 1);
+    let mut edges: BTreeMap<([i64; 3], [i64; 3]), u32> = BTreeMap::new();
+    for t in &a {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            continue;
+        }
+        for i in 0..3 {
+            let (p, q) = (t[i], t[(i + 1) % 3]);
+            if on_face(&p) && on_face(&q) {
+                continue;
+            }
+            *edges
+                .entry(if p < q { (p, q) } else { (q, p) })
+                .or_default() += 1;
+        }
+    }
+    let open = edges.values().filter(|n| **n != 2).count();
+    assert_eq!(
+        open, 0,
+        "{open} interior edges are not shared by exactly two triangles"
+    );
+}
+
+#[test]
+fn roaming_generates_only_new_slices_and_matches_a_fresh_volume() {
+    let g = basis_graph([24, 40, 24]);
+    let mut s = scene_for(&g);
+    let start = s.window_first();
+    let work = s.scroll_to(ctx(), start + 5);
+    let density = work.density.clone().unwrap();
+    assert_eq!(
+        density.end - density.start,
+        5,
+        "only the 5 new slices: {work:?}"
+    );
+    assert!(
+        work.chunks.len() < 4,
+        "only chunks near the new slices: {work:?}"
+    );
+    let moved = s.read_density(ctx()).unwrap();
+    // A fresh scene whose window starts at the same slice.
+    let mut fresh = scene_for(&g);
+    fresh.scroll_to(ctx(), start + 5 + 40); // a jump of a whole window regenerates everything
+    fresh.scroll_to(ctx(), start + 5);
+    let want = fresh.read_density(ctx()).unwrap();
+    assert_eq!(moved.origin, want.origin);
+    assert_eq!(moved.data, want.data);
+    assert_eq!(
+        s.read_lighting(ctx()).unwrap(),
+        fresh.read_lighting(ctx()).unwrap(),
+        "normals and occlusion"
+    );
+    let (m1, m2) = (s.read_mesh(ctx()).unwrap(), fresh.read_mesh(ctx()).unwrap());
+    assert_eq!(quantised_triangles(&m1), quantised_triangles(&m2));
+    // And scrolling down again.
+    s.scroll_to(ctx(), start - 7);
+    fresh.scroll_to(ctx(), start - 7 + 40);
+    fresh.scroll_to(ctx(), start - 7);
+    assert_eq!(
+        s.read_density(ctx()).unwrap().data,
+        fresh.read_density(ctx()).unwrap().data
+    );
+    assert_eq!(
+        s.read_lighting(ctx()).unwrap(),
+        fresh.read_lighting(ctx()).unwrap()
+    );
+}
+
+#[test]
+fn a_param_edit_rewrites_the_buffer_and_changes_the_rock() {
+    let reg = registry();
+    let lib = shaders();
+    let mut g = basis_graph([24, 24, 24]);
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    let mut s = Scene::new(
+        ctx(),
+        &c,
+        &lib,
+        SceneConfig::new(g.settings.dims),
+        &c.layout.fill(&g, &reg, 0.0),
+    )
+    .unwrap();
+    let before = s.read_density(ctx()).unwrap();
+    let shelves = g.nodes.values().find(|n| n.kind == "shelves").unwrap().id;
+    g.apply(graph::Command::SetParam {
+        node: shelves,
+        name: "strength".into(),
+        value: Some(ParamValue::Scalar(-0.6)),
+    })
+    .unwrap();
+    s.write_params(ctx(), &c.layout.fill(&g, &reg, 0.0));
+    s.rebuild(ctx());
+    let after = s.read_density(ctx()).unwrap();
+    assert_ne!(before.data, after.data);
+    // Still the same pipelines: the density matches the reference with the new value.
+    let y = after.origin[1];
+    let d0 = after.at(0, 0, 0) - before.at(0, 0, 0);
+    assert!((d0 - (-1.2 * (y * 2.5).cos())).abs() < 1e-4, "{d0}");
+}
+
+fn mean_abs_error(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let sum: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| u64::from(x.abs_diff(*y)))
+        .sum();
+    sum as f64 / a.as_raw().len() as f64
+}
+
+#[test]
+fn golden_picture_of_the_cascades_preset() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [48, 96, 48];
+    let s = scene_for(&g);
+    let target = RenderTarget::new(ctx(), [192, 144]).unwrap();
+    let img = target.render_image(ctx(), &s, &s.framing_camera()).unwrap();
+    let path = root().join("tests/golden/cascades.png");
+    if std::env::var_os("CASCADES_UPDATE_GOLDEN").is_some() || !path.exists() {
+        assert!(
+            std::env::var_os("CASCADES_REQUIRE_GPU").is_none() || path.exists(),
+            "golden image missing in CI"
+        );
+        img.save(&path).unwrap();
+        eprintln!("wrote {}", path.display());
+    }
+    let golden = image::open(&path).unwrap().to_rgba8();
+    let err = mean_abs_error(&img, &golden);
+    eprintln!("mean abs error vs golden: {err:.3} / 255");
+    assert!(err < 4.0, "picture differs from tests/golden/cascades.png by {err:.2} per channel (CASCADES_UPDATE_GOLDEN=1 to refresh)");
+    // The picture is a rock, not an empty sky: a good share of pixels differ from the corners.
+    let corner = *img.get_pixel(0, 0);
+    let rock = img
+        .pixels()
+        .filter(|p| p.0.iter().zip(corner.0).any(|(a, b)| a.abs_diff(b) > 30))
+        .count();
+    assert!(rock > img.pixels().len() / 10, "only {rock} rock pixels");
+}
+
+#[test]
+fn bad_sizes_are_clear_errors() {
+    let reg = registry();
+    let lib = shaders();
+    let g = basis_graph([16, 16, 16]);
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    let p = c.layout.fill(&g, &reg, 0.0);
+    for dims in [[1, 16, 16], [16, 0, 16], [100_000, 16, 16]] {
+        let e = Scene::new(ctx(), &c, &lib, SceneConfig::new(dims), &p)
+            .err()
+            .expect("must fail")
+            .to_string();
+        assert!(e.contains("volume dims"), "{dims:?}: {e}");
+    }
+    let mut cfg = SceneConfig::new([16, 16, 16]);
+    cfg.vertex_capacity = Some(1 << 40);
+    let e = Scene::new(ctx(), &c, &lib, cfg, &p)
+        .err()
+        .expect("must fail")
+        .to_string();
+    assert!(e.contains("MiB"), "{e}");
+    assert!(RenderTarget::new(ctx(), [0, 10]).is_err());
+}
+
+#[test]
+fn overflow_is_reported_not_silent() {
+    let g = basis_graph([24, 24, 24]);
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    let mut cfg = SceneConfig::new(g.settings.dims);
+    cfg.vertex_capacity = Some(300);
+    let s = Scene::new(ctx(), &c, &lib, cfg, &c.layout.fill(&g, &reg, 0.0)).unwrap();
+    let stats = s.mesh_stats(ctx()).unwrap();
+    assert!(stats.overflowed_chunks > 0);
+    assert!(stats.needed > stats.vertices);
+    assert!(stats.vertices <= stats.capacity);
+    assert_eq!(s.read_mesh(ctx()).unwrap().len() as u64, stats.vertices);
+}
