@@ -9,7 +9,7 @@ pub mod scene;
 mod stages;
 
 pub use camera::Camera;
-pub use scene::{MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+pub use scene::{Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work};
 
 use std::fmt;
 

@@ -114,6 +114,13 @@ pub struct Work {
     pub chunks: Vec<i64>,
 }
 
+/// Something drawn into the scene's render pass after the rock (water, swarm): depth-tested
+/// against the rock, with the frame uniforms (camera, lights, time) bound at group 0.
+pub trait Layer {
+    /// Records the draws. `frame` is the scene's group-0 bind group (`shaders/shared/frame`).
+    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, frame: &wgpu::BindGroup);
+}
+
 /// Most lighting ranges one submission re-lights.
 const LIGHTING_RANGES: usize = 2;
 
@@ -138,6 +145,8 @@ pub struct Scene {
     params_bg: wgpu::BindGroup,
     density_tex: wgpu::Texture,
     lighting_tex: wgpu::Texture,
+    density_view: wgpu::TextureView,
+    lighting_view: wgpu::TextureView,
     config_ring: wgpu::Buffer,
     ring_slots: u32,
     vertex_buf: wgpu::Buffer,
@@ -427,6 +436,8 @@ impl Scene {
             params_bg,
             density_tex,
             lighting_tex,
+            density_view,
+            lighting_view,
             config_ring,
             ring_slots,
             vertex_buf,
@@ -456,6 +467,21 @@ impl Scene {
     /// GPU memory the scene allocated, in bytes.
     pub fn memory_bytes(&self) -> u64 {
         self.memory_bytes
+    }
+
+    /// The density volume (`r32float`, rows wrapped on Y; see the module docs).
+    pub fn density_view(&self) -> &wgpu::TextureView {
+        &self.density_view
+    }
+
+    /// The lighting volume (`rgba8unorm`: normal * 0.5 + 0.5, occlusion).
+    pub fn lighting_view(&self) -> &wgpu::TextureView {
+        &self.lighting_view
+    }
+
+    /// Layout of the frame uniforms (group 0 of every renderer).
+    pub fn frame_layout(&self) -> &wgpu::BindGroupLayout {
+        &self.layouts.frame
     }
 
     /// World size of one cell.
@@ -909,6 +935,21 @@ impl Scene {
         size: [u32; 2],
         camera: &Camera,
     ) {
+        self.render_layers(ctx, enc, color, depth, size, camera, &[]);
+    }
+
+    /// Like [`Scene::render`], then draws `layers` into the same pass.
+    #[allow(clippy::too_many_arguments)]
+    pub fn render_layers(
+        &self,
+        ctx: &GpuContext,
+        enc: &mut wgpu::CommandEncoder,
+        color: &wgpu::TextureView,
+        depth: &wgpu::TextureView,
+        size: [u32; 2],
+        camera: &Camera,
+        layers: &[&dyn Layer],
+    ) {
         ctx.queue.write_buffer(
             &self.frame_buf,
             0,
@@ -946,6 +987,9 @@ impl Scene {
         pass.set_vertex_buffer(0, self.vertex_buf.slice(..));
         for chunk in self.visible_chunks() {
             pass.draw_indirect(&self.draw_args_buf, u64::from(self.slot_of(chunk)) * 16);
+        }
+        for layer in layers {
+            layer.draw(&mut pass, &self.frame_bg);
         }
     }
 }
