@@ -88,7 +88,8 @@ struct VolumeArgs {
     /// Volume samples along X,Y,Z (default: the graph's settings.dims).
     #[arg(long, value_parser = parse_dims)]
     dims: Option<[u32; 3]>,
-    /// Mesh vertex capacity (default: 36 per texel of the volume's three faces).
+    /// Mesh vertex capacity (default: 96 per texel of the volume's three faces, or as many as
+    /// the adapter can bind).
     #[arg(long)]
     vertex_capacity: Option<u64>,
 }

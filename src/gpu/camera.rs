@@ -27,7 +27,7 @@ impl Camera {
             target: center,
             yaw: 0.6,
             pitch: 0.12,
-            distance: radius / (0.5 * fov_y).sin() * 0.9,
+            distance: radius / (0.5 * fov_y).sin(),
             fov_y,
         }
     }

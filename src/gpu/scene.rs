@@ -62,11 +62,11 @@ impl SceneConfig {
         }
     }
 
-    /// The default capacity: 36 vertices per texel of the three box faces (a rock's surface is
+    /// The default capacity: 96 vertices per texel of the three box faces (a rock's surface is
     /// a few times its box's area; marching cubes emits about 2 triangles per surface cell).
     pub fn default_capacity(&self) -> u64 {
         let [x, y, z] = self.dims.map(u64::from);
-        36 * (x * y + y * z + z * x)
+        96 * (x * y + y * z + z * x)
     }
 }
 
@@ -239,9 +239,15 @@ impl Scene {
         params: &[[f32; 4]],
     ) -> Result<Self, GpuError> {
         let stride = std::mem::size_of::<Vertex>() as u64;
+        let limits = ctx.device.limits();
+        let max_buf = limits
+            .max_buffer_size
+            .min(limits.max_storage_buffer_binding_size);
+        // The default shrinks to what the adapter can bind; an explicit capacity is honoured or
+        // refused.
         let wanted = cfg
             .vertex_capacity
-            .unwrap_or_else(|| cfg.default_capacity());
+            .unwrap_or_else(|| cfg.default_capacity().min(max_buf / stride));
         check_limits(ctx, &cfg, wanted * stride)?;
         let [dx, dy, dz] = cfg.dims;
         let slots = (dy - 1).div_ceil(cfg.chunk_rows) + 1;
