@@ -2,7 +2,9 @@
 // gradient, central differences) and the ambient occlusion (the fraction of `rays` rays in a 3D
 // Poisson distribution that escape, `samples` samples each over `ray_length` texels, a hit
 // being a positive density), baked into an RGBA8 volume: xyz = normal * 0.5 + 0.5, w = occlusion.
-// Rays that leave the held window on Y see air. Rock texels get occlusion 0 without marching.
+// Rays that leave the held window on Y see air. Rock texels get occlusion 0 without marching,
+// and air texels whose distance estimate |d| / |grad d| is well beyond the ray length get 1
+// (no ray could reach rock), which skips most of the open air.
 
 //#import shared/volume
 
@@ -55,16 +57,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     );
     let len = length(g);
     let n = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
-    var occlusion = 0.0;
-    if load_density(x, slice, z) <= 0.0 {
+    let d = load_density(x, slice, z);
+    // Central differences span two texels, so |grad d| per texel is len / 2.
+    let far = -d > 0.75 * len * cfg.ray_length;
+    var occlusion = select(0.0, 1.0, far);
+    if d <= 0.0 && !far {
         let p = vec3<f32>(f32(x), f32(slice), f32(z));
         let step = cfg.ray_length / f32(cfg.samples);
         var escaped = 0u;
         for (var r = 0u; r < cfg.rays; r++) {
-            let d = rays.dirs[r].xyz * step;
+            let ray_step = rays.dirs[r].xyz * step;
             var hit = false;
             for (var i = 1u; i <= cfg.samples; i++) {
-                if sample_density(p + d * f32(i)) > 0.0 {
+                if sample_density(p + ray_step * f32(i)) > 0.0 {
                     hit = true;
                     break;
                 }

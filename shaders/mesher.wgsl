@@ -1,7 +1,7 @@
 // Mesher stage: marching cubes over `count` world cell rows from `first`, into chunk slot
-// `slot`. One thread per cell: the case from the 8 corner densities (inside = density > 0),
-// a workgroup prefix sum of the vertex counts, one atomic add per workgroup to reserve space
-// in the slot, then each cell writes its triangles: positions interpolated on the cut edges,
+// `slot`. One thread per cell: the case from the 8 corner densities (inside = density > 0);
+// a cell with triangles reserves space in the slot with one atomic add (only surface cells,
+// a few percent, do), then writes its triangles: positions interpolated on the cut edges,
 // normals from the interpolated density gradient, occlusion from the lighting volume at the
 // edge's air corner. The slot's counter keeps the true total, so overflow past
 // `vertex_capacity` is reported, never silent. `finalize` turns counters into indirect draws.
@@ -25,9 +25,6 @@ struct Vertex {
 @group(0) @binding(6) var<storage, read_write> draw_args: array<u32>;
 
 const TRI_STRIDE: u32 = 24u;
-
-var<workgroup> scan: array<u32, 64>;
-var<workgroup> group_base: u32;
 
 fn corner_offset(c: u32) -> vec3<i32> {
     return vec3<i32>(i32(c & 1u), i32((c >> 1u) & 1u), i32((c >> 2u) & 1u));
@@ -54,7 +51,7 @@ fn occlusion_at(c: vec3<i32>) -> f32 {
 }
 
 @compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     var edge_a = array<u32, 12>(0u, 2u, 4u, 6u, 0u, 1u, 4u, 5u, 0u, 1u, 2u, 3u);
     var edge_b = array<u32, 12>(1u, 3u, 5u, 7u, 2u, 3u, 6u, 7u, 4u, 5u, 6u, 7u);
     let cells_x = cfg.dims.x - 1u;
@@ -70,24 +67,10 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>, @builtin(local_invocation
         }
     }
     let count = select(0u, u32(mc_table[mc_case]), valid);
-
-    // Inclusive Hillis-Steele scan of the counts across the workgroup.
-    scan[lid] = count;
-    workgroupBarrier();
-    for (var offset = 1u; offset < 64u; offset <<= 1u) {
-        var v = 0u;
-        if lid >= offset {
-            v = scan[lid - offset];
-        }
-        workgroupBarrier();
-        scan[lid] += v;
-        workgroupBarrier();
+    if count == 0u {
+        return;
     }
-    if lid == 63u {
-        group_base = atomicAdd(&counters[cfg.slot], scan[63]);
-    }
-    workgroupBarrier();
-    let first_vertex = group_base + scan[lid] - count;
+    let first_vertex = atomicAdd(&counters[cfg.slot], count);
 
     for (var k = 0u; k < count; k++) {
         let index = first_vertex + k;
