@@ -4,11 +4,16 @@
 // a procedural detail bump map (tri-planar, the seed's narrowed blend) scaled by the material's
 // bump strength; quality 2 adds displacement mapping: 10 linear ray-march steps into the detail
 // height field plus 5 refinement steps, and the material is evaluated at the displaced point.
+// Wetness comes from the water stage's half-resolution wetness volume (group 2): the graph's
+// material darkens and shines where wet, and the normal is perturbed by three octaves of
+// animated noise flowing downward (time added to .y of each octave's coordinate).
 // Distance fog blends into the sky colour. Keep Frame in sync with src/gpu/stages.rs.
 
 //#import graph
 //#import shared/rock
 //#import shared/frame
+//#import shared/wetness
+//#import shared/noise
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -84,6 +89,17 @@ fn displaced_point(p: vec3<f32>, n: vec3<f32>, eye_dir: vec3<f32>) -> vec3<f32> 
     return p - eye_dir * hi;
 }
 
+// Three octaves of noise at varying scales and swizzles, each flowing down over time; only the
+// part along the surface is kept, so it shows as dancing highlights rather than relief.
+fn wet_ripples(p: vec3<f32>, n: vec3<f32>, wet: f32) -> vec3<f32> {
+    let t = frame.params.x;
+    var g = noise_volume3(vec3<f32>(p.x, p.y + t * 0.35, p.z) * 1.1, 11u) * 0.5;
+    g += noise_volume3(vec3<f32>(p.z, p.y + t * 0.6, p.x) * 2.3, 14u) * 0.3;
+    g += noise_volume3(vec3<f32>(p.x + p.z, p.y + t * 0.9, p.x - p.z) * 4.7, 17u) * 0.2;
+    let tangential = g - n * dot(g, n);
+    return normalize(n + 0.35 * wet * tangential);
+}
+
 @fragment
 fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
     let n0 = normalize(v.normal);
@@ -95,11 +111,14 @@ fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
         p = displaced_point(v.world, n0, eye_dir);
     }
     let occ = saturate(v.occlusion);
-    // Dry rock: no wetness volume is bound to this stage.
-    let m = material(Surface(p, n0, occ, 0.0));
+    let wet = wetness_at(p);
+    let m = material(Surface(p, n0, occ, wet));
     var n = n0;
     if quality >= 1u {
         n = bumped_normal(p, n0, m.bump);
+    }
+    if wet > 0.0 {
+        n = wet_ripples(p, n, wet);
     }
     var diffuse = vec3<f32>(0.0);
     var spec = vec3<f32>(0.0);

@@ -2,7 +2,10 @@
 
 use anyhow::{Context, Result};
 use cascades::compile::{self, export::Target, shaders::ShaderLibrary};
-use cascades::gpu::{GpuContext, Quality, RenderTarget, Scene, SceneConfig, Work};
+use cascades::gpu::water::{self, DEFAULT_DT};
+use cascades::gpu::{
+    GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Water, WaterConfig, Work,
+};
 use cascades::graph::{self, Graph};
 use cascades::nodes::NodeRegistry;
 use clap::{Args, Parser, Subcommand};
@@ -58,6 +61,8 @@ enum Command {
         /// Shading quality.
         #[arg(long, value_enum, default_value_t = Quality::Medium)]
         quality: Quality,
+        #[command(flatten)]
+        water: WaterArgs,
     },
     /// Export the GPU mesh (with normals and occlusion), headless.
     Mesh {
@@ -91,6 +96,16 @@ struct VolumeArgs {
     /// Mesh vertex capacity (default: 36 per texel of the volume's three faces).
     #[arg(long)]
     vertex_capacity: Option<u64>,
+}
+
+#[derive(Args, Clone)]
+struct WaterArgs {
+    /// Simulation steps of 1/60 s before the picture (water flows, rock gets wet, time moves).
+    #[arg(long, default_value_t = 240)]
+    frames: u32,
+    /// Switch the water stage off (no particles, dry rock).
+    #[arg(long)]
+    no_water: bool,
 }
 
 fn parse_dims(s: &str) -> Result<[u32; 3], String> {
@@ -165,7 +180,8 @@ fn main() -> ExitCode {
             size,
             volume,
             quality,
-        } => render(&graph, &out, size, &volume, quality),
+            water,
+        } => render(&graph, &out, size, &volume, quality, &water),
         Command::Mesh { graph, out, volume } => mesh(&graph, &out, &volume),
         Command::Volume { graph, out, volume } => export_volume(&graph, &out, &volume),
         Command::Bench(args) => bench(&args),
@@ -374,12 +390,33 @@ fn report_mesh(o: &Opened) -> Result<cascades::gpu::MeshStats> {
     Ok(stats)
 }
 
+/// The water stage of an opened graph with its waterfalls, warnings printed.
+fn start_water(lib: &Library, o: &Opened, cfg: WaterConfig) -> Result<Water> {
+    let mut w = Water::new(&o.ctx, &o.scene, &lib.shaders, cfg)?;
+    for note in w.set_waterfalls(&o.ctx, &o.scene, &o.graph.waterfalls) {
+        eprintln!("warning: {note}");
+    }
+    if !w.waterfalls().is_empty() {
+        let vol = o.scene.read_density(&o.ctx)?;
+        for (i, f) in w.waterfalls().iter().enumerate() {
+            if water::inside_rock(&vol, f) {
+                eprintln!(
+                    "warning: waterfall {i} at {:?} is inside rock: it makes no water until the rock moves away",
+                    f.position
+                );
+            }
+        }
+    }
+    Ok(w)
+}
+
 fn render(
     path: &Path,
     out: &Path,
     size: [u32; 2],
     args: &VolumeArgs,
     quality: Quality,
+    water_args: &WaterArgs,
 ) -> Result<ExitCode> {
     cascades::export::check_png(out)?;
     let lib = library()?;
@@ -387,11 +424,28 @@ fn render(
     o.scene.quality = quality;
     let target = RenderTarget::new(&o.ctx, size)?;
     let camera = o.scene.framing_camera();
-    let img = target.render_image(&o.ctx, &o.scene, &camera)?;
+    let mut water = None;
+    if !water_args.no_water {
+        let mut w = start_water(&lib, &o, WaterConfig::default())?;
+        for _ in 0..water_args.frames {
+            w.step(&o.ctx, &o.scene, DEFAULT_DT, false);
+        }
+        o.scene.time_s = w.time_s();
+        water = Some(w);
+    }
+    if water_args.no_water {
+        o.scene.time_s = water_args.frames as f32 * DEFAULT_DT;
+    }
+    let layers: Vec<&dyn Layer> = water.iter().map(|w| w as &dyn Layer).collect();
+    let img = target.render_image_layers(&o.ctx, &o.scene, &camera, &layers)?;
     let stats = report_mesh(&o)?;
     cascades::export::write_png(out, &img)?;
+    let particles = match &water {
+        Some(w) => w.stats(&o.ctx)?.particles,
+        None => 0,
+    };
     println!(
-        "wrote {} ({}x{}, {} triangles, graph \"{}\")",
+        "wrote {} ({}x{}, {} triangles, {particles} water particles, graph \"{}\")",
         out.display(),
         size[0],
         size[1],

@@ -21,11 +21,17 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "shared/rock",
     "shared/volume",
     "shared/frame",
+    "shared/water",
+    "shared/wetness",
     "density",
     "lighting",
     "mesher",
     "rock",
     "sky",
+    "water_sim",
+    "wetness",
+    "water_render",
+    "water_droplets",
     "export/material",
 ];
 

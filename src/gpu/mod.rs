@@ -1,5 +1,5 @@
 //! GPU stages on wgpu: the density volume, the lighting volume (normals + occlusion), the
-//! marching-cubes mesher, the rock renderer, and the [`Scene`] that owns them. Runs headless on
+//! marching-cubes mesher, the rock renderer, the water particles and wet rock, and the [`Scene`] that owns them. Runs headless on
 //! any adapter (`WGPU_BACKEND` picks the backend). No egui here.
 
 pub mod camera;
@@ -7,9 +7,13 @@ pub mod mc;
 mod readback;
 pub mod scene;
 mod stages;
+pub mod water;
 
 pub use camera::Camera;
-pub use scene::{Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+pub use scene::{
+    wetness_dims, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work,
+};
+pub use water::{Water, WaterConfig, WaterStats};
 
 use std::fmt;
 

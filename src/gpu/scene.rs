@@ -12,7 +12,8 @@ use super::mc::{self, Vertex, Volume};
 use super::readback::{read_buffer, read_texture};
 use super::stages::{
     poisson_directions, FixedPipelines, FrameUniform, GraphPipelines, Layouts, VolumeConfig,
-    COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT, LIGHTING_FORMAT, MAX_RAYS,
+    WetVolumeUniform, COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT, LIGHTING_FORMAT,
+    MAX_RAYS,
 };
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -157,6 +158,9 @@ pub struct Scene {
     mesher_bg: wgpu::BindGroup,
     frame_buf: wgpu::Buffer,
     frame_bg: wgpu::BindGroup,
+    wet_dims: [u32; 3],
+    wet_buf: wgpu::Buffer,
+    wet_bg: wgpu::BindGroup,
     timestamps: Option<Timestamps>,
     memory_bytes: u64,
     /// Rendering quality.
@@ -404,6 +408,40 @@ impl Scene {
             }],
         });
         let (params_buf, params_bg) = params_buffer(ctx, &layouts, compiled.layout.slot_count);
+        let voxel_size = 2.0 / (dx - 1) as f32;
+        let wet_dims = wetness_dims(cfg.dims);
+        let wet_bytes = wet_dims.iter().map(|d| u64::from(*d)).product::<u64>() * 4;
+        // Created zeroed: dry rock until a water stage splats into it.
+        let wet_buf = d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("wetness"),
+            size: wet_bytes,
+            usage: wgpu::BufferUsages::STORAGE
+                | wgpu::BufferUsages::COPY_SRC
+                | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let wet_uniform = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("wetness volume"),
+            contents: bytemuck::bytes_of(&WetVolumeUniform {
+                dims: wet_dims,
+                cell: 2.0 * voxel_size,
+            }),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let wet_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("wetness"),
+            layout: &layouts.wetness,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wet_uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wet_buf.as_entire_binding(),
+                },
+            ],
+        });
         let timestamps = ctx.timestamps.then(|| Timestamps {
             set: d.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("stage timestamps"),
@@ -422,9 +460,10 @@ impl Scene {
         let memory_bytes = texels * 8
             + vertex_bytes
             + table.len() as u64 * 4
-            + CONFIG_STRIDE * u64::from(ring_slots);
+            + CONFIG_STRIDE * u64::from(ring_slots)
+            + wet_bytes;
         let mut scene = Scene {
-            voxel_size: 2.0 / (dx - 1) as f32,
+            voxel_size,
             window_first: -((dy as i32 - 1) / 2),
             slots,
             slot_capacity,
@@ -448,6 +487,9 @@ impl Scene {
             mesher_bg,
             frame_buf,
             frame_bg,
+            wet_dims,
+            wet_buf,
+            wet_bg,
             timestamps,
             memory_bytes,
             quality: Quality::default(),
@@ -477,6 +519,18 @@ impl Scene {
     /// The lighting volume (`rgba8unorm`: normal * 0.5 + 0.5, occlusion).
     pub fn lighting_view(&self) -> &wgpu::TextureView {
         &self.lighting_view
+    }
+
+    /// The wetness volume: `f32` per texel in [0, 1], half the density resolution per axis
+    /// ([`wetness_dims`]), rows wrapped on Y like the density (world half-slice `s` in row
+    /// `s mod dims.y`). Zero until a water stage writes it; read by the rock renderer.
+    pub fn wetness_buffer(&self) -> &wgpu::Buffer {
+        &self.wet_buf
+    }
+
+    /// Texels of the wetness volume along X, Y, Z.
+    pub fn wetness_dims(&self) -> [u32; 3] {
+        self.wet_dims
     }
 
     /// Layout of the frame uniforms (group 0 of every renderer).
@@ -984,6 +1038,7 @@ impl Scene {
         pass.set_pipeline(&self.graph.rock);
         pass.set_bind_group(0, &self.frame_bg, &[]);
         pass.set_bind_group(1, &self.params_bg, &[]);
+        pass.set_bind_group(2, &self.wet_bg, &[]);
         pass.set_vertex_buffer(0, self.vertex_buf.slice(..));
         for chunk in self.visible_chunks() {
             pass.draw_indirect(&self.draw_args_buf, u64::from(self.slot_of(chunk)) * 16);
@@ -992,6 +1047,12 @@ impl Scene {
             layer.draw(&mut pass, &self.frame_bg);
         }
     }
+}
+
+/// Texels of the half-resolution wetness volume for density `dims` (cell corners: one wetness
+/// texel on every other density texel).
+pub fn wetness_dims(dims: [u32; 3]) -> [u32; 3] {
+    dims.map(|d| (d - 1) / 2 + 1)
 }
 
 fn params_buffer(
@@ -1082,14 +1143,26 @@ impl RenderTarget {
         scene: &Scene,
         camera: &Camera,
     ) -> Result<image::RgbaImage, GpuError> {
+        self.render_image_layers(ctx, scene, camera, &[])
+    }
+
+    /// Renders `scene` with `layers` (water, swarm) and reads the picture back.
+    pub fn render_image_layers(
+        &self,
+        ctx: &GpuContext,
+        scene: &Scene,
+        camera: &Camera,
+        layers: &[&dyn Layer],
+    ) -> Result<image::RgbaImage, GpuError> {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        scene.render(
+        scene.render_layers(
             ctx,
             &mut enc,
             &self.color_view,
             &self.depth_view,
             self.size,
             camera,
+            layers,
         );
         ctx.queue.submit([enc.finish()]);
         let raw = read_texture(ctx, &self.color, 4, "image")?;

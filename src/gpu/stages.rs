@@ -33,6 +33,14 @@ pub struct FrameUniform {
     pub params: [f32; 4],
 }
 
+/// Mirror of `WetVolume` in shaders/shared/wetness.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct WetVolumeUniform {
+    pub dims: [u32; 3],
+    pub cell: f32,
+}
+
 /// Bytes between two configs in the config ring (the dynamic offset alignment).
 pub const CONFIG_STRIDE: u64 = 256;
 /// Most rays the lighting stage's uniform holds.
@@ -109,6 +117,8 @@ pub struct Layouts {
     pub lighting: wgpu::BindGroupLayout,
     pub mesher: wgpu::BindGroupLayout,
     pub frame: wgpu::BindGroupLayout,
+    /// Group 2 of the rock renderer: the wetness volume (shaders/shared/wetness.wgsl).
+    pub wetness: wgpu::BindGroupLayout,
 }
 
 impl Layouts {
@@ -165,6 +175,22 @@ impl Layouts {
             frame: layout(
                 "frame",
                 &[uniform_entry(0, false, wgpu::ShaderStages::VERTEX_FRAGMENT)],
+            ),
+            wetness: layout(
+                "wetness",
+                &[
+                    uniform_entry(0, false, wgpu::ShaderStages::FRAGMENT),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 1,
+                        visibility: wgpu::ShaderStages::FRAGMENT,
+                        ty: wgpu::BindingType::Buffer {
+                            ty: wgpu::BufferBindingType::Storage { read_only: true },
+                            has_dynamic_offset: false,
+                            min_binding_size: None,
+                        },
+                        count: None,
+                    },
+                ],
             ),
         }
     }
@@ -268,7 +294,7 @@ impl GraphPipelines {
                 ctx,
                 "rock",
                 &rock,
-                &[Some(&l.frame), Some(&l.params)],
+                &[Some(&l.frame), Some(&l.params), Some(&l.wetness)],
                 &[vertex],
                 true,
             )?,

@@ -13,10 +13,12 @@
 //!     ],
 //!     // from node, from output, to node, to input
 //!     edges: [(0, "d", 1, "density")],
+//!     // optional; rate in particles per second, spread in world units
+//!     waterfalls: [(position: (0.0, 2.0, 0.0), rate: 1500.0, spread: 0.04)],
 //! )
 //! ```
 
-use super::{Edge, Extra, Graph, Node, NodeId, PortRef, Settings, DEFAULT_DIMS};
+use super::{Edge, Extra, Graph, Node, NodeId, PortRef, Settings, Waterfall, DEFAULT_DIMS};
 use crate::nodes::ParamValue;
 use ron::extensions::Extensions;
 use serde::Deserialize;
@@ -91,6 +93,8 @@ struct FileV2 {
     edges: Vec<(u32, String, u32, String)>,
     #[serde(default)]
     view: Option<ron::Value>,
+    #[serde(default)]
+    waterfalls: Vec<Waterfall>,
 }
 
 #[derive(Deserialize)]
@@ -129,7 +133,15 @@ struct NodeFile {
     pos: Option<[f32; 2]>,
 }
 
-const TOP_FIELDS: &[&str] = &["version", "name", "settings", "nodes", "edges", "view"];
+const TOP_FIELDS: &[&str] = &[
+    "version",
+    "name",
+    "settings",
+    "nodes",
+    "edges",
+    "view",
+    "waterfalls",
+];
 const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
 const NODE_FIELDS: &[&str] = &["id", "type", "params", "pos"];
 
@@ -276,6 +288,12 @@ fn build(file: FileV2, value: &ron::Value) -> Result<Graph, String> {
         extra: extra_fields(field(value, "settings"), SETTINGS_FIELDS),
     };
     graph.view = file.view;
+    for (i, w) in file.waterfalls.iter().enumerate() {
+        if let Some(problem) = w.problem() {
+            return Err(format!("waterfall {i}: {problem}"));
+        }
+    }
+    graph.waterfalls = file.waterfalls;
     graph.extra = extra_fields(Some(value), TOP_FIELDS);
     let node_values: Vec<&ron::Value> = match field(value, "nodes") {
         Some(ron::Value::Seq(items)) => items.iter().collect(),
@@ -366,6 +384,19 @@ pub fn to_ron(graph: &Graph) -> String {
     let _ = writeln!(out, "    ],");
     if let Some(view) = &graph.view {
         let _ = writeln!(out, "    view: {},", ron_str(view));
+    }
+    if !graph.waterfalls.is_empty() {
+        let _ = writeln!(out, "    waterfalls: [");
+        for w in &graph.waterfalls {
+            let [x, y, z] = w.position.map(|c| ron_str(&c));
+            let _ = writeln!(
+                out,
+                "        (position: ({x}, {y}, {z}), rate: {}, spread: {}),",
+                ron_str(&w.rate),
+                ron_str(&w.spread)
+            );
+        }
+        let _ = writeln!(out, "    ],");
     }
     write_extra(&mut out, &graph.extra, "    ");
     let _ = writeln!(out, ")");
@@ -460,6 +491,39 @@ mod tests {
             err.to_string().contains("/nonexistent/dir/graph.ron"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn waterfalls_round_trip_and_default_to_none() {
+        let g = parse(SMALL, Path::new("small.ron")).unwrap();
+        assert!(g.waterfalls.is_empty());
+        let text = r#"(version: 2, nodes: [], edges: [],
+            waterfalls: [(position: (0.1, 2.0, -0.2), rate: 800.0, spread: 0.05), (position: (0.0, 1.0, 0.0))])"#;
+        let g = parse(text, Path::new("w.ron")).unwrap();
+        assert_eq!(g.waterfalls.len(), 2);
+        assert_eq!(g.waterfalls[0].rate, 800.0);
+        assert_eq!(g.waterfalls[1], Waterfall::at([0.0, 1.0, 0.0]));
+        let again = parse(&to_ron(&g), Path::new("again.ron")).unwrap();
+        assert_eq!(again, g);
+    }
+
+    #[test]
+    fn bad_waterfalls_are_refused_with_a_reason() {
+        for (field, want) in [
+            ("position: (NaN, 0.0, 0.0)", "finite"),
+            ("position: (0.0, 1e9, 0.0)", "far"),
+            ("position: (0.0, 0.0, 0.0), rate: -1.0", "rate"),
+            ("position: (0.0, 0.0, 0.0), rate: 1e12", "rate"),
+            ("position: (0.0, 0.0, 0.0), rate: inf", "rate"),
+            ("position: (0.0, 0.0, 0.0), spread: 5.0", "spread"),
+        ] {
+            let text = format!("(version: 2, nodes: [], waterfalls: [({field})])");
+            let err = parse(&text, Path::new("bad.ron")).unwrap_err().to_string();
+            assert!(
+                err.contains("waterfall 0") && err.contains(want),
+                "{field}: {err}"
+            );
+        }
     }
 
     #[test]

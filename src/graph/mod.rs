@@ -117,6 +117,67 @@ impl Default for Settings {
     }
 }
 
+/// Most particles per second one waterfall may ask for in a file (the water stage clamps
+/// further to what its emitters can produce).
+pub const MAX_WATERFALL_RATE: f32 = 1.0e6;
+
+/// A waterfall: where water is born and how much. Scene data saved with the graph; the water
+/// stage turns each into one or more emitter particles.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Waterfall {
+    /// World position of the source (in air, just above the rock).
+    pub position: [f32; 3],
+    /// New water particles per second.
+    #[serde(default = "Waterfall::default_rate")]
+    pub rate: f32,
+    /// Radius (world units) of the disc new water is born in, and the spread of its velocity.
+    #[serde(default = "Waterfall::default_spread")]
+    pub spread: f32,
+}
+
+impl Waterfall {
+    fn default_rate() -> f32 {
+        1500.0
+    }
+
+    fn default_spread() -> f32 {
+        0.04
+    }
+
+    /// A waterfall at `position` with the default rate and spread.
+    pub fn at(position: [f32; 3]) -> Self {
+        Waterfall {
+            position,
+            rate: Self::default_rate(),
+            spread: Self::default_spread(),
+        }
+    }
+
+    /// Why this waterfall is not acceptable, if it is not: non-finite numbers, a negative or
+    /// absurd rate, a spread outside [0, 1], a position far outside any volume.
+    pub fn problem(&self) -> Option<String> {
+        let [x, y, z] = self.position;
+        if !(x.is_finite() && y.is_finite() && z.is_finite()) {
+            return Some(format!("position ({x}, {y}, {z}) is not a finite point"));
+        }
+        if self.position.iter().any(|c| c.abs() > 1.0e4) {
+            return Some(format!(
+                "position ({x}, {y}, {z}) is absurdly far (|coordinate| > 10000)"
+            ));
+        }
+        if !self.rate.is_finite() || self.rate < 0.0 || self.rate > MAX_WATERFALL_RATE {
+            return Some(format!(
+                "rate {} must be between 0 and {MAX_WATERFALL_RATE} particles per second",
+                self.rate
+            ));
+        }
+        if !self.spread.is_finite() || !(0.0..=1.0).contains(&self.spread) {
+            return Some(format!("spread {} must be between 0 and 1", self.spread));
+        }
+        None
+    }
+}
+
 /// A graph of procedural nodes: the document the editor edits and the compiler reads.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Graph {
@@ -130,6 +191,8 @@ pub struct Graph {
     pub edges: Vec<Edge>,
     /// Editor view (pan/zoom), kept opaque here.
     pub view: Option<ron::Value>,
+    /// Waterfalls flowing over the rock (scene data; empty when the file has none).
+    pub waterfalls: Vec<Waterfall>,
     /// Top-level fields this version does not know.
     pub extra: Extra,
     next_id: u32,

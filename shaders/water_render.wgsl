@@ -1,0 +1,141 @@
+// Water rendering: one billboard of 6 vertices per particle, built in the vertex shader from
+// vertex_index % 6 into a small corner table (no geometry stage). Sliding water lies parallel to
+// the rock, falling water and mist face the camera (stretched along their motion), and the
+// particle's blend turns one into the other smoothly. Falling water and mist show their own
+// sub-rectangle of the animated droplet texture; sliding water a window scrolling over a wrapping
+// sheet texture. Specular comes from the sheet's normal map, masked by the droplets. Alpha
+// blended, depth-tested against the rock, no depth writes. Keep Frame in sync with stages.rs.
+
+//#import shared/frame
+//#import shared/water
+
+@group(1) @binding(0) var<storage, read> particles: array<Particle>;
+@group(1) @binding(1) var droplets: texture_2d<f32>;
+@group(1) @binding(2) var sheet: texture_2d<f32>;
+@group(1) @binding(3) var water_sampler: sampler;
+@group(1) @binding(4) var<uniform> params: WaterParams;
+
+// Corner offsets (xy in [-1, 1]) of the two triangles; the texture coordinate is xy * 0.5 + 0.5.
+const CORNERS = array<vec2<f32>, 6>(
+    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
+    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+);
+
+struct WaterOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) uv: vec2<f32>,
+    @location(1) @interpolate(flat) kind: u32,
+    @location(2) @interpolate(flat) rand: f32,
+    @location(3) blend: f32,
+    @location(4) right: vec3<f32>,
+    @location(5) up: vec3<f32>,
+    @location(6) normal: vec3<f32>,
+    @location(7) world: vec3<f32>,
+    @location(8) fade: f32,
+}
+
+@vertex
+fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
+    var out: WaterOut;
+    let p = particles[vi / 6u];
+    let corner = CORNERS[vi % 6u];
+    let kind = particle_type(p);
+    out.kind = kind;
+    if kind == EMITTER {
+        out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0); // outside the view: emitters are not drawn
+        return out;
+    }
+    let rand = particle_rand(p.id, 7u);
+    out.rand = rand;
+    let fwd = normalize(p.position - frame.eye.xyz);
+    var cam_right = cross(fwd, vec3<f32>(0.0, 1.0, 0.0));
+    cam_right = select(vec3<f32>(1.0, 0.0, 0.0), normalize(cam_right), length(cam_right) > 1e-4);
+    var cam_up = cross(cam_right, fwd);
+    // Falling water stretches along its motion on screen.
+    let v = p.velocity;
+    let across = v - fwd * dot(v, fwd);
+    var stretch = 1.0;
+    if length(across) > 1e-3 && kind == FALLING {
+        cam_up = normalize(across);
+        cam_right = normalize(cross(fwd, cam_up));
+        stretch = 1.0 + min(length(across) * 0.8, 1.5);
+    }
+    // Sliding water: a quad in the rock's tangent plane, its long side down the flow.
+    var n = unpack4x8snorm(p.normal).xyz;
+    if dot(n, n) < 0.25 {
+        n = -fwd;
+    }
+    n = normalize(n);
+    var flow = v - n * dot(v, n);
+    if length(flow) < 1e-3 {
+        flow = vec3<f32>(0.0, -1.0, 0.0) - n * (-n.y);
+    }
+    var t_up = normalize(flow + vec3<f32>(1e-5, 0.0, 0.0));
+    let t_right = normalize(cross(n, t_up));
+    t_up = cross(t_right, n);
+    let b = smoothstep(0.0, 1.0, p.blend);
+    let right = normalize(mix(cam_right, t_right, b));
+    let up = normalize(mix(cam_up, t_up, b));
+    var size = 0.016 * (0.7 + 0.6 * rand);
+    if kind == SLIDING || b > 0.5 {
+        size = 0.022 * (0.8 + 0.5 * rand);
+    }
+    if kind >= FALLING_MIST {
+        size = (0.035 + 0.05 * saturate(p.age / p.life)) * (0.7 + 0.6 * rand);
+    }
+    let world = p.position + right * corner.x * size + up * corner.y * size * stretch
+        + n * (0.006 * b);
+    out.clip = frame.view_proj * vec4<f32>(world, 1.0);
+    out.uv = corner * 0.5 + 0.5;
+    out.blend = b;
+    out.right = right;
+    out.up = up;
+    out.normal = normalize(mix(-fwd, n, b));
+    out.world = world;
+    out.fade = saturate(p.age * 8.0) * saturate((p.life - p.age) * 2.0);
+    return out;
+}
+
+@fragment
+fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
+    let r = length(v.uv * 2.0 - 1.0);
+    let edge = saturate(1.0 - r * r);
+    // Each billboard its own sub-rectangle of the droplets.
+    let sub = vec2<f32>(fract(v.rand * 7.31), fract(v.rand * 13.17)) * 0.75;
+    let drops = textureSample(droplets, water_sampler, sub + v.uv * 0.25).r;
+    // Sliding water: a window scrolling down a wrapping sheet, faster than the particle moves.
+    let time = params.time;
+    let suv = vec2<f32>(v.rand * 0.8 + v.uv.x * 0.2, v.uv.y * 0.3 - time * 0.9);
+    let sheet_texel = textureSample(sheet, water_sampler, suv);
+    let drop_normal = textureSample(sheet, water_sampler, sub * 2.0 + v.uv * 0.5).xyz * 2.0 - 1.0;
+    let bump = mix(drop_normal, sheet_texel.xyz * 2.0 - 1.0, v.blend);
+    let fwd = cross(v.right, v.up);
+    var n = normalize(v.normal * bump.z * 1.5 + v.right * bump.x + v.up * bump.y);
+    let eye_dir = normalize(frame.eye.xyz - v.world);
+    if dot(n, eye_dir) < 0.0 {
+        n = reflect(n, eye_dir);
+    }
+    let _f = fwd;
+    let spec_mask = mix(drops, sheet_texel.a, v.blend);
+    var coverage = mix(drops, sheet_texel.a, v.blend) * edge;
+    var diffuse = vec3<f32>(0.0);
+    var spec = vec3<f32>(0.0);
+    for (var i = 0; i < 3; i++) {
+        let l = normalize(frame.light_dirs[i].xyz);
+        let c = frame.light_colors[i].rgb;
+        diffuse += c * (0.4 + 0.6 * max(dot(n, l), 0.0));
+        spec += c * pow(max(dot(reflect(-l, n), eye_dir), 0.0), 48.0);
+    }
+    let ambient = sky_color(reflect(-eye_dir, n)) * 0.6;
+    var color = vec3<f32>(0.62, 0.72, 0.78) * (diffuse * 0.6 + ambient) + spec * spec_mask * 1.6;
+    var alpha = coverage * 0.9;
+    if v.kind >= FALLING_MIST {
+        color = vec3<f32>(0.85, 0.88, 0.9) * (diffuse * 0.5 + sky_color(vec3<f32>(0.0, 1.0, 0.0)) * 0.6);
+        alpha = edge * edge * (0.25 + 0.35 * drops) * 0.5;
+    }
+    alpha *= v.fade;
+    if alpha < 0.01 {
+        discard;
+    }
+    return vec4<f32>(tonemap(color), saturate(alpha));
+}
