@@ -610,9 +610,143 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
                     "triangles": stats.triangles(), "adapter": adapter,
                     "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
             );
+            bench_water(args, &lib, &ctx, &scene, &g, path, dims, &target, &camera)?;
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Median of the GPU step times where there are any, else of the wall times.
+fn step_ms(gpu_ms: Vec<f64>, wall_ms: Vec<f64>) -> (f64, &'static str, f64) {
+    let wall = median(wall_ms);
+    if gpu_ms.is_empty() {
+        (wall, "wall", wall)
+    } else {
+        (median(gpu_ms), "gpu", wall)
+    }
+}
+
+/// Water lines: a step of the graph's waterfalls after 300 steps of flow, a step of 1 M
+/// particles, and a whole frame (step + render with water) at the bench size.
+#[allow(clippy::too_many_arguments)]
+fn bench_water(
+    args: &BenchArgs,
+    lib: &Library,
+    ctx: &GpuContext,
+    scene: &Scene,
+    g: &Graph,
+    path: &Path,
+    dims: &[u32; 3],
+    target: &RenderTarget,
+    camera: &cascades::gpu::Camera,
+) -> Result<()> {
+    let adapter = ctx.adapter_name();
+    let mut w = Water::new(ctx, scene, &lib.shaders, WaterConfig::default())?;
+    for note in w.set_waterfalls(ctx, scene, &g.waterfalls) {
+        eprintln!("warning: {note}");
+    }
+    for _ in 0..300 {
+        w.step(ctx, scene, DEFAULT_DT, false);
+    }
+    ctx.wait();
+    let timed = w.has_timestamps();
+    let runs = args.runs.max(1);
+    let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let t = Instant::now();
+        let ms = w.step(ctx, scene, DEFAULT_DT, timed);
+        ctx.wait();
+        wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        gpu_ms.extend(ms);
+    }
+    let particles = w.stats(ctx)?.particles;
+    let (ms, timer, wall) = step_ms(gpu_ms, wall_ms);
+    println!(
+        "{}",
+        serde_json::json!({"stage": "water", "graph": path.display().to_string(), "dims": dims,
+            "particles": particles, "ms": round3(ms), "timer": timer, "wall_ms": round3(wall),
+            "adapter": adapter, "gpu_memory_mb": round3(w.memory_bytes() as f64 / 1048576.0)})
+    );
+    // A whole frame: one step, then sky, rock and water at the bench size.
+    let mut frame_ms = Vec::new();
+    for i in 0..runs + 2 {
+        let t = Instant::now();
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        w.encode_step(ctx, scene, &mut enc, DEFAULT_DT, false);
+        let layers: [&dyn Layer; 1] = [&w];
+        scene.render_layers(
+            ctx,
+            &mut enc,
+            &target.color_view,
+            &target.depth_view,
+            target.size,
+            camera,
+            &layers,
+        );
+        ctx.queue.submit([enc.finish()]);
+        ctx.wait();
+        if i >= 2 {
+            frame_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    println!(
+        "{}",
+        serde_json::json!({"stage": "frame_with_water", "graph": path.display().to_string(),
+            "dims": dims, "size": args.size, "particles": w.stats(ctx)?.particles,
+            "ms": round3(median(frame_ms)), "timer": "wall", "adapter": adapter})
+    );
+    drop(w);
+    // 1 M falling particles spread through the volume, reloaded before each timed step.
+    let million = 1_000_000u32;
+    let mut big = Water::new(
+        ctx,
+        scene,
+        &lib.shaders,
+        WaterConfig {
+            capacity: water::MAX_CAPACITY,
+            ..Default::default()
+        },
+    )?;
+    let (lo, hi) = scene.bounds();
+    let mut rng = graph::generate::SplitMix(0x000b_e4c4);
+    let load: Vec<water::Particle> = (0..million)
+        .map(|id| water::Particle {
+            position: [
+                rng.range(lo.x, hi.x),
+                rng.range(lo.y, hi.y),
+                rng.range(lo.z, hi.z),
+            ],
+            kind_bits: 2,
+            velocity: [
+                rng.range(-0.2, 0.2),
+                rng.range(-1.0, 0.0),
+                rng.range(-0.2, 0.2),
+            ],
+            id,
+            life: 8.0,
+            ..Default::default()
+        })
+        .collect();
+    let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+    for i in 0..runs + 1 {
+        big.load_particles(ctx, &load);
+        ctx.wait();
+        let t = Instant::now();
+        let ms = big.step(ctx, scene, DEFAULT_DT, timed);
+        ctx.wait();
+        if i > 0 {
+            wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            gpu_ms.extend(ms);
+        }
+    }
+    let (ms, timer, wall) = step_ms(gpu_ms, wall_ms);
+    println!(
+        "{}",
+        serde_json::json!({"stage": "water", "graph": path.display().to_string(), "dims": dims,
+            "particles": million, "ms": round3(ms), "timer": timer, "wall_ms": round3(wall),
+            "adapter": adapter, "gpu_memory_mb": round3(big.memory_bytes() as f64 / 1048576.0)})
+    );
+    Ok(())
 }
 
 fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
