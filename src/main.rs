@@ -2,7 +2,10 @@
 
 use anyhow::{Context, Result};
 use cascades::compile::{self, export::Target, shaders::ShaderLibrary};
-use cascades::gpu::{GpuContext, Quality, RenderTarget, Scene, SceneConfig, Work};
+use cascades::gpu::water::{self, DEFAULT_DT};
+use cascades::gpu::{
+    GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Water, WaterConfig, Work,
+};
 use cascades::graph::{self, Graph};
 use cascades::nodes::NodeRegistry;
 use clap::{Args, Parser, Subcommand};
@@ -58,6 +61,8 @@ enum Command {
         /// Shading quality.
         #[arg(long, value_enum, default_value_t = Quality::Medium)]
         quality: Quality,
+        #[command(flatten)]
+        water: WaterArgs,
     },
     /// Export the GPU mesh (with normals and occlusion), headless.
     Mesh {
@@ -92,6 +97,16 @@ struct VolumeArgs {
     /// the adapter can bind).
     #[arg(long)]
     vertex_capacity: Option<u64>,
+}
+
+#[derive(Args, Clone)]
+struct WaterArgs {
+    /// Simulation steps of 1/60 s before the picture (water flows, rock gets wet, time moves).
+    #[arg(long, default_value_t = 240)]
+    frames: u32,
+    /// Switch the water stage off (no particles, dry rock).
+    #[arg(long)]
+    no_water: bool,
 }
 
 fn parse_dims(s: &str) -> Result<[u32; 3], String> {
@@ -166,7 +181,8 @@ fn main() -> ExitCode {
             size,
             volume,
             quality,
-        } => render(&graph, &out, size, &volume, quality),
+            water,
+        } => render(&graph, &out, size, &volume, quality, &water),
         Command::Mesh { graph, out, volume } => mesh(&graph, &out, &volume),
         Command::Volume { graph, out, volume } => export_volume(&graph, &out, &volume),
         Command::Bench(args) => bench(&args),
@@ -375,12 +391,33 @@ fn report_mesh(o: &Opened) -> Result<cascades::gpu::MeshStats> {
     Ok(stats)
 }
 
+/// The water stage of an opened graph with its waterfalls, warnings printed.
+fn start_water(lib: &Library, o: &Opened, cfg: WaterConfig) -> Result<Water> {
+    let mut w = Water::new(&o.ctx, &o.scene, &lib.shaders, cfg)?;
+    for note in w.set_waterfalls(&o.ctx, &o.scene, &o.graph.waterfalls) {
+        eprintln!("warning: {note}");
+    }
+    if !w.waterfalls().is_empty() {
+        let vol = o.scene.read_density(&o.ctx)?;
+        for (i, f) in w.waterfalls().iter().enumerate() {
+            if water::inside_rock(&vol, f) {
+                eprintln!(
+                    "warning: waterfall {i} at {:?} is inside rock: it makes no water until the rock moves away",
+                    f.position
+                );
+            }
+        }
+    }
+    Ok(w)
+}
+
 fn render(
     path: &Path,
     out: &Path,
     size: [u32; 2],
     args: &VolumeArgs,
     quality: Quality,
+    water_args: &WaterArgs,
 ) -> Result<ExitCode> {
     cascades::export::check_png(out)?;
     let lib = library()?;
@@ -388,11 +425,28 @@ fn render(
     o.scene.quality = quality;
     let target = RenderTarget::new(&o.ctx, size)?;
     let camera = o.scene.framing_camera();
-    let img = target.render_image(&o.ctx, &o.scene, &camera)?;
+    let mut water = None;
+    if !water_args.no_water {
+        let mut w = start_water(&lib, &o, WaterConfig::default())?;
+        for _ in 0..water_args.frames {
+            w.step(&o.ctx, &o.scene, DEFAULT_DT, false);
+        }
+        o.scene.time_s = w.time_s();
+        water = Some(w);
+    }
+    if water_args.no_water {
+        o.scene.time_s = water_args.frames as f32 * DEFAULT_DT;
+    }
+    let layers: Vec<&dyn Layer> = water.iter().map(|w| w as &dyn Layer).collect();
+    let img = target.render_image_layers(&o.ctx, &o.scene, &camera, &layers)?;
     let stats = report_mesh(&o)?;
     cascades::export::write_png(out, &img)?;
+    let particles = match &water {
+        Some(w) => w.stats(&o.ctx)?.particles,
+        None => 0,
+    };
     println!(
-        "wrote {} ({}x{}, {} triangles, graph \"{}\")",
+        "wrote {} ({}x{}, {} triangles, {particles} water particles, graph \"{}\")",
         out.display(),
         size[0],
         size[1],
@@ -557,9 +611,143 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
                     "triangles": stats.triangles(), "adapter": adapter,
                     "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
             );
+            bench_water(args, &lib, &ctx, &scene, &g, path, dims, &target, &camera)?;
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Median of the GPU step times where there are any, else of the wall times.
+fn step_ms(gpu_ms: Vec<f64>, wall_ms: Vec<f64>) -> (f64, &'static str, f64) {
+    let wall = median(wall_ms);
+    if gpu_ms.is_empty() {
+        (wall, "wall", wall)
+    } else {
+        (median(gpu_ms), "gpu", wall)
+    }
+}
+
+/// Water lines: a step of the graph's waterfalls after 300 steps of flow, a step of 1 M
+/// particles, and a whole frame (step + render with water) at the bench size.
+#[allow(clippy::too_many_arguments)]
+fn bench_water(
+    args: &BenchArgs,
+    lib: &Library,
+    ctx: &GpuContext,
+    scene: &Scene,
+    g: &Graph,
+    path: &Path,
+    dims: &[u32; 3],
+    target: &RenderTarget,
+    camera: &cascades::gpu::Camera,
+) -> Result<()> {
+    let adapter = ctx.adapter_name();
+    let mut w = Water::new(ctx, scene, &lib.shaders, WaterConfig::default())?;
+    for note in w.set_waterfalls(ctx, scene, &g.waterfalls) {
+        eprintln!("warning: {note}");
+    }
+    for _ in 0..300 {
+        w.step(ctx, scene, DEFAULT_DT, false);
+    }
+    ctx.wait();
+    let timed = w.has_timestamps();
+    let runs = args.runs.max(1);
+    let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+    for _ in 0..runs {
+        let t = Instant::now();
+        let ms = w.step(ctx, scene, DEFAULT_DT, timed);
+        ctx.wait();
+        wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        gpu_ms.extend(ms);
+    }
+    let particles = w.stats(ctx)?.particles;
+    let (ms, timer, wall) = step_ms(gpu_ms, wall_ms);
+    println!(
+        "{}",
+        serde_json::json!({"stage": "water", "graph": path.display().to_string(), "dims": dims,
+            "particles": particles, "ms": round3(ms), "timer": timer, "wall_ms": round3(wall),
+            "adapter": adapter, "gpu_memory_mb": round3(w.memory_bytes() as f64 / 1048576.0)})
+    );
+    // A whole frame: one step, then sky, rock and water at the bench size.
+    let mut frame_ms = Vec::new();
+    for i in 0..runs + 2 {
+        let t = Instant::now();
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        w.encode_step(ctx, scene, &mut enc, DEFAULT_DT, false);
+        let layers: [&dyn Layer; 1] = [&w];
+        scene.render_layers(
+            ctx,
+            &mut enc,
+            &target.color_view,
+            &target.depth_view,
+            target.size,
+            camera,
+            &layers,
+        );
+        ctx.queue.submit([enc.finish()]);
+        ctx.wait();
+        if i >= 2 {
+            frame_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    println!(
+        "{}",
+        serde_json::json!({"stage": "frame_with_water", "graph": path.display().to_string(),
+            "dims": dims, "size": args.size, "particles": w.stats(ctx)?.particles,
+            "ms": round3(median(frame_ms)), "timer": "wall", "adapter": adapter})
+    );
+    drop(w);
+    // 1 M falling particles spread through the volume, reloaded before each timed step.
+    let million = 1_000_000u32;
+    let mut big = Water::new(
+        ctx,
+        scene,
+        &lib.shaders,
+        WaterConfig {
+            capacity: water::MAX_CAPACITY,
+            ..Default::default()
+        },
+    )?;
+    let (lo, hi) = scene.bounds();
+    let mut rng = graph::generate::SplitMix(0x000b_e4c4);
+    let load: Vec<water::Particle> = (0..million)
+        .map(|id| water::Particle {
+            position: [
+                rng.range(lo.x, hi.x),
+                rng.range(lo.y, hi.y),
+                rng.range(lo.z, hi.z),
+            ],
+            kind_bits: 2,
+            velocity: [
+                rng.range(-0.2, 0.2),
+                rng.range(-1.0, 0.0),
+                rng.range(-0.2, 0.2),
+            ],
+            id,
+            life: 8.0,
+            ..Default::default()
+        })
+        .collect();
+    let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+    for i in 0..runs + 1 {
+        big.load_particles(ctx, &load);
+        ctx.wait();
+        let t = Instant::now();
+        let ms = big.step(ctx, scene, DEFAULT_DT, timed);
+        ctx.wait();
+        if i > 0 {
+            wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            gpu_ms.extend(ms);
+        }
+    }
+    let (ms, timer, wall) = step_ms(gpu_ms, wall_ms);
+    println!(
+        "{}",
+        serde_json::json!({"stage": "water", "graph": path.display().to_string(), "dims": dims,
+            "particles": million, "ms": round3(ms), "timer": timer, "wall_ms": round3(wall),
+            "adapter": adapter, "gpu_memory_mb": round3(big.memory_bytes() as f64 / 1048576.0)})
+    );
+    Ok(())
 }
 
 fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
