@@ -135,6 +135,7 @@ impl GpuContext {
 
     /// Runs `f` inside a validation error scope and returns its first error.
     pub(crate) fn scoped<T>(&self, stage: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        trace(&format!("building {stage}"));
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let value = f();
         match pollster::block_on(scope.pop()) {
@@ -144,5 +145,12 @@ impl GpuContext {
             }),
             None => Ok(value),
         }
+    }
+}
+
+/// Prints a progress line on stderr when `CASCADES_TRACE` is set (for diagnosing drivers).
+pub(crate) fn trace(what: &str) {
+    if std::env::var_os("CASCADES_TRACE").is_some() {
+        eprintln!("trace: {what}");
     }
 }

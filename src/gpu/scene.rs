@@ -503,7 +503,10 @@ impl Scene {
             cfg,
         };
         scene.write_params(ctx, params);
+        super::trace("first rebuild");
         scene.rebuild(ctx);
+        ctx.wait();
+        super::trace("first rebuild done");
         Ok(scene)
     }
 
