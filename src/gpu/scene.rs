@@ -456,7 +456,8 @@ impl Scene {
             }),
             resolve: d.create_buffer(&wgpu::BufferDescriptor {
                 label: Some("timestamp resolve"),
-                size: 6 * 8,
+                // One aligned block per stage's pair of timestamps.
+                size: 3 * wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT,
                 usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
                 mapped_at_creation: false,
             }),
@@ -830,7 +831,19 @@ impl Scene {
             pass.dispatch_workgroups(self.slots.div_ceil(64), 1, 1);
         }
         if let Some(t) = ts {
-            enc.resolve_query_set(&t.set, 0..6, &t.resolve, 0);
+            // Resolve only the queries this submission wrote: some drivers wait forever on a
+            // query that was never written.
+            let mut written = vec![4..6u32];
+            if work.density.is_some() {
+                written.push(0..2);
+            }
+            if !work.lighting.is_empty() {
+                written.push(2..4);
+            }
+            for r in written {
+                let offset = u64::from(r.start / 2) * wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
+                enc.resolve_query_set(&t.set, r, &t.resolve, offset);
+            }
         }
     }
 
@@ -841,8 +854,19 @@ impl Scene {
         self.encode(ctx, &mut enc, work, timed);
         ctx.queue.submit([enc.finish()]);
         let t = self.timestamps.as_ref().filter(|_| timed)?;
-        let raw = read_buffer(ctx, &t.resolve, 0, 48, "timestamps").ok()?;
-        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
+        let raw = read_buffer(
+            ctx,
+            &t.resolve,
+            0,
+            3 * wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT,
+            "timestamps",
+        )
+        .ok()?;
+        let words: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
+        let block = (wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT / 8) as usize;
+        let ticks: Vec<u64> = (0..3)
+            .flat_map(|i| [words[i * block], words[i * block + 1]])
+            .collect();
         let span = |a: usize, b: usize| {
             if ticks[b] >= ticks[a] && ticks[a] != 0 {
                 (ticks[b] - ticks[a]) as f64 * f64::from(t.period_ns) * 1e-6
