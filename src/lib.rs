@@ -2,9 +2,10 @@
 //!
 //! Data flows one way: `nodes/*.ron` -> [`nodes::NodeRegistry`], `graphs/*.ron` ->
 //! [`graph::Graph`]; both -> [`compile`] -> WGSL + parameter layout. `graph`, `nodes` and
-//! `compile` import neither egui nor wgpu.
+//! `compile` import neither egui nor wgpu; [`editor`] is the egui app over them.
 
 pub mod compile;
+pub mod editor;
 pub mod graph;
 pub mod nodes;
 

@@ -13,12 +13,18 @@ use std::time::Instant;
 #[derive(Parser)]
 #[command(version, about, long_about = None)]
 struct Cli {
+    /// What to do; without one, the editor opens on the default graph.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the editor window (the default command).
+    Edit {
+        /// Graph file to open (default: graphs/cascades.ron).
+        graph: Option<PathBuf>,
+    },
     /// Load, validate, compile and naga-validate graphs; one summary line per graph.
     Check {
         /// Graph files (RON).
@@ -85,7 +91,8 @@ fn library() -> Result<Library> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = match cli.command.unwrap_or(Command::Edit { graph: None }) {
+        Command::Edit { graph } => cascades::editor::run(graph).map(|()| ExitCode::SUCCESS),
         Command::Check { graphs } => check(&graphs),
         Command::Nodes { json } => list_nodes(json),
         Command::Export { graph, target, out } => export(&graph, &target, &out),

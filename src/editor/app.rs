@@ -1,0 +1,647 @@
+//! The app shell: menus, panels (graph in the centre, preview and inspector on the right,
+//! status bar below), shortcuts, file dialogs, drag-and-drop, the unsaved-changes prompt,
+//! autosave and hot reload. The work itself is [`EditorState`]'s.
+
+use super::graph_view::GraphView;
+use super::hot_reload::HotReload;
+use super::preview::Preview;
+use super::state::EditorState;
+use crate::compile::export::Target;
+use crate::graph::{Graph, PortRef};
+use eframe::egui;
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::time::{Duration, Instant};
+
+/// How often unsaved work is written to the recovery file.
+pub const AUTOSAVE_INTERVAL: Duration = Duration::from_secs(30);
+
+/// Something that waits for the unsaved-changes question.
+#[derive(Debug, Clone, PartialEq)]
+enum Pending {
+    Quit,
+    New,
+    Open(PathBuf),
+    OpenDialog,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum Modal {
+    Unsaved(Pending),
+    Restore,
+    Shortcuts,
+}
+
+/// Work a modal button schedules for after the modal is drawn.
+type Deferred = Box<dyn FnOnce(&mut EditorApp)>;
+
+/// What a native dialog (run on its own thread) answered.
+enum DialogResult {
+    Open(PathBuf),
+    SaveAs(PathBuf, Option<Pending>),
+    ExportShaders(Vec<Target>, PathBuf),
+}
+
+/// The editor window's state.
+pub struct EditorApp {
+    /// The document and everything done to it.
+    pub state: EditorState,
+    /// The graph view.
+    pub view: GraphView,
+    /// The preview panel.
+    pub preview: Preview,
+    hot_reload: Option<HotReload>,
+    last_autosave: Instant,
+    dialog_tx: Sender<DialogResult>,
+    dialog_rx: Receiver<DialogResult>,
+    modal: Option<Modal>,
+    allow_close: bool,
+    title: String,
+    /// Time spent in the last frame's UI code, in milliseconds.
+    pub frame_ms: f64,
+}
+
+impl EditorApp {
+    /// An app over `state`. Offers to restore the recovery file if the last session left one.
+    pub fn new(state: EditorState) -> Self {
+        let (dialog_tx, dialog_rx) = channel();
+        let modal = state.recovery.exists().then_some(Modal::Restore);
+        EditorApp {
+            state,
+            view: GraphView::default(),
+            preview: Preview::default(),
+            hot_reload: None,
+            last_autosave: Instant::now(),
+            dialog_tx,
+            dialog_rx,
+            modal,
+            allow_close: false,
+            title: String::new(),
+            frame_ms: 0.0,
+        }
+    }
+
+    /// Starts watching `nodes/` and `shaders/` (repaints `ctx` on a change).
+    pub fn watch_libraries(&mut self, ctx: &egui::Context) {
+        let ctx = ctx.clone();
+        let dirs = [
+            self.state.config.nodes_dir.as_path(),
+            self.state.config.shaders_dir.as_path(),
+        ];
+        match HotReload::new(&dirs, move || ctx.request_repaint()) {
+            Ok(h) => self.hot_reload = Some(h),
+            Err(e) => self.state.last_error = Some(format!("hot reload unavailable: {e}")),
+        }
+    }
+
+    /// Whether the restore-after-crash question is showing.
+    pub fn offers_restore(&self) -> bool {
+        self.modal == Some(Modal::Restore)
+    }
+
+    /// Whether the unsaved-changes question is showing.
+    pub fn asks_unsaved(&self) -> bool {
+        matches!(self.modal, Some(Modal::Unsaved(_)))
+    }
+
+    /// One frame of the whole window.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let t0 = Instant::now();
+        let ctx = ui.ctx().clone();
+        self.background_work(&ctx);
+        self.handle_close_request(&ctx);
+        self.handle_dropped_files(&ctx);
+        self.shortcuts(&ctx);
+        if !ctx.input(|i| i.pointer.any_down()) {
+            self.state.end_gesture();
+        }
+
+        egui::Panel::top("menu").show(ui, |ui| {
+            egui::MenuBar::new().ui(ui, |ui| self.menu_ui(ui));
+        });
+        egui::Panel::bottom("status").show(ui, |ui| self.status_ui(ui));
+        egui::Panel::right("side")
+            .resizable(true)
+            .default_size(420.0)
+            .min_size(280.0)
+            .show(ui, |ui| {
+                let h = (ui.available_height() * 0.5).max(160.0);
+                egui::Panel::top("preview")
+                    .resizable(true)
+                    .default_size(h)
+                    .min_size(120.0)
+                    .show(ui, |ui| self.preview.ui(ui, &self.state));
+                egui::CentralPanel::default()
+                    .show(ui, |ui| super::inspector::ui(ui, &mut self.state));
+            });
+        egui::CentralPanel::no_frame().show(ui, |ui| self.view.ui(ui, &mut self.state));
+
+        self.modal_ui(&ctx);
+        self.update_title(&ctx);
+        self.frame_ms = t0.elapsed().as_secs_f64() * 1e3;
+    }
+
+    fn background_work(&mut self, ctx: &egui::Context) {
+        while let Ok(r) = self.dialog_rx.try_recv() {
+            match r {
+                DialogResult::Open(p) => {
+                    let _ = self.state.open(&p);
+                    self.view.request_frame_all();
+                }
+                DialogResult::SaveAs(p, then) => {
+                    if self.state.save_as(&p).is_ok() {
+                        if let Some(then) = then {
+                            self.proceed(ctx, then);
+                        }
+                    }
+                }
+                DialogResult::ExportShaders(targets, dir) => {
+                    let _ = self.state.export_shaders(&targets, &dir);
+                }
+            }
+        }
+        if let Some(h) = &mut self.hot_reload {
+            let (due, wait) = h.poll();
+            if due {
+                self.state.reload_library();
+            } else if let Some(w) = wait {
+                ctx.request_repaint_after(w);
+            }
+        }
+        if self.last_autosave.elapsed() >= AUTOSAVE_INTERVAL {
+            self.state.autosave();
+            self.last_autosave = Instant::now();
+        }
+        ctx.request_repaint_after(AUTOSAVE_INTERVAL);
+    }
+
+    fn handle_close_request(&mut self, ctx: &egui::Context) {
+        if ctx.input(|i| i.viewport().close_requested()) && !self.allow_close {
+            if self.state.dirty {
+                ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+                self.modal = Some(Modal::Unsaved(Pending::Quit));
+            } else {
+                self.state.recovery.clear();
+            }
+        }
+    }
+
+    fn handle_dropped_files(&mut self, ctx: &egui::Context) {
+        let dropped: Vec<PathBuf> = ctx.input(|i| {
+            i.raw
+                .dropped_files
+                .iter()
+                .filter_map(|f| f.path.clone())
+                .collect()
+        });
+        if let Some(p) = dropped
+            .into_iter()
+            .find(|p| p.extension().is_some_and(|e| e == "ron"))
+        {
+            self.request(ctx, Pending::Open(p));
+        }
+    }
+
+    fn shortcuts(&mut self, ctx: &egui::Context) {
+        use egui::{Key, KeyboardShortcut as Sc, Modifiers as M};
+        let typing = ctx.egui_wants_keyboard_input();
+        let pressed = |m: M, k: Key| ctx.input_mut(|i| i.consume_shortcut(&Sc::new(m, k)));
+        if pressed(M::COMMAND | M::SHIFT, Key::S) {
+            self.save_as_dialog(ctx, None);
+        } else if pressed(M::COMMAND, Key::S) {
+            self.save(ctx, None);
+        }
+        if pressed(M::COMMAND, Key::O) {
+            self.request(ctx, Pending::OpenDialog);
+        }
+        if pressed(M::COMMAND, Key::N) {
+            self.request(ctx, Pending::New);
+        }
+        if pressed(M::COMMAND, Key::Q) {
+            self.request(ctx, Pending::Quit);
+        }
+        if !typing {
+            if pressed(M::COMMAND | M::SHIFT, Key::Z) || pressed(M::COMMAND, Key::Y) {
+                self.state.redo();
+            } else if pressed(M::COMMAND, Key::Z) {
+                self.state.undo();
+            }
+        }
+    }
+
+    /// Does `p` now, or first asks about unsaved changes.
+    fn request(&mut self, ctx: &egui::Context, p: Pending) {
+        if self.state.dirty {
+            self.modal = Some(Modal::Unsaved(p));
+        } else {
+            self.proceed(ctx, p);
+        }
+    }
+
+    fn proceed(&mut self, ctx: &egui::Context, p: Pending) {
+        match p {
+            Pending::Quit => {
+                self.allow_close = true;
+                if !self.state.dirty {
+                    self.state.recovery.clear();
+                }
+                ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            }
+            Pending::New => {
+                self.state.set_document(new_graph(), None);
+                self.view.request_frame_all();
+            }
+            Pending::Open(path) => {
+                if self.state.open(&path).is_ok() {
+                    self.view.request_frame_all();
+                }
+            }
+            Pending::OpenDialog => {
+                let tx = self.dialog_tx.clone();
+                let ctx = ctx.clone();
+                let dir = self.start_dir();
+                std::thread::spawn(move || {
+                    let picked = rfd::FileDialog::new()
+                        .set_title("Open graph")
+                        .add_filter("Cascades graph", &["ron"])
+                        .set_directory(dir)
+                        .pick_file();
+                    if let Some(p) = picked {
+                        let _ = tx.send(DialogResult::Open(p));
+                        ctx.request_repaint();
+                    }
+                });
+            }
+        }
+    }
+
+    fn start_dir(&self) -> PathBuf {
+        self.state
+            .path
+            .as_ref()
+            .and_then(|p| p.parent())
+            .map(|p| p.to_owned())
+            .unwrap_or_else(|| crate::data_dir().join("graphs"))
+    }
+
+    fn save(&mut self, ctx: &egui::Context, then: Option<Pending>) {
+        match self.state.save() {
+            Ok(true) => {
+                if let Some(then) = then {
+                    self.proceed(ctx, then);
+                }
+            }
+            Ok(false) => self.save_as_dialog(ctx, then),
+            Err(_) => {} // shown in the status bar; the old file is untouched
+        }
+    }
+
+    fn save_as_dialog(&mut self, ctx: &egui::Context, then: Option<Pending>) {
+        let tx = self.dialog_tx.clone();
+        let ctx = ctx.clone();
+        let dir = self.start_dir();
+        let name = format!("{}.ron", self.state.file_label().trim_end_matches(".ron"));
+        std::thread::spawn(move || {
+            let picked = rfd::FileDialog::new()
+                .set_title("Save graph as")
+                .add_filter("Cascades graph", &["ron"])
+                .set_directory(dir)
+                .set_file_name(name)
+                .save_file();
+            if let Some(p) = picked {
+                let _ = tx.send(DialogResult::SaveAs(p, then));
+                ctx.request_repaint();
+            }
+        });
+    }
+
+    fn export_dialog(&mut self, ctx: &egui::Context, targets: Vec<Target>) {
+        let tx = self.dialog_tx.clone();
+        let ctx = ctx.clone();
+        let dir = self.start_dir();
+        std::thread::spawn(move || {
+            let picked = rfd::FileDialog::new()
+                .set_title("Export shaders to folder")
+                .set_directory(dir)
+                .pick_folder();
+            if let Some(p) = picked {
+                let _ = tx.send(DialogResult::ExportShaders(targets, p));
+                ctx.request_repaint();
+            }
+        });
+    }
+
+    fn menu_ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        ui.menu_button("File", |ui| {
+            if ui
+                .add(egui::Button::new("New").shortcut_text("Ctrl+N"))
+                .clicked()
+            {
+                self.request(&ctx, Pending::New);
+            }
+            if ui
+                .add(egui::Button::new("Open…").shortcut_text("Ctrl+O"))
+                .clicked()
+            {
+                self.request(&ctx, Pending::OpenDialog);
+            }
+            ui.menu_button("Open Recent", |ui| {
+                let recent = self.state.recent.paths.clone();
+                if recent.is_empty() {
+                    ui.label("(none yet)");
+                }
+                for p in recent {
+                    if ui.button(p.display().to_string()).clicked() {
+                        self.request(&ctx, Pending::Open(p));
+                    }
+                }
+            });
+            ui.separator();
+            if ui
+                .add(egui::Button::new("Save").shortcut_text("Ctrl+S"))
+                .clicked()
+            {
+                self.save(&ctx, None);
+            }
+            if ui
+                .add(egui::Button::new("Save As…").shortcut_text("Ctrl+Shift+S"))
+                .clicked()
+            {
+                self.save_as_dialog(&ctx, None);
+            }
+            ui.separator();
+            if ui
+                .add(egui::Button::new("Quit").shortcut_text("Ctrl+Q"))
+                .clicked()
+            {
+                self.request(&ctx, Pending::Quit);
+            }
+        });
+        ui.menu_button("Edit", |ui| {
+            let undo = egui::Button::new("Undo").shortcut_text("Ctrl+Z");
+            if ui.add_enabled(self.state.undo_len() > 0, undo).clicked() {
+                self.state.undo();
+            }
+            let redo = egui::Button::new("Redo").shortcut_text("Ctrl+Shift+Z / Ctrl+Y");
+            if ui.add_enabled(self.state.redo_len() > 0, redo).clicked() {
+                self.state.redo();
+            }
+            ui.separator();
+            let del = egui::Button::new("Delete selected").shortcut_text("Del");
+            if ui
+                .add_enabled(!self.state.selection.is_empty(), del)
+                .clicked()
+            {
+                let sel = self.state.selection.clone();
+                let _ = self.state.remove_nodes(&sel);
+            }
+        });
+        ui.menu_button("View", |ui| {
+            if ui
+                .add(egui::Button::new("Frame all").shortcut_text("F"))
+                .clicked()
+            {
+                self.view.request_frame_all();
+            }
+            let previewing = self.state.preview.is_some();
+            if ui
+                .add_enabled(previewing, egui::Button::new("Preview the Density Output"))
+                .clicked()
+            {
+                self.state.set_preview(None);
+            }
+            if ui.button("Reset camera").clicked() {
+                self.preview.camera = Default::default();
+            }
+        });
+        ui.menu_button("Export", |ui| {
+            ui.menu_button("Shaders", |ui| {
+                if ui.button("All targets…").clicked() {
+                    self.export_dialog(&ctx, Target::ALL.to_vec());
+                }
+                ui.separator();
+                for t in Target::ALL {
+                    if ui
+                        .button(format!("{}…", t.to_string().to_uppercase()))
+                        .clicked()
+                    {
+                        self.export_dialog(&ctx, vec![t]);
+                    }
+                }
+            });
+        });
+        ui.menu_button("Help", |ui| {
+            if ui.button("Keyboard shortcuts").clicked() {
+                self.modal = Some(Modal::Shortcuts);
+            }
+        });
+    }
+
+    fn status_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            ui.label(
+                self.preview
+                    .unavailable
+                    .clone()
+                    .unwrap_or_else(|| "no GPU".into()),
+            );
+            ui.separator();
+            ui.label(format!("compile {:.1} ms", self.state.stats.compile_ms));
+            ui.separator();
+            ui.label(format!("ui {:.1} ms", self.frame_ms));
+            ui.separator();
+            let nodes = self.state.graph.nodes.len();
+            ui.label(format!("{nodes} nodes"));
+            if let Some(p) = &self.state.preview {
+                ui.separator();
+                ui.colored_label(
+                    egui::Color32::from_rgb(60, 200, 220),
+                    format!(
+                        "previewing {} '{}'.{}",
+                        p.node,
+                        self.state.graph.title(&self.state.registry, p.node),
+                        p.port
+                    ),
+                );
+            }
+            ui.separator();
+            if let Some(n) = self.state.current_notice() {
+                ui.label(n.to_owned());
+                ui.separator();
+            }
+            if let Some(e) = &self.state.compile_error {
+                ui.colored_label(egui::Color32::LIGHT_RED, first_line(&e.message))
+                    .on_hover_text(&e.message);
+            } else if let Some(e) = &self.state.last_error {
+                ui.colored_label(egui::Color32::LIGHT_RED, first_line(e))
+                    .on_hover_text(e);
+            }
+        });
+    }
+
+    fn modal_ui(&mut self, ctx: &egui::Context) {
+        let Some(modal) = self.modal.clone() else {
+            return;
+        };
+        let mut close = false;
+        let mut then: Option<Deferred> = None;
+        egui::Modal::new(egui::Id::new("modal")).show(ctx, |ui| match &modal {
+            Modal::Unsaved(p) => {
+                ui.heading("Unsaved changes");
+                ui.label(format!(
+                    "\"{}\" has changes that are not saved.",
+                    self.state.file_label()
+                ));
+                ui.horizontal(|ui| {
+                    let p = p.clone();
+                    if ui.button("Save").clicked() {
+                        let ctx = ctx.clone();
+                        then = Some(Box::new(move |app: &mut EditorApp| app.save(&ctx, Some(p))));
+                        close = true;
+                    } else if ui.button("Don't save").clicked() {
+                        let ctx = ctx.clone();
+                        let p = modal_pending(&modal);
+                        then = Some(Box::new(move |app: &mut EditorApp| {
+                            app.state.recovery.clear();
+                            app.state.dirty = false;
+                            app.proceed(&ctx, p);
+                        }));
+                        close = true;
+                    } else if ui.button("Cancel").clicked() {
+                        close = true;
+                    }
+                });
+            }
+            Modal::Restore => {
+                ui.heading("Restore unsaved work?");
+                let when = self
+                    .state
+                    .recovery
+                    .modified()
+                    .and_then(|t| t.elapsed().ok())
+                    .map_or("earlier".into(), |d| {
+                        format!("{} min ago", d.as_secs() / 60)
+                    });
+                ui.label(format!(
+                    "The last session ended with unsaved changes (autosaved {when})."
+                ));
+                ui.horizontal(|ui| {
+                    if ui.button("Restore").clicked() {
+                        then = Some(Box::new(|app: &mut EditorApp| {
+                            if let Err(e) = app.state.restore_recovery() {
+                                app.state.last_error = Some(format!("restore: {e}"));
+                            }
+                            app.view.request_frame_all();
+                        }));
+                        close = true;
+                    } else if ui.button("Discard").clicked() {
+                        then = Some(Box::new(|app: &mut EditorApp| app.state.recovery.clear()));
+                        close = true;
+                    }
+                });
+            }
+            Modal::Shortcuts => {
+                ui.heading("Keyboard shortcuts");
+                egui::Grid::new("keys").show(ui, |ui| {
+                    for (k, what) in super::SHORTCUTS {
+                        ui.strong(*k);
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                });
+                if ui.button("Close").clicked() {
+                    close = true;
+                }
+            }
+        });
+        if close {
+            self.modal = None;
+        }
+        if let Some(f) = then {
+            f(self);
+        }
+    }
+
+    /// Answers the restore question (true: restore the autosave).
+    pub fn answer_restore(&mut self, restore: bool) {
+        if self.modal == Some(Modal::Restore) {
+            self.modal = None;
+            if restore {
+                if let Err(e) = self.state.restore_recovery() {
+                    self.state.last_error = Some(format!("restore: {e}"));
+                }
+            } else {
+                self.state.recovery.clear();
+            }
+        }
+    }
+
+    fn update_title(&mut self, ctx: &egui::Context) {
+        let title = format!(
+            "Cascades Studio - {}{}",
+            self.state.file_label(),
+            if self.state.dirty { " *" } else { "" }
+        );
+        if title != self.title {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title = title;
+        }
+    }
+
+    /// The window title as last set.
+    pub fn title(&self) -> &str {
+        &self.title
+    }
+
+    /// Jumps the preview to `port` (or back to the Density Output).
+    pub fn preview_port(&mut self, port: Option<PortRef>) {
+        self.state.set_preview(port);
+    }
+}
+
+fn modal_pending(m: &Modal) -> Pending {
+    match m {
+        Modal::Unsaved(p) => p.clone(),
+        _ => Pending::New,
+    }
+}
+
+fn first_line(s: &str) -> String {
+    let line = s.lines().next().unwrap_or("");
+    if line.chars().count() > 140 {
+        format!("{}…", line.chars().take(140).collect::<String>())
+    } else {
+        line.to_owned()
+    }
+}
+
+/// The graph File > New starts from: a sphere into the Density Output.
+pub fn new_graph() -> Graph {
+    let mut g = Graph::new("untitled");
+    let s = g.add("sphere");
+    let o = g.add("density_output");
+    if let Some(n) = g.nodes.get_mut(&s) {
+        n.pos = Some([0.0, 0.0]);
+    }
+    if let Some(n) = g.nodes.get_mut(&o) {
+        n.pos = Some([260.0, 0.0]);
+    }
+    g.connect(PortRef::new(s, "d"), PortRef::new(o, "density"));
+    g
+}
+
+impl eframe::App for EditorApp {
+    fn ui(&mut self, ui: &mut egui::Ui, _frame: &mut eframe::Frame) {
+        EditorApp::ui(self, ui);
+    }
+
+    fn on_exit(&mut self) {
+        if !self.state.dirty {
+            self.state.recovery.clear();
+        } else {
+            // Quitting with changes the user chose to keep unsaved still leaves them recoverable.
+            self.state.autosave();
+        }
+    }
+}

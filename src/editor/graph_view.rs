@@ -1,0 +1,758 @@
+//! The graph view: egui-graph-edit drawing our [`graph::Graph`](crate::graph::Graph). This is the
+//! only file that knows the widget crate. The model stays the truth: the widget's graph is a
+//! view rebuilt incrementally from the model whenever the model's revision changes, node ids
+//! map both ways, and whatever the user does in the widget (add through the finder, connect,
+//! disconnect, delete, move, edit a param) comes back as an [`EditorState`] call, which may
+//! refuse it (a type mismatch, a cycle) with a reason.
+
+use super::state::EditorState;
+use super::widgets::{param_editor, port_color};
+use crate::graph::{NodeId, PortRef};
+use crate::nodes::{NodeDef, ParamDef, PortType};
+use eframe::egui::{self, Color32, Pos2, Vec2};
+use egui_graph_edit as ge;
+use std::borrow::Cow;
+use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
+
+type WidgetNodeId = ge::NodeId;
+
+/// A socket's type. The widget only connects sockets whose types compare equal; this type
+/// compares equal to every other so that the widget offers every connection and the editor
+/// decides, refusing a wrong one with a reason the user can read.
+#[derive(Clone, Copy, Debug)]
+pub struct SocketType(PortType);
+
+impl PartialEq for SocketType {
+    fn eq(&self, _other: &Self) -> bool {
+        true
+    }
+}
+
+impl Eq for SocketType {}
+
+impl ge::DataTypeTrait<ViewCtx> for SocketType {
+    fn data_type_color(&self, _ctx: &mut ViewCtx) -> Color32 {
+        port_color(self.0)
+    }
+
+    fn name(&self) -> Cow<'_, str> {
+        Cow::Borrowed(self.0.name())
+    }
+}
+
+/// What a widget input row holds: an input port (connections only) or one of the node's params
+/// (an inline editor, never a socket).
+#[derive(Clone, Debug, Default)]
+pub enum SocketValue {
+    /// An input port; its doc is the hover text.
+    #[default]
+    Port,
+    /// A param and its current value (copied from the model on every sync).
+    Param {
+        /// The param's definition (range, type, doc).
+        def: Box<ParamDef>,
+        /// Current components.
+        value: Vec<f32>,
+    },
+}
+
+/// What the node widgets ask the editor to do.
+#[derive(Clone, Debug)]
+pub enum ViewResponse {
+    /// A param was edited inline.
+    SetParam {
+        /// The model node.
+        node: NodeId,
+        /// The param.
+        name: String,
+        /// New components.
+        value: Vec<f32>,
+    },
+    /// Preview this node's first output (or stop previewing it).
+    TogglePreview(NodeId),
+}
+
+impl ge::UserResponseTrait for ViewResponse {}
+
+/// Per-frame facts the node widgets draw from.
+#[derive(Debug, Default)]
+pub struct ViewCtx {
+    error_node: Option<NodeId>,
+    error_message: String,
+    preview_node: Option<NodeId>,
+}
+
+/// A widget node's data: the model node it shows and its definition.
+#[derive(Clone, Debug)]
+pub struct NodeView {
+    /// The model id (a placeholder until the editor has added the node to the model).
+    id: NodeId,
+    /// The node type (`None` for an unknown type, shown without ports).
+    def: Option<Arc<NodeDef>>,
+}
+
+const PLACEHOLDER: NodeId = NodeId(u32::MAX);
+
+/// Title bar colour per category, like Blender's node headers.
+fn category_color(category: &str) -> Color32 {
+    match category {
+        "basis" => Color32::from_rgb(52, 86, 120),
+        "noise" => Color32::from_rgb(110, 70, 30),
+        "warp" => Color32::from_rgb(40, 100, 90),
+        "math" => Color32::from_rgb(60, 60, 90),
+        "input" => Color32::from_rgb(120, 40, 40),
+        "shading" => Color32::from_rgb(110, 100, 30),
+        "output" => Color32::from_rgb(60, 30, 60),
+        _ => Color32::from_rgb(70, 70, 70),
+    }
+}
+
+impl ge::NodeDataTrait for NodeView {
+    type Response = ViewResponse;
+    type UserState = ViewCtx;
+    type DataType = SocketType;
+    type ValueType = SocketValue;
+
+    fn top_bar_ui(
+        &self,
+        ui: &mut egui::Ui,
+        _node_id: WidgetNodeId,
+        _graph: &ge::Graph<Self, SocketType, SocketValue>,
+        ctx: &mut ViewCtx,
+    ) -> Vec<ge::NodeResponse<ViewResponse, Self>> {
+        let mut out = Vec::new();
+        let Some(def) = &self.def else {
+            return out;
+        };
+        ui.label(egui::RichText::new("?").weak())
+            .on_hover_text(format!("{} ({}): {}", def.title, def.id, def.doc));
+        if !def.outputs.is_empty() && def.role == crate::nodes::NodeRole::Function {
+            let on = ctx.preview_node == Some(self.id);
+            if ui
+                .selectable_label(on, "👁")
+                .on_hover_text("Preview this node's field as the rock")
+                .clicked()
+            {
+                out.push(ge::NodeResponse::User(ViewResponse::TogglePreview(self.id)));
+            }
+        }
+        out
+    }
+
+    fn bottom_ui(
+        &self,
+        ui: &mut egui::Ui,
+        _node_id: WidgetNodeId,
+        _graph: &ge::Graph<Self, SocketType, SocketValue>,
+        ctx: &mut ViewCtx,
+    ) -> Vec<ge::NodeResponse<ViewResponse, Self>> {
+        if self.def.is_none() {
+            ui.colored_label(Color32::LIGHT_RED, "unknown node type (kept as is)");
+        }
+        if ctx.error_node == Some(self.id) {
+            let short: String = ctx.error_message.chars().take(60).collect();
+            ui.colored_label(Color32::from_rgb(255, 120, 120), short)
+                .on_hover_text(&ctx.error_message);
+        }
+        Vec::new()
+    }
+
+    fn titlebar_color(
+        &self,
+        _ui: &egui::Ui,
+        _node_id: WidgetNodeId,
+        _graph: &ge::Graph<Self, SocketType, SocketValue>,
+        ctx: &mut ViewCtx,
+    ) -> Option<Color32> {
+        if ctx.error_node == Some(self.id) {
+            return Some(Color32::from_rgb(170, 30, 30));
+        }
+        Some(
+            self.def
+                .as_ref()
+                .map_or(Color32::from_rgb(90, 40, 40), |d| {
+                    category_color(&d.category)
+                }),
+        )
+    }
+
+    fn border_color(
+        &self,
+        _ui: &egui::Ui,
+        _node_id: WidgetNodeId,
+        _graph: &ge::Graph<Self, SocketType, SocketValue>,
+        ctx: &mut ViewCtx,
+    ) -> Option<Color32> {
+        if ctx.error_node == Some(self.id) {
+            Some(Color32::from_rgb(230, 40, 40))
+        } else if ctx.preview_node == Some(self.id) {
+            Some(Color32::from_rgb(60, 200, 220))
+        } else {
+            None
+        }
+    }
+
+    fn can_flip(
+        &self,
+        _node_id: WidgetNodeId,
+        _graph: &ge::Graph<Self, SocketType, SocketValue>,
+        _ctx: &mut ViewCtx,
+    ) -> bool {
+        false
+    }
+}
+
+impl ge::WidgetValueTrait for SocketValue {
+    type Response = ViewResponse;
+    type UserState = ViewCtx;
+    type NodeData = NodeView;
+
+    fn value_widget(
+        &mut self,
+        param_name: &str,
+        _node_id: WidgetNodeId,
+        ui: &mut egui::Ui,
+        _ctx: &mut ViewCtx,
+        node: &NodeView,
+    ) -> Vec<ViewResponse> {
+        match self {
+            SocketValue::Port => {
+                let doc = node
+                    .def
+                    .as_ref()
+                    .and_then(|d| d.input(param_name))
+                    .map(|i| format!("{} ({}): {}", i.name, i.ty, i.doc))
+                    .unwrap_or_default();
+                ui.label(param_name).on_hover_text(doc);
+                Vec::new()
+            }
+            SocketValue::Param { def, value } => {
+                ui.label(param_name).on_hover_text(&def.doc);
+                if param_editor(ui, def, value) {
+                    vec![ViewResponse::SetParam {
+                        node: node.id,
+                        name: param_name.to_owned(),
+                        value: value.clone(),
+                    }]
+                } else {
+                    Vec::new()
+                }
+            }
+        }
+    }
+}
+
+/// A node type offered by the finder.
+#[derive(Clone, Debug)]
+pub struct Template(Arc<NodeDef>);
+
+impl ge::NodeTemplateTrait for Template {
+    type NodeData = NodeView;
+    type DataType = SocketType;
+    type ValueType = SocketValue;
+    type UserState = ViewCtx;
+    type CategoryType = String;
+
+    fn node_finder_label(&self, _ctx: &mut ViewCtx) -> Cow<'_, str> {
+        Cow::Borrowed(&self.0.title)
+    }
+
+    fn node_finder_categories(&self, _ctx: &mut ViewCtx) -> Vec<String> {
+        vec![self.0.category.clone()]
+    }
+
+    fn node_graph_label(&self, _ctx: &mut ViewCtx) -> String {
+        self.0.title.clone()
+    }
+
+    fn user_data(&self, _ctx: &mut ViewCtx) -> NodeView {
+        NodeView {
+            id: PLACEHOLDER,
+            def: Some(self.0.clone()),
+        }
+    }
+
+    fn build_node(
+        &self,
+        graph: &mut ge::Graph<NodeView, SocketType, SocketValue>,
+        _ctx: &mut ViewCtx,
+        node_id: WidgetNodeId,
+    ) {
+        build_ports(graph, node_id, &self.0);
+    }
+}
+
+fn build_ports(
+    graph: &mut ge::Graph<NodeView, SocketType, SocketValue>,
+    node_id: WidgetNodeId,
+    def: &NodeDef,
+) {
+    for i in &def.inputs {
+        graph.add_input_param(
+            node_id,
+            i.name.clone(),
+            SocketType(i.ty),
+            SocketValue::Port,
+            ge::InputParamKind::ConnectionOnly,
+            true,
+        );
+    }
+    for p in &def.params {
+        graph.add_input_param(
+            node_id,
+            p.name.clone(),
+            SocketType(PortType::Scalar),
+            SocketValue::Param {
+                def: Box::new(p.clone()),
+                value: p.default.components().to_vec(),
+            },
+            ge::InputParamKind::ConstantOnly,
+            true,
+        );
+    }
+    for o in &def.outputs {
+        graph.add_output_param(node_id, o.name.clone(), SocketType(o.ty));
+    }
+}
+
+struct AllTemplates<'a>(&'a [Template]);
+
+impl ge::NodeTemplateIter for AllTemplates<'_> {
+    type Item = Template;
+    fn all_kinds(&self) -> Vec<Template> {
+        self.0.to_vec()
+    }
+}
+
+type Widget = ge::GraphEditorState<NodeView, SocketType, SocketValue, Template, ViewCtx>;
+
+/// The graph view's own state (the widget, the id maps, the view transform).
+pub struct GraphView {
+    widget: Widget,
+    ctx: ViewCtx,
+    to_widget: HashMap<NodeId, WidgetNodeId>,
+    to_model: HashMap<WidgetNodeId, NodeId>,
+    templates: Vec<Template>,
+    defs: HashMap<String, Arc<NodeDef>>,
+    synced_revision: Option<u64>,
+    synced_registry: Option<u64>,
+    /// Widget positions are `model * zoom + offset` (the widget bakes zoom into positions).
+    offset: Vec2,
+    moved: HashSet<WidgetNodeId>,
+    frame_all: bool,
+    last_rect: egui::Rect,
+}
+
+impl Default for GraphView {
+    fn default() -> Self {
+        GraphView {
+            widget: Widget::new(1.0),
+            ctx: ViewCtx::default(),
+            to_widget: HashMap::new(),
+            to_model: HashMap::new(),
+            templates: Vec::new(),
+            defs: HashMap::new(),
+            synced_revision: None,
+            synced_registry: None,
+            offset: Vec2::new(20.0, 20.0),
+            moved: HashSet::new(),
+            frame_all: false,
+            last_rect: egui::Rect::NOTHING,
+        }
+    }
+}
+
+impl GraphView {
+    /// Asks for "frame all" (fit every node in view) on the next frame.
+    pub fn request_frame_all(&mut self) {
+        self.frame_all = true;
+    }
+
+    /// The widget's zoom factor (1 = graph units are points).
+    pub fn zoom(&self) -> f32 {
+        self.widget.pan_zoom.zoom
+    }
+
+    /// Whether the node finder is open.
+    pub fn finder_open(&self) -> bool {
+        self.widget.node_finder.is_some()
+    }
+
+    /// The screen rectangle of the graph view last frame.
+    pub fn rect(&self) -> egui::Rect {
+        self.last_rect
+    }
+
+    /// Where a model position is drawn on screen (for tests and tooltips).
+    pub fn screen_pos(&self, model: [f32; 2]) -> Pos2 {
+        let w = Vec2::from(model) * self.widget.pan_zoom.zoom + self.offset;
+        self.last_rect.min + self.widget.pan_zoom.pan + w
+    }
+
+    fn to_model_pos(&self, p: Pos2) -> [f32; 2] {
+        let m = (p.to_vec2() - self.offset) / self.widget.pan_zoom.zoom;
+        [m.x, m.y]
+    }
+
+    fn to_widget_pos(&self, m: [f32; 2]) -> Pos2 {
+        (Vec2::from(m) * self.widget.pan_zoom.zoom + self.offset).to_pos2()
+    }
+
+    fn remove_widget_node(&mut self, wid: WidgetNodeId) {
+        if self.widget.graph.nodes.contains_key(wid) {
+            let _ = self.widget.graph.remove_node(wid);
+        }
+        self.widget.node_positions.remove(wid);
+        self.widget.node_orientations.remove(wid);
+        self.widget.node_order.retain(|n| *n != wid);
+        self.widget.selected_nodes.retain(|n| *n != wid);
+        if let Some(id) = self.to_model.remove(&wid) {
+            self.to_widget.remove(&id);
+        }
+    }
+
+    /// Brings the widget in line with the model.
+    fn sync(&mut self, st: &EditorState) {
+        if self.synced_registry != Some(st.registry_revision) {
+            // Node types may have new ports: rebuild every widget node.
+            for wid in self.to_model.keys().copied().collect::<Vec<_>>() {
+                self.remove_widget_node(wid);
+            }
+            self.defs = st
+                .registry
+                .iter()
+                .map(|d| (d.id.clone(), Arc::new(d.clone())))
+                .collect();
+            self.templates = st
+                .registry
+                .iter()
+                .filter_map(|d| self.defs.get(&d.id))
+                .map(|d| Template(d.clone()))
+                .collect();
+            self.synced_registry = Some(st.registry_revision);
+        }
+        // Nodes the model no longer has.
+        let gone: Vec<WidgetNodeId> = self
+            .to_model
+            .iter()
+            .filter(|(_, id)| !st.graph.nodes.contains_key(id))
+            .map(|(w, _)| *w)
+            .collect();
+        for wid in gone {
+            self.remove_widget_node(wid);
+        }
+        // Widget nodes the model never had (e.g. a finder node the model refused).
+        let orphans: Vec<WidgetNodeId> = self
+            .widget
+            .graph
+            .iter_nodes()
+            .filter(|w| !self.to_model.contains_key(w))
+            .collect();
+        for wid in orphans {
+            self.remove_widget_node(wid);
+        }
+        // Nodes the widget lacks.
+        for (i, (id, node)) in st.graph.nodes.iter().enumerate() {
+            if self.to_widget.contains_key(id) {
+                continue;
+            }
+            let def = self.defs.get(&node.kind).cloned();
+            let label = def
+                .as_ref()
+                .map_or_else(|| format!("{} (unknown)", node.kind), |d| d.title.clone());
+            let data = NodeView { id: *id, def };
+            let wid = self.widget.graph.add_node(label, data.clone(), |g, w| {
+                if let Some(d) = &data.def {
+                    build_ports(g, w, d);
+                }
+            });
+            // Nodes without a stored position get a grid slot.
+            let fallback = [(i % 6) as f32 * 220.0, (i / 6) as f32 * 160.0];
+            let pos = self.to_widget_pos(node.pos.unwrap_or(fallback));
+            self.widget.node_positions.insert(wid, pos);
+            self.widget
+                .node_orientations
+                .insert(wid, ge::NodeOrientation::LeftToRight);
+            self.widget.node_order.push(wid);
+            self.to_widget.insert(*id, wid);
+            self.to_model.insert(wid, *id);
+        }
+        // Param values and positions.
+        for (id, wid) in &self.to_widget {
+            let Some(node) = st.graph.nodes.get(id) else {
+                continue;
+            };
+            let def = st.registry.get(&node.kind);
+            let inputs = self.widget.graph.nodes[*wid].inputs.clone();
+            for (name, input) in inputs {
+                if let SocketValue::Param { value, .. } = &mut self.widget.graph.inputs[input].value
+                {
+                    if let Some(v) = def.and_then(|d| node.param(d, &name)) {
+                        value.clear();
+                        value.extend_from_slice(v.components());
+                    }
+                }
+            }
+            if self.moved.is_empty() {
+                if let Some(p) = node.pos {
+                    let w = (Vec2::from(p) * self.widget.pan_zoom.zoom + self.offset).to_pos2();
+                    self.widget.node_positions.insert(*wid, w);
+                }
+            }
+        }
+        // Connections: exactly the model's edges.
+        self.widget.graph.connections.clear();
+        for e in &st.graph.edges {
+            let (Some(fw), Some(tw)) = (
+                self.to_widget.get(&e.from.node),
+                self.to_widget.get(&e.to.node),
+            ) else {
+                continue;
+            };
+            let out = self.widget.graph.nodes[*fw].get_output(&e.from.port);
+            let inp = self.widget.graph.nodes[*tw].get_input(&e.to.port);
+            if let (Ok(o), Ok(i)) = (out, inp) {
+                self.widget.graph.add_connection(o, i);
+            }
+        }
+        // Selection: what the model still has.
+        self.widget.selected_nodes = st
+            .selection
+            .iter()
+            .filter_map(|id| self.to_widget.get(id).copied())
+            .collect();
+        self.synced_revision = Some(st.revision);
+    }
+
+    /// Fits every node into the view.
+    fn frame_all_now(&mut self, ui: &egui::Ui, st: &EditorState) {
+        let rect = ui.max_rect();
+        let mut min = Vec2::splat(f32::MAX);
+        let mut max = Vec2::splat(f32::MIN);
+        for (id, wid) in &self.to_widget {
+            let Some(wpos) = self.widget.node_positions.get(*wid) else {
+                continue;
+            };
+            let m = Vec2::from(self.to_model_pos(*wpos));
+            let rows = st
+                .graph
+                .nodes
+                .get(id)
+                .and_then(|n| st.registry.get(&n.kind))
+                .map_or(1, |d| d.inputs.len() + d.params.len() + d.outputs.len());
+            min = min.min(m);
+            max = max.max(m + Vec2::new(200.0, 40.0 + rows as f32 * 24.0));
+        }
+        if min.x > max.x {
+            return;
+        }
+        let size = (max - min).max(Vec2::splat(1.0));
+        let fit = ((rect.width() - 40.0) / size.x).min((rect.height() - 40.0) / size.y);
+        let target = fit.clamp(0.2, 1.0);
+        let z0 = self.widget.pan_zoom.zoom;
+        self.widget.zoom(ui, target / z0);
+        self.track_zoom(z0);
+        let center = (min + max) * 0.5 * self.widget.pan_zoom.zoom + self.offset;
+        self.widget.pan_zoom.pan = rect.size() * 0.5 - center;
+    }
+
+    /// Updates the model-to-widget transform after the widget zoomed from `z0`.
+    fn track_zoom(&mut self, z0: f32) {
+        let z1 = self.widget.pan_zoom.zoom;
+        if z1 != z0 {
+            let d = z1 / z0;
+            let h = self.widget.pan_zoom.clip_rect.size() / 2.0;
+            let pan = self.widget.pan_zoom.pan;
+            self.offset = (self.offset - h + pan) * d + h - pan;
+        }
+    }
+
+    /// Draws the graph and turns what the user did into editor calls.
+    pub fn ui(&mut self, ui: &mut egui::Ui, st: &mut EditorState) {
+        if self.synced_revision != Some(st.revision)
+            || self.synced_registry != Some(st.registry_revision)
+        {
+            self.sync(st);
+        }
+        self.ctx.error_node = st.compile_error.as_ref().and_then(|e| e.node);
+        self.ctx.error_message = st
+            .compile_error
+            .as_ref()
+            .map(|e| e.message.clone())
+            .unwrap_or_default();
+        self.ctx.preview_node = st.preview.as_ref().map(|p| p.node);
+
+        ui.set_clip_rect(ui.max_rect());
+        self.last_rect = ui.max_rect();
+        let keys_free = !ui.ctx().egui_wants_keyboard_input();
+        let hovered = ui.rect_contains_pointer(self.last_rect);
+        if keys_free && ui.input(|i| i.key_pressed(egui::Key::F) && i.modifiers.is_none()) {
+            self.frame_all = true;
+        }
+        if self.frame_all && !self.to_widget.is_empty() && self.last_rect.width() > 50.0 {
+            self.frame_all_now(ui, st);
+            self.frame_all = false;
+        }
+        if keys_free
+            && (hovered || !st.selection.is_empty())
+            && ui.input(|i| i.key_pressed(egui::Key::Delete) || i.key_pressed(egui::Key::Backspace))
+        {
+            let sel = st.selection.clone();
+            let _ = st.remove_nodes(&sel);
+            self.sync(st);
+        }
+
+        let z0 = self.widget.pan_zoom.zoom;
+        let response = self.widget.draw_graph_editor(
+            ui,
+            AllTemplates(&self.templates),
+            &mut self.ctx,
+            Vec::new(),
+        );
+        self.track_zoom(z0);
+
+        let mut resync = false;
+        let mut deleted: Vec<NodeId> = Vec::new();
+        let deleted_widgets: HashSet<WidgetNodeId> = response
+            .node_responses
+            .iter()
+            .filter_map(|r| match r {
+                ge::NodeResponse::DeleteNodeFull { node_id, .. } => Some(*node_id),
+                _ => None,
+            })
+            .collect();
+        for r in response.node_responses {
+            match r {
+                ge::NodeResponse::CreatedNode(wid) => {
+                    let kind = self.widget.graph.nodes[wid]
+                        .user_data
+                        .def
+                        .as_ref()
+                        .map(|d| d.id.clone());
+                    let pos = self.to_model_pos(self.widget.node_positions[wid]);
+                    match kind.map(|k| st.add_node(&k, pos)) {
+                        Some(Ok(id)) => {
+                            self.widget.graph.nodes[wid].user_data.id = id;
+                            self.to_widget.insert(id, wid);
+                            self.to_model.insert(wid, id);
+                            st.selection = vec![id];
+                            self.widget.selected_nodes = vec![wid];
+                        }
+                        _ => resync = true,
+                    }
+                }
+                ge::NodeResponse::ConnectEventEnded { output, input } => {
+                    if let (Some(from), Some(to)) = (self.output_ref(output), self.input_ref(input))
+                    {
+                        let _ = st.connect(from, to);
+                    }
+                    resync = true;
+                }
+                ge::NodeResponse::DisconnectEvent { output, input } => {
+                    let out_node = self.widget.graph.outputs.get(output).map(|o| o.node);
+                    let in_node = self.widget.graph.inputs.get(input).map(|i| i.node);
+                    let touches_deleted = [out_node, in_node]
+                        .iter()
+                        .any(|n| n.is_none_or(|n| deleted_widgets.contains(&n)));
+                    if !touches_deleted {
+                        if let Some(to) = self.input_ref(input) {
+                            let _ = st.disconnect(to);
+                        }
+                    }
+                }
+                ge::NodeResponse::DeleteNodeFull { node_id, .. } => {
+                    if let Some(id) = self.to_model.get(&node_id) {
+                        deleted.push(*id);
+                    }
+                }
+                ge::NodeResponse::MoveNode { node, .. } => {
+                    self.moved.insert(node);
+                    if self.widget.selected_nodes.contains(&node) {
+                        self.moved
+                            .extend(self.widget.selected_nodes.iter().copied());
+                    }
+                }
+                ge::NodeResponse::User(ViewResponse::SetParam { node, name, value }) => {
+                    let value = crate::nodes::ParamValue::from_components(&value);
+                    if let Err(e) = st.set_param(node, &name, value) {
+                        st.last_error = Some(e);
+                    }
+                }
+                ge::NodeResponse::User(ViewResponse::TogglePreview(node)) => {
+                    toggle_preview(st, node);
+                }
+                _ => {}
+            }
+        }
+        if !deleted.is_empty() {
+            for wid in &deleted_widgets {
+                self.remove_widget_node(*wid);
+            }
+            let _ = st.remove_nodes(&deleted);
+        }
+        // Moves become one undo step when the drag ends.
+        if !self.moved.is_empty() && !ui.input(|i| i.pointer.primary_down()) {
+            let moves: Vec<(NodeId, [f32; 2])> = self
+                .moved
+                .iter()
+                .filter_map(|w| {
+                    let id = self.to_model.get(w)?;
+                    let p = self.widget.node_positions.get(*w)?;
+                    Some((*id, self.to_model_pos(*p)))
+                })
+                .collect();
+            self.moved.clear();
+            let _ = st.move_nodes(&moves);
+        }
+        // The widget owns clicks and box selection; the model learns the result.
+        let sel: Vec<NodeId> = self
+            .widget
+            .selected_nodes
+            .iter()
+            .filter_map(|w| self.to_model.get(w).copied())
+            .collect();
+        if sel != st.selection {
+            st.selection = sel;
+        }
+        if resync {
+            self.sync(st);
+        }
+        // Keep the view in step with the model's revision from here on.
+        if self.synced_revision != Some(st.revision) && self.moved.is_empty() {
+            self.sync(st);
+        }
+    }
+
+    fn output_ref(&self, output: ge::OutputId) -> Option<PortRef> {
+        let o = self.widget.graph.outputs.get(output)?;
+        let node = self.widget.graph.nodes.get(o.node)?;
+        let name = node.outputs.iter().find(|(_, id)| *id == output)?.0.clone();
+        Some(PortRef::new(*self.to_model.get(&o.node)?, name))
+    }
+
+    fn input_ref(&self, input: ge::InputId) -> Option<PortRef> {
+        let i = self.widget.graph.inputs.get(input)?;
+        let node = self.widget.graph.nodes.get(i.node)?;
+        let name = node.inputs.iter().find(|(_, id)| *id == input)?.0.clone();
+        Some(PortRef::new(*self.to_model.get(&i.node)?, name))
+    }
+}
+
+/// Previews `node`'s first output, or goes back to the Density Output if it is previewed.
+pub fn toggle_preview(st: &mut EditorState, node: NodeId) {
+    if st.preview.as_ref().is_some_and(|p| p.node == node) {
+        st.set_preview(None);
+        return;
+    }
+    let port = st
+        .graph
+        .nodes
+        .get(&node)
+        .and_then(|n| st.registry.get(&n.kind))
+        .and_then(|d| d.outputs.first())
+        .map(|o| PortRef::new(node, &o.name));
+    if port.is_some() {
+        st.set_preview(port);
+    }
+}

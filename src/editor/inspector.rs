@@ -1,0 +1,178 @@
+//! The inspector: the selected node's params with their docs, its ports, its error; and the
+//! graph settings (volume dims, seed, quality presets).
+
+use super::state::EditorState;
+use super::widgets::{param_editor, port_color};
+use crate::graph::{PortRef, Settings};
+use eframe::egui;
+
+/// Volume presets: (label, dims).
+pub const QUALITY_PRESETS: [(&str, [u32; 3]); 4] = [
+    ("Draft (64 x 64 x 64)", [64, 64, 64]),
+    ("Preview (64 x 160 x 64)", [64, 160, 64]),
+    ("Default (96 x 256 x 96)", crate::graph::DEFAULT_DIMS),
+    ("High (128 x 384 x 128)", [128, 384, 128]),
+];
+
+/// Largest seed the noise volumes take.
+const MAX_SEED: u32 = (1 << 24) - 1;
+
+/// Draws the inspector.
+pub fn ui(ui: &mut egui::Ui, st: &mut EditorState) {
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        node_ui(ui, st);
+        ui.separator();
+        settings_ui(ui, st);
+        if let Some(e) = st.library_error.clone() {
+            ui.separator();
+            ui.colored_label(egui::Color32::LIGHT_RED, "Node or shader library error:");
+            ui.label(e);
+            ui.label("The last good library stays in use until the file is fixed.");
+        }
+    });
+}
+
+fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
+    let Some(id) = st.selection.first().copied() else {
+        ui.heading("No node selected");
+        ui.label("Click a node to edit it here. Right-click the graph to add one.");
+        return;
+    };
+    let Some(node) = st.graph.nodes.get(&id).cloned() else {
+        return;
+    };
+    let Some(def) = st.registry.get(&node.kind).cloned() else {
+        ui.heading(format!("{} (unknown type)", node.kind));
+        ui.label("This node type is not in the library; it is kept as it is.");
+        return;
+    };
+    ui.heading(&def.title);
+    ui.label(egui::RichText::new(format!("{} / {} · node {id}", def.category, def.id)).weak());
+    ui.add(egui::Label::new(&def.doc).wrap());
+    if let Some(err) = st.node_error(id) {
+        ui.colored_label(egui::Color32::from_rgb(255, 110, 110), err.to_owned());
+    }
+    if !def.params.is_empty() {
+        ui.add_space(6.0);
+        ui.strong("Parameters");
+        egui::Grid::new(("params", id.0))
+            .num_columns(3)
+            .striped(true)
+            .show(ui, |ui| {
+                for p in &def.params {
+                    ui.label(&p.name).on_hover_text(&p.doc);
+                    let mut value = node
+                        .param(&def, &p.name)
+                        .map(|v| v.components().to_vec())
+                        .unwrap_or_default();
+                    if param_editor(ui, p, &mut value) {
+                        let v = crate::nodes::ParamValue::from_components(&value);
+                        if let Err(e) = st.set_param(id, &p.name, v) {
+                            st.last_error = Some(e);
+                        }
+                    }
+                    let is_default = !node.params.contains_key(&p.name);
+                    if ui
+                        .add_enabled(!is_default, egui::Button::new("↺").small())
+                        .on_hover_text(format!("Reset to {}", p.default))
+                        .clicked()
+                    {
+                        let _ = st.reset_param(id, &p.name);
+                    }
+                    ui.end_row();
+                    if !p.doc.is_empty() {
+                        ui.label("");
+                        ui.add(egui::Label::new(egui::RichText::new(&p.doc).small().weak()).wrap());
+                        ui.end_row();
+                    }
+                }
+            });
+    }
+    if !def.inputs.is_empty() {
+        ui.add_space(6.0);
+        ui.strong("Inputs");
+        for i in &def.inputs {
+            let to = PortRef::new(id, &i.name);
+            let source = st.graph.edge_into(&to).map(|e| {
+                format!(
+                    "from {} '{}'.{}",
+                    e.from.node,
+                    st.graph.title(&st.registry, e.from.node),
+                    e.from.port
+                )
+            });
+            let state = source.unwrap_or_else(|| match &i.default {
+                Some(d) => format!("default {d:?}"),
+                None => "required, not connected".into(),
+            });
+            ui.horizontal(|ui| {
+                ui.colored_label(port_color(i.ty), "●");
+                ui.label(format!("{} ({})", i.name, i.ty))
+                    .on_hover_text(&i.doc);
+                ui.label(egui::RichText::new(state).weak());
+            });
+        }
+    }
+    if !def.outputs.is_empty() && def.role == crate::nodes::NodeRole::Function {
+        ui.add_space(6.0);
+        ui.strong("Outputs");
+        for o in &def.outputs {
+            ui.horizontal(|ui| {
+                ui.colored_label(port_color(o.ty), "●");
+                ui.label(format!("{} ({})", o.name, o.ty));
+                let port = PortRef::new(id, &o.name);
+                let on = st.preview.as_ref() == Some(&port);
+                if ui
+                    .selectable_label(on, "Preview")
+                    .on_hover_text("Show this output's field as the rock")
+                    .clicked()
+                {
+                    if on {
+                        st.set_preview(None);
+                    } else {
+                        st.set_preview(Some(port));
+                    }
+                }
+            });
+        }
+    }
+}
+
+fn settings_ui(ui: &mut egui::Ui, st: &mut EditorState) {
+    ui.strong("Graph settings");
+    let mut s: Settings = st.graph.settings.clone();
+    egui::Grid::new("settings").num_columns(2).show(ui, |ui| {
+        ui.label("Name");
+        ui.label(&st.graph.name);
+        ui.end_row();
+        ui.label("Volume").on_hover_text(
+            "Density samples along X, Y, Z (cell corners). X and Z span [-1, 1]; cells are cubes.",
+        );
+        ui.horizontal(|ui| {
+            for d in &mut s.dims {
+                ui.add(egui::DragValue::new(d).range(8..=512).speed(1.0));
+            }
+        });
+        ui.end_row();
+        ui.label("Quality");
+        let current = QUALITY_PRESETS
+            .iter()
+            .find(|(_, d)| *d == s.dims)
+            .map_or("Custom", |(l, _)| *l);
+        egui::ComboBox::from_id_salt("quality")
+            .selected_text(current)
+            .show_ui(ui, |ui| {
+                for (label, dims) in QUALITY_PRESETS {
+                    ui.selectable_value(&mut s.dims, dims, label);
+                }
+            });
+        ui.end_row();
+        ui.label("Seed")
+            .on_hover_text("Seeds the random noise volumes (below 2^24).");
+        ui.add(egui::DragValue::new(&mut s.seed).range(0..=MAX_SEED));
+        ui.end_row();
+    });
+    if s != st.graph.settings {
+        st.set_settings(s);
+    }
+}

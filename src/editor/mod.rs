@@ -1,0 +1,74 @@
+//! The editor: an eframe app (wgpu renderer) for authoring graphs visually. The only module that
+//! uses egui. [`EditorState`] holds the document and every edit, testable without a window;
+//! [`EditorApp`] is the window around it; [`graph_view`] is the one file that knows the
+//! node-graph widget crate.
+
+mod app;
+pub mod files;
+pub mod graph_view;
+mod hot_reload;
+pub mod inspector;
+pub mod preview;
+mod state;
+pub mod widgets;
+
+pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL};
+pub use hot_reload::HotReload;
+pub use state::{EditorConfig, EditorState, NodeError, Stats};
+
+use eframe::egui;
+use std::path::PathBuf;
+
+/// The keyboard shortcuts, as shown in Help and the README.
+pub const SHORTCUTS: &[(&str, &str)] = &[
+    ("Right-click", "add a node (search, categories)"),
+    (
+        "Drag socket to socket",
+        "connect; drag from a connected input to detach",
+    ),
+    ("Drag on background", "box select"),
+    ("Middle-drag / wheel", "pan / zoom the graph"),
+    ("F", "frame all nodes"),
+    ("Del / Backspace", "delete the selected nodes"),
+    ("Ctrl+Z", "undo"),
+    ("Ctrl+Shift+Z / Ctrl+Y", "redo"),
+    ("Ctrl+S / Ctrl+Shift+S", "save / save as"),
+    ("Ctrl+O / Ctrl+N", "open / new"),
+    ("Ctrl+Q", "quit (asks about unsaved changes)"),
+    (
+        "Preview: drag / right-drag / wheel",
+        "orbit / pan / zoom the camera",
+    ),
+    ("Preview: Shift+wheel", "travel along Y"),
+];
+
+/// The graph opened when none is named: `graphs/cascades.ron` in the data dir.
+pub fn default_graph() -> PathBuf {
+    crate::data_dir().join("graphs").join("cascades.ron")
+}
+
+/// Opens the editor window on `path` (default [`default_graph`]) and runs until it closes.
+pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
+    let path = path.unwrap_or_else(default_graph);
+    let config = EditorConfig::from_env();
+    let state = EditorState::open_startup(config, Some(&path)).map_err(anyhow::Error::msg)?;
+    let title = format!("Cascades Studio - {}", state.file_label());
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title(title)
+            .with_inner_size([1600.0, 900.0])
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "Cascades Studio",
+        options,
+        Box::new(move |cc| {
+            let mut app = EditorApp::new(state);
+            app.watch_libraries(&cc.egui_ctx);
+            app.view.request_frame_all();
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("cannot open the editor window: {e}"))
+}

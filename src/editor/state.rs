@@ -1,0 +1,660 @@
+//! The editor's document state, without a window: the graph (the truth), the node and shader
+//! libraries, the last good compiled graph and its parameter buffer, undo/redo, selection, the
+//! file and its dirty flag, and the errors to show. Every edit the UI makes goes through a
+//! method here, so the tests drive exactly what a user drives.
+
+use super::files::{Recent, Recovery};
+use crate::compile::{self, shaders::ShaderLibrary, CompileOptions, CompiledGraph};
+use crate::graph::{self, Command, Edge, EditError, Graph, Node, NodeId, PortRef, Settings};
+use crate::nodes::{NodeRegistry, ParamValue};
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// An error that belongs to a node (or to the graph when `node` is `None`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct NodeError {
+    /// The node to mark, if known.
+    pub node: Option<NodeId>,
+    /// What went wrong (naga's message for WGSL errors).
+    pub message: String,
+}
+
+/// One undoable step: the edit that restores the state before it.
+#[derive(Debug, Clone, PartialEq)]
+enum Edit {
+    /// A graph command (its inverse comes from [`Graph::apply`]).
+    Graph(Command),
+    /// Graph settings to put back.
+    Settings(Settings),
+}
+
+/// What a run of small edits is continuing (a slider drag), so it becomes one undo step.
+#[derive(Debug, Clone, PartialEq)]
+enum Gesture {
+    Param(NodeId, String),
+    Settings,
+}
+
+/// Timings the status bar shows.
+#[derive(Debug, Clone, Default)]
+pub struct Stats {
+    /// Last compile (validate + codegen + naga), in milliseconds.
+    pub compile_ms: f64,
+}
+
+/// Where the editor keeps its own files (recent list, autosave).
+#[derive(Debug, Clone)]
+pub struct EditorConfig {
+    /// Folder for `recent.txt` and the recovery file.
+    pub state_dir: PathBuf,
+    /// Folder of the node library (watched for hot reload).
+    pub nodes_dir: PathBuf,
+    /// Folder of the shader library (watched for hot reload).
+    pub shaders_dir: PathBuf,
+}
+
+impl EditorConfig {
+    /// The defaults: the data dir's `nodes/` and `shaders/`, and the user's state folder.
+    pub fn from_env() -> Self {
+        let data = crate::data_dir();
+        EditorConfig {
+            state_dir: super::files::default_state_dir(),
+            nodes_dir: data.join("nodes"),
+            shaders_dir: data.join("shaders"),
+        }
+    }
+}
+
+/// The editor's state. Fields are public for reading; change them through the methods so undo,
+/// the dirty flag and recompiles stay right.
+pub struct EditorState {
+    /// The document.
+    pub graph: Graph,
+    /// The node library in use (the last one that loaded).
+    pub registry: NodeRegistry,
+    /// The shader library in use (the last one that loaded).
+    pub shaders: ShaderLibrary,
+    /// The last graph that compiled; the preview keeps showing it when a recompile fails.
+    pub compiled: Option<CompiledGraph>,
+    /// Why the latest compile failed, if it did.
+    pub compile_error: Option<NodeError>,
+    /// Parameter buffer contents for `compiled` (slot 0 = seed, time).
+    pub params: Vec<[f32; 4]>,
+    /// Changes whenever `params` is rewritten.
+    pub params_revision: u64,
+    /// Changes whenever `compiled` is replaced.
+    pub compiled_revision: u64,
+    /// Changes on every change of `graph` (the graph view resyncs on it).
+    pub revision: u64,
+    /// Changes when the node library is replaced (the graph view rebuilds its nodes).
+    pub registry_revision: u64,
+    /// Selected nodes (the first is the one the inspector shows).
+    pub selection: Vec<NodeId>,
+    /// The output port previewed instead of the Density Output, if any.
+    pub preview: Option<PortRef>,
+    /// The file the graph was loaded from or saved to.
+    pub path: Option<PathBuf>,
+    /// Unsaved changes.
+    pub dirty: bool,
+    /// The last error to show in the status bar (load, save, compile, reload, export).
+    pub last_error: Option<String>,
+    /// A short notice (a refused connection, a saved file), with when it was set.
+    pub notice: Option<(String, Instant)>,
+    /// A broken file under `nodes/` or `shaders/` (the previous library stays in use).
+    pub library_error: Option<String>,
+    /// Timings.
+    pub stats: Stats,
+    /// Recently opened files.
+    pub recent: Recent,
+    /// The autosave file.
+    pub recovery: Recovery,
+    /// Where the libraries are read from.
+    pub config: EditorConfig,
+    undo: Vec<Edit>,
+    redo: Vec<Edit>,
+    gesture: Option<Gesture>,
+    autosaved_revision: u64,
+}
+
+impl EditorState {
+    /// A state with an empty, unsaved graph.
+    pub fn new(registry: NodeRegistry, shaders: ShaderLibrary, config: EditorConfig) -> Self {
+        let mut s = EditorState {
+            graph: Graph::new("untitled"),
+            registry,
+            shaders,
+            compiled: None,
+            compile_error: None,
+            params: Vec::new(),
+            params_revision: 0,
+            compiled_revision: 0,
+            revision: 0,
+            registry_revision: 0,
+            selection: Vec::new(),
+            preview: None,
+            path: None,
+            dirty: false,
+            last_error: None,
+            notice: None,
+            library_error: None,
+            stats: Stats::default(),
+            recent: Recent::load(&config.state_dir),
+            recovery: Recovery::new(&config.state_dir),
+            config,
+            undo: Vec::new(),
+            redo: Vec::new(),
+            gesture: None,
+            autosaved_revision: 0,
+        };
+        s.recompile();
+        s
+    }
+
+    /// Loads the libraries from `config` and opens `path` (a missing or broken file leaves an
+    /// empty graph and the error in `last_error`).
+    pub fn open_startup(config: EditorConfig, path: Option<&Path>) -> Result<Self, String> {
+        let registry = NodeRegistry::load_dir(&config.nodes_dir).map_err(|e| e.to_string())?;
+        let shaders = if config.shaders_dir.is_dir() {
+            ShaderLibrary::load_dir(&config.shaders_dir).map_err(|e| e.to_string())?
+        } else {
+            ShaderLibrary::embedded()
+        };
+        let mut s = EditorState::new(registry, shaders, config);
+        if let Some(p) = path {
+            let _ = s.open(p);
+        }
+        Ok(s)
+    }
+
+    /// Replaces the document with the file at `path`. A file that does not load leaves the
+    /// current graph as it was and returns (and shows) the error, `file:line:col` included.
+    pub fn open(&mut self, path: &Path) -> Result<(), String> {
+        match graph::load(path) {
+            Ok(g) => {
+                self.set_document(g, Some(path.to_owned()));
+                self.recent.add(path);
+                Ok(())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.last_error = Some(msg.clone());
+                Err(msg)
+            }
+        }
+    }
+
+    /// Replaces the document (no undo across documents).
+    pub fn set_document(&mut self, graph: Graph, path: Option<PathBuf>) {
+        self.graph = graph;
+        self.path = path;
+        self.dirty = false;
+        self.undo.clear();
+        self.redo.clear();
+        self.gesture = None;
+        self.selection.clear();
+        self.preview = None;
+        self.compiled = None;
+        self.last_error = None;
+        self.revision += 1;
+        self.autosaved_revision = self.revision;
+        self.recompile();
+    }
+
+    /// The file name shown in the title bar.
+    pub fn file_label(&self) -> String {
+        match &self.path {
+            Some(p) => p
+                .file_name()
+                .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into()),
+            None => "untitled".into(),
+        }
+    }
+
+    /// Sets a short notice for the status bar.
+    pub fn notify(&mut self, text: impl Into<String>) {
+        self.notice = Some((text.into(), Instant::now()));
+    }
+
+    /// The notice, while it is fresh (a few seconds).
+    pub fn current_notice(&self) -> Option<&str> {
+        self.notice
+            .as_ref()
+            .filter(|(_, t)| t.elapsed() < Duration::from_secs(6))
+            .map(|(s, _)| s.as_str())
+    }
+
+    // ------------------------------------------------------------------ edits
+
+    /// Applies a graph command as one undo step. Topology changes recompile; param changes only
+    /// rewrite the parameter buffer.
+    pub fn apply(&mut self, cmd: Command) -> Result<(), EditError> {
+        self.gesture = None;
+        self.apply_edit(Edit::Graph(cmd), true)
+    }
+
+    fn apply_edit(&mut self, edit: Edit, record: bool) -> Result<(), EditError> {
+        let (inverse, topology) = self.run_edit(edit)?;
+        if record {
+            self.undo.push(inverse);
+            self.redo.clear();
+        }
+        self.after_change(topology);
+        Ok(())
+    }
+
+    /// Applies an edit; returns its inverse and whether it changed the topology.
+    fn run_edit(&mut self, edit: Edit) -> Result<(Edit, bool), EditError> {
+        Ok(match edit {
+            Edit::Graph(cmd) => {
+                let topology = cmd.changes_topology();
+                (Edit::Graph(self.graph.apply(cmd)?), topology)
+            }
+            Edit::Settings(s) => {
+                let old = std::mem::replace(&mut self.graph.settings, s);
+                (Edit::Settings(old), false)
+            }
+        })
+    }
+
+    fn after_change(&mut self, topology: bool) {
+        self.dirty = true;
+        self.revision += 1;
+        self.selection
+            .retain(|id| self.graph.nodes.contains_key(id));
+        if let Some(p) = &self.preview {
+            if !self.graph.nodes.contains_key(&p.node) {
+                self.preview = None;
+                // The previewed node is gone: the next compile must use the Density Output.
+                self.recompile();
+                return;
+            }
+        }
+        if topology {
+            self.recompile();
+        } else {
+            self.refill_params();
+        }
+    }
+
+    /// Undoes the last step; false when there is none.
+    pub fn undo(&mut self) -> bool {
+        self.gesture = None;
+        let Some(edit) = self.undo.pop() else {
+            return false;
+        };
+        match self.run_edit(edit) {
+            Ok((inverse, topology)) => {
+                self.redo.push(inverse);
+                self.after_change(topology);
+                true
+            }
+            Err(e) => {
+                self.last_error = Some(format!("undo: {e}"));
+                false
+            }
+        }
+    }
+
+    /// Redoes the last undone step; false when there is none.
+    pub fn redo(&mut self) -> bool {
+        self.gesture = None;
+        let Some(edit) = self.redo.pop() else {
+            return false;
+        };
+        match self.run_edit(edit) {
+            Ok((inverse, topology)) => {
+                self.undo.push(inverse);
+                self.after_change(topology);
+                true
+            }
+            Err(e) => {
+                self.last_error = Some(format!("redo: {e}"));
+                false
+            }
+        }
+    }
+
+    /// Number of undo steps available.
+    pub fn undo_len(&self) -> usize {
+        self.undo.len()
+    }
+
+    /// Number of redo steps available.
+    pub fn redo_len(&self) -> usize {
+        self.redo.len()
+    }
+
+    /// Ends a drag gesture: the next param edit starts a new undo step.
+    pub fn end_gesture(&mut self) {
+        self.gesture = None;
+    }
+
+    /// Adds a node of type `kind` at `pos` and returns its id.
+    pub fn add_node(&mut self, kind: &str, pos: [f32; 2]) -> Result<NodeId, EditError> {
+        let id = self.graph.next_id();
+        let mut node = Node::new(id, kind);
+        node.pos = Some(pos);
+        self.apply(Command::AddNode(node))?;
+        Ok(id)
+    }
+
+    /// Removes nodes (and their edges) as one undo step.
+    pub fn remove_nodes(&mut self, ids: &[NodeId]) -> Result<(), EditError> {
+        let cmds: Vec<Command> = ids
+            .iter()
+            .filter(|id| self.graph.nodes.contains_key(id))
+            .map(|id| Command::RemoveNode(*id))
+            .collect();
+        if cmds.is_empty() {
+            return Ok(());
+        }
+        self.apply(Command::Batch(cmds))
+    }
+
+    /// Why `from` (an output) cannot feed `to` (an input), if it cannot.
+    pub fn connection_problem(&self, from: &PortRef, to: &PortRef) -> Option<String> {
+        let g = &self.graph;
+        let (Some(src), Some(dst)) = (g.nodes.get(&from.node), g.nodes.get(&to.node)) else {
+            return Some("that node no longer exists".into());
+        };
+        let (Some(sdef), Some(ddef)) = (self.registry.get(&src.kind), self.registry.get(&dst.kind))
+        else {
+            return Some("a node of unknown type cannot be connected".into());
+        };
+        let (Some(out), Some(inp)) = (sdef.output(&from.port), ddef.input(&to.port)) else {
+            return Some("no such port".into());
+        };
+        if from.node == to.node {
+            return Some("a node cannot feed itself".into());
+        }
+        if out.ty != inp.ty {
+            return Some(format!(
+                "cannot connect '{}' {} ({}) to '{}' {} ({}): the types differ",
+                sdef.title, out.name, out.ty, ddef.title, inp.name, inp.ty
+            ));
+        }
+        if graph::upstream(g, [from.node]).contains(&to.node) {
+            return Some(format!(
+                "cannot connect '{}' to '{}': it would make a cycle",
+                sdef.title, ddef.title
+            ));
+        }
+        None
+    }
+
+    /// Connects an output to an input (replacing the input's edge), or refuses with the reason,
+    /// which is also shown as a notice.
+    pub fn connect(&mut self, from: PortRef, to: PortRef) -> Result<(), String> {
+        if let Some(reason) = self.connection_problem(&from, &to) {
+            self.notify(reason.clone());
+            return Err(reason);
+        }
+        if self
+            .graph
+            .edge_into(&to)
+            .is_some_and(|e| e.from == from && e.to == to)
+        {
+            return Ok(());
+        }
+        self.apply(Command::Connect(Edge { from, to }))
+            .map_err(|e| e.to_string())
+    }
+
+    /// Removes the edge into an input.
+    pub fn disconnect(&mut self, to: PortRef) -> Result<(), EditError> {
+        if self.graph.edge_into(&to).is_none() {
+            return Ok(());
+        }
+        self.apply(Command::Disconnect(to))
+    }
+
+    /// Sets a param. Successive calls for the same param without [`Self::end_gesture`] in
+    /// between are one undo step (a slider drag). Values are clamped to the param's range.
+    pub fn set_param(&mut self, node: NodeId, name: &str, value: ParamValue) -> Result<(), String> {
+        let def = self
+            .graph
+            .nodes
+            .get(&node)
+            .and_then(|n| self.registry.get(&n.kind))
+            .ok_or_else(|| format!("node {node} does not exist"))?;
+        let p = def
+            .param(name)
+            .ok_or_else(|| format!("'{}' has no param '{name}'", def.title))?;
+        let clamped: Vec<f32> = value
+            .components()
+            .iter()
+            .map(|v| v.clamp(p.min, p.max))
+            .collect();
+        let value = ParamValue::from_components(&clamped);
+        let key = Gesture::Param(node, name.to_owned());
+        let record = self.gesture.as_ref() != Some(&key);
+        let cmd = Command::SetParam {
+            node,
+            name: name.to_owned(),
+            value: Some(value),
+        };
+        self.apply_edit(Edit::Graph(cmd), record)
+            .map_err(|e| e.to_string())?;
+        self.gesture = Some(key);
+        Ok(())
+    }
+
+    /// Resets a param to its default.
+    pub fn reset_param(&mut self, node: NodeId, name: &str) -> Result<(), EditError> {
+        self.apply(Command::SetParam {
+            node,
+            name: name.to_owned(),
+            value: None,
+        })
+    }
+
+    /// Moves nodes in the graph view as one undo step.
+    pub fn move_nodes(&mut self, moves: &[(NodeId, [f32; 2])]) -> Result<(), EditError> {
+        let cmds: Vec<Command> = moves
+            .iter()
+            .filter(|(id, pos)| {
+                self.graph
+                    .nodes
+                    .get(id)
+                    .is_some_and(|n| n.pos != Some(*pos))
+            })
+            .map(|(id, pos)| Command::Move {
+                node: *id,
+                pos: Some(*pos),
+            })
+            .collect();
+        if cmds.is_empty() {
+            return Ok(());
+        }
+        self.apply(Command::Batch(cmds))
+    }
+
+    /// Changes graph settings (dims, seed); successive calls are one undo step until
+    /// [`Self::end_gesture`].
+    pub fn set_settings(&mut self, settings: Settings) {
+        if settings == self.graph.settings {
+            return;
+        }
+        let record = self.gesture != Some(Gesture::Settings);
+        let _ = self.apply_edit(Edit::Settings(settings), record);
+        self.gesture = Some(Gesture::Settings);
+    }
+
+    /// Previews `port` (an output) as the density instead of the Density Output, or goes back
+    /// to the Density Output with `None`.
+    pub fn set_preview(&mut self, port: Option<PortRef>) {
+        if self.preview != port {
+            self.preview = port;
+            self.recompile();
+        }
+    }
+
+    // --------------------------------------------------------------- compile
+
+    /// Compiles the graph (with the preview option). On failure the last good compiled graph
+    /// stays and the error is kept, on its node when known.
+    pub fn recompile(&mut self) {
+        let t = Instant::now();
+        let opts = CompileOptions {
+            density_from: self.preview.clone(),
+        };
+        let result = compile::compile_with(&self.graph, &self.registry, &self.shaders, &opts);
+        self.stats.compile_ms = t.elapsed().as_secs_f64() * 1e3;
+        match result {
+            Ok(c) => {
+                self.compiled = Some(c);
+                self.compiled_revision += 1;
+                self.compile_error = None;
+                self.refill_params();
+            }
+            Err(e) => {
+                self.compile_error = Some(NodeError {
+                    node: e.node(),
+                    message: e.to_string(),
+                });
+                // The old pipelines keep running: their buffer still gets the current values.
+                self.refill_params();
+            }
+        }
+    }
+
+    /// Rewrites the parameter buffer from the graph's current values (no new WGSL).
+    pub fn refill_params(&mut self) {
+        if let Some(c) = &self.compiled {
+            self.params = c.layout.fill(&self.graph, &self.registry, 0.0);
+            self.params_revision += 1;
+        }
+    }
+
+    /// Reloads `nodes/` and `shaders/` from disk. A broken file keeps the libraries in use and
+    /// shows its error; a good reload recompiles the graph.
+    pub fn reload_library(&mut self) {
+        let reg = NodeRegistry::load_dir(&self.config.nodes_dir).map_err(|e| e.to_string());
+        let lib = if self.config.shaders_dir.is_dir() {
+            ShaderLibrary::load_dir(&self.config.shaders_dir).map_err(|e| e.to_string())
+        } else {
+            Ok(ShaderLibrary::embedded())
+        };
+        match (reg, lib) {
+            (Ok(reg), Ok(lib)) => {
+                self.registry = reg;
+                self.shaders = lib;
+                self.registry_revision += 1;
+                self.revision += 1;
+                self.library_error = None;
+                self.recompile();
+                self.notify("reloaded nodes/ and shaders/");
+            }
+            (Err(e), _) | (_, Err(e)) => {
+                self.library_error = Some(e.clone());
+                self.last_error = Some(e);
+            }
+        }
+    }
+
+    /// Replaces the node library directly (tests and tools); recompiles.
+    pub fn set_registry(&mut self, registry: NodeRegistry) {
+        self.registry = registry;
+        self.registry_revision += 1;
+        self.revision += 1;
+        self.recompile();
+    }
+
+    /// The error to show on a node, if that node has one.
+    pub fn node_error(&self, id: NodeId) -> Option<&str> {
+        self.compile_error
+            .as_ref()
+            .filter(|e| e.node == Some(id))
+            .map(|e| e.message.as_str())
+    }
+
+    // ----------------------------------------------------------------- files
+
+    /// Saves to the current file; without one, returns false (the UI asks for a path).
+    pub fn save(&mut self) -> Result<bool, String> {
+        match self.path.clone() {
+            Some(p) => self.save_as(&p).map(|()| true),
+            None => Ok(false),
+        }
+    }
+
+    /// Saves to `path` (atomically) and makes it the current file. On failure the old file and
+    /// the dirty flag stay as they were.
+    pub fn save_as(&mut self, path: &Path) -> Result<(), String> {
+        match graph::save(&self.graph, path) {
+            Ok(()) => {
+                self.path = Some(path.to_owned());
+                self.dirty = false;
+                self.recent.add(path);
+                self.recovery.clear();
+                self.autosaved_revision = self.revision;
+                self.notify(format!("saved {}", path.display()));
+                Ok(())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.last_error = Some(msg.clone());
+                Err(msg)
+            }
+        }
+    }
+
+    /// Writes the recovery file if there are changes since the last autosave or save.
+    pub fn autosave(&mut self) {
+        if !self.dirty || self.autosaved_revision == self.revision {
+            return;
+        }
+        match self.recovery.write(&self.graph, self.path.as_deref()) {
+            Ok(()) => self.autosaved_revision = self.revision,
+            Err(e) => self.last_error = Some(format!("autosave: {e}")),
+        }
+    }
+
+    /// Restores the graph from the recovery file (it stays unsaved, with its original path).
+    pub fn restore_recovery(&mut self) -> Result<(), String> {
+        let (g, path) = self.recovery.read()?;
+        self.set_document(g, path);
+        self.dirty = true;
+        self.revision += 1;
+        Ok(())
+    }
+
+    /// Exports the compiled graph's shaders for `targets` into `dir`; nothing is written unless
+    /// every target succeeds. Returns the files written.
+    pub fn export_shaders(
+        &mut self,
+        targets: &[compile::export::Target],
+        dir: &Path,
+    ) -> Result<Vec<PathBuf>, String> {
+        let result = (|| {
+            // Export what the graph is now, not a preview of one node.
+            let compiled = compile::compile(&self.graph, &self.registry, &self.shaders)
+                .map_err(|e| e.to_string())?;
+            let stem = self
+                .path
+                .as_ref()
+                .and_then(|p| p.file_stem())
+                .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
+            let source = self
+                .path
+                .as_ref()
+                .map_or("unsaved".into(), |p| p.display().to_string());
+            let files = compile::export::export(&compiled, &self.shaders, targets, &stem, &source)
+                .map_err(|e| e.to_string())?;
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            let mut written = Vec::new();
+            for f in files {
+                let dest = dir.join(&f.name);
+                graph::write_atomic(&dest, &f.bytes)
+                    .map_err(|e| format!("{}: {e}", dest.display()))?;
+                written.push(dest);
+            }
+            Ok(written)
+        })();
+        match &result {
+            Ok(w) => self.notify(format!("exported {} file(s) to {}", w.len(), dir.display())),
+            Err(e) => self.last_error = Some(format!("export: {e}")),
+        }
+        result
+    }
+}

@@ -1,0 +1,572 @@
+//! The editor, driven through its real state and UI with egui_kittest: the node finder,
+//! connecting sockets (and refusing wrong ones), param edits that only touch the parameter
+//! buffer, undo/redo, files, broken node code, hot reload, autosave and the quit prompt.
+
+mod common;
+
+use cascades::editor::{EditorApp, EditorConfig, EditorState};
+use cascades::graph::{self, Graph, NodeId, PortRef};
+use cascades::nodes::ParamValue;
+use common::*;
+use eframe::egui;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::path::{Path, PathBuf};
+
+/// Sphere -> Density Output, plus an unconnected Box below the sphere.
+fn small_graph() -> Graph {
+    let mut g = Graph::new("small");
+    let s = g.add("sphere");
+    let b = g.add("box");
+    let o = g.add("density_output");
+    g.nodes.get_mut(&s).unwrap().pos = Some([40.0, 40.0]);
+    g.nodes.get_mut(&b).unwrap().pos = Some([40.0, 330.0]);
+    g.nodes.get_mut(&o).unwrap().pos = Some([420.0, 120.0]);
+    g.connect(PortRef::new(s, "d"), PortRef::new(o, "density"));
+    g
+}
+
+const SPHERE: NodeId = NodeId(0);
+const BOX: NodeId = NodeId(1);
+const OUTPUT: NodeId = NodeId(2);
+
+/// A config whose state folder is private to the test and whose libraries are the source
+/// tree's (or `nodes_dir` when given).
+fn config(name: &str, nodes_dir: Option<PathBuf>) -> EditorConfig {
+    EditorConfig {
+        state_dir: temp_dir(&format!("state-{name}")),
+        nodes_dir: nodes_dir.unwrap_or_else(|| root().join("nodes")),
+        shaders_dir: root().join("shaders"),
+    }
+}
+
+fn state_with(name: &str, g: Graph) -> EditorState {
+    let mut st = EditorState::new(registry(), shaders(), config(name, None));
+    st.set_document(g, None);
+    assert!(st.compile_error.is_none(), "{:?}", st.compile_error);
+    st
+}
+
+fn harness(st: EditorState) -> Harness<'static, EditorApp> {
+    let app = EditorApp::new(st);
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1400.0, 800.0))
+        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
+    h.run();
+    h
+}
+
+/// The screen rectangles of the labels `text` inside the node `id` of the graph view.
+fn labels_in_node(h: &Harness<'_, EditorApp>, id: NodeId, text: &str) -> Vec<egui::Rect> {
+    let app = h.state();
+    let pos = app.state.graph.nodes[&id].pos.unwrap();
+    let top_left = app.view.screen_pos(pos);
+    let zoom = app.view.zoom();
+    let area = egui::Rect::from_min_size(top_left, egui::vec2(260.0, 260.0) * zoom);
+    let found: Vec<egui::Rect> = h
+        .query_all_by_label(text)
+        .map(|n| n.rect())
+        .filter(|r| area.contains(r.center()))
+        .collect();
+    assert!(
+        !found.is_empty(),
+        "no label '{text}' in node {id} (area {area:?})"
+    );
+    found
+}
+
+/// The first label `text` inside the node `id`.
+fn label_in_node(h: &Harness<'_, EditorApp>, id: NodeId, text: &str) -> egui::Rect {
+    labels_in_node(h, id, text)[0]
+}
+
+/// Where the widget draws the socket of an output (right of its label, which is the rightmost
+/// label of that name) or an input (left of the leftmost label).
+fn socket(h: &Harness<'_, EditorApp>, id: NodeId, port: &str, output: bool) -> egui::Pos2 {
+    let labels = labels_in_node(h, id, port);
+    let margin = 15.0 * h.state().view.zoom();
+    if output {
+        let r = labels
+            .iter()
+            .max_by(|a, b| a.right().total_cmp(&b.right()))
+            .unwrap();
+        egui::pos2(r.right() + margin, r.center().y)
+    } else {
+        let r = labels
+            .iter()
+            .min_by(|a, b| a.left().total_cmp(&b.left()))
+            .unwrap();
+        egui::pos2(r.left() - margin, r.center().y)
+    }
+}
+
+/// Drags the primary button from `a` to `b` the way a hand does: press, move, move, release.
+fn drag(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
+    h.hover_at(a);
+    h.step();
+    h.drag_at(a);
+    h.step();
+    h.hover_at(a + egui::vec2(8.0, 0.0));
+    h.step();
+    h.hover_at(a.lerp(b, 0.5));
+    h.step();
+    h.hover_at(b);
+    h.step();
+    h.event(egui::Event::PointerButton {
+        pos: b,
+        button: egui::PointerButton::Primary,
+        pressed: false,
+        modifiers: egui::Modifiers::NONE,
+    });
+    h.step();
+    h.remove_cursor();
+    h.run();
+}
+
+#[test]
+fn node_finder_adds_a_node() {
+    let mut h = harness(state_with("finder", small_graph()));
+    let before = h.state().state.graph.nodes.len();
+    // Right-click an empty part of the graph view.
+    let spot = h.state().view.rect().center() + egui::vec2(150.0, 200.0);
+    h.hover_at(spot);
+    h.step();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: spot,
+            button: egui::PointerButton::Secondary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run();
+    assert!(
+        h.state().view.finder_open(),
+        "right-click opens the node finder"
+    );
+    // Its categories are the folders of nodes/.
+    for cat in ["basis", "noise", "warp", "math", "shading"] {
+        h.get_by_label(cat);
+    }
+    h.get_by_role(egui::accesskit::Role::TextInput)
+        .type_text("Torus");
+    h.run();
+    h.get_by_label("Torus").click();
+    h.run();
+    let st = &h.state().state;
+    assert_eq!(st.graph.nodes.len(), before + 1);
+    let torus = st
+        .graph
+        .nodes
+        .values()
+        .find(|n| n.kind == "torus")
+        .expect("a torus");
+    assert!(torus.pos.is_some(), "placed where the finder was opened");
+    assert_eq!(st.selection, vec![torus.id]);
+    assert!(!h.state().view.finder_open());
+}
+
+#[test]
+fn dragging_between_sockets_connects_and_recompiles() {
+    let mut h = harness(state_with("connect", small_graph()));
+    let rev = h.state().state.compiled_revision;
+    assert!(!h
+        .state()
+        .state
+        .compiled
+        .as_ref()
+        .unwrap()
+        .code
+        .contains("node_box"));
+    let from = socket(&h, BOX, "d", true);
+    let to = socket(&h, OUTPUT, "density", false);
+    drag(&mut h, from, to);
+    let st = &h.state().state;
+    let edge = st
+        .graph
+        .edge_into(&PortRef::new(OUTPUT, "density"))
+        .expect("density is connected");
+    assert_eq!(
+        edge.from,
+        PortRef::new(BOX, "d"),
+        "the box now feeds the output"
+    );
+    assert!(st.compiled_revision > rev, "a new connection recompiles");
+    let code = &st.compiled.as_ref().unwrap().code;
+    assert!(
+        code.contains("node_box") && !code.contains("node_sphere"),
+        "{code}"
+    );
+    assert_eq!(st.undo_len(), 1);
+}
+
+#[test]
+fn a_type_mismatch_is_refused_with_a_reason() {
+    let mut g = small_graph();
+    let t = g.add("transform");
+    g.nodes.get_mut(&t).unwrap().pos = Some([420.0, 420.0]);
+    let mut h = harness(state_with("mismatch", g.clone()));
+    // Transform.p is a vec3; the Density Output wants a scalar.
+    let from = socket(&h, t, "p", true);
+    let to = socket(&h, OUTPUT, "density", false);
+    drag(&mut h, from, to);
+    let st = &h.state().state;
+    assert_eq!(st.graph.edges, g.edges, "nothing was connected");
+    let notice = st.current_notice().expect("a reason is shown");
+    assert!(
+        notice.contains("types differ") && notice.contains("vec3"),
+        "{notice}"
+    );
+    assert_eq!(st.undo_len(), 0);
+    // The reason is on screen, in the status bar.
+    h.get_by_label_contains("the types differ");
+    // The model refuses it directly too.
+    let mut st = state_with("mismatch2", g);
+    let err = st
+        .connect(PortRef::new(t, "p"), PortRef::new(OUTPUT, "density"))
+        .unwrap_err();
+    assert!(err.contains("vec3") && err.contains("scalar"), "{err}");
+}
+
+#[test]
+fn a_param_edit_writes_the_buffer_not_the_wgsl() {
+    let mut h = harness(state_with("param", small_graph()));
+    let (wgsl, layout_slot, rev) = {
+        let st = &h.state().state;
+        let c = st.compiled.as_ref().unwrap();
+        (
+            c.library.clone(),
+            c.layout.slot_of(SPHERE, "radius").unwrap(),
+            st.compiled_revision,
+        )
+    };
+    assert_eq!(h.state().state.params[layout_slot as usize][0], 0.8);
+    // Drag the sphere's inline radius value to the right.
+    let label = label_in_node(&h, SPHERE, "radius");
+    let value = h
+        .query_all(egui_kittest::kittest::by().role(egui::accesskit::Role::SpinButton))
+        .map(|n| n.rect())
+        .find(|r| (r.center().y - label.center().y).abs() < 4.0 && r.left() > label.left())
+        .expect("the radius drag value sits beside its label");
+    drag(
+        &mut h,
+        value.center(),
+        value.center() + egui::vec2(60.0, 0.0),
+    );
+    let st = &h.state().state;
+    let radius = st.params[layout_slot as usize][0];
+    assert!(radius > 0.8, "the buffer slot changed: {radius}");
+    assert_eq!(
+        st.graph.nodes[&SPHERE].params.get("radius"),
+        Some(&ParamValue::Scalar(radius))
+    );
+    assert_eq!(st.compiled_revision, rev, "no recompile");
+    assert_eq!(
+        st.compiled.as_ref().unwrap().library,
+        wgsl,
+        "WGSL unchanged"
+    );
+    assert_eq!(st.undo_len(), 1, "one drag is one undo step");
+}
+
+#[test]
+fn undo_and_redo_every_kind_of_edit() {
+    let mut h = harness(state_with("undo", small_graph()));
+    let original = h.state().state.graph.clone();
+    {
+        let st = &mut h.state_mut().state;
+        let t = st.add_node("torus", [600.0, 400.0]).unwrap();
+        st.connect(PortRef::new(t, "d"), PortRef::new(OUTPUT, "density"))
+            .unwrap();
+        st.set_param(t, "major", ParamValue::Scalar(1.2)).unwrap();
+        st.end_gesture();
+        st.move_nodes(&[(SPHERE, [10.0, 10.0])]).unwrap();
+        st.remove_nodes(&[BOX]).unwrap();
+        assert_eq!(st.undo_len(), 5);
+    }
+    h.run();
+    let edited = h.state().state.graph.clone();
+    for _ in 0..5 {
+        h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Z);
+        h.run();
+    }
+    let st = &h.state().state;
+    assert_eq!(st.graph.nodes, original.nodes);
+    assert_eq!(st.graph.edges, original.edges);
+    assert!(st.compiled.as_ref().unwrap().code.contains("node_sphere"));
+    assert!(!st.compiled.as_ref().unwrap().code.contains("node_torus"));
+    for i in 0..5 {
+        let key = if i % 2 == 0 {
+            egui::Key::Y
+        } else {
+            egui::Key::Z
+        };
+        let mods = if key == egui::Key::Z {
+            egui::Modifiers::COMMAND | egui::Modifiers::SHIFT
+        } else {
+            egui::Modifiers::COMMAND
+        };
+        h.key_press_modifiers(mods, key);
+        h.run();
+    }
+    let st = &h.state().state;
+    assert_eq!(st.graph.nodes, edited.nodes);
+    assert_eq!(st.graph.edges, edited.edges);
+    assert!(st.compiled.as_ref().unwrap().code.contains("node_torus"));
+    assert_eq!(st.redo_len(), 0);
+}
+
+#[test]
+fn save_and_load_round_trip() {
+    let dir = temp_dir("editor-save");
+    let path = dir.join("roundtrip.ron");
+    let mut h = harness(state_with("save", small_graph()));
+    {
+        let st = &mut h.state_mut().state;
+        st.set_param(SPHERE, "center", ParamValue::Vector(vec![0.1, 0.2, 0.3]))
+            .unwrap();
+        st.save_as(&path).unwrap();
+        assert!(!st.dirty);
+        st.set_param(SPHERE, "radius", ParamValue::Scalar(0.5))
+            .unwrap();
+        assert!(st.dirty);
+    }
+    // Ctrl+S writes to the same file.
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::S);
+    h.run();
+    assert!(!h.state().state.dirty);
+    assert!(
+        h.state().title().ends_with("roundtrip.ron"),
+        "{}",
+        h.state().title()
+    );
+    let saved = h.state().state.graph.clone();
+    let mut other = state_with("save2", small_graph());
+    other.open(&path).unwrap();
+    assert_eq!(other.graph.nodes, saved.nodes);
+    assert_eq!(other.graph.edges, saved.edges);
+    assert_eq!(other.graph.settings, saved.settings);
+    assert_eq!(other.path.as_deref(), Some(path.as_path()));
+    assert_eq!(
+        other.recent.paths.first(),
+        Some(&std::fs::canonicalize(&path).unwrap())
+    );
+}
+
+#[test]
+fn a_malformed_file_shows_its_error_and_keeps_the_graph() {
+    let dir = temp_dir("editor-malformed");
+    let bad = dir.join("bad.ron");
+    std::fs::write(
+        &bad,
+        "(\n    version: 2,\n    nodes: [(id: 0, type: )],\n)\n",
+    )
+    .unwrap();
+    let mut st = state_with("malformed", small_graph());
+    st.set_param(SPHERE, "radius", ParamValue::Scalar(0.3))
+        .unwrap();
+    let before = st.graph.clone();
+    let err = st.open(&bad).unwrap_err();
+    assert!(err.contains("bad.ron:3:"), "file:line:col in {err}");
+    assert_eq!(st.graph, before);
+    assert!(st.dirty, "the unsaved edit is still there");
+    assert_eq!(st.last_error.as_deref(), Some(err.as_str()));
+}
+
+/// A copy of `nodes/` to break files in.
+fn nodes_copy(name: &str) -> PathBuf {
+    let dst = temp_dir(&format!("editor-nodes-{name}"));
+    copy_dir(&root().join("nodes"), &dst);
+    dst
+}
+
+fn copy_dir(src: &Path, dst: &Path) {
+    std::fs::create_dir_all(dst).unwrap();
+    for e in std::fs::read_dir(src).unwrap() {
+        let p = e.unwrap().path();
+        let to = dst.join(p.file_name().unwrap());
+        if p.is_dir() {
+            copy_dir(&p, &to);
+        } else {
+            std::fs::copy(&p, &to).unwrap();
+        }
+    }
+}
+
+#[test]
+fn a_node_with_broken_wgsl_is_marked_and_the_last_good_graph_stays() {
+    let nodes = nodes_copy("broken");
+    let mut st = EditorState::new(registry(), shaders(), config("broken", Some(nodes.clone())));
+    st.set_document(small_graph(), None);
+    let good = st.compiled.as_ref().unwrap().library.clone();
+    // A new node type whose body does not compile.
+    std::fs::write(
+        nodes.join("math/wobble.ron"),
+        r#"(
+    id: "wobble", title: "Wobble", category: "math", doc: "Broken on purpose.",
+    inputs: [(name: "a", ty: Scalar, default: Some(Scalar(0.0)))],
+    outputs: [(name: "out_value", ty: Scalar)],
+    body: "return a +* 2.0;",
+)"#,
+    )
+    .unwrap();
+    st.reload_library();
+    assert!(st.library_error.is_none(), "{:?}", st.library_error);
+    let w = st.add_node("wobble", [250.0, 40.0]).unwrap();
+    st.connect(PortRef::new(SPHERE, "d"), PortRef::new(w, "a"))
+        .unwrap();
+    st.connect(
+        PortRef::new(w, "out_value"),
+        PortRef::new(OUTPUT, "density"),
+    )
+    .unwrap();
+    let err = st.compile_error.clone().expect("the compile fails");
+    assert_eq!(
+        err.node,
+        Some(w),
+        "the error is on the broken node: {err:?}"
+    );
+    assert!(st.node_error(w).is_some());
+    assert_eq!(
+        st.compiled.as_ref().unwrap().library,
+        good,
+        "the last good compiled graph stays in use"
+    );
+    // The node is drawn with its error.
+    let mut h = harness(st);
+    let first_words: String = err.message.chars().take(20).collect();
+    assert!(
+        h.query_all_by_label_contains(&first_words).count() >= 2,
+        "the error is on the node and in the status bar"
+    );
+    assert_eq!(
+        h.state().state.compile_error.as_ref().unwrap().node,
+        Some(w)
+    );
+    // Undo the connection: the graph compiles again.
+    h.state_mut().state.undo();
+    assert!(h.state().state.compile_error.is_none());
+}
+
+#[test]
+fn hot_reload_keeps_the_last_good_library_on_a_broken_file() {
+    let nodes = nodes_copy("hot");
+    let mut st = EditorState::new(registry(), shaders(), config("hot", Some(nodes.clone())));
+    st.set_document(small_graph(), None);
+    let types = st.registry.len();
+    let file = nodes.join("basis/sphere.ron");
+    let text = std::fs::read_to_string(&file).unwrap();
+    // A good edit: the new title shows up.
+    std::fs::write(&file, text.replace("title: \"Sphere\"", "title: \"Ball\"")).unwrap();
+    st.reload_library();
+    assert_eq!(st.registry.get("sphere").unwrap().title, "Ball");
+    // A broken edit: the error is shown and the library in use stays.
+    std::fs::write(&file, "(id: \"sphere\", title: ").unwrap();
+    st.reload_library();
+    let err = st.library_error.clone().expect("an error");
+    assert!(err.contains("sphere.ron:1:"), "{err}");
+    assert_eq!(st.registry.len(), types);
+    assert_eq!(st.registry.get("sphere").unwrap().title, "Ball");
+    assert!(st.compiled.is_some() && st.compile_error.is_none());
+    // And the watcher notices changes by itself.
+    let seen = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let flag = seen.clone();
+    let mut hot = cascades::editor::HotReload::new(&[nodes.as_path()], move || {
+        flag.store(true, std::sync::atomic::Ordering::SeqCst)
+    })
+    .unwrap();
+    std::fs::write(&file, &text).unwrap();
+    let start = std::time::Instant::now();
+    let mut due = false;
+    while start.elapsed() < std::time::Duration::from_secs(5) && !due {
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        due = hot.poll().0;
+    }
+    assert!(
+        due && seen.load(std::sync::atomic::Ordering::SeqCst),
+        "the watcher saw the edit"
+    );
+}
+
+#[test]
+fn autosave_offers_a_restore_after_a_crash() {
+    let cfg = config("autosave", None);
+    let mut st = EditorState::new(registry(), shaders(), cfg.clone());
+    st.set_document(small_graph(), Some(PathBuf::from("/tmp/not-saved-yet.ron")));
+    st.set_param(SPHERE, "radius", ParamValue::Scalar(0.42))
+        .unwrap();
+    st.autosave();
+    assert!(st.recovery.exists());
+    let edited = st.graph.clone();
+    drop(st); // the "crash": no save, no clean exit
+
+    let next = EditorState::new(registry(), shaders(), cfg.clone());
+    let mut h = harness(next);
+    assert!(h.state().offers_restore());
+    h.get_by_label("Restore").click();
+    h.run();
+    let st = &h.state().state;
+    assert_eq!(st.graph.nodes, edited.nodes);
+    assert!(st.dirty, "restored work is still unsaved");
+    assert_eq!(
+        st.path.as_deref(),
+        Some(Path::new("/tmp/not-saved-yet.ron"))
+    );
+    // Saving removes the recovery file.
+    let dir = temp_dir("editor-autosave-out");
+    h.state_mut().state.save_as(&dir.join("g.ron")).unwrap();
+    assert!(!h.state().state.recovery.exists());
+}
+
+#[test]
+fn quitting_with_unsaved_changes_asks_first() {
+    let mut h = harness(state_with("quit", small_graph()));
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.2))
+        .unwrap();
+    h.run();
+    assert!(h.state().title().ends_with('*'), "{}", h.state().title());
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::Q);
+    h.run();
+    assert!(h.state().asks_unsaved());
+    h.get_by_label("Cancel").click();
+    h.run();
+    assert!(!h.state().asks_unsaved());
+    assert!(h.state().state.dirty);
+}
+
+#[test]
+fn previewing_a_node_compiles_its_field_as_the_density() {
+    let mut st = state_with("preview", small_graph());
+    st.set_preview(Some(PortRef::new(BOX, "d")));
+    let c = st.compiled.as_ref().unwrap();
+    assert!(c.code.contains("node_box") && !c.code.contains("node_sphere"));
+    st.set_preview(None);
+    assert!(st.compiled.as_ref().unwrap().code.contains("node_sphere"));
+}
+
+#[test]
+fn shader_export_writes_every_target() {
+    let dir = temp_dir("editor-export");
+    let mut st = state_with("export", small_graph());
+    st.save_as(&dir.join("small.ron")).unwrap();
+    let out = dir.join("out");
+    let files = st
+        .export_shaders(&cascades::compile::export::Target::ALL, &out)
+        .unwrap();
+    for ext in [
+        "density.wgsl",
+        "density.spv",
+        "material.frag",
+        "density.hlsl",
+        "lib.wgsl",
+    ] {
+        assert!(
+            files.iter().any(|f| f.to_string_lossy().ends_with(ext)),
+            "{ext} in {files:?}"
+        );
+    }
+    let _ = graph::load(&dir.join("small.ron")).unwrap();
+}
