@@ -70,6 +70,10 @@ struct BenchArgs {
     /// 200-node graph.
     #[arg(long)]
     compile: bool,
+    /// Benchmark editor frames (UI + tessellation at 1600x900, no window), including a generated
+    /// 200-node graph.
+    #[arg(long)]
+    editor: bool,
     /// Print JSON lines (the default and only format; accepted for scripts).
     #[arg(long)]
     json: bool,
@@ -258,8 +262,8 @@ fn graph_paths(given: &[PathBuf]) -> Result<Vec<PathBuf>> {
 }
 
 fn bench(args: &BenchArgs) -> Result<ExitCode> {
-    if !args.compile {
-        bail!("choose what to measure: --compile");
+    if !args.compile && !args.editor {
+        bail!("choose what to measure: --compile and/or --editor");
     }
     let lib = library()?;
     let mut graphs: Vec<(String, Graph)> = Vec::new();
@@ -270,7 +274,25 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
         "generated-200".into(),
         graph::generate::random_graph(&lib.reg, 200, 7),
     ));
-    for (name, g) in &graphs {
+    if args.editor {
+        for (name, g) in &graphs {
+            let config = cascades::editor::EditorConfig {
+                state_dir: std::env::temp_dir().join("cascades-bench-state"),
+                ..cascades::editor::EditorConfig::from_env()
+            };
+            let mut st =
+                cascades::editor::EditorState::new(lib.reg.clone(), lib.shaders.clone(), config);
+            st.set_document(g.clone(), None);
+            let mut app = cascades::editor::EditorApp::new(st);
+            let ms = cascades::editor::measure_frames(&mut app, [1600.0, 900.0], args.runs);
+            println!(
+                "{}",
+                serde_json::json!({"stage": "editor_frame", "graph": name, "nodes": g.nodes.len(),
+                                   "ms": (ms * 1000.0).round() / 1000.0})
+            );
+        }
+    }
+    for (name, g) in graphs.iter().filter(|_| args.compile) {
         let mut live = 0;
         let ms = median_ms(args.runs, || {
             let c = compile::compile(g, &lib.reg, &lib.shaders)?;

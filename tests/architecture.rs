@@ -66,3 +66,34 @@ fn every_stage_shader_validates() {
         );
     }
 }
+
+#[test]
+fn egui_lives_only_in_the_editor_and_one_file_knows_the_graph_widget() {
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    let editor = root().join("src").join("editor");
+    let mut widget_users = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(&f).unwrap();
+        let uses = |word: &str| {
+            text.contains(&format!("{word}::")) || text.contains(&format!("use {word}"))
+        };
+        if !f.starts_with(&editor) {
+            for word in ["egui", "eframe", "egui_graph_edit"] {
+                assert!(
+                    !uses(word),
+                    "{} uses {word}; only src/editor may",
+                    f.display()
+                );
+            }
+        }
+        if uses("egui_graph_edit") {
+            widget_users.push(f);
+        }
+    }
+    assert_eq!(
+        widget_users,
+        vec![editor.join("graph_view.rs")],
+        "exactly one editor file uses the node-graph widget"
+    );
+}

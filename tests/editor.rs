@@ -570,3 +570,15 @@ fn shader_export_writes_every_target() {
     }
     let _ = graph::load(&dir.join("small.ron")).unwrap();
 }
+
+#[test]
+fn arrange_lays_out_by_depth_in_one_undo_step() {
+    let mut st = state_with("arrange", small_graph());
+    let before = st.graph.clone();
+    st.arrange().unwrap();
+    let x = |st: &EditorState, id: NodeId| st.graph.nodes[&id].pos.unwrap()[0];
+    assert!(x(&st, SPHERE) < x(&st, OUTPUT), "sources left of outputs");
+    assert_eq!(st.undo_len(), 1);
+    st.undo();
+    assert_eq!(st.graph.nodes, before.nodes);
+}

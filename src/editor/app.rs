@@ -404,6 +404,10 @@ impl EditorApp {
             {
                 self.view.request_frame_all();
             }
+            if ui.button("Arrange nodes").clicked() {
+                let _ = self.state.arrange();
+                self.view.request_frame_all();
+            }
             let previewing = self.state.preview.is_some();
             if ui
                 .add_enabled(previewing, egui::Button::new("Preview the Density Output"))

@@ -47,6 +47,32 @@ pub fn default_graph() -> PathBuf {
     crate::data_dir().join("graphs").join("cascades.ron")
 }
 
+/// Runs `frames` frames of the whole window (UI and tessellation, no window, no GPU) at
+/// `size` points and returns the median frame time in milliseconds. The first frames, which
+/// lay out and frame the graph, are not counted.
+pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], frames: usize) -> f64 {
+    let ctx = egui::Context::default();
+    let input = || egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size.into())),
+        ..Default::default()
+    };
+    app.view.request_frame_all();
+    for _ in 0..3 {
+        let out = ctx.run_ui(input(), |ui| app.ui(ui));
+        let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
+    }
+    let mut times: Vec<f64> = (0..frames.max(1))
+        .map(|_| {
+            let t = std::time::Instant::now();
+            let out = ctx.run_ui(input(), |ui| app.ui(ui));
+            let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    times.sort_by(f64::total_cmp);
+    times[times.len() / 2]
+}
+
 /// Opens the editor window on `path` (default [`default_graph`]) and runs until it closes.
 pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
     let path = path.unwrap_or_else(default_graph);

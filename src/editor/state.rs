@@ -469,6 +469,50 @@ impl EditorState {
         self.apply(Command::Batch(cmds))
     }
 
+    /// Lays the nodes out in columns by depth (sources left, outputs right), as one undo step.
+    pub fn arrange(&mut self) -> Result<(), EditError> {
+        let g = &self.graph;
+        let mut depth: std::collections::BTreeMap<NodeId, usize> =
+            g.nodes.keys().map(|id| (*id, 0)).collect();
+        // Longest path from a source; a cycle cannot loop forever because passes are bounded.
+        for _ in 0..g.nodes.len() {
+            let mut changed = false;
+            for e in &g.edges {
+                let d = depth.get(&e.from.node).copied().unwrap_or(0) + 1;
+                if let Some(to) = depth.get_mut(&e.to.node) {
+                    if *to < d {
+                        *to = d;
+                        changed = true;
+                    }
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let mut columns: std::collections::BTreeMap<usize, Vec<NodeId>> = Default::default();
+        for (id, d) in &depth {
+            columns.entry(*d).or_default().push(*id);
+        }
+        let mut moves = Vec::new();
+        for (d, mut ids) in columns {
+            // Keep the vertical order the user had.
+            ids.sort_by(|a, b| {
+                let y = |id: &NodeId| g.nodes[id].pos.map_or(0.0, |p| p[1]);
+                y(a).total_cmp(&y(b)).then(a.cmp(b))
+            });
+            let mut y = 0.0;
+            for id in ids {
+                let rows = self.registry.get(&g.nodes[&id].kind).map_or(1, |def| {
+                    def.inputs.len() + def.params.len() + def.outputs.len()
+                });
+                moves.push((id, [d as f32 * 250.0, y]));
+                y += 60.0 + rows as f32 * 22.0;
+            }
+        }
+        self.move_nodes(&moves)
+    }
+
     /// Changes graph settings (dims, seed); successive calls are one undo step until
     /// [`Self::end_gesture`].
     pub fn set_settings(&mut self, settings: Settings) {
