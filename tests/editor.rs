@@ -219,8 +219,8 @@ fn a_type_mismatch_is_refused_with_a_reason() {
         "{notice}"
     );
     assert_eq!(st.undo_len(), 0);
-    // The reason is on screen, in the status bar.
-    h.get_by_label_contains("the types differ");
+    // The reason is on screen.
+    assert!(h.query_all_by_label_contains("the types differ").count() >= 1);
     // The model refuses it directly too.
     let mut st = state_with("mismatch2", g);
     let err = st
@@ -581,4 +581,19 @@ fn arrange_lays_out_by_depth_in_one_undo_step() {
     assert_eq!(st.undo_len(), 1);
     st.undo();
     assert_eq!(st.graph.nodes, before.nodes);
+}
+
+#[test]
+fn snapshot_of_the_editor_on_the_default_graph() {
+    let mut st = EditorState::new(registry(), shaders(), config("snapshot", None));
+    st.open(&root().join("graphs/cascades.ron")).unwrap();
+    st.selection = vec![NodeId(7)];
+    let mut app = EditorApp::new(st);
+    app.view.request_frame_all();
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 720.0))
+        .wgpu()
+        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
+    h.run();
+    h.snapshot("editor_default_graph");
 }

@@ -134,7 +134,20 @@ impl EditorApp {
                 egui::CentralPanel::default()
                     .show(ui, |ui| super::inspector::ui(ui, &mut self.state));
             });
-        egui::CentralPanel::no_frame().show(ui, |ui| self.view.ui(ui, &mut self.state));
+        egui::CentralPanel::no_frame().show(ui, |ui| {
+            self.view.ui(ui, &mut self.state);
+            // A refused connection or a saved file: say so where the user is looking.
+            if let Some(n) = self.state.current_notice() {
+                let r = ui.max_rect();
+                egui::Area::new(egui::Id::new("notice"))
+                    .fixed_pos(r.left_bottom() + egui::vec2(12.0, -40.0))
+                    .order(egui::Order::Foreground)
+                    .interactable(false)
+                    .show(ui.ctx(), |ui| {
+                        egui::Frame::popup(ui.style()).show(ui, |ui| ui.label(n.to_owned()));
+                    });
+            }
+        });
 
         self.modal_ui(&ctx);
         self.update_title(&ctx);

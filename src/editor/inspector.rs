@@ -55,38 +55,44 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     if !def.params.is_empty() {
         ui.add_space(6.0);
         ui.strong("Parameters");
-        egui::Grid::new(("params", id.0))
-            .num_columns(3)
-            .striped(true)
-            .show(ui, |ui| {
-                for p in &def.params {
-                    ui.label(&p.name).on_hover_text(&p.doc);
-                    let mut value = node
-                        .param(&def, &p.name)
-                        .map(|v| v.components().to_vec())
-                        .unwrap_or_default();
-                    if param_editor(ui, p, &mut value) {
-                        let v = crate::nodes::ParamValue::from_components(&value);
-                        if let Err(e) = st.set_param(id, &p.name, v) {
-                            st.last_error = Some(e);
-                        }
-                    }
-                    let is_default = !node.params.contains_key(&p.name);
-                    if ui
-                        .add_enabled(!is_default, egui::Button::new("↺").small())
-                        .on_hover_text(format!("Reset to {}", p.default))
-                        .clicked()
-                    {
-                        let _ = st.reset_param(id, &p.name);
-                    }
-                    ui.end_row();
-                    if !p.doc.is_empty() {
-                        ui.label("");
-                        ui.add(egui::Label::new(egui::RichText::new(&p.doc).small().weak()).wrap());
-                        ui.end_row();
+        for p in &def.params {
+            ui.horizontal(|ui| {
+                ui.allocate_ui_with_layout(
+                    egui::vec2(90.0, 18.0),
+                    egui::Layout::left_to_right(egui::Align::Center),
+                    |ui| {
+                        ui.set_min_width(90.0);
+                        ui.add(egui::Label::new(&p.name).truncate())
+                            .on_hover_text(&p.doc);
+                    },
+                );
+                let mut value = node
+                    .param(&def, &p.name)
+                    .map(|v| v.components().to_vec())
+                    .unwrap_or_default();
+                if param_editor(ui, p, &mut value) {
+                    let v = crate::nodes::ParamValue::from_components(&value);
+                    if let Err(e) = st.set_param(id, &p.name, v) {
+                        st.last_error = Some(e);
                     }
                 }
+                let is_default = !node.params.contains_key(&p.name);
+                if ui
+                    .add_enabled(!is_default, egui::Button::new("↺").small())
+                    .on_hover_text(format!("Reset to {}", p.default))
+                    .clicked()
+                {
+                    let _ = st.reset_param(id, &p.name);
+                }
             });
+            let range = format!("[{}, {}]", p.min, p.max);
+            let doc = if p.doc.is_empty() {
+                range
+            } else {
+                format!("{} {range}", p.doc)
+            };
+            ui.add(egui::Label::new(egui::RichText::new(doc).small().weak()).wrap());
+        }
     }
     if !def.inputs.is_empty() {
         ui.add_space(6.0);
@@ -106,7 +112,7 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
                 None => "required, not connected".into(),
             });
             ui.horizontal(|ui| {
-                ui.colored_label(port_color(i.ty), "●");
+                dot(ui, port_color(i.ty));
                 ui.label(format!("{} ({})", i.name, i.ty))
                     .on_hover_text(&i.doc);
                 ui.label(egui::RichText::new(state).weak());
@@ -118,7 +124,7 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
         ui.strong("Outputs");
         for o in &def.outputs {
             ui.horizontal(|ui| {
-                ui.colored_label(port_color(o.ty), "●");
+                dot(ui, port_color(o.ty));
                 ui.label(format!("{} ({})", o.name, o.ty));
                 let port = PortRef::new(id, &o.name);
                 let on = st.preview.as_ref() == Some(&port);
@@ -175,4 +181,10 @@ fn settings_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     if s != st.graph.settings {
         st.set_settings(s);
     }
+}
+
+/// A socket-coloured dot, as on the node.
+fn dot(ui: &mut egui::Ui, color: egui::Color32) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
+    ui.painter().circle_filled(rect.center(), 4.0, color);
 }
