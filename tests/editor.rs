@@ -595,5 +595,92 @@ fn snapshot_of_the_editor_on_the_default_graph() {
         .wgpu()
         .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
     h.run();
+    // Timings differ run to run.
+    for label in ["compile ", "ui "] {
+        let rects: Vec<egui::Rect> = h
+            .query_all_by_label_contains(label)
+            .map(|n| n.rect())
+            .filter(|r| r.top() > 680.0)
+            .collect();
+        for r in rects {
+            h.mask(r);
+        }
+    }
     h.snapshot("editor_default_graph");
+}
+
+#[test]
+fn box_select_then_drag_moves_the_selection_as_one_step() {
+    let mut h = harness(state_with("boxselect", small_graph()));
+    // Drag a box over the sphere and the box (both at x = 40), starting on empty canvas.
+    let a = h.state().view.screen_pos([20.0, 20.0]);
+    let b = h.state().view.screen_pos([120.0, 360.0]);
+    drag(&mut h, a, b);
+    let mut sel = h.state().state.selection.clone();
+    sel.sort();
+    assert_eq!(sel, vec![SPHERE, BOX], "box select picks both nodes");
+    // Drag the sphere by its title: both move by the same amount.
+    let before: Vec<[f32; 2]> = [SPHERE, BOX]
+        .iter()
+        .map(|id| h.state().state.graph.nodes[id].pos.unwrap())
+        .collect();
+    let title = label_in_node(&h, SPHERE, "Sphere");
+    drag(
+        &mut h,
+        title.center(),
+        title.center() + egui::vec2(100.0, 50.0),
+    );
+    let st = &h.state().state;
+    for (id, old) in [SPHERE, BOX].iter().zip(&before) {
+        let new = st.graph.nodes[id].pos.unwrap();
+        assert!(
+            (new[0] - old[0] - 100.0).abs() < 2.0 && (new[1] - old[1] - 50.0).abs() < 2.0,
+            "node {id} moved from {old:?} to {new:?}"
+        );
+    }
+    assert_eq!(st.graph.nodes[&OUTPUT].pos, Some([420.0, 120.0]));
+    assert_eq!(st.undo_len(), 1, "a multi-move is one undo step");
+}
+
+#[test]
+fn delete_key_removes_the_selection_and_f_frames_all() {
+    let mut g = small_graph();
+    // A node far away, outside the view until framed.
+    let far = g.add("torus");
+    g.nodes.get_mut(&far).unwrap().pos = Some([3000.0, 2500.0]);
+    let mut h = harness(state_with("delete", g));
+    let view = h.state().view.rect();
+    assert!(!view.contains(h.state().view.screen_pos([3000.0, 2500.0])));
+    h.hover_at(view.center());
+    h.key_press(egui::Key::F);
+    h.run();
+    let app = h.state();
+    for id in [SPHERE, BOX, OUTPUT, far] {
+        let p = app.view.screen_pos(app.state.graph.nodes[&id].pos.unwrap());
+        assert!(
+            view.contains(p),
+            "node {id} at {p:?} is in view {view:?} after F"
+        );
+    }
+    // Select the box by clicking its title, then press Delete.
+    let title = label_in_node(&h, BOX, "Box");
+    h.hover_at(title.center());
+    h.step();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: title.center(),
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run();
+    assert_eq!(h.state().state.selection, vec![BOX]);
+    h.key_press(egui::Key::Delete);
+    h.run();
+    let st = &h.state().state;
+    assert!(!st.graph.nodes.contains_key(&BOX));
+    assert!(st.selection.is_empty());
+    assert_eq!(st.undo_len(), 1);
 }

@@ -340,6 +340,9 @@ pub struct GraphView {
     /// Widget positions are `model * zoom + offset` (the widget bakes zoom into positions).
     offset: Vec2,
     moved: HashSet<WidgetNodeId>,
+    /// The selection a drag started on, so the whole selection moves (the widget clears its
+    /// selection on every press).
+    drag_group: Option<Vec<WidgetNodeId>>,
     frame_all: bool,
     last_rect: egui::Rect,
 }
@@ -357,6 +360,7 @@ impl Default for GraphView {
             synced_registry: None,
             offset: Vec2::new(20.0, 20.0),
             moved: HashSet::new(),
+            drag_group: None,
             frame_all: false,
             last_rect: egui::Rect::NOTHING,
         }
@@ -603,6 +607,11 @@ impl GraphView {
             self.sync(st);
         }
 
+        if ui.input(|i| i.pointer.primary_pressed()) {
+            self.drag_group =
+                (self.widget.selected_nodes.len() > 1).then(|| self.widget.selected_nodes.clone());
+        }
+        let selected_at_draw = self.widget.selected_nodes.clone();
         let z0 = self.widget.pan_zoom.zoom;
         let response = self.widget.draw_graph_editor(
             ui,
@@ -666,11 +675,22 @@ impl GraphView {
                         deleted.push(*id);
                     }
                 }
-                ge::NodeResponse::MoveNode { node, .. } => {
+                ge::NodeResponse::MoveNode { node, drag_delta } => {
                     self.moved.insert(node);
-                    if self.widget.selected_nodes.contains(&node) {
-                        self.moved
-                            .extend(self.widget.selected_nodes.iter().copied());
+                    let widget_moved_all =
+                        selected_at_draw.contains(&node) && selected_at_draw.len() > 1;
+                    if widget_moved_all {
+                        self.moved.extend(selected_at_draw.iter().copied());
+                    } else if let Some(group) = self.drag_group.clone() {
+                        if group.contains(&node) {
+                            for n in group.iter().filter(|n| **n != node) {
+                                if let Some(p) = self.widget.node_positions.get_mut(*n) {
+                                    *p += drag_delta;
+                                }
+                            }
+                            self.moved.extend(group.iter().copied());
+                            self.widget.selected_nodes = group;
+                        }
                     }
                 }
                 ge::NodeResponse::User(ViewResponse::SetParam { node, name, value }) => {
@@ -690,6 +710,15 @@ impl GraphView {
                 self.remove_widget_node(*wid);
             }
             let _ = st.remove_nodes(&deleted);
+        }
+        if let Some(group) = &self.drag_group {
+            if self.moved.iter().any(|m| group.contains(m)) {
+                // Keep showing the moved group selected (the widget cleared it on press).
+                self.widget.selected_nodes = group.clone();
+            }
+        }
+        if !ui.input(|i| i.pointer.primary_down()) {
+            self.drag_group = None;
         }
         // Moves become one undo step when the drag ends.
         if !self.moved.is_empty() && !ui.input(|i| i.pointer.primary_down()) {
