@@ -48,7 +48,7 @@ fn state_with(name: &str, g: Graph) -> EditorState {
 }
 
 fn harness(st: EditorState) -> Harness<'static, EditorApp> {
-    let app = EditorApp::new(st);
+    let app = EditorApp::new(st, None);
     let mut h = Harness::builder()
         .with_size(egui::vec2(1400.0, 800.0))
         .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
@@ -583,30 +583,94 @@ fn arrange_lays_out_by_depth_in_one_undo_step() {
     assert_eq!(st.graph.nodes, before.nodes);
 }
 
+/// A harness whose renderer and editor preview share one wgpu device on the software adapter
+/// (lavapipe), as the window's do. Fails, not skips, without an adapter.
+fn gpu_harness(st: EditorState, size: egui::Vec2) -> Harness<'static, EditorApp> {
+    let setup = cascades::editor::with_scene_device(egui_kittest::wgpu::default_wgpu_setup());
+    let render_state = egui_kittest::wgpu::create_render_state(
+        setup,
+        eframe::egui_wgpu::RendererOptions::PREDICTABLE,
+    );
+    let app = EditorApp::new(st, Some(render_state.clone()));
+    assert!(
+        app.preview.unavailable.is_none(),
+        "{:?}",
+        app.preview.unavailable
+    );
+    let mut h = Harness::builder()
+        .with_size(size)
+        .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(
+            render_state,
+        ))
+        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
+    h.run();
+    h
+}
+
 #[test]
 fn snapshot_of_the_editor_on_the_default_graph() {
     let mut st = EditorState::new(registry(), shaders(), config("snapshot", None));
     st.open(&root().join("graphs/cascades.ron")).unwrap();
     st.selection = vec![NodeId(7)];
-    let mut app = EditorApp::new(st);
-    app.view.request_frame_all();
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 720.0))
-        .wgpu()
-        .build_ui_state(|ui, app: &mut EditorApp| app.ui(ui), app);
+    let mut app_state = Some(st);
+    let mut h = gpu_harness(app_state.take().unwrap(), egui::vec2(1024.0, 600.0));
+    h.state_mut().view.request_frame_all();
     h.run();
+    let stats = h.state().preview.stats.clone();
+    assert!(
+        stats.triangles > 1000,
+        "the preview shows the rock: {stats:?}"
+    );
     // Timings differ run to run.
-    for label in ["compile ", "ui "] {
+    for label in ["compile ", "ui ", "triangles"] {
         let rects: Vec<egui::Rect> = h
             .query_all_by_label_contains(label)
             .map(|n| n.rect())
-            .filter(|r| r.top() > 680.0)
+            .filter(|r| r.top() > 560.0)
             .collect();
         for r in rects {
             h.mask(r);
         }
     }
     h.snapshot("editor_default_graph");
+}
+
+#[test]
+fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
+    let mut h = gpu_harness(
+        state_with("gpu-param", small_graph()),
+        egui::vec2(1000.0, 600.0),
+    );
+    let before = h.state().preview.stats.clone();
+    assert!(before.triangles > 0, "{before:?}");
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.3))
+        .unwrap();
+    // One frame: the buffer is written, the stages re-run and the picture is redrawn.
+    h.step();
+    let after = h.state().preview.stats.clone();
+    assert_eq!(after.rebuilds, before.rebuilds + 1);
+    assert_eq!(after.renders, before.renders + 1);
+    assert_eq!(
+        after.pipeline_builds, before.pipeline_builds,
+        "no new pipelines"
+    );
+    assert!(
+        after.triangles < before.triangles,
+        "a smaller sphere has fewer triangles: {} -> {}",
+        before.triangles,
+        after.triangles
+    );
+    // A topology edit makes new pipelines, also within the frame.
+    h.state_mut()
+        .state
+        .connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"))
+        .unwrap();
+    h.step();
+    let topo = h.state().preview.stats.clone();
+    assert_eq!(topo.pipeline_builds, after.pipeline_builds + 1);
+    assert_eq!(topo.rebuilds, after.rebuilds + 1);
 }
 
 #[test]

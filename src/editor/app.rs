@@ -4,11 +4,12 @@
 
 use super::graph_view::GraphView;
 use super::hot_reload::HotReload;
-use super::preview::Preview;
+use super::preview::{GpuExport, Preview};
 use super::state::EditorState;
 use crate::compile::export::Target;
 use crate::graph::{Graph, PortRef};
 use eframe::egui;
+use eframe::egui_wgpu;
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::time::{Duration, Instant};
@@ -40,6 +41,7 @@ enum DialogResult {
     Open(PathBuf),
     SaveAs(PathBuf, Option<Pending>),
     ExportShaders(Vec<Target>, PathBuf),
+    ExportGpu(GpuExport, PathBuf),
 }
 
 /// The editor window's state.
@@ -62,14 +64,15 @@ pub struct EditorApp {
 }
 
 impl EditorApp {
-    /// An app over `state`. Offers to restore the recovery file if the last session left one.
-    pub fn new(state: EditorState) -> Self {
+    /// An app over `state`, previewing with `render_state`'s device (the window's, or a test's;
+    /// `None`: no preview). Offers to restore the recovery file if the last session left one.
+    pub fn new(state: EditorState, render_state: Option<egui_wgpu::RenderState>) -> Self {
         let (dialog_tx, dialog_rx) = channel();
         let modal = state.recovery.exists().then_some(Modal::Restore);
         EditorApp {
             state,
             view: GraphView::default(),
-            preview: Preview::default(),
+            preview: Preview::new(render_state),
             hot_reload: None,
             last_autosave: Instant::now(),
             dialog_tx,
@@ -136,6 +139,9 @@ impl EditorApp {
             });
         egui::CentralPanel::no_frame().show(ui, |ui| {
             self.view.ui(ui, &mut self.state);
+            // Every edit of this frame is in: bring the GPU up to date and redraw the picture
+            // before egui paints the frame.
+            self.preview.update(&mut self.state);
             // A refused connection or a saved file: say so where the user is looking.
             if let Some(n) = self.state.current_notice() {
                 let r = ui.max_rect();
@@ -171,6 +177,9 @@ impl EditorApp {
                 DialogResult::ExportShaders(targets, dir) => {
                     let _ = self.state.export_shaders(&targets, &dir);
                 }
+                DialogResult::ExportGpu(kind, path) => {
+                    self.preview.export(&mut self.state, kind, path);
+                }
             }
         }
         if let Some(h) = &mut self.hot_reload {
@@ -180,6 +189,10 @@ impl EditorApp {
             } else if let Some(w) = wait {
                 ctx.request_repaint_after(w);
             }
+        }
+        self.preview.poll_export(&mut self.state);
+        if self.preview.progress().is_some() {
+            ctx.request_repaint_after(Duration::from_millis(100));
         }
         if self.last_autosave.elapsed() >= AUTOSAVE_INTERVAL {
             self.state.autosave();
@@ -344,6 +357,26 @@ impl EditorApp {
         });
     }
 
+    fn gpu_export_dialog(&mut self, ctx: &egui::Context, kind: GpuExport) {
+        let tx = self.dialog_tx.clone();
+        let ctx = ctx.clone();
+        let dir = self.start_dir();
+        let stem = self.state.file_label().trim_end_matches(".ron").to_owned();
+        std::thread::spawn(move || {
+            let exts = kind.extensions();
+            let picked = rfd::FileDialog::new()
+                .set_title(format!("Export {}", kind.label()))
+                .add_filter(kind.label(), exts)
+                .set_directory(dir)
+                .set_file_name(format!("{stem}.{}", exts[0]))
+                .save_file();
+            if let Some(p) = picked {
+                let _ = tx.send(DialogResult::ExportGpu(kind, p));
+                ctx.request_repaint();
+            }
+        });
+    }
+
     fn menu_ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
         ui.menu_button("File", |ui| {
@@ -429,7 +462,7 @@ impl EditorApp {
                 self.state.set_preview(None);
             }
             if ui.button("Reset camera").clicked() {
-                self.preview.camera = Default::default();
+                self.preview.reset_camera();
             }
         });
         ui.menu_button("Export", |ui| {
@@ -447,6 +480,16 @@ impl EditorApp {
                     }
                 }
             });
+            let can = self.preview.can_export();
+            for (kind, label) in [
+                (GpuExport::Mesh, "Mesh (.glb, .obj, .ply)…"),
+                (GpuExport::Volume, "Volume (.npy, .vti)…"),
+                (GpuExport::Screenshot, "Screenshot (.png)…"),
+            ] {
+                if ui.add_enabled(can, egui::Button::new(label)).clicked() {
+                    self.gpu_export_dialog(&ctx, kind);
+                }
+            }
         });
         ui.menu_button("Help", |ui| {
             if ui.button("Keyboard shortcuts").clicked() {
@@ -457,13 +500,13 @@ impl EditorApp {
 
     fn status_ui(&mut self, ui: &mut egui::Ui) {
         ui.horizontal(|ui| {
-            ui.label(
-                self.preview
-                    .unavailable
-                    .clone()
-                    .unwrap_or_else(|| "no GPU".into()),
-            );
+            ui.label(self.preview.status());
             ui.separator();
+            if let Some((what, s)) = self.preview.progress() {
+                ui.spinner();
+                ui.label(format!("exporting {what} ({s:.0} s)"));
+                ui.separator();
+            }
             ui.label(format!("compile {:.1} ms", self.state.stats.compile_ms));
             ui.separator();
             ui.label(format!("ui {:.1} ms", self.frame_ms));

@@ -17,7 +17,9 @@ pub use hot_reload::HotReload;
 pub use state::{EditorConfig, EditorState, NodeError, Stats};
 
 use eframe::egui;
+use eframe::egui_wgpu;
 use std::path::PathBuf;
+use std::sync::Arc;
 
 /// The keyboard shortcuts, as shown in Help and the README.
 pub const SHORTCUTS: &[(&str, &str)] = &[
@@ -45,6 +47,27 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
 /// The graph opened when none is named: `graphs/cascades.ron` in the data dir.
 pub fn default_graph() -> PathBuf {
     crate::data_dir().join("graphs").join("cascades.ron")
+}
+
+/// `setup` with a device request fit for the GPU scene: the optional features it uses (linear
+/// filtering of float volumes, timestamp queries) and the adapter's full limits (the mesh buffers
+/// are large). egui draws with the same device, so the preview is a texture egui samples.
+pub fn with_scene_device(setup: egui_wgpu::WgpuSetup) -> egui_wgpu::WgpuSetup {
+    match setup {
+        egui_wgpu::WgpuSetup::CreateNew(mut new) => {
+            new.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| {
+                let wanted = wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
+                wgpu::DeviceDescriptor {
+                    label: Some("cascades editor"),
+                    required_features: adapter.features() & wanted,
+                    required_limits: adapter.limits(),
+                    ..Default::default()
+                }
+            });
+            egui_wgpu::WgpuSetup::CreateNew(new)
+        }
+        existing => existing,
+    }
 }
 
 /// Runs `frames` frames of the whole window (UI and tessellation, no window, no GPU) at
@@ -79,18 +102,19 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
     let config = EditorConfig::from_env();
     let state = EditorState::open_startup(config, Some(&path)).map_err(anyhow::Error::msg)?;
     let title = format!("Cascades Studio - {}", state.file_label());
-    let options = eframe::NativeOptions {
+    let mut options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_title(title)
             .with_inner_size([1600.0, 900.0])
             .with_drag_and_drop(true),
         ..Default::default()
     };
+    options.wgpu_options.wgpu_setup = with_scene_device(options.wgpu_options.wgpu_setup.clone());
     eframe::run_native(
         "Cascades Studio",
         options,
         Box::new(move |cc| {
-            let mut app = EditorApp::new(state);
+            let mut app = EditorApp::new(state, cc.wgpu_render_state.clone());
             app.watch_libraries(&cc.egui_ctx);
             app.view.request_frame_all();
             Ok(Box::new(app))

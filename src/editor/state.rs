@@ -689,7 +689,7 @@ impl EditorState {
             let mut written = Vec::new();
             for f in files {
                 let dest = dir.join(&f.name);
-                graph::write_atomic(&dest, &f.bytes)
+                crate::write_atomic(&dest, &f.bytes)
                     .map_err(|e| format!("{}: {e}", dest.display()))?;
                 written.push(dest);
             }
