@@ -135,8 +135,10 @@ struct BenchArgs {
     /// 200-node graph.
     #[arg(long)]
     compile: bool,
-    /// Benchmark editor frames (UI + tessellation at 1600x900, no window), including a generated
-    /// 200-node graph.
+    /// Benchmark editor frames at 1600x900 without a window (UI, tessellation and the preview's
+    /// GPU work): idle, orbiting, a param change per frame, a recompile per frame; including a
+    /// generated 200-node graph. `--dims` sets the preview volume (default: the draft volume on
+    /// software adapters, else the graph's).
     #[arg(long)]
     editor: bool,
     /// Print JSON lines (the default and only format; accepted for scripts).
@@ -583,6 +585,8 @@ fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
         graph::generate::random_graph(&lib.reg, 200, 7),
     ));
     if args.editor {
+        let render_state = cascades::editor::headless_render_state().map_err(anyhow::Error::msg)?;
+        eprintln!("adapter: {}", render_state.adapter.get_info().name);
         for (name, g) in &graphs {
             let config = cascades::editor::EditorConfig {
                 state_dir: std::env::temp_dir().join("cascades-bench-state"),
@@ -591,12 +595,22 @@ fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
             let mut st =
                 cascades::editor::EditorState::new(lib.reg.clone(), lib.shaders.clone(), config);
             st.set_document(g.clone(), None);
-            let mut app = cascades::editor::EditorApp::new(st, None);
-            let ms = cascades::editor::measure_frames(&mut app, [1600.0, 900.0], args.runs);
+            let mut app = cascades::editor::EditorApp::new(st, Some(render_state.clone()));
+            if let Some(dims) = args.dims.first() {
+                app.state.graph.settings.dims = *dims;
+                app.preview.volume = cascades::editor::preview::PreviewVolume::Graph;
+            }
+            let t = cascades::editor::measure_frames(&mut app, [1600.0, 900.0], args.runs);
+            let cfg = app.preview.scene_dims();
             println!(
                 "{}",
                 serde_json::json!({"stage": "editor_frame", "graph": name, "nodes": g.nodes.len(),
-                                   "ms": (ms * 1000.0).round() / 1000.0})
+                                   "preview_dims": cfg, "triangles": app.preview.stats.triangles,
+                                   "idle_ms": round3(t.idle_ms), "orbit_ms": round3(t.orbit_ms),
+                                   "param_frame_ms": round3(t.param_frame_ms),
+                                   "param_to_mesh_ms": round3(t.param_to_mesh_ms),
+                                   "topology_frame_ms": round3(t.topology_frame_ms),
+                                   "topology_to_mesh_ms": round3(t.topology_to_mesh_ms)})
             );
         }
     }

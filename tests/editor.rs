@@ -647,11 +647,19 @@ fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
         .state
         .set_param(SPHERE, "radius", ParamValue::Scalar(0.3))
         .unwrap();
-    // One frame: the buffer is written, the stages re-run and the picture is redrawn.
+    // The next frame writes the buffer, runs the stages and redraws the picture; a software
+    // adapter spreads the stages over a few frames so the window keeps answering.
     h.step();
+    assert!(
+        h.state().preview.stats.renders > before.renders,
+        "redrawn in the same frame"
+    );
+    if h.state().preview.progressive() {
+        h.run();
+    }
+    assert!(!h.state().preview.busy());
     let after = h.state().preview.stats.clone();
     assert_eq!(after.rebuilds, before.rebuilds + 1);
-    assert_eq!(after.renders, before.renders + 1);
     assert_eq!(
         after.pipeline_builds, before.pipeline_builds,
         "no new pipelines"
@@ -668,8 +676,12 @@ fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
         .connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"))
         .unwrap();
     h.step();
+    assert_eq!(
+        h.state().preview.stats.pipeline_builds,
+        after.pipeline_builds + 1
+    );
+    h.run();
     let topo = h.state().preview.stats.clone();
-    assert_eq!(topo.pipeline_builds, after.pipeline_builds + 1);
     assert_eq!(topo.rebuilds, after.rebuilds + 1);
 }
 

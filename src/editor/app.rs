@@ -142,6 +142,9 @@ impl EditorApp {
             // Every edit of this frame is in: bring the GPU up to date and redraw the picture
             // before egui paints the frame.
             self.preview.update(&mut self.state);
+            if self.preview.busy() {
+                ui.ctx().request_repaint();
+            }
             // A refused connection or a saved file: say so where the user is looking.
             if let Some(n) = self.state.current_notice() {
                 let r = ui.max_rect();

@@ -70,30 +70,140 @@ pub fn with_scene_device(setup: egui_wgpu::WgpuSetup) -> egui_wgpu::WgpuSetup {
     }
 }
 
-/// Runs `frames` frames of the whole window (UI and tessellation, no window, no GPU) at
-/// `size` points and returns the median frame time in milliseconds. The first frames, which
-/// lay out and frame the graph, are not counted.
-pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], frames: usize) -> f64 {
+/// Frame times of the whole window, in milliseconds (see [`measure_frames`]); medians.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FrameTimes {
+    /// Nothing changes: UI and tessellation only.
+    pub idle_ms: f64,
+    /// The camera orbits: plus a render of the preview.
+    pub orbit_ms: f64,
+    /// A param changes: the longest frame until the new mesh is drawn.
+    pub param_frame_ms: f64,
+    /// A param changes: from the edit until the new mesh is drawn (one frame on a GPU; several
+    /// on a software adapter, which rebuilds in pieces).
+    pub param_to_mesh_ms: f64,
+    /// The compiled graph changes (the preview switches between the Density Output and the node
+    /// feeding it: codegen, naga, new pipelines): the longest frame until the new mesh is drawn.
+    pub topology_frame_ms: f64,
+    /// The compiled graph changes: from the edit until the new mesh is drawn.
+    pub topology_to_mesh_ms: f64,
+}
+
+/// Runs frames of the whole window at `size` points without a window (UI, tessellation and the
+/// preview's GPU work, waited for; egui's own painting is not included). The first frames, which
+/// lay out the graph and build the GPU scene, are not counted; each measurement is the median of
+/// `runs`.
+pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> FrameTimes {
     let ctx = egui::Context::default();
     let input = || egui::RawInput {
         screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size.into())),
         ..Default::default()
     };
-    app.view.request_frame_all();
-    for _ in 0..3 {
+    let frame = |app: &mut EditorApp| {
+        let t = std::time::Instant::now();
         let out = ctx.run_ui(input(), |ui| app.ui(ui));
         let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
+        t.elapsed().as_secs_f64() * 1e3
+    };
+    // Frames until the preview is idle: (longest frame, total).
+    let settle = |app: &mut EditorApp| {
+        let t = std::time::Instant::now();
+        let mut longest = frame(app);
+        while app.preview.busy() {
+            longest = longest.max(frame(app));
+        }
+        (longest, t.elapsed().as_secs_f64() * 1e3)
+    };
+    app.view.request_frame_all();
+    for _ in 0..3 {
+        settle(app);
     }
-    let mut times: Vec<f64> = (0..frames.max(1))
-        .map(|_| {
-            let t = std::time::Instant::now();
-            let out = ctx.run_ui(input(), |ui| app.ui(ui));
-            let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
-            t.elapsed().as_secs_f64() * 1e3
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    let n = runs.max(1);
+    let idle_ms = median((0..n).map(|_| frame(app)).collect());
+    let orbit_ms = median(
+        (0..n)
+            .map(|_| {
+                app.preview.camera.orbit(0.02, 0.0);
+                frame(app)
+            })
+            .collect(),
+    );
+    // The first param of the first emitted node, nudged back and forth.
+    let param = app
+        .state
+        .compiled
+        .as_ref()
+        .and_then(|c| c.layout.slots.first().cloned());
+    let mut param_runs = Vec::new();
+    if let Some(slot) = param {
+        let base = app.state.params[slot.slot as usize];
+        for i in 0..n {
+            let mut v: Vec<f32> = base[..slot.ty.components()].to_vec();
+            v[0] += if i % 2 == 0 { 1e-3 } else { 0.0 };
+            let value = crate::nodes::ParamValue::from_components(&v);
+            let _ = app.state.set_param(slot.node, &slot.param, value);
+            param_runs.push(settle(app));
+        }
+    }
+    let feeding = app
+        .state
+        .graph
+        .edges
+        .iter()
+        .find(|e| {
+            app.state
+                .graph
+                .nodes
+                .get(&e.to.node)
+                .and_then(|n| app.state.registry.get(&n.kind))
+                .is_some_and(|d| d.role == crate::nodes::NodeRole::DensityOutput)
         })
-        .collect();
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
+        .map(|e| e.from.clone());
+    let mut topo_runs = Vec::new();
+    if let Some(port) = feeding {
+        for i in 0..n {
+            let t = std::time::Instant::now();
+            app.state.set_preview((i % 2 == 0).then(|| port.clone()));
+            let compile_ms = t.elapsed().as_secs_f64() * 1e3;
+            let (longest, total) = settle(app);
+            topo_runs.push((longest + compile_ms, total + compile_ms));
+        }
+        app.state.set_preview(None);
+    }
+    let pick = |v: &[(f64, f64)], first: bool| {
+        median(v.iter().map(|(a, b)| if first { *a } else { *b }).collect())
+    };
+    FrameTimes {
+        idle_ms,
+        orbit_ms,
+        param_frame_ms: pick(&param_runs, true),
+        param_to_mesh_ms: pick(&param_runs, false),
+        topology_frame_ms: pick(&topo_runs, true),
+        topology_to_mesh_ms: pick(&topo_runs, false),
+    }
+}
+
+/// A wgpu device and egui renderer without a window (for measurements and tools), on the best
+/// adapter (`WGPU_BACKEND` honoured).
+pub fn headless_render_state() -> Result<egui_wgpu::RenderState, String> {
+    let setup = with_scene_device(egui_wgpu::WgpuSetup::CreateNew(
+        egui_wgpu::WgpuSetupCreateNew::without_display_handle(),
+    ));
+    let instance = pollster::block_on(setup.new_instance());
+    pollster::block_on(egui_wgpu::RenderState::create(
+        &egui_wgpu::WgpuConfiguration {
+            wgpu_setup: setup,
+            ..Default::default()
+        },
+        &instance,
+        None,
+        egui_wgpu::RendererOptions::default(),
+    ))
+    .map_err(|e| e.to_string())
 }
 
 /// Opens the editor window on `path` (default [`default_graph`]) and runs until it closes.

@@ -123,7 +123,11 @@ pub struct Preview {
     gpu: Option<Gpu>,
     job: Option<Job>,
     size_px: [u32; 2],
-    camera_moved: bool,
+    rendered_camera: Option<Camera>,
+    progressive: bool,
+    pending: std::collections::VecDeque<crate::gpu::Work>,
+    rebuild_started: Instant,
+    stage_acc: [f64; 3],
     framed: bool,
 }
 
@@ -141,7 +145,11 @@ impl Preview {
             gpu: None,
             job: None,
             size_px: [0, 0],
-            camera_moved: true,
+            rendered_camera: None,
+            progressive: false,
+            pending: Default::default(),
+            rebuild_started: Instant::now(),
+            stage_acc: [0.0; 3],
             framed: false,
         };
         if let Some(rs) = render_state {
@@ -197,7 +205,7 @@ impl Preview {
         });
         let size = ui.available_size().max(egui::vec2(16.0, 16.0));
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
-        self.camera_moved |= self.handle_input(ui, &response);
+        self.handle_input(ui, &response);
         let ppp = ui.ctx().pixels_per_point() * self.render_scale;
         self.size_px = [
             (rect.width() * ppp).round().max(1.0) as u32,
@@ -233,8 +241,7 @@ impl Preview {
         }
     }
 
-    fn handle_input(&mut self, ui: &egui::Ui, response: &egui::Response) -> bool {
-        let before = self.camera;
+    fn handle_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
         if response.dragged_by(egui::PointerButton::Primary) {
             let d = response.drag_delta();
             self.camera.orbit(-d.x * 0.01, d.y * 0.01);
@@ -258,7 +265,6 @@ impl Preview {
         if response.double_clicked() {
             self.framed = false;
         }
-        self.camera != before
     }
 
     /// Makes the render target match the panel's size and registers it with egui.
@@ -294,7 +300,7 @@ impl Preview {
         }
         drop(renderer);
         gpu.target = Some(target);
-        self.camera_moved = true;
+        self.rendered_camera = None;
         Some(())
     }
 
@@ -326,6 +332,7 @@ impl Preview {
                     self.stats.pipeline_builds += 1;
                     self.unavailable = None;
                     self.framed = false;
+                    self.pending.clear();
                     rebuilt = true;
                 }
                 Err(e) => {
@@ -364,31 +371,69 @@ impl Preview {
         } else if gpu.seen_params != st.params_revision {
             gpu.seen_params = st.params_revision;
             scene.write_params(&gpu.ctx, &st.params);
-            let t = Instant::now();
-            let work = scene.full_work();
-            let times = scene.submit(&gpu.ctx, &work, scene.has_timestamps());
-            gpu.ctx.wait();
-            self.stats.rebuild_ms = t.elapsed().as_secs_f64() * 1e3;
-            self.stats.rebuilds += 1;
-            self.stats.stage_ms = times.map(|t| [t.density_ms, t.lighting_ms, t.mesh_ms]);
-            if let Ok(m) = scene.mesh_stats(&gpu.ctx) {
-                self.stats.triangles = m.triangles();
+            // A new edit supersedes whatever of the previous rebuild is left.
+            let full = scene.full_work();
+            self.pending = if self.progressive {
+                split_work(full)
+            } else {
+                vec![full].into()
+            };
+            self.rebuild_started = Instant::now();
+            self.stage_acc = [0.0; 3];
+        }
+        if !self.pending.is_empty() {
+            // All of it at once on a real GPU (same frame); a piece per frame on a software
+            // adapter, so the window keeps answering while the rock is rebuilt.
+            let pieces = if self.progressive {
+                1
+            } else {
+                self.pending.len()
+            };
+            for work in self.pending.drain(..pieces).collect::<Vec<_>>() {
+                let t = Instant::now();
+                let times = scene.submit(&gpu.ctx, &work, scene.has_timestamps());
+                gpu.ctx.wait();
+                let wall = t.elapsed().as_secs_f64() * 1e3;
+                match times {
+                    Some(s) => {
+                        self.stage_acc[0] += s.density_ms;
+                        self.stage_acc[1] += s.lighting_ms;
+                        self.stage_acc[2] += s.mesh_ms;
+                    }
+                    None => {
+                        let k = if work.density.is_some() {
+                            0
+                        } else if !work.lighting.is_empty() {
+                            1
+                        } else {
+                            2
+                        };
+                        self.stage_acc[k] += wall;
+                    }
+                }
+            }
+            if self.pending.is_empty() {
+                self.stats.rebuild_ms = self.rebuild_started.elapsed().as_secs_f64() * 1e3;
+                self.stats.rebuilds += 1;
+                self.stats.stage_ms = Some(self.stage_acc);
+                if let Ok(m) = scene.mesh_stats(&gpu.ctx) {
+                    self.stats.triangles = m.triangles();
+                }
             }
             rebuilt = true;
         }
         if !self.framed {
             self.camera = scene.framing_camera();
             self.framed = true;
-            self.camera_moved = true;
         }
         // Roaming: keep the camera's target in the middle of the volume's window along Y.
         let rows = scene.config().dims[1] as i32;
         let want = (self.camera.target.y / scene.voxel_size()).floor() as i32 - rows / 2;
-        if want != scene.window_first() {
+        if want != scene.window_first() && self.pending.is_empty() {
             scene.scroll_to(&gpu.ctx, want);
             rebuilt = true;
         }
-        if rebuilt || self.camera_moved {
+        if rebuilt || self.rendered_camera != Some(self.camera) {
             if let Some(target) = &gpu.target {
                 let t = Instant::now();
                 let mut enc = gpu.ctx.device.create_command_encoder(&Default::default());
@@ -404,9 +449,24 @@ impl Preview {
                 gpu.ctx.wait();
                 self.stats.render_ms = t.elapsed().as_secs_f64() * 1e3;
                 self.stats.renders += 1;
+                self.rendered_camera = Some(self.camera);
             }
-            self.camera_moved = false;
         }
+    }
+
+    /// Whether a rebuild is still under way (more frames are needed).
+    pub fn busy(&self) -> bool {
+        !self.pending.is_empty()
+    }
+
+    /// Whether rebuilds run in pieces over several frames (software adapters).
+    pub fn progressive(&self) -> bool {
+        self.progressive
+    }
+
+    /// The volume dims the preview computes (once it has a scene).
+    pub fn scene_dims(&self) -> Option<[u32; 3]> {
+        self.gpu.as_ref()?.config.as_ref().map(|c| c.dims)
     }
 
     /// Whether a GPU is there to export from.
@@ -556,4 +616,38 @@ fn export_on_gpu(
         }
         GpuExport::Screenshot => Err("screenshots are taken from the preview".into()),
     }
+}
+
+/// A rebuild in pieces of about equal cost on a software adapter: the density, the lighting in
+/// three bands, the mesh in pairs of chunks (each stage reads only what the ones before wrote).
+fn split_work(full: crate::gpu::Work) -> std::collections::VecDeque<crate::gpu::Work> {
+    use crate::gpu::Work;
+    let mut out = std::collections::VecDeque::new();
+    if full.density.is_some() {
+        out.push_back(Work {
+            density: full.density.clone(),
+            ..Default::default()
+        });
+    }
+    for r in &full.lighting {
+        let n = 3;
+        let len = (r.end - r.start).max(0);
+        for i in 0..n {
+            let a = r.start + len * i / n;
+            let b = r.start + len * (i + 1) / n;
+            if b > a {
+                out.push_back(Work {
+                    lighting: std::iter::once(a..b).collect(),
+                    ..Default::default()
+                });
+            }
+        }
+    }
+    for pair in full.chunks.chunks(2) {
+        out.push_back(Work {
+            chunks: pair.to_vec(),
+            ..Default::default()
+        });
+    }
+    out
 }
