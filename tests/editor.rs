@@ -607,6 +607,17 @@ fn gpu_harness(st: EditorState, size: egui::Vec2) -> Harness<'static, EditorApp>
     h
 }
 
+/// Steps until the preview's rebuild is done (a few frames on a software adapter).
+fn settle(h: &mut Harness<'_, EditorApp>) {
+    for _ in 0..100 {
+        if !h.state().preview.busy() {
+            return;
+        }
+        h.step();
+    }
+    panic!("the preview never finished its rebuild");
+}
+
 #[test]
 fn snapshot_of_the_editor_on_the_default_graph() {
     let mut st = EditorState::new(registry(), shaders(), config("snapshot", None));
@@ -621,17 +632,12 @@ fn snapshot_of_the_editor_on_the_default_graph() {
         stats.triangles > 1000,
         "the preview shows the rock: {stats:?}"
     );
-    // Timings differ run to run.
-    for label in ["compile ", "ui ", "triangles"] {
-        let rects: Vec<egui::Rect> = h
-            .query_all_by_label_contains(label)
-            .map(|n| n.rect())
-            .filter(|r| r.top() > 560.0)
-            .collect();
-        for r in rects {
-            h.mask(r);
-        }
-    }
+    // The status bar's timings differ run to run (and move what follows them).
+    let status = h.get_by_label_contains("27 nodes").rect();
+    h.mask(egui::Rect::from_x_y_ranges(
+        0.0..=1024.0,
+        status.top() - 4.0..=600.0,
+    ));
     h.snapshot("editor_default_graph");
 }
 
@@ -650,13 +656,16 @@ fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
     // The next frame writes the buffer, runs the stages and redraws the picture; a software
     // adapter spreads the stages over a few frames so the window keeps answering.
     h.step();
-    assert!(
-        h.state().preview.stats.renders > before.renders,
-        "redrawn in the same frame"
-    );
     if h.state().preview.progressive() {
-        h.run();
+        assert!(h.state().preview.busy(), "the rebuild has started");
+        settle(&mut h);
+    } else {
+        assert!(
+            h.state().preview.stats.renders > before.renders,
+            "redrawn in the same frame"
+        );
     }
+    assert!(h.state().preview.stats.renders > before.renders);
     assert!(!h.state().preview.busy());
     let after = h.state().preview.stats.clone();
     assert_eq!(after.rebuilds, before.rebuilds + 1);
@@ -680,7 +689,7 @@ fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
         h.state().preview.stats.pipeline_builds,
         after.pipeline_builds + 1
     );
-    h.run();
+    settle(&mut h);
     let topo = h.state().preview.stats.clone();
     assert_eq!(topo.rebuilds, after.rebuilds + 1);
 }

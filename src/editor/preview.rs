@@ -155,9 +155,14 @@ impl Preview {
         if let Some(rs) = render_state {
             let ctx =
                 GpuContext::from_parts(rs.device.clone(), rs.queue.clone(), rs.adapter.get_info());
-            p.adapter = ctx.adapter_name();
+            p.adapter = format!("{} ({:?})", ctx.info.name, ctx.info.backend);
             if ctx.info.device_type == wgpu::DeviceType::Cpu {
+                // Interactive on a software adapter: a small volume, half-resolution pictures,
+                // plain shading, and rebuilds spread over frames.
                 p.volume = PreviewVolume::Draft;
+                p.render_scale = 0.5;
+                p.quality = Quality::Low;
+                p.progressive = true;
             }
             p.unavailable = None;
             p.gpu = Some(Gpu {
@@ -419,8 +424,9 @@ impl Preview {
                 if let Ok(m) = scene.mesh_stats(&gpu.ctx) {
                     self.stats.triangles = m.triangles();
                 }
+                // Draw once the whole rebuild is in (not after every piece of it).
+                rebuilt = true;
             }
-            rebuilt = true;
         }
         if !self.framed {
             self.camera = scene.framing_camera();
@@ -618,34 +624,38 @@ fn export_on_gpu(
     }
 }
 
-/// A rebuild in pieces of about equal cost on a software adapter: the density, the lighting in
-/// three bands, the mesh in pairs of chunks (each stage reads only what the ones before wrote).
+/// A rebuild in pieces of a frame or so each on a software adapter: the density in four bands,
+/// the lighting in six, the mesh a chunk at a time (each stage reads only what the ones before
+/// it wrote, so the pieces run in this order).
 fn split_work(full: crate::gpu::Work) -> std::collections::VecDeque<crate::gpu::Work> {
     use crate::gpu::Work;
     let mut out = std::collections::VecDeque::new();
-    if full.density.is_some() {
-        out.push_back(Work {
-            density: full.density.clone(),
-            ..Default::default()
-        });
-    }
-    for r in &full.lighting {
-        let n = 3;
+    let bands = |r: &std::ops::Range<i32>, n: i32| {
         let len = (r.end - r.start).max(0);
-        for i in 0..n {
-            let a = r.start + len * i / n;
-            let b = r.start + len * (i + 1) / n;
-            if b > a {
-                out.push_back(Work {
-                    lighting: std::iter::once(a..b).collect(),
-                    ..Default::default()
-                });
-            }
+        (0..n)
+            .map(move |i| (r.start + len * i / n)..(r.start + len * (i + 1) / n))
+            .filter(|b| b.end > b.start)
+            .collect::<Vec<_>>()
+    };
+    if let Some(r) = &full.density {
+        for b in bands(r, 4) {
+            out.push_back(Work {
+                density: Some(b),
+                ..Default::default()
+            });
         }
     }
-    for pair in full.chunks.chunks(2) {
+    for r in &full.lighting {
+        for b in bands(r, 6) {
+            out.push_back(Work {
+                lighting: std::iter::once(b).collect(),
+                ..Default::default()
+            });
+        }
+    }
+    for chunk in &full.chunks {
         out.push_back(Work {
-            chunks: pair.to_vec(),
+            chunks: vec![*chunk],
             ..Default::default()
         });
     }
