@@ -769,3 +769,70 @@ fn delete_key_removes_the_selection_and_f_frames_all() {
     assert!(st.selection.is_empty());
     assert_eq!(st.undo_len(), 1);
 }
+
+#[test]
+fn export_menu_writes_mesh_volume_and_screenshot() {
+    use cascades::editor::preview::GpuExport;
+    let dir = temp_dir("editor-gpu-export");
+    let mut h = gpu_harness(
+        state_with("gpu-export", small_graph()),
+        egui::vec2(800.0, 500.0),
+    );
+    {
+        let app = h.state_mut();
+        app.state.graph.settings.dims = [32, 32, 32];
+        assert!(app.preview.can_export());
+        let shot = dir.join("shot.png");
+        app.preview
+            .export(&mut app.state, GpuExport::Screenshot, shot.clone());
+        assert!(shot.is_file(), "{:?}", app.state.last_error);
+        app.preview
+            .export(&mut app.state, GpuExport::Mesh, dir.join("rock.obj"));
+        assert!(
+            app.preview.progress().is_some(),
+            "the mesh is made on a thread"
+        );
+    }
+    let start = std::time::Instant::now();
+    while h.state().preview.progress().is_some() {
+        assert!(start.elapsed().as_secs() < 60, "the export finishes");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    assert!(
+        h.state().state.last_error.is_none(),
+        "{:?}",
+        h.state().state.last_error
+    );
+    let obj = std::fs::read_to_string(dir.join("rock.obj")).unwrap();
+    assert!(obj.lines().filter(|l| l.starts_with("f ")).count() > 100);
+    {
+        let app = h.state_mut();
+        app.preview
+            .export(&mut app.state, GpuExport::Volume, dir.join("rock.npy"));
+    }
+    while h.state().preview.progress().is_some() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    let npy = std::fs::metadata(dir.join("rock.npy")).unwrap().len();
+    assert!(npy >= 32 * 32 * 32 * 4, "{npy} bytes");
+    // A wrong extension is refused with a message, and nothing is written.
+    {
+        let app = h.state_mut();
+        app.preview
+            .export(&mut app.state, GpuExport::Mesh, dir.join("rock.txt"));
+    }
+    while h.state().preview.progress().is_some() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    assert!(h
+        .state()
+        .state
+        .last_error
+        .as_deref()
+        .unwrap_or("")
+        .contains(".glb"));
+    assert!(!dir.join("rock.txt").exists());
+}
