@@ -1,5 +1,5 @@
 //! GPU stages on wgpu: the density volume, the lighting volume (normals + occlusion), the
-//! marching-cubes mesher, the rock renderer, and the [`Scene`] that owns them. Runs headless on
+//! marching-cubes mesher, the rock renderer, the water particles and wet rock, and the [`Scene`] that owns them. Runs headless on
 //! any adapter (`WGPU_BACKEND` picks the backend). No egui here.
 
 pub mod camera;
@@ -7,9 +7,13 @@ pub mod mc;
 mod readback;
 pub mod scene;
 mod stages;
+pub mod water;
 
 pub use camera::Camera;
-pub use scene::{Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+pub use scene::{
+    wetness_dims, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work,
+};
+pub use water::{Water, WaterConfig, WaterStats};
 
 use std::fmt;
 
@@ -131,6 +135,7 @@ impl GpuContext {
 
     /// Runs `f` inside a validation error scope and returns its first error.
     pub(crate) fn scoped<T>(&self, stage: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
+        trace(&format!("building {stage}"));
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let value = f();
         match pollster::block_on(scope.pop()) {
@@ -140,5 +145,12 @@ impl GpuContext {
             }),
             None => Ok(value),
         }
+    }
+}
+
+/// Prints a progress line on stderr when `CASCADES_TRACE` is set (for diagnosing drivers).
+pub(crate) fn trace(what: &str) {
+    if std::env::var_os("CASCADES_TRACE").is_some() {
+        eprintln!("trace: {what}");
     }
 }
