@@ -836,3 +836,64 @@ fn export_menu_writes_mesh_volume_and_screenshot() {
         .contains(".glb"));
     assert!(!dir.join("rock.txt").exists());
 }
+
+#[test]
+fn a_dropped_ron_file_opens_and_a_broken_one_keeps_the_graph() {
+    let dir = temp_dir("editor-drop");
+    let good = dir.join("dropped.ron");
+    let mut g = small_graph();
+    g.name = "Dropped".into();
+    graph::save(&g, &good).unwrap();
+    let bad = dir.join("broken.ron");
+    std::fs::write(&bad, "(version: 2, nodes: [").unwrap();
+    let mut h = harness(state_with("drop", small_graph()));
+    let drop_file = |h: &mut Harness<'_, EditorApp>, p: &Path| {
+        h.input_mut().dropped_files.push(egui::DroppedFile {
+            path: Some(p.to_owned()),
+            ..Default::default()
+        });
+        h.run();
+    };
+    drop_file(&mut h, &good);
+    assert_eq!(h.state().state.graph.name, "Dropped");
+    assert_eq!(h.state().state.path.as_deref(), Some(good.as_path()));
+    assert!(h.state().title().ends_with("dropped.ron"));
+    drop_file(&mut h, &bad);
+    assert_eq!(
+        h.state().state.graph.name,
+        "Dropped",
+        "the current graph stays"
+    );
+    let err = h.state().state.last_error.clone().unwrap();
+    assert!(err.contains("broken.ron:1:"), "{err}");
+    assert!(
+        h.query_all_by_label_contains("broken.ron:1:").count() >= 1,
+        "shown"
+    );
+}
+
+#[test]
+fn the_running_app_reloads_an_edited_node_file() {
+    let nodes = nodes_copy("app-hot");
+    let mut st = EditorState::new(
+        registry(),
+        shaders(),
+        config("app-hot", Some(nodes.clone())),
+    );
+    st.set_document(small_graph(), None);
+    let mut h = harness(st);
+    let ctx = h.ctx.clone();
+    h.state_mut().watch_libraries(&ctx);
+    let file = nodes.join("basis/box.ron");
+    let text = std::fs::read_to_string(&file).unwrap();
+    std::fs::write(&file, text.replace("title: \"Box\"", "title: \"Crate\"")).unwrap();
+    let start = std::time::Instant::now();
+    while h.state().state.registry.get("box").unwrap().title != "Crate" {
+        assert!(start.elapsed().as_secs() < 10, "the edit was picked up");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.step();
+    }
+    h.run();
+    // The node in the graph view shows the new title.
+    h.get_by_label("Crate");
+}
