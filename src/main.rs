@@ -17,12 +17,18 @@ use std::time::Instant;
 #[derive(Parser)]
 #[command(version, about, long_about = None)]
 struct Cli {
+    /// What to do; without one, the editor opens on the default graph.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the editor window (the default command).
+    Edit {
+        /// Graph file to open (default: graphs/cascades.ron).
+        graph: Option<PathBuf>,
+    },
     /// Load, validate, compile and naga-validate graphs; one summary line per graph.
     Check {
         /// Graph files (RON).
@@ -144,6 +150,12 @@ struct BenchArgs {
     /// 200-node graph.
     #[arg(long)]
     compile: bool,
+    /// Benchmark editor frames at 1600x900 without a window (UI, tessellation and the preview's
+    /// GPU work): idle, orbiting, a param change per frame, a recompile per frame; including a
+    /// generated 200-node graph. `--dims` sets the preview volume (default: the draft volume on
+    /// software adapters, else the graph's).
+    #[arg(long)]
+    editor: bool,
     /// Print JSON lines (the default and only format; accepted for scripts).
     #[arg(long)]
     json: bool,
@@ -171,7 +183,8 @@ fn library() -> Result<Library> {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
+    let result = match cli.command.unwrap_or(Command::Edit { graph: None }) {
+        Command::Edit { graph } => cascades::editor::run(graph).map(|()| ExitCode::SUCCESS),
         Command::Check { graphs } => check(&graphs),
         Command::Nodes { json } => list_nodes(json),
         Command::Export { graph, target, out } => export(&graph, &target, &out),
@@ -495,7 +508,7 @@ fn round3(v: f64) -> f64 {
 
 fn bench(args: &BenchArgs) -> Result<ExitCode> {
     let lib = library()?;
-    if args.compile {
+    if args.compile || args.editor {
         return bench_compile(args, &lib);
     }
     let paths = if args.graphs.is_empty() {
@@ -759,7 +772,37 @@ fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
         "generated-200".into(),
         graph::generate::random_graph(&lib.reg, 200, 7),
     ));
-    for (name, g) in &graphs {
+    if args.editor {
+        let render_state = cascades::editor::headless_render_state().map_err(anyhow::Error::msg)?;
+        eprintln!("adapter: {}", render_state.adapter.get_info().name);
+        for (name, g) in &graphs {
+            let config = cascades::editor::EditorConfig {
+                state_dir: std::env::temp_dir().join("cascades-bench-state"),
+                ..cascades::editor::EditorConfig::from_env()
+            };
+            let mut st =
+                cascades::editor::EditorState::new(lib.reg.clone(), lib.shaders.clone(), config);
+            st.set_document(g.clone(), None);
+            let mut app = cascades::editor::EditorApp::new(st, Some(render_state.clone()));
+            if let Some(dims) = args.dims.first() {
+                app.state.graph.settings.dims = *dims;
+                app.preview.volume = cascades::editor::preview::PreviewVolume::Graph;
+            }
+            let t = cascades::editor::measure_frames(&mut app, [1600.0, 900.0], args.runs);
+            let cfg = app.preview.scene_dims();
+            println!(
+                "{}",
+                serde_json::json!({"stage": "editor_frame", "graph": name, "nodes": g.nodes.len(),
+                                   "preview_dims": cfg, "triangles": app.preview.stats.triangles,
+                                   "idle_ms": round3(t.idle_ms), "orbit_ms": round3(t.orbit_ms),
+                                   "param_frame_ms": round3(t.param_frame_ms),
+                                   "param_to_mesh_ms": round3(t.param_to_mesh_ms),
+                                   "topology_frame_ms": round3(t.topology_frame_ms),
+                                   "topology_to_mesh_ms": round3(t.topology_to_mesh_ms)})
+            );
+        }
+    }
+    for (name, g) in graphs.iter().filter(|_| args.compile) {
         let mut live = 0;
         let ms = median_ms(args.runs, || {
             let c = compile::compile(g, &lib.reg, &lib.shaders)?;

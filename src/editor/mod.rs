@@ -1,0 +1,234 @@
+//! The editor: an eframe app (wgpu renderer) for authoring graphs visually. The only module that
+//! uses egui. [`EditorState`] holds the document and every edit, testable without a window;
+//! [`EditorApp`] is the window around it; [`graph_view`] is the one file that knows the
+//! node-graph widget crate.
+
+mod app;
+pub mod files;
+pub mod graph_view;
+mod hot_reload;
+pub mod inspector;
+pub mod preview;
+mod state;
+pub mod widgets;
+
+pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL};
+pub use hot_reload::HotReload;
+pub use state::{EditorConfig, EditorState, NodeError, Stats};
+
+use eframe::egui;
+use eframe::egui_wgpu;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The keyboard shortcuts, as shown in Help and the README.
+pub const SHORTCUTS: &[(&str, &str)] = &[
+    ("Right-click", "add a node (search, categories)"),
+    (
+        "Drag socket to socket",
+        "connect; drag from a connected input to detach",
+    ),
+    ("Drag on background", "box select"),
+    ("Middle-drag / wheel", "pan / zoom the graph"),
+    ("F", "frame all nodes"),
+    ("Del / Backspace", "delete the selected nodes"),
+    ("Ctrl+Z", "undo"),
+    ("Ctrl+Shift+Z / Ctrl+Y", "redo"),
+    ("Ctrl+S / Ctrl+Shift+S", "save / save as"),
+    ("Ctrl+O / Ctrl+N", "open / new"),
+    ("Ctrl+Q", "quit (asks about unsaved changes)"),
+    (
+        "Preview: drag / right-drag / wheel",
+        "orbit / pan / zoom the camera",
+    ),
+    ("Preview: Shift+wheel", "travel along Y"),
+];
+
+/// The graph opened when none is named: `graphs/cascades.ron` in the data dir.
+pub fn default_graph() -> PathBuf {
+    crate::data_dir().join("graphs").join("cascades.ron")
+}
+
+/// `setup` with a device request fit for the GPU scene: the optional features it uses (linear
+/// filtering of float volumes, timestamp queries) and the adapter's full limits (the mesh buffers
+/// are large). egui draws with the same device, so the preview is a texture egui samples.
+pub fn with_scene_device(setup: egui_wgpu::WgpuSetup) -> egui_wgpu::WgpuSetup {
+    match setup {
+        egui_wgpu::WgpuSetup::CreateNew(mut new) => {
+            new.device_descriptor = Arc::new(|adapter: &wgpu::Adapter| {
+                let wanted = wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
+                wgpu::DeviceDescriptor {
+                    label: Some("cascades editor"),
+                    required_features: adapter.features() & wanted,
+                    required_limits: adapter.limits(),
+                    ..Default::default()
+                }
+            });
+            egui_wgpu::WgpuSetup::CreateNew(new)
+        }
+        existing => existing,
+    }
+}
+
+/// Frame times of the whole window, in milliseconds (see [`measure_frames`]); medians.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FrameTimes {
+    /// Nothing changes: UI and tessellation only.
+    pub idle_ms: f64,
+    /// The camera orbits: plus a render of the preview.
+    pub orbit_ms: f64,
+    /// A param changes: the longest frame until the new mesh is drawn.
+    pub param_frame_ms: f64,
+    /// A param changes: from the edit until the new mesh is drawn (one frame on a GPU; several
+    /// on a software adapter, which rebuilds in pieces).
+    pub param_to_mesh_ms: f64,
+    /// The compiled graph changes (the preview switches between the Density Output and the node
+    /// feeding it: codegen, naga, new pipelines): the longest frame until the new mesh is drawn.
+    pub topology_frame_ms: f64,
+    /// The compiled graph changes: from the edit until the new mesh is drawn.
+    pub topology_to_mesh_ms: f64,
+}
+
+/// Runs frames of the whole window at `size` points without a window (UI, tessellation and the
+/// preview's GPU work, waited for; egui's own painting is not included). The first frames, which
+/// lay out the graph and build the GPU scene, are not counted; each measurement is the median of
+/// `runs`.
+pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> FrameTimes {
+    let ctx = egui::Context::default();
+    let input = || egui::RawInput {
+        screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size.into())),
+        ..Default::default()
+    };
+    let frame = |app: &mut EditorApp| {
+        let t = std::time::Instant::now();
+        let out = ctx.run_ui(input(), |ui| app.ui(ui));
+        let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
+        t.elapsed().as_secs_f64() * 1e3
+    };
+    // Frames until the preview is idle: (longest frame, total).
+    let settle = |app: &mut EditorApp| {
+        let t = std::time::Instant::now();
+        let mut longest = frame(app);
+        while app.preview.busy() {
+            longest = longest.max(frame(app));
+        }
+        (longest, t.elapsed().as_secs_f64() * 1e3)
+    };
+    app.view.request_frame_all();
+    for _ in 0..3 {
+        settle(app);
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(0.0)
+    };
+    let n = runs.max(1);
+    let idle_ms = median((0..n).map(|_| frame(app)).collect());
+    let orbit_ms = median(
+        (0..n)
+            .map(|_| {
+                app.preview.camera.orbit(0.02, 0.0);
+                frame(app)
+            })
+            .collect(),
+    );
+    // The first param of the first emitted node, nudged back and forth.
+    let param = app
+        .state
+        .compiled
+        .as_ref()
+        .and_then(|c| c.layout.slots.first().cloned());
+    let mut param_runs = Vec::new();
+    if let Some(slot) = param {
+        let base = app.state.params[slot.slot as usize];
+        for i in 0..n {
+            let mut v: Vec<f32> = base[..slot.ty.components()].to_vec();
+            v[0] += if i % 2 == 0 { 1e-3 } else { 0.0 };
+            let value = crate::nodes::ParamValue::from_components(&v);
+            let _ = app.state.set_param(slot.node, &slot.param, value);
+            param_runs.push(settle(app));
+        }
+    }
+    let feeding = app
+        .state
+        .graph
+        .edges
+        .iter()
+        .find(|e| {
+            app.state
+                .graph
+                .nodes
+                .get(&e.to.node)
+                .and_then(|n| app.state.registry.get(&n.kind))
+                .is_some_and(|d| d.role == crate::nodes::NodeRole::DensityOutput)
+        })
+        .map(|e| e.from.clone());
+    let mut topo_runs = Vec::new();
+    if let Some(port) = feeding {
+        for i in 0..n {
+            let t = std::time::Instant::now();
+            app.state.set_preview((i % 2 == 0).then(|| port.clone()));
+            let compile_ms = t.elapsed().as_secs_f64() * 1e3;
+            let (longest, total) = settle(app);
+            topo_runs.push((longest + compile_ms, total + compile_ms));
+        }
+        app.state.set_preview(None);
+    }
+    let pick = |v: &[(f64, f64)], first: bool| {
+        median(v.iter().map(|(a, b)| if first { *a } else { *b }).collect())
+    };
+    FrameTimes {
+        idle_ms,
+        orbit_ms,
+        param_frame_ms: pick(&param_runs, true),
+        param_to_mesh_ms: pick(&param_runs, false),
+        topology_frame_ms: pick(&topo_runs, true),
+        topology_to_mesh_ms: pick(&topo_runs, false),
+    }
+}
+
+/// A wgpu device and egui renderer without a window (for measurements and tools), on the best
+/// adapter (`WGPU_BACKEND` honoured).
+pub fn headless_render_state() -> Result<egui_wgpu::RenderState, String> {
+    let setup = with_scene_device(egui_wgpu::WgpuSetup::CreateNew(
+        egui_wgpu::WgpuSetupCreateNew::without_display_handle(),
+    ));
+    let instance = pollster::block_on(setup.new_instance());
+    pollster::block_on(egui_wgpu::RenderState::create(
+        &egui_wgpu::WgpuConfiguration {
+            wgpu_setup: setup,
+            ..Default::default()
+        },
+        &instance,
+        None,
+        egui_wgpu::RendererOptions::default(),
+    ))
+    .map_err(|e| e.to_string())
+}
+
+/// Opens the editor window on `path` (default [`default_graph`]) and runs until it closes.
+pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
+    let path = path.unwrap_or_else(default_graph);
+    let config = EditorConfig::from_env();
+    let state = EditorState::open_startup(config, Some(&path)).map_err(anyhow::Error::msg)?;
+    let title = format!("Cascades Studio - {}", state.file_label());
+    let mut options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_title(title)
+            .with_inner_size([1600.0, 900.0])
+            .with_drag_and_drop(true),
+        ..Default::default()
+    };
+    options.wgpu_options.wgpu_setup = with_scene_device(options.wgpu_options.wgpu_setup.clone());
+    eframe::run_native(
+        "Cascades Studio",
+        options,
+        Box::new(move |cc| {
+            let mut app = EditorApp::new(state, cc.wgpu_render_state.clone());
+            app.watch_libraries(&cc.egui_ctx);
+            app.view.request_frame_all();
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| anyhow::anyhow!("cannot open the editor window: {e}"))
+}
