@@ -2,7 +2,7 @@
 
 use anyhow::{Context, Result};
 use cascades::compile::{self, export::Target, shaders::ShaderLibrary};
-use cascades::gpu::{GpuContext, Quality, RenderTarget, Scene, SceneConfig, Work};
+use cascades::gpu::{GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Work};
 use cascades::graph::{self, Graph};
 use cascades::nodes::NodeRegistry;
 use clap::{Args, Parser, Subcommand};
@@ -58,6 +58,12 @@ enum Command {
         /// Shading quality.
         #[arg(long, value_enum, default_value_t = Quality::Medium)]
         quality: Quality,
+        /// Leave the dragonfly swarm out.
+        #[arg(long)]
+        no_swarm: bool,
+        /// Swarm steps (of 1/30 s) simulated before the picture is taken.
+        #[arg(long, default_value_t = 90)]
+        frames: u32,
     },
     /// Export the GPU mesh (with normals and occlusion), headless.
     Mesh {
@@ -165,7 +171,16 @@ fn main() -> ExitCode {
             size,
             volume,
             quality,
-        } => render(&graph, &out, size, &volume, quality),
+            no_swarm,
+            frames,
+        } => render(
+            &graph,
+            &out,
+            size,
+            &volume,
+            quality,
+            (!no_swarm).then_some(frames),
+        ),
         Command::Mesh { graph, out, volume } => mesh(&graph, &out, &volume),
         Command::Volume { graph, out, volume } => export_volume(&graph, &out, &volume),
         Command::Bench(args) => bench(&args),
@@ -374,12 +389,17 @@ fn report_mesh(o: &Opened) -> Result<cascades::gpu::MeshStats> {
     Ok(stats)
 }
 
+/// Seconds per swarm step in `render` and `bench`.
+const SWARM_DT_S: f32 = 1.0 / 30.0;
+
+/// `swarm_frames`: `None` leaves the swarm out, else the steps simulated before the picture.
 fn render(
     path: &Path,
     out: &Path,
     size: [u32; 2],
     args: &VolumeArgs,
     quality: Quality,
+    swarm_frames: Option<u32>,
 ) -> Result<ExitCode> {
     cascades::export::check_png(out)?;
     let lib = library()?;
@@ -387,11 +407,23 @@ fn render(
     o.scene.quality = quality;
     let target = RenderTarget::new(&o.ctx, size)?;
     let camera = o.scene.framing_camera();
-    let img = target.render_image(&o.ctx, &o.scene, &camera)?;
+    let settings = o.graph.swarm_or_default();
+    let swarm = match swarm_frames {
+        Some(frames) if settings.count > 0 => {
+            let mut swarm = Swarm::new(&o.ctx, &lib.shaders, &o.scene, &settings)?;
+            o.scene.time_s = frames as f32 * SWARM_DT_S;
+            swarm.run(&o.ctx, &o.scene, frames, SWARM_DT_S);
+            Some(swarm)
+        }
+        _ => None,
+    };
+    let layers: Vec<&dyn Layer> = swarm.iter().map(|s| s as &dyn Layer).collect();
+    let img = target.render_image_layers(&o.ctx, &o.scene, &camera, &layers)?;
     let stats = report_mesh(&o)?;
     cascades::export::write_png(out, &img)?;
+    let flies = swarm.as_ref().map_or(0, Swarm::count);
     println!(
-        "wrote {} ({}x{}, {} triangles, graph \"{}\")",
+        "wrote {} ({}x{}, {} triangles, {flies} dragonflies, graph \"{}\")",
         out.display(),
         size[0],
         size[1],
@@ -556,9 +588,57 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
                     "triangles": stats.triangles(), "adapter": adapter,
                     "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
             );
+            bench_swarm(args, &lib, &ctx, &scene, &g.swarm_or_default(), path, dims)?;
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One `swarm` line at the graph's count (if any) and one at 10 k dragonflies: the median time
+/// of a behaviour step, and of the LOD pass.
+fn bench_swarm(
+    args: &BenchArgs,
+    lib: &Library,
+    ctx: &GpuContext,
+    scene: &Scene,
+    settings: &graph::Swarm,
+    path: &Path,
+    dims: &[u32; 3],
+) -> Result<()> {
+    let mut counts = vec![settings.count, 10_000];
+    counts.retain(|c| *c > 0);
+    counts.dedup();
+    for count in counts {
+        let mut s = settings.clone();
+        s.count = count;
+        let mut swarm = Swarm::new(ctx, &lib.shaders, scene, &s)?;
+        swarm.run(ctx, scene, 10, SWARM_DT_S);
+        ctx.wait();
+        let (mut step_ms, mut lod_ms, mut wall_ms) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..args.runs.max(1) {
+            let t = Instant::now();
+            let times = swarm.step_timed(ctx, scene, SWARM_DT_S);
+            ctx.wait();
+            wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            if let Some(t) = times {
+                step_ms.push(t.step_ms);
+                lod_ms.push(t.lod_ms);
+            }
+        }
+        let wall = median(wall_ms);
+        let (ms, lod, timer) = if step_ms.is_empty() {
+            (wall, serde_json::Value::Null, "wall")
+        } else {
+            (median(step_ms), round3(median(lod_ms)).into(), "gpu")
+        };
+        println!(
+            "{}",
+            serde_json::json!({"stage": "swarm", "dragonflies": count, "ms": round3(ms),
+                "lod_ms": lod, "timer": timer, "wall_ms": round3(wall),
+                "graph": path.display().to_string(), "dims": dims, "adapter": ctx.adapter_name()})
+        );
+    }
+    Ok(())
 }
 
 fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {

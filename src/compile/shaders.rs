@@ -21,11 +21,15 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "shared/rock",
     "shared/volume",
     "shared/frame",
+    "shared/swarm",
     "density",
     "lighting",
     "mesher",
     "rock",
     "sky",
+    "swarm_sim",
+    "swarm_lod",
+    "swarm_render",
     "export/material",
 ];
 

@@ -1,15 +1,18 @@
 //! GPU stages on wgpu: the density volume, the lighting volume (normals + occlusion), the
-//! marching-cubes mesher, the rock renderer, and the [`Scene`] that owns them. Runs headless on
-//! any adapter (`WGPU_BACKEND` picks the backend). No egui here.
+//! marching-cubes mesher, the rock renderer, the [`Scene`] that owns them, and the dragonfly
+//! [`Swarm`] drawn into it. Runs headless on any adapter (`WGPU_BACKEND` picks the backend).
+//! No egui here.
 
 pub mod camera;
 pub mod mc;
 mod readback;
 pub mod scene;
 mod stages;
+pub mod swarm;
 
 pub use camera::Camera;
 pub use scene::{Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+pub use swarm::Swarm;
 
 use std::fmt;
 

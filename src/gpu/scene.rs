@@ -117,6 +117,17 @@ pub struct Work {
 /// Something drawn into the scene's render pass after the rock (water, swarm): depth-tested
 /// against the rock, with the frame uniforms (camera, lights, time) bound at group 0.
 pub trait Layer {
+    /// Records GPU work the draw needs before the render pass begins (e.g. choosing levels of
+    /// detail for this camera). The default does nothing.
+    fn prepare(
+        &self,
+        _ctx: &GpuContext,
+        _enc: &mut wgpu::CommandEncoder,
+        _scene: &Scene,
+        _camera: &Camera,
+    ) {
+    }
+
     /// Records the draws. `frame` is the scene's group-0 bind group (`shaders/shared/frame`).
     fn draw(&self, pass: &mut wgpu::RenderPass<'_>, frame: &wgpu::BindGroup);
 }
@@ -955,6 +966,9 @@ impl Scene {
             0,
             bytemuck::bytes_of(&self.frame_uniform(camera, size)),
         );
+        for layer in layers {
+            layer.prepare(ctx, enc, self, camera);
+        }
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
@@ -1082,14 +1096,26 @@ impl RenderTarget {
         scene: &Scene,
         camera: &Camera,
     ) -> Result<image::RgbaImage, GpuError> {
+        self.render_image_layers(ctx, scene, camera, &[])
+    }
+
+    /// Renders `scene` with `layers` (see [`Scene::render_layers`]) and reads the picture back.
+    pub fn render_image_layers(
+        &self,
+        ctx: &GpuContext,
+        scene: &Scene,
+        camera: &Camera,
+        layers: &[&dyn Layer],
+    ) -> Result<image::RgbaImage, GpuError> {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        scene.render(
+        scene.render_layers(
             ctx,
             &mut enc,
             &self.color_view,
             &self.depth_view,
             self.size,
             camera,
+            layers,
         );
         ctx.queue.submit([enc.finish()]);
         let raw = read_texture(ctx, &self.color, 4, "image")?;

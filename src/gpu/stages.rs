@@ -178,7 +178,7 @@ fn module(ctx: &GpuContext, label: &str, source: &str) -> wgpu::ShaderModule {
         })
 }
 
-fn compute_pipeline(
+pub(super) fn compute_pipeline(
     ctx: &GpuContext,
     label: &str,
     source: &str,
@@ -276,7 +276,7 @@ impl GraphPipelines {
     }
 }
 
-fn render_pipeline(
+pub(super) fn render_pipeline(
     ctx: &GpuContext,
     label: &str,
     source: &str,

@@ -16,7 +16,7 @@
 //! )
 //! ```
 
-use super::{Edge, Extra, Graph, Node, NodeId, PortRef, Settings, DEFAULT_DIMS};
+use super::{Attractor, Edge, Extra, Graph, Node, NodeId, PortRef, Settings, Swarm, DEFAULT_DIMS};
 use crate::nodes::ParamValue;
 use ron::extensions::Extensions;
 use serde::Deserialize;
@@ -90,7 +90,44 @@ struct FileV2 {
     #[serde(default)]
     edges: Vec<(u32, String, u32, String)>,
     #[serde(default)]
+    swarm: Option<SwarmFile>,
+    #[serde(default)]
     view: Option<ron::Value>,
+}
+
+/// The `swarm` section; fields left out take [`Swarm::default`]'s values.
+#[derive(Deserialize)]
+struct SwarmFile {
+    #[serde(default = "default_count")]
+    count: u32,
+    #[serde(default = "default_speed")]
+    speed: f32,
+    #[serde(default = "default_size")]
+    size: f32,
+    #[serde(default = "default_swarm_seed")]
+    seed: u32,
+    #[serde(default = "default_attractors")]
+    attractors: Vec<Attractor>,
+}
+
+fn default_count() -> u32 {
+    Swarm::default().count
+}
+
+fn default_speed() -> f32 {
+    Swarm::default().speed
+}
+
+fn default_size() -> f32 {
+    Swarm::default().size
+}
+
+fn default_swarm_seed() -> u32 {
+    Swarm::default().seed
+}
+
+fn default_attractors() -> Vec<Attractor> {
+    Swarm::default().attractors
 }
 
 #[derive(Deserialize)]
@@ -129,7 +166,10 @@ struct NodeFile {
     pos: Option<[f32; 2]>,
 }
 
-const TOP_FIELDS: &[&str] = &["version", "name", "settings", "nodes", "edges", "view"];
+const TOP_FIELDS: &[&str] = &[
+    "version", "name", "settings", "nodes", "edges", "swarm", "view",
+];
+const SWARM_FIELDS: &[&str] = &["count", "speed", "size", "seed", "attractors"];
 const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
 const NODE_FIELDS: &[&str] = &["id", "type", "params", "pos"];
 
@@ -275,6 +315,18 @@ fn build(file: FileV2, value: &ron::Value) -> Result<Graph, String> {
         seed: file.settings.seed,
         extra: extra_fields(field(value, "settings"), SETTINGS_FIELDS),
     };
+    if let Some(s) = file.swarm {
+        let swarm = Swarm {
+            count: s.count,
+            speed: s.speed,
+            size: s.size,
+            seed: s.seed,
+            attractors: s.attractors,
+            extra: extra_fields(field(value, "swarm"), SWARM_FIELDS),
+        };
+        swarm.check()?;
+        graph.swarm = Some(swarm);
+    }
     graph.view = file.view;
     graph.extra = extra_fields(Some(value), TOP_FIELDS);
     let node_values: Vec<&ron::Value> = match field(value, "nodes") {
@@ -364,6 +416,24 @@ pub fn to_ron(graph: &Graph) -> String {
         );
     }
     let _ = writeln!(out, "    ],");
+    if let Some(s) = &graph.swarm {
+        let _ = writeln!(out, "    swarm: (");
+        let _ = writeln!(
+            out,
+            "        count: {}, speed: {}, size: {}, seed: {},",
+            s.count,
+            ron_str(&s.speed),
+            ron_str(&s.size),
+            s.seed
+        );
+        let _ = writeln!(out, "        attractors: [");
+        for a in &s.attractors {
+            let _ = writeln!(out, "            {},", ron_str(a));
+        }
+        let _ = writeln!(out, "        ],");
+        write_extra(&mut out, &s.extra, "        ");
+        let _ = writeln!(out, "    ),");
+    }
     if let Some(view) = &graph.view {
         let _ = writeln!(out, "    view: {},", ron_str(view));
     }
@@ -411,6 +481,53 @@ mod tests {
         let g2 = parse(&text, Path::new("again.ron")).unwrap();
         assert_eq!(g, g2);
         assert_eq!(text, to_ron(&g2), "writing is deterministic");
+    }
+
+    #[test]
+    fn swarm_section_round_trips_and_defaults_when_absent() {
+        let g = parse(SMALL, Path::new("small.ron")).unwrap();
+        assert_eq!(g.swarm, None);
+        assert_eq!(g.swarm_or_default(), Swarm::default());
+        let text = r#"(version: 2, nodes: [], edges: [],
+            swarm: (count: 500, speed: 0.4, later: 3,
+                attractors: [
+                    (center: (0.0, 0.5, 0.0), waves: [(amplitude: (0.5, 1.0, 0.5), frequency: (0.2, 0.1, 0.3))]),
+                    (waves: []),
+                ]))"#;
+        let g = parse(text, Path::new("s.ron")).unwrap();
+        let s = g.swarm.clone().unwrap();
+        assert_eq!((s.count, s.speed), (500, 0.4));
+        assert_eq!(
+            s.size,
+            Swarm::default().size,
+            "fields left out take defaults"
+        );
+        assert_eq!(s.attractors[0].waves[0].phase, [0.0; 3]);
+        assert!(s.extra.contains_key("later"), "unknown fields are kept");
+        let again = parse(&to_ron(&g), Path::new("again.ron")).unwrap();
+        assert_eq!(g, again);
+        let mut d = g.clone();
+        d.swarm = Some(Swarm::default());
+        assert_eq!(parse(&to_ron(&d), Path::new("d.ron")).unwrap(), d);
+    }
+
+    #[test]
+    fn bad_swarm_values_are_clear_errors() {
+        for (section, wanted) in [
+            ("(speed: NaN)", "swarm.speed = NaN"),
+            ("(count: 99999999)", "swarm.count"),
+            ("(size: -1.0)", "swarm.size"),
+            ("(attractors: [(waves: [])])", "exactly 2"),
+            (
+                "(attractors: [(center: (0.0, 1e9, 0.0)), ()])",
+                "swarm.attractors[0].center[1]",
+            ),
+        ] {
+            let text = format!("(version: 2, nodes: [], edges: [], swarm: {section})");
+            let err = parse(&text, Path::new("bad.ron")).unwrap_err().to_string();
+            assert!(err.contains(wanted), "{section}: {err}");
+            assert!(err.starts_with("bad.ron"), "{err}");
+        }
     }
 
     #[test]

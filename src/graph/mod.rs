@@ -5,10 +5,12 @@
 mod edit;
 mod file;
 pub mod generate;
+mod swarm;
 mod validate;
 
 pub use edit::{Command, EditError};
 pub use file::{load, parse, save, to_ron, LoadError, SaveError, FORMAT_VERSION};
+pub use swarm::{Attractor, Swarm, Wave, ATTRACTORS, MAX_DRAGONFLIES, MAX_WAVES};
 pub use validate::{live_nodes, upstream, validate, Diagnostic, Severity};
 
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};
@@ -128,6 +130,9 @@ pub struct Graph {
     pub nodes: BTreeMap<NodeId, Node>,
     /// Edges, at most one per input port, kept sorted.
     pub edges: Vec<Edge>,
+    /// The dragonfly swarm; `None` (no `swarm` section in the file) means the default swarm,
+    /// and saves without a section.
+    pub swarm: Option<Swarm>,
     /// Editor view (pan/zoom), kept opaque here.
     pub view: Option<ron::Value>,
     /// Top-level fields this version does not know.
@@ -179,6 +184,11 @@ impl Graph {
             Some(node) => reg.get(&node.kind).map_or(node.kind.as_str(), |d| &d.title),
             None => "?",
         }
+    }
+
+    /// The swarm this graph asks for: its own section, else the defaults.
+    pub fn swarm_or_default(&self) -> Swarm {
+        self.swarm.clone().unwrap_or_default()
     }
 
     /// Nodes whose type is not in the registry (kept as opaque nodes).

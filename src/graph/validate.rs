@@ -316,6 +316,9 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
             ),
         );
     }
+    if let Some(Err(message)) = graph.swarm.as_ref().map(super::Swarm::check) {
+        r.push(Severity::Error, None, None, message);
+    }
     r.out.sort();
     r.out
 }
