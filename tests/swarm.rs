@@ -166,13 +166,14 @@ fn lod_compaction_puts_every_dragonfly_in_exactly_one_list() {
     let scene = scene_for(&g);
     // Small flies, so the LOD distances (50 and 140 body lengths) fall inside the box.
     let mut s = swarm_settings(1000);
-    s.size = 0.01;
+    s.size = 0.005;
     let mut swarm = Swarm::new(ctx(), &shaders(), &scene, &s).unwrap();
     swarm.run(ctx(), &scene, 20, DT);
     let (lo, hi) = scene.bounds();
+    // The eye at the first fly: the near lists are never empty, the other flock is far.
     let mut camera = Camera::framing(lo, hi);
-    camera.distance = 1.0;
-    camera.target = Vec3::new(lo.x, 0.5 * (lo.y + hi.y), lo.z);
+    let first = pos(&swarm.read_flies(ctx()).unwrap()[0]);
+    camera.target += first - camera.eye();
     let mut enc = ctx().device.create_command_encoder(&Default::default());
     swarm.prepare(ctx(), &mut enc, &scene, &camera);
     ctx().queue.submit([enc.finish()]);
@@ -189,15 +190,15 @@ fn lod_compaction_puts_every_dragonfly_in_exactly_one_list() {
         for &i in list {
             seen[i as usize] += 1;
             let d = pos(&flies[i as usize]).distance(eye);
-            let want = if d < 0.5 {
+            let want = if d < 0.25 {
                 0
-            } else if d < 1.4 {
+            } else if d < 0.7 {
                 1
             } else {
                 2
             };
             // Flies within float noise of a threshold may go either way.
-            if (d - 0.5).abs() > 1e-4 && (d - 1.4).abs() > 1e-4 {
+            if (d - 0.25).abs() > 1e-4 && (d - 0.7).abs() > 1e-4 {
                 assert_eq!(lod, want, "fly {i} at distance {d}");
             }
         }

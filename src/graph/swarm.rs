@@ -76,9 +76,10 @@ impl Default for Swarm {
         Swarm {
             count: 2000,
             speed: 0.6,
-            size: 0.06,
+            size: 0.08,
             seed: 1,
             attractors: vec![
+                // In the channel through the middle of the rock.
                 Attractor {
                     center: [0.0, 0.6, 0.0],
                     waves: vec![
@@ -86,11 +87,12 @@ impl Default for Swarm {
                         wave([0.15, 0.3, 0.2], [0.71, 0.37, 0.53], [2.0, 1.0, 0.5]),
                     ],
                 },
+                // Outside the rock, on the side the default camera looks from.
                 Attractor {
-                    center: [0.0, -0.7, 0.0],
+                    center: [0.72, -0.5, 0.72],
                     waves: vec![
-                        wave([0.5, 1.0, 0.55], [0.19, 0.13, 0.17], [2.5, 1.7, 0.2]),
-                        wave([0.2, 0.25, 0.15], [0.61, 0.43, 0.83], [0.3, 2.2, 1.1]),
+                        wave([0.18, 1.0, 0.18], [0.19, 0.13, 0.17], [2.5, 1.7, 0.2]),
+                        wave([0.08, 0.25, 0.08], [0.61, 0.43, 0.83], [0.3, 2.2, 1.1]),
                     ],
                 },
             ],
