@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use cascades::compile::{self, export::Target, shaders::ShaderLibrary};
 use cascades::gpu::water::{self, DEFAULT_DT};
 use cascades::gpu::{
-    GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Water, WaterConfig, Work,
+    GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water, WaterConfig, Work,
 };
 use cascades::graph::{self, Graph};
 use cascades::nodes::NodeRegistry;
@@ -107,12 +107,16 @@ struct VolumeArgs {
 
 #[derive(Args, Clone)]
 struct WaterArgs {
-    /// Simulation steps of 1/60 s before the picture (water flows, rock gets wet, time moves).
+    /// Simulation steps of 1/60 s before the picture (water flows, rock gets wet, dragonflies
+    /// fly, time moves).
     #[arg(long, default_value_t = 240)]
     frames: u32,
     /// Switch the water stage off (no particles, dry rock).
     #[arg(long)]
     no_water: bool,
+    /// Leave the dragonfly swarm out.
+    #[arg(long)]
+    no_swarm: bool,
 }
 
 fn parse_dims(s: &str) -> Result<[u32; 3], String> {
@@ -450,16 +454,26 @@ fn render(
     if water_args.no_water {
         o.scene.time_s = water_args.frames as f32 * DEFAULT_DT;
     }
-    let layers: Vec<&dyn Layer> = water.iter().map(|w| w as &dyn Layer).collect();
+    let settings = o.graph.swarm_or_default();
+    let swarm = if water_args.no_swarm || settings.count == 0 {
+        None
+    } else {
+        let mut swarm = Swarm::new(&o.ctx, &lib.shaders, &o.scene, &settings)?;
+        swarm.run(&o.ctx, &o.scene, water_args.frames, SWARM_DT_S);
+        Some(swarm)
+    };
+    let mut layers: Vec<&dyn Layer> = water.iter().map(|w| w as &dyn Layer).collect();
+    layers.extend(swarm.iter().map(|s| s as &dyn Layer));
     let img = target.render_image_layers(&o.ctx, &o.scene, &camera, &layers)?;
     let stats = report_mesh(&o)?;
     cascades::export::write_png(out, &img)?;
+    let flies = swarm.as_ref().map_or(0, Swarm::count);
     let particles = match &water {
         Some(w) => w.stats(&o.ctx)?.particles,
         None => 0,
     };
     println!(
-        "wrote {} ({}x{}, {} triangles, {particles} water particles, graph \"{}\")",
+        "wrote {} ({}x{}, {} triangles, {particles} water particles, {flies} dragonflies, graph \"{}\")",
         out.display(),
         size[0],
         size[1],
@@ -625,6 +639,7 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
                     "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
             );
             bench_water(args, &lib, &ctx, &scene, &g, path, dims, &target, &camera)?;
+            bench_swarm(args, &lib, &ctx, &scene, &g.swarm_or_default(), path, dims)?;
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -816,4 +831,54 @@ fn bench_compile(args: &BenchArgs, lib: &Library) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Seconds per swarm step in `render` and `bench` (the water's step, so both move together).
+const SWARM_DT_S: f32 = DEFAULT_DT;
+
+/// One `swarm` line at the graph's count (if any) and one at 10 k dragonflies: the median time
+/// of a behaviour step, and of the LOD pass.
+fn bench_swarm(
+    args: &BenchArgs,
+    lib: &Library,
+    ctx: &GpuContext,
+    scene: &Scene,
+    settings: &graph::Swarm,
+    path: &Path,
+    dims: &[u32; 3],
+) -> Result<()> {
+    let mut counts = vec![settings.count, 10_000];
+    counts.retain(|c| *c > 0);
+    counts.dedup();
+    for count in counts {
+        let mut s = settings.clone();
+        s.count = count;
+        let mut swarm = Swarm::new(ctx, &lib.shaders, scene, &s)?;
+        swarm.run(ctx, scene, 10, SWARM_DT_S);
+        ctx.wait();
+        let (mut step_ms, mut lod_ms, mut wall_ms) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..args.runs.max(1) {
+            let t = Instant::now();
+            let times = swarm.step_timed(ctx, scene, SWARM_DT_S);
+            ctx.wait();
+            wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+            if let Some(t) = times {
+                step_ms.push(t.step_ms);
+                lod_ms.push(t.lod_ms);
+            }
+        }
+        let wall = median(wall_ms);
+        let (ms, lod, timer) = if step_ms.is_empty() {
+            (wall, serde_json::Value::Null, "wall")
+        } else {
+            (median(step_ms), round3(median(lod_ms)).into(), "gpu")
+        };
+        println!(
+            "{}",
+            serde_json::json!({"stage": "swarm", "dragonflies": count, "ms": round3(ms),
+                "lod_ms": lod, "timer": timer, "wall_ms": round3(wall),
+                "graph": path.display().to_string(), "dims": dims, "adapter": ctx.adapter_name()})
+        );
+    }
+    Ok(())
 }

@@ -23,6 +23,7 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "shared/frame",
     "shared/water",
     "shared/wetness",
+    "shared/swarm",
     "density",
     "lighting",
     "mesher",
@@ -32,6 +33,9 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "wetness",
     "water_render",
     "water_droplets",
+    "swarm_sim",
+    "swarm_lod",
+    "swarm_render",
     "export/material",
 ];
 

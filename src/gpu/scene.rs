@@ -118,6 +118,17 @@ pub struct Work {
 /// Something drawn into the scene's render pass after the rock (water, swarm): depth-tested
 /// against the rock, with the frame uniforms (camera, lights, time) bound at group 0.
 pub trait Layer {
+    /// Records GPU work the draw needs before the render pass begins (e.g. choosing levels of
+    /// detail for this camera). The default does nothing.
+    fn prepare(
+        &self,
+        _ctx: &GpuContext,
+        _enc: &mut wgpu::CommandEncoder,
+        _scene: &Scene,
+        _camera: &Camera,
+    ) {
+    }
+
     /// Records the draws. `frame` is the scene's group-0 bind group (`shaders/shared/frame`).
     fn draw(&self, pass: &mut wgpu::RenderPass<'_>, frame: &wgpu::BindGroup);
 }
@@ -833,7 +844,8 @@ impl Scene {
         if let Some(t) = ts {
             // Resolve only the queries this submission wrote: some drivers wait forever on a
             // query that was never written.
-            let mut written = vec![4..6u32];
+            let mut written: Vec<Range<u32>> = Vec::with_capacity(3);
+            written.push(4..6);
             if work.density.is_some() {
                 written.push(0..2);
             }
@@ -1042,6 +1054,9 @@ impl Scene {
             0,
             bytemuck::bytes_of(&self.frame_uniform(camera, size)),
         );
+        for layer in layers {
+            layer.prepare(ctx, enc, self, camera);
+        }
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
