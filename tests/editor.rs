@@ -1,6 +1,6 @@
 //! The editor, driven through its real state and UI with egui_kittest: the node finder,
 //! connecting sockets (and refusing wrong ones), param edits that only touch the parameter
-//! buffer, undo/redo, files, broken node code, hot reload, autosave and the quit prompt.
+//! buffer, undo/redo, files, broken node code, hot reload, autosave and the quit prompt, waterfalls and the swarm.
 
 mod common;
 
@@ -591,12 +591,14 @@ fn gpu_harness(st: EditorState, size: egui::Vec2) -> Harness<'static, EditorApp>
         setup,
         eframe::egui_wgpu::RendererOptions::PREDICTABLE,
     );
-    let app = EditorApp::new(st, Some(render_state.clone()));
+    let mut app = EditorApp::new(st, Some(render_state.clone()));
     assert!(
         app.preview.unavailable.is_none(),
         "{:?}",
         app.preview.unavailable
     );
+    // Still pictures: a playing preview asks for frames forever (tests step it by hand).
+    app.preview.playing = false;
     let mut h = Harness::builder()
         .with_size(size)
         .renderer(egui_kittest::wgpu::WgpuTestRenderer::from_render_state(
@@ -896,4 +898,165 @@ fn the_running_app_reloads_an_edited_node_file() {
     h.run();
     // The node in the graph view shows the new title.
     h.get_by_label("Crate");
+}
+
+/// A sphere of radius 0.5 at the origin sampled on 32^3 texels over [-1, 1]^3 (rock inside).
+fn sphere_volume() -> cascades::gpu::mc::Volume {
+    let n = 32u32;
+    let voxel = 2.0 / (n - 1) as f32;
+    let mut data = Vec::new();
+    for z in 0..n {
+        for y in 0..n {
+            for x in 0..n {
+                let p = glam::Vec3::new(x as f32, y as f32, z as f32) * voxel - 1.0;
+                data.push(0.5 - p.length());
+            }
+        }
+    }
+    cascades::gpu::mc::Volume {
+        dims: [n; 3],
+        origin: [-1.0; 3],
+        voxel_size: voxel,
+        data,
+    }
+}
+
+#[test]
+fn a_waterfall_added_along_a_ray_is_saved_and_undone() {
+    let mut st = state_with("waterfall-ray", small_graph());
+    let vol = sphere_volume();
+    // A ray that misses the rock adds nothing.
+    let missed = st.add_waterfall_at_ray(&vol, glam::vec3(0.9, 3.0, 0.9), glam::Vec3::NEG_Y);
+    assert_eq!(missed, None);
+    assert!(st.graph.waterfalls.is_empty());
+    assert!(!st.dirty);
+    // Straight down onto the top of the sphere: the source sits in air just above it.
+    let i = st
+        .add_waterfall_at_ray(&vol, glam::vec3(0.0, 3.0, 0.0), glam::Vec3::NEG_Y)
+        .expect("the ray meets the rock");
+    assert_eq!(i, 0);
+    assert_eq!(st.graph.waterfalls.len(), 1);
+    let w = st.graph.waterfalls[0];
+    assert!(
+        w.position[1] > 0.5 && w.position[1] < 0.8,
+        "{:?}",
+        w.position
+    );
+    assert!(cascades::gpu::water::sample_density(&vol, w.position.into()) < 0.0);
+    assert!(st.dirty);
+    assert_eq!(st.undo_len(), 1);
+    // A drag of the rate is one undo step; it is clamped to the file's range.
+    let mut edited = w;
+    for rate in [2000.0, 2500.0, 1.0e9] {
+        edited.rate = rate;
+        st.set_waterfall(0, edited);
+    }
+    st.end_gesture();
+    assert_eq!(st.graph.waterfalls[0].rate, graph::MAX_WATERFALL_RATE);
+    assert_eq!(st.undo_len(), 2);
+    // Saved in the graph file.
+    let path = temp_dir("waterfall-ray-file").join("w.ron");
+    st.save_as(&path).unwrap();
+    assert_eq!(graph::load(&path).unwrap().waterfalls, st.graph.waterfalls);
+    // Delete, then undo everything back to no waterfall.
+    st.remove_waterfall(0);
+    assert!(st.graph.waterfalls.is_empty());
+    assert!(st.undo());
+    assert_eq!(st.graph.waterfalls[0].rate, graph::MAX_WATERFALL_RATE);
+    assert!(st.undo());
+    assert_eq!(st.graph.waterfalls, vec![w]);
+    assert!(st.undo());
+    assert!(st.graph.waterfalls.is_empty(), "undo removes the waterfall");
+    assert!(st.redo());
+    assert_eq!(st.graph.waterfalls, vec![w]);
+}
+
+#[test]
+fn a_swarm_count_edit_is_saved_and_undone() {
+    let mut st = state_with("swarm-count", small_graph());
+    assert!(st.graph.swarm.is_none());
+    let before = st.swarm_revision;
+    let compiled = st.compiled_revision;
+    let mut sw = st.graph.swarm_or_default();
+    sw.count = 300;
+    st.set_swarm(sw.clone()).unwrap();
+    sw.count = 500;
+    st.set_swarm(sw.clone()).unwrap();
+    st.end_gesture();
+    assert_eq!(st.graph.swarm_or_default().count, 500);
+    assert_eq!(st.undo_len(), 1, "a drag is one undo step");
+    assert!(st.dirty);
+    assert!(st.swarm_revision > before, "the preview rebuilds the swarm");
+    assert_eq!(st.compiled_revision, compiled, "no recompile");
+    // Out of range: refused with the field's name, nothing changes.
+    let mut bad = sw.clone();
+    bad.speed = 0.0;
+    assert!(st.set_swarm(bad).unwrap_err().contains("swarm.speed"));
+    assert_eq!(st.undo_len(), 1);
+    let path = temp_dir("swarm-count-file").join("s.ron");
+    st.save_as(&path).unwrap();
+    assert_eq!(graph::load(&path).unwrap().swarm_or_default().count, 500);
+    assert!(st.undo());
+    assert!(st.graph.swarm.is_none());
+    assert_eq!(st.graph.swarm_or_default().count, 2000);
+    assert!(st.dirty);
+}
+
+#[test]
+fn the_preview_steps_water_and_swarm_on_a_draft_volume() {
+    use cascades::editor::preview::PreviewVolume;
+    let mut st = state_with("gpu-water", small_graph());
+    let mut sw = st.graph.swarm_or_default();
+    sw.count = 64;
+    st.set_swarm(sw).unwrap();
+    let mut h = gpu_harness(st, egui::vec2(900.0, 600.0));
+    h.state_mut().preview.volume = PreviewVolume::Draft;
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().preview.swarm_count(), 64);
+    // A click's ray, straight down onto the sphere: one density read-back, one waterfall.
+    h.state_mut()
+        .preview
+        .place_waterfall_along(glam::vec3(0.0, 0.95, 0.0), glam::Vec3::NEG_Y);
+    h.step();
+    assert_eq!(
+        h.state().state.graph.waterfalls.len(),
+        1,
+        "{:?}",
+        h.state().state.current_notice()
+    );
+    h.state_mut().preview.playing = true;
+    let renders = h.state().preview.stats.renders;
+    for _ in 0..20 {
+        h.step();
+    }
+    let app = h.state();
+    assert!(app.state.last_error.is_none(), "{:?}", app.state.last_error);
+    assert!(
+        app.preview.stats.renders >= renders + 20,
+        "a picture per frame"
+    );
+    assert!(app.preview.water_time_s().unwrap() > 0.3);
+    let stats = app.preview.water_stats().unwrap();
+    assert!(stats.particles > 1, "water flows: {stats:?}");
+    assert_eq!(stats.culled, 0);
+    // It keeps flowing across a param edit and a recompile, and Reset clears it.
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.45))
+        .unwrap();
+    h.step();
+    settle(&mut h);
+    h.state_mut()
+        .state
+        .connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"))
+        .unwrap();
+    h.step();
+    settle(&mut h);
+    assert!(h.state().preview.water_time_s().unwrap() > 0.35);
+    h.state_mut().preview.playing = false;
+    h.state_mut().preview.reset_water();
+    h.step();
+    assert!(h.state().preview.water_stats().unwrap().particles <= 64);
+    assert!(h.state().state.last_error.is_none());
 }

@@ -142,7 +142,7 @@ impl EditorApp {
             // Every edit of this frame is in: bring the GPU up to date and redraw the picture
             // before egui paints the frame.
             self.preview.update(&mut self.state);
-            if self.preview.busy() {
+            if self.preview.busy() || self.preview.animating() {
                 ui.ctx().request_repaint();
             }
             // A refused connection or a saved file: say so where the user is looking.

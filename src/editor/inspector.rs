@@ -1,9 +1,9 @@
 //! The inspector: the selected node's params with their docs, its ports, its error; and the
-//! graph settings (volume dims, seed, quality presets).
+//! graph settings (volume dims, seed, quality presets, the swarm) and the waterfalls.
 
 use super::state::EditorState;
 use super::widgets::{param_editor, port_color};
-use crate::graph::{PortRef, Settings};
+use crate::graph::{PortRef, Settings, Waterfall, MAX_WATERFALL_RATE};
 use eframe::egui;
 
 /// Volume presets: (label, dims).
@@ -23,6 +23,8 @@ pub fn ui(ui: &mut egui::Ui, st: &mut EditorState) {
         node_ui(ui, st);
         ui.separator();
         settings_ui(ui, st);
+        ui.separator();
+        waterfalls_ui(ui, st);
         if let Some(e) = st.library_error.clone() {
             ui.separator();
             ui.colored_label(egui::Color32::LIGHT_RED, "Node or shader library error:");
@@ -180,6 +182,116 @@ fn settings_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     });
     if s != st.graph.settings {
         st.set_settings(s);
+    }
+    swarm_ui(ui, st);
+}
+
+/// Dragonfly counts the inspector offers (the file may ask for up to `MAX_DRAGONFLIES`).
+const MAX_EDITOR_DRAGONFLIES: u32 = 100_000;
+
+fn swarm_ui(ui: &mut egui::Ui, st: &mut EditorState) {
+    let mut sw = st.graph.swarm_or_default();
+    let before = sw.clone();
+    egui::Grid::new("swarm").num_columns(2).show(ui, |ui| {
+        ui.label("Dragonflies")
+            .on_hover_text("How many dragonflies fly around the rock; 0 switches the swarm off.");
+        ui.add(
+            egui::DragValue::new(&mut sw.count)
+                .range(0..=MAX_EDITOR_DRAGONFLIES)
+                .speed(10.0),
+        );
+        ui.end_row();
+        ui.label("Speed")
+            .on_hover_text("Top speed of a dragonfly, world units per second (0, 10].");
+        ui.add(
+            egui::DragValue::new(&mut sw.speed)
+                .range(0.01..=10.0)
+                .speed(0.01)
+                .max_decimals(3),
+        );
+        ui.end_row();
+        ui.label("Size")
+            .on_hover_text("Body length of a dragonfly, world units (0, 0.5].");
+        ui.add(
+            egui::DragValue::new(&mut sw.size)
+                .range(0.005..=0.5)
+                .speed(0.001)
+                .max_decimals(3),
+        );
+        ui.end_row();
+    });
+    if sw != before {
+        if let Err(e) = st.set_swarm(sw) {
+            st.last_error = Some(e);
+        }
+    }
+}
+
+fn waterfalls_ui(ui: &mut egui::Ui, st: &mut EditorState) {
+    ui.strong("Waterfalls");
+    if st.graph.waterfalls.is_empty() {
+        ui.label(
+            "None yet: use \"Add waterfall\" in the preview (or hold W) and click on the rock.",
+        );
+        return;
+    }
+    let mut remove = None;
+    let mut changed = None;
+    egui::Grid::new("waterfalls").num_columns(2).show(ui, |ui| {
+        for (i, w) in st.graph.waterfalls.iter().enumerate() {
+            let mut v: Waterfall = *w;
+            ui.label(format!("#{i}"));
+            ui.horizontal(|ui| {
+                ui.spacing_mut().item_spacing.x = 2.0;
+                for (c, name) in v.position.iter_mut().zip(["x", "y", "z"]) {
+                    ui.add(
+                        egui::DragValue::new(c)
+                            .range(-10.0..=10.0)
+                            .speed(0.005)
+                            .max_decimals(3)
+                            .prefix(format!("{name}: ")),
+                    )
+                    .on_hover_text("Where the water is born (world units)");
+                }
+                if ui
+                    .small_button("Delete")
+                    .on_hover_text("Delete this waterfall")
+                    .clicked()
+                {
+                    remove = Some(i);
+                }
+            });
+            ui.end_row();
+            ui.label("");
+            ui.horizontal(|ui| {
+                ui.label("rate");
+                ui.add(
+                    egui::DragValue::new(&mut v.rate)
+                        .range(0.0..=MAX_WATERFALL_RATE)
+                        .speed(10.0)
+                        .max_decimals(0),
+                )
+                .on_hover_text("New water particles per second");
+                ui.label("spread");
+                ui.add(
+                    egui::DragValue::new(&mut v.spread)
+                        .range(0.0..=1.0)
+                        .speed(0.002)
+                        .max_decimals(3),
+                )
+                .on_hover_text("Radius of the disc the water is born in (world units)");
+            });
+            ui.end_row();
+            if v != *w {
+                changed = Some((i, v));
+            }
+        }
+    });
+    if let Some((i, v)) = changed {
+        st.set_waterfall(i, v);
+    }
+    if let Some(i) = remove {
+        st.remove_waterfall(i);
     }
 }
 

@@ -42,6 +42,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "orbit / pan / zoom the camera",
     ),
     ("Preview: Shift+wheel", "travel along Y"),
+    (
+        "Preview: hold W + click",
+        "add a waterfall where the pointer meets the rock",
+    ),
 ];
 
 /// The graph opened when none is named: `graphs/cascades.ron` in the data dir.

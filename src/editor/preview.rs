@@ -6,9 +6,18 @@
 //! out, and [`Preview::update`] runs after every panel has handled its input, so a param edit
 //! made anywhere this frame is written to the buffer, the stages re-run and the texture is
 //! re-rendered before egui draws the frame.
+//!
+//! The water and the dragonfly swarm are scene layers drawn after the rock; while the preview
+//! plays, both take a step every frame (the water reads the volumes as they are, so it keeps
+//! flowing over the rock across param edits and recompiles). In "Add waterfall" mode (the
+//! header's button, or holding W over the picture) a click casts the camera ray through the
+//! pointer into a density read-back and adds a waterfall where it meets the rock.
 
 use super::state::EditorState;
-use crate::gpu::{Camera, GpuContext, Quality, RenderTarget, Scene, SceneConfig};
+use crate::gpu::{
+    Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
+    WaterConfig, WaterStats,
+};
 use eframe::egui;
 use eframe::egui_wgpu;
 use std::path::{Path, PathBuf};
@@ -102,7 +111,14 @@ struct Gpu {
     seen_compiled: u64,
     seen_params: u64,
     config: Option<SceneConfig>,
+    water: Option<Water>,
+    swarm: Option<Swarm>,
+    seen_waterfalls: u64,
+    seen_swarm: u64,
 }
+
+/// Seconds simulated per frame while the preview plays.
+pub const STEP_DT_S: f32 = 1.0 / 60.0;
 
 /// The preview panel's state.
 pub struct Preview {
@@ -129,6 +145,15 @@ pub struct Preview {
     rebuild_started: Instant,
     stage_acc: [f64; 3],
     framed: bool,
+    /// Whether the water and the swarm move (the header's Pause / Play).
+    pub playing: bool,
+    /// Whether the swarm is drawn and stepped (the header's Swarm toggle).
+    pub show_swarm: bool,
+    /// "Add waterfall" mode: a click on the rock adds a waterfall (holding W does the same).
+    pub placing: bool,
+    reset_water: bool,
+    clicks: Vec<(glam::Vec3, glam::Vec3)>,
+    picture: egui::Rect,
 }
 
 impl Preview {
@@ -151,6 +176,12 @@ impl Preview {
             rebuild_started: Instant::now(),
             stage_acc: [0.0; 3],
             framed: false,
+            playing: true,
+            show_swarm: true,
+            placing: false,
+            reset_water: false,
+            clicks: Vec::new(),
+            picture: egui::Rect::NOTHING,
         };
         if let Some(rs) = render_state {
             let ctx =
@@ -174,6 +205,10 @@ impl Preview {
                 seen_compiled: u64::MAX,
                 seen_params: u64::MAX,
                 config: None,
+                water: None,
+                swarm: None,
+                seen_waterfalls: u64::MAX,
+                seen_swarm: u64::MAX,
             });
         }
         p
@@ -208,9 +243,50 @@ impl Preview {
                 );
             }
         });
+        ui.horizontal(|ui| {
+            let play = if self.playing { "Pause" } else { "Play" };
+            if ui
+                .button(play)
+                .on_hover_text("Pause or resume the water and the swarm")
+                .clicked()
+            {
+                self.playing = !self.playing;
+            }
+            if ui
+                .button("Reset water")
+                .on_hover_text("Remove every water particle; the waterfalls start again")
+                .clicked()
+            {
+                self.reset_water = true;
+            }
+            if ui
+                .checkbox(&mut self.show_swarm, "Swarm")
+                .on_hover_text("Show or hide the dragonflies")
+                .changed()
+            {
+                self.rendered_camera = None;
+            }
+            ui.toggle_value(&mut self.placing, "Add waterfall")
+                .on_hover_text("Click on the rock to add a waterfall there (or hold W)");
+        });
         let size = ui.available_size().max(egui::vec2(16.0, 16.0));
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        self.picture = rect;
         self.handle_input(ui, &response);
+        let holding_w = response.hovered()
+            && !ui.ctx().egui_wants_keyboard_input()
+            && ui.input(|i| i.key_down(egui::Key::W));
+        if self.placing || holding_w {
+            if response.hovered() {
+                ui.ctx().set_cursor_icon(egui::CursorIcon::Crosshair);
+            }
+            if response.clicked_by(egui::PointerButton::Primary) {
+                if let Some(p) = response.interact_pointer_pos() {
+                    let (origin, dir) = self.ray_at(rect, p);
+                    self.clicks.push((origin, dir));
+                }
+            }
+        }
         let ppp = ui.ctx().pixels_per_point() * self.render_scale;
         self.size_px = [
             (rect.width() * ppp).round().max(1.0) as u32,
@@ -229,6 +305,30 @@ impl Preview {
                     egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)),
                     egui::Color32::WHITE,
                 );
+                // Where the waterfalls are born.
+                let vp = self.camera.view_proj(rect.width() / rect.height().max(1.0));
+                for (i, w) in st.graph.waterfalls.iter().enumerate() {
+                    let c = vp * glam::Vec3::from(w.position).extend(1.0);
+                    if c.w <= 0.0 {
+                        continue;
+                    }
+                    let n = c.truncate() / c.w;
+                    let at = egui::pos2(
+                        rect.left() + (n.x * 0.5 + 0.5) * rect.width(),
+                        rect.top() + (0.5 - n.y * 0.5) * rect.height(),
+                    );
+                    if rect.contains(at) {
+                        let blue = egui::Color32::from_rgb(90, 190, 255);
+                        painter.circle_stroke(at, 5.0, egui::Stroke::new(1.5, blue));
+                        painter.text(
+                            at + egui::vec2(7.0, -7.0),
+                            egui::Align2::LEFT_BOTTOM,
+                            i.to_string(),
+                            egui::FontId::proportional(11.0),
+                            blue,
+                        );
+                    }
+                }
             }
             _ => {
                 let text = self
@@ -270,6 +370,60 @@ impl Preview {
         if response.double_clicked() {
             self.framed = false;
         }
+    }
+
+    /// The camera ray (origin, direction) through the point `p` of the picture `rect`.
+    pub fn ray_at(&self, rect: egui::Rect, p: egui::Pos2) -> (glam::Vec3, glam::Vec3) {
+        let aspect = rect.width() / rect.height().max(1.0);
+        let inv = self.camera.view_proj(aspect).inverse();
+        let x = (p.x - rect.left()) / rect.width().max(1.0) * 2.0 - 1.0;
+        let y = 1.0 - (p.y - rect.top()) / rect.height().max(1.0) * 2.0;
+        let near = inv.project_point3(glam::Vec3::new(x, y, 0.0));
+        let far = inv.project_point3(glam::Vec3::new(x, y, 1.0));
+        (near, (far - near).normalize_or_zero())
+    }
+
+    /// Where the picture was drawn last frame.
+    pub fn picture_rect(&self) -> egui::Rect {
+        self.picture
+    }
+
+    /// Adds a waterfall where the ray meets the rock, on the next [`Preview::update`] (what a
+    /// click in "Add waterfall" mode does).
+    pub fn place_waterfall_along(&mut self, origin: glam::Vec3, dir: glam::Vec3) {
+        self.clicks.push((origin, dir));
+    }
+
+    /// Removes every water particle on the next update (the waterfalls start again).
+    pub fn reset_water(&mut self) {
+        self.reset_water = true;
+    }
+
+    /// Whether the preview animates (it wants a new frame as soon as possible).
+    pub fn animating(&self) -> bool {
+        self.playing
+            && self.gpu.as_ref().is_some_and(|g| {
+                g.scene.is_some() && (g.water.is_some() || (self.show_swarm && g.swarm.is_some()))
+            })
+    }
+
+    /// The water's counters (reads a few bytes back), once there is water.
+    pub fn water_stats(&self) -> Option<WaterStats> {
+        let gpu = self.gpu.as_ref()?;
+        gpu.water.as_ref()?.stats(&gpu.ctx).ok()
+    }
+
+    /// Seconds the water has simulated, once there is water.
+    pub fn water_time_s(&self) -> Option<f32> {
+        self.gpu.as_ref()?.water.as_ref().map(Water::time_s)
+    }
+
+    /// Dragonflies in the swarm (0 without one).
+    pub fn swarm_count(&self) -> u32 {
+        self.gpu
+            .as_ref()
+            .and_then(|g| g.swarm.as_ref())
+            .map_or(0, Swarm::count)
     }
 
     /// Makes the render target match the panel's size and registers it with egui.
@@ -339,6 +493,11 @@ impl Preview {
                     self.framed = false;
                     self.pending.clear();
                     rebuilt = true;
+                    // The layers belong to the scene's volumes: make them afresh.
+                    gpu.water = None;
+                    gpu.swarm = None;
+                    gpu.seen_waterfalls = u64::MAX;
+                    gpu.seen_swarm = u64::MAX;
                 }
                 Err(e) => {
                     // Keep what is on screen; say why nothing new came.
@@ -432,6 +591,70 @@ impl Preview {
             self.camera = scene.framing_camera();
             self.framed = true;
         }
+        // Clicks in "Add waterfall" mode: one density read-back per click, once the volume is
+        // whole (a rebuild spread over frames waits for its last piece).
+        let clicks = if self.pending.is_empty() {
+            std::mem::take(&mut self.clicks)
+        } else {
+            Vec::new()
+        };
+        for (origin, dir) in clicks {
+            match scene.read_density(&gpu.ctx) {
+                Ok(vol) => {
+                    st.add_waterfall_at_ray(&vol, origin, dir);
+                }
+                Err(e) => st.last_error = Some(format!("add waterfall: {e}")),
+            }
+        }
+        // The water: made once per scene, then only fed new waterfalls.
+        if gpu.water.is_none() && gpu.seen_waterfalls == u64::MAX {
+            match Water::new(&gpu.ctx, scene, &st.shaders, WaterConfig::default()) {
+                Ok(w) => gpu.water = Some(w),
+                Err(e) => {
+                    st.last_error = Some(format!("preview water: {e}"));
+                    gpu.seen_waterfalls = st.waterfalls_revision;
+                }
+            }
+        }
+        if let Some(water) = gpu.water.as_mut() {
+            if gpu.seen_waterfalls != st.waterfalls_revision {
+                gpu.seen_waterfalls = st.waterfalls_revision;
+                let notes = water.set_waterfalls(&gpu.ctx, scene, &st.graph.waterfalls);
+                match notes.len() {
+                    0 => {}
+                    1 => st.notify(notes[0].clone()),
+                    n => st.notify(format!("{} (and {} more)", notes[0], n - 1)),
+                }
+                rebuilt = true;
+            }
+            if std::mem::take(&mut self.reset_water) {
+                water.reset(&gpu.ctx);
+                rebuilt = true;
+            }
+        }
+        if gpu.seen_swarm != st.swarm_revision {
+            gpu.seen_swarm = st.swarm_revision;
+            let settings = st.graph.swarm_or_default();
+            gpu.swarm = None;
+            if settings.count > 0 {
+                match Swarm::new(&gpu.ctx, &st.shaders, scene, &settings) {
+                    Ok(s) => gpu.swarm = Some(s),
+                    Err(e) => st.last_error = Some(format!("preview swarm: {e}")),
+                }
+            }
+            rebuilt = true;
+        }
+        if self.playing {
+            if let Some(water) = gpu.water.as_mut() {
+                water.step(&gpu.ctx, scene, STEP_DT_S, false);
+                scene.time_s = water.time_s();
+                rebuilt = true;
+            }
+            if let Some(swarm) = gpu.swarm.as_mut().filter(|_| self.show_swarm) {
+                swarm.step(&gpu.ctx, scene, STEP_DT_S);
+                rebuilt = true;
+            }
+        }
         // Roaming: keep the camera's target in the middle of the volume's window along Y.
         let rows = scene.config().dims[1] as i32;
         let want = (self.camera.target.y / scene.voxel_size()).floor() as i32 - rows / 2;
@@ -443,13 +666,21 @@ impl Preview {
             if let Some(target) = &gpu.target {
                 let t = Instant::now();
                 let mut enc = gpu.ctx.device.create_command_encoder(&Default::default());
-                scene.render(
+                let mut layers: Vec<&dyn Layer> = Vec::new();
+                if let Some(w) = &gpu.water {
+                    layers.push(w);
+                }
+                if let Some(s) = gpu.swarm.as_ref().filter(|_| self.show_swarm) {
+                    layers.push(s);
+                }
+                scene.render_layers(
                     &gpu.ctx,
                     &mut enc,
                     &target.color_view,
                     &target.depth_view,
                     target.size,
                     &self.camera,
+                    &layers,
                 );
                 gpu.ctx.queue.submit([enc.finish()]);
                 gpu.ctx.wait();
@@ -501,8 +732,15 @@ impl Preview {
                 let scene = gpu.scene.as_ref().ok_or("the preview has no scene yet")?;
                 let target =
                     RenderTarget::new(&gpu.ctx, [1920, 1080]).map_err(|e| e.to_string())?;
+                let mut layers: Vec<&dyn Layer> = Vec::new();
+                if let Some(w) = &gpu.water {
+                    layers.push(w);
+                }
+                if let Some(s) = gpu.swarm.as_ref().filter(|_| self.show_swarm) {
+                    layers.push(s);
+                }
                 let img = target
-                    .render_image(&gpu.ctx, scene, &self.camera)
+                    .render_image_layers(&gpu.ctx, scene, &self.camera, &layers)
                     .map_err(|e| e.to_string())?;
                 crate::export::write_png(&path, &img).map_err(|e| e.to_string())
             })();

@@ -5,7 +5,10 @@
 
 use super::files::{Recent, Recovery};
 use crate::compile::{self, shaders::ShaderLibrary, CompileOptions, CompiledGraph};
-use crate::graph::{self, Command, Edge, EditError, Graph, Node, NodeId, PortRef, Settings};
+use crate::gpu::{mc::Volume, water};
+use crate::graph::{
+    self, Command, Edge, EditError, Graph, Node, NodeId, PortRef, Settings, Swarm, Waterfall,
+};
 use crate::nodes::{NodeRegistry, ParamValue};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -26,6 +29,21 @@ enum Edit {
     Graph(Command),
     /// Graph settings to put back.
     Settings(Settings),
+    /// The waterfalls to put back.
+    Waterfalls(Vec<Waterfall>),
+    /// The swarm section to put back.
+    Swarm(Option<Swarm>),
+}
+
+/// What an edit changed, so only what depends on it is redone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Change {
+    /// The graph's topology: recompile.
+    Topology,
+    /// Params or settings: rewrite the parameter buffer.
+    Params,
+    /// Scene data (waterfalls, swarm): neither recompile nor new params.
+    Scene,
 }
 
 /// What a run of small edits is continuing (a slider drag), so it becomes one undo step.
@@ -33,6 +51,8 @@ enum Edit {
 enum Gesture {
     Param(NodeId, String),
     Settings,
+    Waterfall(usize),
+    Swarm,
 }
 
 /// Timings the status bar shows.
@@ -88,6 +108,10 @@ pub struct EditorState {
     pub revision: u64,
     /// Changes when the node library is replaced (the graph view rebuilds its nodes).
     pub registry_revision: u64,
+    /// Changes whenever `graph.waterfalls` changes (the preview hands them to the water).
+    pub waterfalls_revision: u64,
+    /// Changes whenever `graph.swarm` changes (the preview rebuilds the swarm).
+    pub swarm_revision: u64,
     /// Selected nodes (the first is the one the inspector shows).
     pub selection: Vec<NodeId>,
     /// The output port previewed instead of the Density Output, if any.
@@ -130,6 +154,8 @@ impl EditorState {
             compiled_revision: 0,
             revision: 0,
             registry_revision: 0,
+            waterfalls_revision: 0,
+            swarm_revision: 0,
             selection: Vec::new(),
             preview: None,
             path: None,
@@ -196,6 +222,8 @@ impl EditorState {
         self.compiled = None;
         self.last_error = None;
         self.revision += 1;
+        self.waterfalls_revision += 1;
+        self.swarm_revision += 1;
         self.autosaved_revision = self.revision;
         self.recompile();
     }
@@ -233,32 +261,50 @@ impl EditorState {
     }
 
     fn apply_edit(&mut self, edit: Edit, record: bool) -> Result<(), EditError> {
-        let (inverse, topology) = self.run_edit(edit)?;
+        let (inverse, change) = self.run_edit(edit)?;
         if record {
             self.undo.push(inverse);
             self.redo.clear();
         }
-        self.after_change(topology);
+        self.after_change(change);
         Ok(())
     }
 
-    /// Applies an edit; returns its inverse and whether it changed the topology.
-    fn run_edit(&mut self, edit: Edit) -> Result<(Edit, bool), EditError> {
+    /// Applies an edit; returns its inverse and what it changed.
+    fn run_edit(&mut self, edit: Edit) -> Result<(Edit, Change), EditError> {
         Ok(match edit {
             Edit::Graph(cmd) => {
-                let topology = cmd.changes_topology();
-                (Edit::Graph(self.graph.apply(cmd)?), topology)
+                let change = if cmd.changes_topology() {
+                    Change::Topology
+                } else {
+                    Change::Params
+                };
+                (Edit::Graph(self.graph.apply(cmd)?), change)
             }
             Edit::Settings(s) => {
                 let old = std::mem::replace(&mut self.graph.settings, s);
-                (Edit::Settings(old), false)
+                (Edit::Settings(old), Change::Params)
+            }
+            Edit::Waterfalls(w) => {
+                let old = std::mem::replace(&mut self.graph.waterfalls, w);
+                self.waterfalls_revision += 1;
+                (Edit::Waterfalls(old), Change::Scene)
+            }
+            Edit::Swarm(s) => {
+                let old = std::mem::replace(&mut self.graph.swarm, s);
+                self.swarm_revision += 1;
+                (Edit::Swarm(old), Change::Scene)
             }
         })
     }
 
-    fn after_change(&mut self, topology: bool) {
+    fn after_change(&mut self, change: Change) {
         self.dirty = true;
         self.revision += 1;
+        if change == Change::Scene {
+            return;
+        }
+        let topology = change == Change::Topology;
         self.selection
             .retain(|id| self.graph.nodes.contains_key(id));
         if let Some(p) = &self.preview {
@@ -283,9 +329,9 @@ impl EditorState {
             return false;
         };
         match self.run_edit(edit) {
-            Ok((inverse, topology)) => {
+            Ok((inverse, change)) => {
                 self.redo.push(inverse);
-                self.after_change(topology);
+                self.after_change(change);
                 true
             }
             Err(e) => {
@@ -302,9 +348,9 @@ impl EditorState {
             return false;
         };
         match self.run_edit(edit) {
-            Ok((inverse, topology)) => {
+            Ok((inverse, change)) => {
                 self.undo.push(inverse);
-                self.after_change(topology);
+                self.after_change(change);
                 true
             }
             Err(e) => {
@@ -522,6 +568,101 @@ impl EditorState {
         let record = self.gesture != Some(Gesture::Settings);
         let _ = self.apply_edit(Edit::Settings(settings), record);
         self.gesture = Some(Gesture::Settings);
+    }
+
+    // ------------------------------------------------------------ scene data
+
+    /// Adds a waterfall as one undo step; returns its index.
+    pub fn add_waterfall(&mut self, w: Waterfall) -> usize {
+        self.gesture = None;
+        let mut all = self.graph.waterfalls.clone();
+        all.push(w);
+        let _ = self.apply_edit(Edit::Waterfalls(all), true);
+        self.graph.waterfalls.len() - 1
+    }
+
+    /// Adds a waterfall where the ray from `origin` along `dir` first meets the rock of `vol`
+    /// (a density read-back of the preview), as a click in the preview does. `None` (and a
+    /// notice) when the ray misses the rock.
+    pub fn add_waterfall_at_ray(
+        &mut self,
+        vol: &Volume,
+        origin: glam::Vec3,
+        dir: glam::Vec3,
+    ) -> Option<usize> {
+        match water::place_waterfall(vol, origin, dir) {
+            Some(w) => {
+                let i = self.add_waterfall(w);
+                let [x, y, z] = w.position;
+                self.notify(format!("waterfall {i} added at ({x:.2}, {y:.2}, {z:.2})"));
+                Some(i)
+            }
+            None => {
+                self.notify("no rock under the pointer: no waterfall added");
+                None
+            }
+        }
+    }
+
+    /// Changes waterfall `i` (position, rate, spread); successive calls for the same waterfall
+    /// are one undo step until [`Self::end_gesture`]. Values are clamped to what a file allows.
+    pub fn set_waterfall(&mut self, i: usize, w: Waterfall) {
+        let Some(old) = self.graph.waterfalls.get(i) else {
+            return;
+        };
+        let w = Waterfall {
+            position: w.position.map(|c| {
+                if c.is_finite() {
+                    c.clamp(-1.0e4, 1.0e4)
+                } else {
+                    0.0
+                }
+            }),
+            rate: if w.rate.is_finite() {
+                w.rate.clamp(0.0, graph::MAX_WATERFALL_RATE)
+            } else {
+                old.rate
+            },
+            spread: if w.spread.is_finite() {
+                w.spread.clamp(0.0, 1.0)
+            } else {
+                old.spread
+            },
+        };
+        if *old == w {
+            return;
+        }
+        let mut all = self.graph.waterfalls.clone();
+        all[i] = w;
+        let key = Gesture::Waterfall(i);
+        let record = self.gesture.as_ref() != Some(&key);
+        let _ = self.apply_edit(Edit::Waterfalls(all), record);
+        self.gesture = Some(key);
+    }
+
+    /// Removes waterfall `i` as one undo step.
+    pub fn remove_waterfall(&mut self, i: usize) {
+        if i >= self.graph.waterfalls.len() {
+            return;
+        }
+        self.gesture = None;
+        let mut all = self.graph.waterfalls.clone();
+        all.remove(i);
+        let _ = self.apply_edit(Edit::Waterfalls(all), true);
+    }
+
+    /// Changes the swarm (count, speed, size, ...); successive calls are one undo step until
+    /// [`Self::end_gesture`]. Settings that fail [`Swarm::check`] are refused with the reason.
+    pub fn set_swarm(&mut self, swarm: Swarm) -> Result<(), String> {
+        swarm.check()?;
+        if self.graph.swarm_or_default() == swarm && self.graph.swarm.is_some() {
+            return Ok(());
+        }
+        let record = self.gesture != Some(Gesture::Swarm);
+        self.apply_edit(Edit::Swarm(Some(swarm)), record)
+            .map_err(|e| e.to_string())?;
+        self.gesture = Some(Gesture::Swarm);
+        Ok(())
     }
 
     /// Previews `port` (an output) as the density instead of the Density Output, or goes back
