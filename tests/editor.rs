@@ -1060,3 +1060,45 @@ fn the_preview_steps_water_and_swarm_on_a_draft_volume() {
     assert!(h.state().preview.water_stats().unwrap().particles <= 64);
     assert!(h.state().state.last_error.is_none());
 }
+
+#[test]
+fn a_click_on_the_rock_in_add_waterfall_mode_adds_one() {
+    let mut h = gpu_harness(
+        state_with("gpu-click", small_graph()),
+        egui::vec2(900.0, 600.0),
+    );
+    settle(&mut h);
+    let rect = h.state().preview.picture_rect();
+    assert!(rect.width() > 16.0, "{rect:?}");
+    let click = |h: &mut Harness<'_, EditorApp>| {
+        let at = rect.center();
+        h.hover_at(at);
+        h.step();
+        for pressed in [true, false] {
+            h.event(egui::Event::PointerButton {
+                pos: at,
+                button: egui::PointerButton::Primary,
+                pressed,
+                modifiers: egui::Modifiers::NONE,
+            });
+            h.step();
+        }
+        h.step();
+    };
+    // Outside the mode a click only orbits (nothing is added).
+    click(&mut h);
+    assert!(h.state().state.graph.waterfalls.is_empty());
+    h.state_mut().preview.placing = true;
+    click(&mut h);
+    let app = h.state();
+    assert_eq!(
+        app.state.graph.waterfalls.len(),
+        1,
+        "{:?}",
+        app.state.current_notice()
+    );
+    let p = glam::Vec3::from(app.state.graph.waterfalls[0].position);
+    // The sphere (radius 0.8) is what the middle of the picture shows: the source sits on it.
+    assert!((p.length() - 0.8).abs() < 0.25, "{p}");
+    assert_eq!(app.state.undo_len(), 1);
+}
