@@ -188,19 +188,7 @@ pub fn dragonfly_meshes() -> [Vec<MeshVertex>; LODS] {
 /// Trilinear density of a read-back volume at a world position, cells clamped to the volume:
 /// the CPU twin of `density_at` in shaders/swarm_sim.wgsl.
 pub fn density_at(vol: &Volume, p: Vec3) -> f32 {
-    let [nx, ny, nz] = vol.dims.map(|d| d as usize);
-    let t = (p - Vec3::from(vol.origin)) / vol.voxel_size;
-    let top = Vec3::new(nx as f32 - 2.0, ny as f32 - 2.0, nz as f32 - 2.0);
-    let c = t.floor().clamp(Vec3::ZERO, top);
-    let f = (t - c).clamp(Vec3::ZERO, Vec3::ONE);
-    let (x, y, z) = (c.x as i64, c.y as i64, c.z as i64);
-    let at = |dx: i64, dy: i64, dz: i64| vol.at(x + dx, y + dy, z + dz);
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(at(0, 0, 0), at(1, 0, 0), f.x);
-    let x10 = lerp(at(0, 1, 0), at(1, 1, 0), f.x);
-    let x01 = lerp(at(0, 0, 1), at(1, 0, 1), f.x);
-    let x11 = lerp(at(0, 1, 1), at(1, 1, 1), f.x);
-    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
+    vol.trilinear(p)
 }
 
 /// Where the attractors of `swarm` are at `time_s` inside a window `(lo, hi)`: their paths are

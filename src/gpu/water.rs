@@ -982,21 +982,11 @@ pub fn read_wetness(ctx: &GpuContext, scene: &Scene) -> Result<Vec<f32>, GpuErro
 
 /// Trilinear density of a read-back volume at world point `p` (air, -1, outside it).
 pub fn sample_density(vol: &Volume, p: Vec3) -> f32 {
-    let q = (p - Vec3::from(vol.origin)) / vol.voxel_size;
-    let [nx, ny, nz] = vol.dims.map(|d| d as f32 - 1.0);
-    if q.x < 0.0 || q.y < 0.0 || q.z < 0.0 || q.x > nx || q.y > ny || q.z > nz || q.is_nan() {
-        return -1.0;
+    if vol.contains(p) {
+        vol.trilinear(p)
+    } else {
+        -1.0
     }
-    let c = q.floor();
-    let f = q - c;
-    let (x, y, z) = (c.x as i64, c.y as i64, c.z as i64);
-    let l = |dx, dy, dz| vol.at(x + dx, y + dy, z + dz);
-    let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-    let x00 = lerp(l(0, 0, 0), l(1, 0, 0), f.x);
-    let x10 = lerp(l(0, 1, 0), l(1, 1, 0), f.x);
-    let x01 = lerp(l(0, 0, 1), l(1, 0, 1), f.x);
-    let x11 = lerp(l(0, 1, 1), l(1, 1, 1), f.x);
-    lerp(lerp(x00, x10, f.y), lerp(x01, x11, f.y), f.z)
 }
 
 /// The first point where the ray from `origin` along `dir` enters rock (density > 0) in a
