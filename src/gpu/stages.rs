@@ -54,8 +54,10 @@ pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrg
 /// Depth target of the renderers.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-fn uniform_entry(
+/// A buffer binding of a bind group layout (shared by every stage's layouts).
+pub(super) fn buffer_entry(
     binding: u32,
+    ty: wgpu::BufferBindingType,
     dynamic: bool,
     vis: wgpu::ShaderStages,
 ) -> wgpu::BindGroupLayoutEntry {
@@ -63,7 +65,7 @@ fn uniform_entry(
         binding,
         visibility: vis,
         ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
+            ty,
             has_dynamic_offset: dynamic,
             min_binding_size: None,
         },
@@ -71,30 +73,41 @@ fn uniform_entry(
     }
 }
 
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+/// A float texture binding of a bind group layout.
+pub(super) fn float_texture_entry(
+    binding: u32,
+    dim: wgpu::TextureViewDimension,
+    filterable: bool,
+    vis: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
+        visibility: vis,
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Float { filterable },
+            view_dimension: dim,
+            multisampled: false,
         },
         count: None,
     }
 }
 
+fn uniform_entry(
+    binding: u32,
+    dynamic: bool,
+    vis: wgpu::ShaderStages,
+) -> wgpu::BindGroupLayoutEntry {
+    buffer_entry(binding, wgpu::BufferBindingType::Uniform, dynamic, vis)
+}
+
+fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
+    let ty = wgpu::BufferBindingType::Storage { read_only };
+    buffer_entry(binding, ty, false, wgpu::ShaderStages::COMPUTE)
+}
+
 fn texture_entry(binding: u32, filterable: bool) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable },
-            view_dimension: wgpu::TextureViewDimension::D3,
-            multisampled: false,
-        },
-        count: None,
-    }
+    let dim = wgpu::TextureViewDimension::D3;
+    float_texture_entry(binding, dim, filterable, wgpu::ShaderStages::COMPUTE)
 }
 
 fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {

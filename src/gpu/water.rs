@@ -17,7 +17,7 @@
 use super::mc::Volume;
 use super::readback::read_buffer;
 use super::scene::{Layer, Scene};
-use super::stages::{COLOR_FORMAT, DEPTH_FORMAT};
+use super::stages::{float_texture_entry as texture, COLOR_FORMAT, DEPTH_FORMAT};
 use super::{GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph::Waterfall;
@@ -221,47 +221,12 @@ pub struct Water {
 }
 
 fn storage(binding: u32, read_only: bool, vis: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: vis,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Storage { read_only },
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
+    let ty = wgpu::BufferBindingType::Storage { read_only };
+    super::stages::buffer_entry(binding, ty, false, vis)
 }
 
 fn uniform(binding: u32, vis: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: vis,
-        ty: wgpu::BindingType::Buffer {
-            ty: wgpu::BufferBindingType::Uniform,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-fn texture(
-    binding: u32,
-    dim: wgpu::TextureViewDimension,
-    filterable: bool,
-    vis: wgpu::ShaderStages,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: vis,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable },
-            view_dimension: dim,
-            multisampled: false,
-        },
-        count: None,
-    }
+    super::stages::buffer_entry(binding, wgpu::BufferBindingType::Uniform, false, vis)
 }
 
 fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
