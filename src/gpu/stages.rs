@@ -275,7 +275,17 @@ impl FixedPipelines {
                 &[Some(&l.mesher)],
                 "finalize",
             )?,
-            sky: render_pipeline(ctx, "sky", &sky, &[Some(&l.frame)], &[], false)?,
+            sky: render_pipeline(
+                ctx,
+                "sky",
+                &sky,
+                &[Some(&l.frame)],
+                &[],
+                Output {
+                    depth: Depth::Ignore,
+                    ..Output::OPAQUE
+                },
+            )?,
         })
     }
 }
@@ -309,10 +319,40 @@ impl GraphPipelines {
                 &rock,
                 &[Some(&l.frame), Some(&l.params), Some(&l.wetness)],
                 &[vertex],
-                true,
+                Output::OPAQUE,
             )?,
         })
     }
+}
+
+/// How a render pipeline uses the depth buffer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Depth {
+    /// No depth attachment at all (offscreen passes).
+    None,
+    /// Drawn behind everything: depth is neither tested nor written (the sky).
+    Ignore,
+    /// Tested against what is drawn, not written (transparent layers).
+    Test,
+    /// Tested and written (opaque geometry).
+    TestWrite,
+}
+
+/// The colour target and depth use of a render pipeline.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Output {
+    pub format: wgpu::TextureFormat,
+    pub blend: Option<wgpu::BlendState>,
+    pub depth: Depth,
+}
+
+impl Output {
+    /// An opaque draw into the scene's colour and depth targets.
+    pub const OPAQUE: Output = Output {
+        format: COLOR_FORMAT,
+        blend: None,
+        depth: Depth::TestWrite,
+    };
 }
 
 pub(super) fn render_pipeline(
@@ -321,8 +361,21 @@ pub(super) fn render_pipeline(
     source: &str,
     layouts: &[Option<&wgpu::BindGroupLayout>],
     buffers: &[wgpu::VertexBufferLayout<'_>],
-    depth_write: bool,
+    output: Output,
 ) -> Result<wgpu::RenderPipeline, GpuError> {
+    let depth_stencil = |write: bool, compare| wgpu::DepthStencilState {
+        format: DEPTH_FORMAT,
+        depth_write_enabled: Some(write),
+        depth_compare: Some(compare),
+        stencil: Default::default(),
+        bias: Default::default(),
+    };
+    let depth = match output.depth {
+        Depth::None => None,
+        Depth::Ignore => Some(depth_stencil(false, wgpu::CompareFunction::Always)),
+        Depth::Test => Some(depth_stencil(false, wgpu::CompareFunction::Less)),
+        Depth::TestWrite => Some(depth_stencil(true, wgpu::CompareFunction::Less)),
+    };
     ctx.scoped(label, || {
         let m = module(ctx, label, source);
         let layout = ctx
@@ -347,25 +400,15 @@ pub(super) fn render_pipeline(
                     cull_mode: None,
                     ..Default::default()
                 },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(if depth_write {
-                        wgpu::CompareFunction::Less
-                    } else {
-                        wgpu::CompareFunction::Always
-                    }),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
+                depth_stencil: depth,
                 multisample: Default::default(),
                 fragment: Some(wgpu::FragmentState {
                     module: &m,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
                     targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
-                        blend: None,
+                        format: output.format,
+                        blend: output.blend,
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),

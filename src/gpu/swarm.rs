@@ -15,7 +15,7 @@
 use super::mc::Volume;
 use super::readback::read_buffer;
 use super::scene::{Layer, Scene};
-use super::stages::{compute_pipeline, render_pipeline};
+use super::stages::{compute_pipeline, render_pipeline, Output};
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph;
@@ -395,7 +395,7 @@ impl Swarm {
             &render_src,
             &[Some(scene.frame_layout()), Some(&render_layout)],
             &[],
-            true,
+            Output::OPAQUE,
         )?;
 
         let config_buf = d.create_buffer(&wgpu::BufferDescriptor {

@@ -17,7 +17,9 @@
 use super::mc::Volume;
 use super::readback::read_buffer;
 use super::scene::{Layer, Scene};
-use super::stages::{float_texture_entry as texture, COLOR_FORMAT, DEPTH_FORMAT};
+use super::stages::{
+    compute_pipeline, float_texture_entry as texture, render_pipeline, Depth, Output, COLOR_FORMAT,
+};
 use super::{GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph::Waterfall;
@@ -488,95 +490,29 @@ impl Water {
         let wet_src = lib.resolve("wetness", &[])?;
         let draw_src = lib.resolve("water_render", &[])?;
         let drop_src = lib.resolve("water_droplets", &[])?;
-        let compute_pipeline =
-            |label: &str, src: &str, layouts: &[Option<&wgpu::BindGroupLayout>], entry: &str| {
-                ctx.scoped(label, || {
-                    let m = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                        label: Some(label),
-                        source: wgpu::ShaderSource::Wgsl(src.into()),
-                    });
-                    let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                        label: Some(label),
-                        bind_group_layouts: layouts,
-                        immediate_size: 0,
-                    });
-                    d.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                        label: Some(label),
-                        layout: Some(&layout),
-                        module: &m,
-                        entry_point: Some(entry),
-                        compilation_options: Default::default(),
-                        cache: None,
-                    })
-                })
-            };
         let both = [Some(&sim_layout), Some(&args_layout)];
-        let begin = compute_pipeline("water begin", &sim_src, &both, "begin")?;
-        let simulate =
-            compute_pipeline("water simulate", &sim_src, &[Some(&sim_layout)], "simulate")?;
-        let finish = compute_pipeline("water finish", &sim_src, &both, "finish")?;
-        let resolve = compute_pipeline("wetness", &wet_src, &[Some(&sim_layout)], "resolve")?;
-        let render_pipeline = |label: &str,
-                               src: &str,
-                               layouts: &[Option<&wgpu::BindGroupLayout>],
-                               format: wgpu::TextureFormat,
-                               blend: wgpu::BlendState,
-                               depth: bool| {
-            ctx.scoped(label, || {
-                let m = d.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(label),
-                    source: wgpu::ShaderSource::Wgsl(src.into()),
-                });
-                let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                    label: Some(label),
-                    bind_group_layouts: layouts,
-                    immediate_size: 0,
-                });
-                d.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(label),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module: &m,
-                        entry_point: Some("vs_main"),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: wgpu::PrimitiveState {
-                        topology: wgpu::PrimitiveTopology::TriangleList,
-                        cull_mode: None,
-                        ..Default::default()
-                    },
-                    // Tested against the rock, never written: water does not hide water.
-                    depth_stencil: depth.then(|| wgpu::DepthStencilState {
-                        format: DEPTH_FORMAT,
-                        depth_write_enabled: Some(false),
-                        depth_compare: Some(wgpu::CompareFunction::Less),
-                        stencil: Default::default(),
-                        bias: Default::default(),
-                    }),
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &m,
-                        entry_point: Some("fs_main"),
-                        compilation_options: Default::default(),
-                        targets: &[Some(wgpu::ColorTargetState {
-                            format,
-                            blend: Some(blend),
-                            write_mask: wgpu::ColorWrites::ALL,
-                        })],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            })
-        };
+        let begin = compute_pipeline(ctx, "water begin", &sim_src, &both, "begin")?;
+        let simulate = compute_pipeline(
+            ctx,
+            "water simulate",
+            &sim_src,
+            &[Some(&sim_layout)],
+            "simulate",
+        )?;
+        let finish = compute_pipeline(ctx, "water finish", &sim_src, &both, "finish")?;
+        let resolve = compute_pipeline(ctx, "wetness", &wet_src, &[Some(&sim_layout)], "resolve")?;
+        // Tested against the rock, never written: water does not hide water.
         let draw = render_pipeline(
+            ctx,
             "water render",
             &draw_src,
             &[Some(scene.frame_layout()), Some(&render_layout)],
-            COLOR_FORMAT,
-            wgpu::BlendState::ALPHA_BLENDING,
-            true,
+            &[],
+            Output {
+                format: COLOR_FORMAT,
+                blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                depth: Depth::Test,
+            },
         )?;
         let max = wgpu::BlendComponent {
             src_factor: wgpu::BlendFactor::One,
@@ -584,15 +520,19 @@ impl Water {
             operation: wgpu::BlendOperation::Max,
         };
         let droplets = render_pipeline(
+            ctx,
             "water droplets",
             &drop_src,
             &[Some(&droplet_layout)],
-            wgpu::TextureFormat::Rgba8Unorm,
-            wgpu::BlendState {
-                color: max,
-                alpha: max,
+            &[],
+            Output {
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                blend: Some(wgpu::BlendState {
+                    color: max,
+                    alpha: max,
+                }),
+                depth: Depth::None,
             },
-            false,
         )?;
         let timestamps = ctx.timestamps.then(|| Timestamps {
             set: d.create_query_set(&wgpu::QuerySetDescriptor {
