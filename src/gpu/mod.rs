@@ -153,7 +153,12 @@ impl GpuContext {
 
 /// Prints a progress line on stderr when `CASCADES_TRACE` is set (for diagnosing drivers).
 pub(crate) fn trace(what: &str) {
-    if std::env::var_os("CASCADES_TRACE").is_some() {
+    if tracing() {
         eprintln!("trace: {what}");
     }
+}
+
+/// Whether `CASCADES_TRACE` is set.
+pub(crate) fn tracing() -> bool {
+    std::env::var_os("CASCADES_TRACE").is_some()
 }

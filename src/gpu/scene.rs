@@ -515,10 +515,12 @@ impl Scene {
             cfg,
         };
         scene.write_params(ctx, params);
-        super::trace("first rebuild");
         scene.rebuild(ctx);
-        ctx.wait();
-        super::trace("first rebuild done");
+        if super::tracing() {
+            // Only when tracing: wait, so a stalled stage shows up here.
+            ctx.wait();
+            super::trace("first rebuild done");
+        }
         Ok(scene)
     }
 
