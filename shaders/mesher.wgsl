@@ -30,19 +30,12 @@ fn corner_offset(c: u32) -> vec3<i32> {
     return vec3<i32>(i32(c & 1u), i32((c >> 1u) & 1u), i32((c >> 2u) & 1u));
 }
 
-// Density at texel (x, world slice, z), clamped to the volume and the held window.
 fn load(c: vec3<i32>) -> f32 {
-    let s = clamp(c.y, cfg.window_first, cfg.window_first + i32(cfg.dims.y) - 1);
-    let t = vec3<i32>(clamp(c.x, 0, i32(cfg.dims.x) - 1), i32(wrap_row(s, cfg.dims.y)), clamp(c.z, 0, i32(cfg.dims.z) - 1));
-    return textureLoad(density_tex, t, 0).x;
+    return load_window(density_tex, c, cfg.dims, cfg.window_first);
 }
 
 fn gradient(c: vec3<i32>) -> vec3<f32> {
-    return vec3<f32>(
-        load(c + vec3<i32>(1, 0, 0)) - load(c - vec3<i32>(1, 0, 0)),
-        load(c + vec3<i32>(0, 1, 0)) - load(c - vec3<i32>(0, 1, 0)),
-        load(c + vec3<i32>(0, 0, 1)) - load(c - vec3<i32>(0, 0, 1)),
-    );
+    return window_gradient(density_tex, c, cfg.dims, cfg.window_first);
 }
 
 fn occlusion_at(c: vec3<i32>) -> f32 {

@@ -1,5 +1,5 @@
-//! GPU stages on the software adapter: exact density, GPU marching cubes against the CPU
-//! reference, a closed mesh, roaming on Y, a golden picture, and bad input.
+//! GPU stages on the software adapter: exact density, occlusion against a CPU ray march, GPU
+//! marching cubes against the CPU reference, a closed mesh, roaming on Y, a golden picture, and bad input.
 //!
 //! These tests need a GPU adapter (lavapipe: `apt-get install mesa-vulkan-drivers`); they fail,
 //! never skip, when there is none.
@@ -7,8 +7,8 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::mc::{cpu_marching_cubes, Vertex};
-use cascades::gpu::{GpuContext, RenderTarget, Scene, SceneConfig};
+use cascades::gpu::mc::{cpu_marching_cubes, Vertex, Volume};
+use cascades::gpu::{poisson_directions, GpuContext, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
 use common::*;
@@ -111,6 +111,87 @@ fn gpu_density_matches_the_seeds_formulas() {
     eprintln!(
         "worst relative error {worst:e} over {} samples",
         nx * ny * nz
+    );
+}
+
+/// The seed's occlusion at texel (x, y, z) of `vol` (y counted from the window's first slice),
+/// marched on the CPU: the fraction of `rays` rays, `samples` trilinear samples each over
+/// `length` texels, that see no positive density; rays leaving the window on Y see air.
+fn cpu_occlusion(vol: &Volume, c: [i64; 3], dirs: &[[f32; 4]], samples: u32, length: f32) -> f32 {
+    let d = vol.at(c[0], c[1], c[2]);
+    if d > 0.0 {
+        return 0.0;
+    }
+    let g = glam::Vec3::from(vol.gradient(c[0], c[1], c[2]));
+    // The same skip of far air as the GPU (a distance estimate well beyond the rays).
+    if -d > 0.75 * g.length() * length {
+        return 1.0;
+    }
+    let p = glam::Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32);
+    let step = length / samples as f32;
+    let top = (vol.dims[1] - 1) as f32;
+    let origin = glam::Vec3::from(vol.origin);
+    let escaped = dirs
+        .iter()
+        .filter(|dir| {
+            (1..=samples).all(|i| {
+                let q = p + glam::Vec3::new(dir[0], dir[1], dir[2]) * step * i as f32;
+                q.y < 0.0 || q.y > top || vol.trilinear(origin + q * vol.voxel_size) <= 0.0
+            })
+        })
+        .count();
+    escaped as f32 / dirs.len() as f32
+}
+
+#[test]
+fn occlusion_matches_a_cpu_ray_march() {
+    let g = basis_graph([40, 48, 40]);
+    let s = scene_for(&g);
+    let cfg = s.config().clone();
+    let vol = s.read_density(ctx()).unwrap();
+    let lighting = s.read_lighting(ctx()).unwrap();
+    let dirs = poisson_directions(cfg.rays as usize);
+    let length = cfg.ray_fraction * (cfg.dims[0] - 1) as f32;
+    let [nx, ny, nz] = cfg.dims.map(i64::from);
+    let on_lattice = |c: i64, world: i64, last: bool| world.rem_euclid(2) == 0 || last || c == 0;
+    let (mut lattice, mut between) = (Vec::new(), Vec::new());
+    // Every third column (the CPU march is slow in a debug build), every row.
+    for z in (0..nz).step_by(3) {
+        for x in (0..nx).step_by(3) {
+            for y in 0..ny {
+                let want = cpu_occlusion(&vol, [x, y, z], &dirs, cfg.samples, length);
+                let got = f32::from(lighting[((z * ny + y) * nx + x) as usize][3]) / 255.0;
+                if vol.at(x, y, z) > 0.0 {
+                    assert_eq!(got, 0.0, "rock texel ({x}, {y}, {z}) has occlusion {got}");
+                    continue;
+                }
+                let world_y = i64::from(s.window_first()) + y;
+                let lat = on_lattice(x, x, x == nx - 1)
+                    && on_lattice(y, world_y, y == ny - 1)
+                    && on_lattice(z, z, z == nz - 1);
+                if lat { &mut lattice } else { &mut between }.push((got - want).abs());
+            }
+        }
+    }
+    let stats = |e: &mut Vec<f32>| {
+        e.sort_by(f32::total_cmp);
+        let mean = e.iter().sum::<f32>() / e.len() as f32;
+        (mean, e[e.len() * 95 / 100], e.len())
+    };
+    let (lat_mean, lat_95, lat_n) = stats(&mut lattice);
+    let (mid_mean, mid_95, mid_n) = stats(&mut between);
+    eprintln!(
+        "occlusion vs CPU: {lat_n} lattice texels mean {lat_mean:.4} p95 {lat_95:.4}; \
+         {mid_n} interpolated texels mean {mid_mean:.4} p95 {mid_95:.4}"
+    );
+    // Lattice texels are marched exactly like the CPU: at most a grazing ray differs (8-bit
+    // storage adds 1/255).
+    assert!(lat_95 <= 1.0 / 32.0 + 1.0 / 255.0, "lattice p95 {lat_95}");
+    assert!(lat_mean < 0.01, "lattice mean {lat_mean}");
+    // The others are interpolated: close to what marching them would give.
+    assert!(
+        mid_mean < 0.05 && mid_95 < 0.15,
+        "interpolated mean {mid_mean}, p95 {mid_95}"
     );
 }
 

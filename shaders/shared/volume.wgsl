@@ -25,12 +25,65 @@ struct VolumeConfig {
     vertex_capacity: u32,
 }
 
+// slice mod rows, in [0, rows). A float floor-division, corrected to exact (any |slice| < 2^24):
+// an integer % does not vectorise on CPU adapters and dominated the mesher there.
 fn wrap_row(slice: i32, rows: u32) -> u32 {
     let r = i32(rows);
-    return u32(((slice % r) + r) % r);
+    var m = slice - r * i32(floor(f32(slice) / f32(rows)));
+    m = select(m, m - r, m >= r);
+    m = select(m, m + r, m < 0);
+    return u32(m);
+}
+
+// Density texel (x, world slice, z) of a volume holding `dims` texels from world slice
+// `window_first`, clamped to the volume and the held window.
+fn load_window(tex: texture_3d<f32>, c: vec3<i32>, dims: vec3<u32>, window_first: i32) -> f32 {
+    let s = clamp(c.y, window_first, window_first + i32(dims.y) - 1);
+    let t = vec3<i32>(clamp(c.x, 0, i32(dims.x) - 1), i32(wrap_row(s, dims.y)), clamp(c.z, 0, i32(dims.z) - 1));
+    return textureLoad(tex, t, 0).x;
+}
+
+// Central-difference density gradient at texel c (spanning two texels), as `load_window`.
+fn window_gradient(tex: texture_3d<f32>, c: vec3<i32>, dims: vec3<u32>, window_first: i32) -> vec3<f32> {
+    let dx = vec3<i32>(1, 0, 0);
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    return vec3<f32>(
+        load_window(tex, c + dx, dims, window_first) - load_window(tex, c - dx, dims, window_first),
+        load_window(tex, c + dy, dims, window_first) - load_window(tex, c - dy, dims, window_first),
+        load_window(tex, c + dz, dims, window_first) - load_window(tex, c - dz, dims, window_first),
+    );
 }
 
 // World position of texel column x, world slice `slice`, column z.
 fn texel_world(x: f32, slice: f32, z: f32, voxel_size: f32) -> vec3<f32> {
     return vec3<f32>(-1.0 + x * voxel_size, slice * voxel_size, -1.0 + z * voxel_size);
+}
+
+// The occlusion lattice: along each axis the even texels plus the last one (X and Z: the far
+// face; Y: even world slices plus the held window's two end slices). Occlusion is marched only
+// there (shaders/occlusion.wgsl) and interpolated to the other texels (shaders/lighting.wgsl).
+// It is stored in a texture of dims (x / 2 + 1, y, z / 2 + 1): X and Z compacted, Y in rows.
+
+// Lattice index of lattice coordinate c along X or Z (even c, or the odd last texel).
+fn lattice_index(c: i32) -> i32 {
+    return (c + 1) / 2;
+}
+
+// The j-th lattice coordinate of [lo, hi]: lo, then the even ones, then hi.
+fn lattice_coord(j: u32, lo: i32, hi: i32) -> i32 {
+    let g = lo - (lo & 1);
+    return clamp(g + 2 * i32(j), lo, hi);
+}
+
+// How many lattice coordinates `lattice_coord` walks over [lo, hi]. Keep in sync with
+// `lattice_count` in src/gpu/scene.rs.
+fn lattice_count(lo: i32, hi: i32) -> u32 {
+    let g = lo - (lo & 1);
+    return u32((hi - g + 1) / 2 + 1);
+}
+
+// Whether coordinate c of [lo, hi] lies between two lattice coordinates (odd and not an end).
+fn between_lattice(c: i32, lo: i32, hi: i32) -> bool {
+    return (c & 1) == 1 && c != lo && c != hi;
 }

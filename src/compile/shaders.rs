@@ -25,6 +25,7 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "shared/wetness",
     "shared/swarm",
     "density",
+    "occlusion",
     "lighting",
     "mesher",
     "rock",

@@ -15,6 +15,7 @@ pub use camera::Camera;
 pub use scene::{
     wetness_dims, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work,
 };
+pub use stages::poisson_directions;
 pub use swarm::Swarm;
 pub use water::{Water, WaterConfig, WaterStats};
 

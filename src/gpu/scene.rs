@@ -13,7 +13,7 @@ use super::readback::{read_buffer, read_texture};
 use super::stages::{
     poisson_directions, FixedPipelines, FrameUniform, GraphPipelines, Layouts, VolumeConfig,
     WetVolumeUniform, COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT, LIGHTING_FORMAT,
-    MAX_RAYS,
+    MAX_RAYS, OCCLUSION_FORMAT,
 };
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -157,6 +157,8 @@ pub struct Scene {
     params_bg: wgpu::BindGroup,
     density_tex: wgpu::Texture,
     lighting_tex: wgpu::Texture,
+    /// Kept alive for its view in the occlusion and lighting bind groups.
+    _occlusion_tex: wgpu::Texture,
     density_view: wgpu::TextureView,
     lighting_view: wgpu::TextureView,
     config_ring: wgpu::Buffer,
@@ -165,6 +167,7 @@ pub struct Scene {
     counters_buf: wgpu::Buffer,
     draw_args_buf: wgpu::Buffer,
     density_bg: wgpu::BindGroup,
+    occlusion_bg: wgpu::BindGroup,
     lighting_bg: wgpu::BindGroup,
     mesher_bg: wgpu::BindGroup,
     frame_buf: wgpu::Buffer,
@@ -202,6 +205,18 @@ fn texture_3d(
             | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     })
+}
+
+/// Dims of the occlusion lattice's texture: X and Z compacted to the even texels plus the last,
+/// Y in rows like the volume (see shaders/shared/volume.wgsl).
+fn lattice_dims([x, y, z]: [u32; 3]) -> [u32; 3] {
+    [x / 2 + 1, y, z / 2 + 1]
+}
+
+/// How many lattice coordinates cover `lo..=hi` (`lattice_count` in shaders/shared/volume.wgsl).
+fn lattice_count(lo: i32, hi: i32) -> u32 {
+    let g = lo - lo.rem_euclid(2);
+    ((hi - g + 1) / 2 + 1) as u32
 }
 
 /// Checks dims and buffer sizes against the adapter before anything is allocated.
@@ -274,9 +289,12 @@ impl Scene {
         let graph = GraphPipelines::new(ctx, lib, &layouts, compiled)?;
 
         let density_tex = texture_3d(ctx, "density", cfg.dims, DENSITY_FORMAT);
+        let occlusion_dims = lattice_dims(cfg.dims);
+        let occlusion_tex = texture_3d(ctx, "occlusion lattice", occlusion_dims, OCCLUSION_FORMAT);
         let lighting_tex = texture_3d(ctx, "lighting", cfg.dims, LIGHTING_FORMAT);
         let density_view = density_tex.create_view(&Default::default());
         let lighting_view = lighting_tex.create_view(&Default::default());
+        let occlusion_view = occlusion_tex.create_view(&Default::default());
         let filter = if ctx.float32_filterable {
             wgpu::FilterMode::Linear
         } else {
@@ -356,15 +374,18 @@ impl Scene {
                 },
             ],
         });
-        let lighting_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("lighting"),
-            layout: &layouts.lighting,
+        fn texture(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
+            wgpu::BindGroupEntry {
+                binding,
+                resource: wgpu::BindingResource::TextureView(view),
+            }
+        }
+        let occlusion_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("occlusion"),
+            layout: &layouts.occlusion,
             entries: &[
                 ring_binding(0),
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&density_view),
-                },
+                texture(1, &density_view),
                 wgpu::BindGroupEntry {
                     binding: 2,
                     resource: wgpu::BindingResource::Sampler(&sampler),
@@ -373,10 +394,17 @@ impl Scene {
                     binding: 3,
                     resource: rays_buf.as_entire_binding(),
                 },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::TextureView(&lighting_view),
-                },
+                texture(4, &occlusion_view),
+            ],
+        });
+        let lighting_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("lighting"),
+            layout: &layouts.lighting,
+            entries: &[
+                ring_binding(0),
+                texture(1, &density_view),
+                texture(2, &occlusion_view),
+                texture(3, &lighting_view),
             ],
         });
         let mesher_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -476,6 +504,11 @@ impl Scene {
         });
         let texels = u64::from(dx) * u64::from(dy) * u64::from(dz);
         let memory_bytes = texels * 8
+            + occlusion_dims
+                .iter()
+                .map(|d| u64::from(*d))
+                .product::<u64>()
+                * 4
             + vertex_bytes
             + table.len() as u64 * 4
             + CONFIG_STRIDE * u64::from(ring_slots)
@@ -493,6 +526,7 @@ impl Scene {
             params_bg,
             density_tex,
             lighting_tex,
+            _occlusion_tex: occlusion_tex,
             density_view,
             lighting_view,
             config_ring,
@@ -501,6 +535,7 @@ impl Scene {
             counters_buf,
             draw_args_buf,
             density_bg,
+            occlusion_bg,
             lighting_bg,
             mesher_bg,
             frame_buf,
@@ -810,6 +845,20 @@ impl Scene {
                 label: Some("lighting"),
                 timestamp_writes: writes(1),
             });
+            let window = self.window();
+            let [lx, _, lz] = lattice_dims(self.cfg.dims);
+            pass.set_pipeline(&self.fixed.occlusion);
+            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                // The lattice slices that the slices of `r` interpolate (see occlusion.wgsl).
+                let lo = (r.start - 1).max(window.start);
+                let hi = r.end.min(window.end - 1);
+                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                pass.dispatch_workgroups(
+                    lx.div_ceil(4),
+                    lattice_count(lo, hi).div_ceil(4),
+                    lz.div_ceil(4),
+                );
+            }
             pass.set_pipeline(&self.fixed.lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);

@@ -47,6 +47,8 @@ pub const CONFIG_STRIDE: u64 = 256;
 pub const MAX_RAYS: usize = 64;
 /// Formats of the volumes.
 pub const DENSITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+/// See [`DENSITY_FORMAT`]. The occlusion lattice (shaders/occlusion.wgsl); -1 marks rock.
+pub const OCCLUSION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// See [`DENSITY_FORMAT`].
 pub const LIGHTING_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 /// Colour target of the renderers.
@@ -127,6 +129,7 @@ fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::Bin
 pub struct Layouts {
     pub params: wgpu::BindGroupLayout,
     pub density: wgpu::BindGroupLayout,
+    pub occlusion: wgpu::BindGroupLayout,
     pub lighting: wgpu::BindGroupLayout,
     pub mesher: wgpu::BindGroupLayout,
     pub frame: wgpu::BindGroupLayout,
@@ -154,8 +157,8 @@ impl Layouts {
                     storage_texture_entry(1, DENSITY_FORMAT),
                 ],
             ),
-            lighting: layout(
-                "lighting",
+            occlusion: layout(
+                "occlusion",
                 &[
                     uniform_entry(0, true, compute),
                     texture_entry(1, ctx.float32_filterable),
@@ -170,7 +173,16 @@ impl Layouts {
                         count: None,
                     },
                     uniform_entry(3, false, compute),
-                    storage_texture_entry(4, LIGHTING_FORMAT),
+                    storage_texture_entry(4, OCCLUSION_FORMAT),
+                ],
+            ),
+            lighting: layout(
+                "lighting",
+                &[
+                    uniform_entry(0, true, compute),
+                    texture_entry(1, false),
+                    texture_entry(2, false),
+                    storage_texture_entry(3, LIGHTING_FORMAT),
                 ],
             ),
             mesher: layout(
@@ -247,6 +259,7 @@ pub(super) fn compute_pipeline(
 
 /// The graph-independent pipelines.
 pub struct FixedPipelines {
+    pub occlusion: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
     pub mesher: wgpu::ComputePipeline,
     pub finalize: wgpu::ComputePipeline,
@@ -262,10 +275,18 @@ pub struct GraphPipelines {
 
 impl FixedPipelines {
     pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
+        let occlusion = lib.resolve("occlusion", &[])?;
         let lighting = lib.resolve("lighting", &[])?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
+            occlusion: compute_pipeline(
+                ctx,
+                "occlusion",
+                &occlusion,
+                &[Some(&l.occlusion)],
+                "main",
+            )?,
             lighting: compute_pipeline(ctx, "lighting", &lighting, &[Some(&l.lighting)], "main")?,
             mesher: compute_pipeline(ctx, "mesher", &mesher, &[Some(&l.mesher)], "main")?,
             finalize: compute_pipeline(
