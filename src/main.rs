@@ -172,6 +172,9 @@ struct BenchArgs {
     /// Timed repetitions per measurement (after one warm-up).
     #[arg(long, default_value_t = 15)]
     runs: usize,
+    /// Shading quality of the render and frame stages.
+    #[arg(long, value_enum, default_value_t = Quality::Medium)]
+    quality: Quality,
 }
 
 struct Library {
@@ -516,6 +519,44 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// Times the frames `encode` records: the median ms of a frame submitted and waited for alone
+/// (after two warm-up frames), and the frames per second of `runs` frames submitted back to
+/// back (as a window presents them, the GPU never waiting for the CPU).
+fn time_frames(
+    ctx: &GpuContext,
+    runs: usize,
+    mut encode: impl FnMut(&mut wgpu::CommandEncoder),
+) -> (f64, f64) {
+    let mut frame = || {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        encode(&mut enc);
+        ctx.queue.submit([enc.finish()]);
+    };
+    let runs = runs.max(1);
+    let mut wall_ms = Vec::new();
+    for i in 0..runs + 2 {
+        let t = Instant::now();
+        frame();
+        ctx.wait();
+        if i >= 2 {
+            wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let t = Instant::now();
+    for _ in 0..runs {
+        frame();
+    }
+    ctx.wait();
+    (median(wall_ms), runs as f64 / t.elapsed().as_secs_f64())
+}
+
+fn quality_name(q: Quality) -> String {
+    use clap::ValueEnum;
+    q.to_possible_value()
+        .map(|v| v.get_name().to_owned())
+        .unwrap_or_default()
+}
+
 fn round3(v: f64) -> f64 {
     (v * 1000.0).round() / 1000.0
 }
@@ -543,13 +584,14 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
             g.settings.dims = *dims;
             let compiled = compile::compile(&g, &lib.reg, &lib.shaders)?;
             let params = compiled.layout.fill(&g, &lib.reg, 0.0);
-            let scene = Scene::new(
+            let mut scene = Scene::new(
                 &ctx,
                 &compiled,
                 &lib.shaders,
                 SceneConfig::new(*dims),
                 &params,
             )?;
+            scene.quality = args.quality;
             let stats = scene.mesh_stats(&ctx)?;
             let full = scene.full_work();
             let stages: [(&str, Work); 4] = [
@@ -613,29 +655,22 @@ fn bench(args: &BenchArgs) -> Result<ExitCode> {
             }
             let target = RenderTarget::new(&ctx, args.size)?;
             let camera = scene.framing_camera();
-            let mut wall_ms = Vec::new();
-            for i in 0..args.runs.max(1) + 2 {
-                let t = Instant::now();
-                let mut enc = ctx.device.create_command_encoder(&Default::default());
+            let (ms, fps) = time_frames(&ctx, args.runs, |enc| {
                 scene.render(
                     &ctx,
-                    &mut enc,
+                    enc,
                     &target.color_view,
                     &target.depth_view,
                     target.size,
                     &camera,
                 );
-                ctx.queue.submit([enc.finish()]);
-                ctx.wait();
-                if i >= 2 {
-                    wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
-                }
-            }
+            });
             println!(
                 "{}",
                 serde_json::json!({"stage": "render", "graph": path.display().to_string(), "dims": dims,
-                    "size": args.size, "ms": round3(median(wall_ms)), "timer": "wall",
-                    "triangles": stats.triangles(), "adapter": adapter,
+                    "size": args.size, "quality": quality_name(args.quality), "ms": round3(ms),
+                    "fps": round3(fps), "timer": "wall", "triangles": stats.triangles(),
+                    "adapter": adapter,
                     "gpu_memory_mb": round3(scene.memory_bytes() as f64 / 1048576.0)})
             );
             bench_water(args, &lib, &ctx, &scene, &g, path, dims, &target, &camera)?;
@@ -697,32 +732,25 @@ fn bench_water(
             "adapter": adapter, "gpu_memory_mb": round3(w.memory_bytes() as f64 / 1048576.0)})
     );
     // A whole frame: one step, then sky, rock and water at the bench size.
-    let mut frame_ms = Vec::new();
-    for i in 0..runs + 2 {
-        let t = Instant::now();
-        let mut enc = ctx.device.create_command_encoder(&Default::default());
-        w.encode_step(ctx, scene, &mut enc, DEFAULT_DT, false);
+    let (ms, fps) = time_frames(ctx, args.runs, |enc| {
+        w.encode_step(ctx, scene, enc, DEFAULT_DT, false);
         let layers: [&dyn Layer; 1] = [&w];
         scene.render_layers(
             ctx,
-            &mut enc,
+            enc,
             &target.color_view,
             &target.depth_view,
             target.size,
             camera,
             &layers,
         );
-        ctx.queue.submit([enc.finish()]);
-        ctx.wait();
-        if i >= 2 {
-            frame_ms.push(t.elapsed().as_secs_f64() * 1e3);
-        }
-    }
+    });
     println!(
         "{}",
         serde_json::json!({"stage": "frame_with_water", "graph": path.display().to_string(),
-            "dims": dims, "size": args.size, "particles": w.stats(ctx)?.particles,
-            "ms": round3(median(frame_ms)), "timer": "wall", "adapter": adapter})
+            "dims": dims, "size": args.size, "quality": quality_name(args.quality),
+            "particles": w.stats(ctx)?.particles, "ms": round3(ms), "fps": round3(fps),
+            "timer": "wall", "adapter": adapter})
     );
     drop(w);
     // 1 M falling particles spread through the volume, reloaded before each timed step.
