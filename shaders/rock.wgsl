@@ -1,9 +1,11 @@
 // Rock rendering: the mesher's triangles shaded by the graph's `material()`. Three directional
 // lights, diffuse and Phong specular; occlusion darkens diffuse as-is and specular faster
-// (saturate((occ - 0.2) / 0.2)); low-frequency colour noise comes from the graph. Quality 1 adds
-// a procedural detail bump map (tri-planar, the seed's narrowed blend) scaled by the material's
-// bump strength; quality 2 adds displacement mapping: 10 linear ray-march steps into the detail
-// height field plus 5 refinement steps, and the material is evaluated at the displaced point.
+// (saturate((occ - 0.2) / 0.2)); low-frequency colour noise comes from the graph. The rock
+// texture sets are the textures baked at start-up (this stage is built with shared/rock_sampled
+// in place of shared/rock), mip-mapped by the pixel's footprint. Quality 1 adds the detail bump
+// map (tri-planar, the seed's narrowed blend) scaled by the material's bump strength; quality 2 adds displacement mapping where a pixel is smaller than the relief: 10 linear
+// ray-march steps into the detail height field plus 5 refinement steps, and the material is
+// evaluated at the displaced point.
 // Wetness comes from the water stage's half-resolution wetness volume (group 2): the graph's
 // material darkens and shines where wet, and the normal is perturbed by three octaves of
 // animated noise flowing downward (time added to .y of each octave's coordinate).
@@ -45,15 +47,9 @@ fn detail_height(p: vec3<f32>, n: vec3<f32>) -> f32 {
     return rock_triplanar(p, n, DETAIL_SCALE, 2u).a;
 }
 
-// Normal perturbed by the gradient of the detail height, projected onto the surface.
+// Normal perturbed by the slope of the detail height (the bump map), projected onto the surface.
 fn bumped_normal(p: vec3<f32>, n: vec3<f32>, strength: f32) -> vec3<f32> {
-    let e = 0.004;
-    let h = detail_height(p, n);
-    let g = vec3<f32>(
-        detail_height(p + vec3<f32>(e, 0.0, 0.0), n) - h,
-        detail_height(p + vec3<f32>(0.0, e, 0.0), n) - h,
-        detail_height(p + vec3<f32>(0.0, 0.0, e), n) - h,
-    ) / e;
+    let g = rock_triplanar_gradient(p, n, DETAIL_SCALE, 2u);
     let tangential = g - n * dot(g, n);
     return normalize(n - 0.02 * strength * tangential);
 }
@@ -102,12 +98,15 @@ fn wet_ripples(p: vec3<f32>, n: vec3<f32>, wet: f32) -> vec3<f32> {
 
 @fragment
 fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
+    rock_footprint = mat2x3<f32>(dpdx(v.world), dpdy(v.world));
     let n0 = normalize(v.normal);
     let eye_dir = normalize(frame.eye.xyz - v.world);
     let quality = u32(frame.params.y);
     let dist = length(frame.eye.xyz - v.world);
     var p = v.world;
-    if quality >= 2u && dist < 4.0 {
+    // Displace where the relief spans more than a pixel (further away it could not show).
+    let pixel = max(length(rock_footprint[0]), length(rock_footprint[1]));
+    if quality >= 2u && pixel < DISPLACEMENT_DEPTH {
         p = displaced_point(v.world, n0, eye_dir);
     }
     let occ = saturate(v.occlusion);

@@ -433,3 +433,61 @@ fn overflow_is_reported_not_silent() {
     assert!(stats.vertices <= stats.capacity);
     assert_eq!(s.read_mesh(ctx()).unwrap().len() as u64, stats.vertices);
 }
+
+#[test]
+fn baked_rock_textures_repeat_and_match_their_mips_and_slopes() {
+    use cascades::gpu::rock_textures::{SETS, SIZE};
+    let s = scene_for(&basis_graph([8, 8, 8]));
+    let tex = s.rock_textures();
+    let top = tex.read_level(ctx(), 0).unwrap();
+    let next = tex.read_level(ctx(), 1).unwrap();
+    assert_eq!((top.side, next.side), (SIZE, SIZE / 2));
+    let n = SIZE as usize;
+    let height = |set: usize, x: usize, y: usize| {
+        f32::from(top.color[set * n * n + (y % n) * n + (x % n)][3]) / 255.0
+    };
+    for set in 0..SETS as usize {
+        // Repeating: the step across the wrap (last column to the first) is no bigger than a
+        // step between neighbours inside the texture.
+        let (mut seam, mut inside) = (0.0f32, 0.0f32);
+        for y in 0..n {
+            seam += (height(set, n - 1, y) - height(set, 0, y)).abs();
+            inside += (height(set, n / 2, y) - height(set, n / 2 + 1, y)).abs();
+        }
+        assert!(
+            seam < 2.0 * inside + 0.5,
+            "set {set}: seam {seam}, inside {inside}"
+        );
+        // The bump map is the height's slope: central differences of the (8-bit) height agree.
+        let (mut err, mut mag) = (0.0f32, 0.0f32);
+        for y in (0..n).step_by(5) {
+            for x in (0..n).step_by(5) {
+                let fd = [
+                    height(set, x + 1, y) - height(set, x + n - 1, y),
+                    height(set, x, y + 1) - height(set, x, y + n - 1),
+                ]
+                .map(|d| d * n as f32 / 2.0);
+                let b = top.bump[set * n * n + y * n + x];
+                err += (fd[0] - b[0]).hypot(fd[1] - b[1]);
+                mag += b[0].hypot(b[1]);
+            }
+        }
+        assert!(mag > 1.0, "set {set} has relief");
+        assert!(err < 0.25 * mag, "set {set}: slope error {err} of {mag}");
+        // Level 1 is the mean of 2 x 2 texels of level 0.
+        let h = n / 2;
+        for (x, y) in [(0, 0), (17, 33), (h - 1, h - 1)] {
+            let want: f32 = (0..4)
+                .map(|k| height(set, 2 * x + (k & 1), 2 * y + (k >> 1)))
+                .sum::<f32>()
+                / 4.0;
+            let got = f32::from(next.color[set * h * h + y * h + x][3]) / 255.0;
+            assert!(
+                (got - want).abs() <= 1.5 / 255.0,
+                "set {set} mip at ({x}, {y})"
+            );
+        }
+    }
+    // The sets differ.
+    assert_ne!(top.color[..n * n], top.color[n * n..2 * n * n]);
+}

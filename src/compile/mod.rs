@@ -138,8 +138,29 @@ impl CompiledGraph {
 
     /// A stage shader of `lib` with the graph's code imported where it says `//#import graph`.
     pub fn stage(&self, lib: &ShaderLibrary, stage: &str) -> Result<String, ShaderError> {
+        self.stage_with(lib, stage, &[])
+    }
+
+    /// Like [`CompiledGraph::stage`], with `substitutes` (import name, library file) read in
+    /// place of those imports: the rock renderer samples the baked texture sets
+    /// (`shared/rock_sampled`) where nodes import the procedural ones (`shared/rock`).
+    pub fn stage_with(
+        &self,
+        lib: &ShaderLibrary,
+        stage: &str,
+        substitutes: &[(&str, &str)],
+    ) -> Result<String, ShaderError> {
         let module = self.module_text();
-        lib.resolve(stage, &[(GRAPH_IMPORT, &module)])
+        let mut extra = vec![(GRAPH_IMPORT, module.as_str())];
+        for (import, file) in substitutes {
+            let text = lib.get(file).ok_or_else(|| ShaderError::UnknownImport {
+                file: stage.into(),
+                line: 0,
+                name: (*file).into(),
+            })?;
+            extra.push((*import, text));
+        }
+        lib.resolve(stage, &extra)
     }
 
     /// The node responsible for a byte offset of `library`, if any.

@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod mc;
 mod readback;
+pub mod rock_textures;
 pub mod scene;
 mod stages;
 pub mod swarm;

@@ -52,7 +52,18 @@ pub fn read_texture(
     bytes_per_texel: u32,
     what: &str,
 ) -> Result<Vec<u8>, GpuError> {
-    let size = texture.size();
+    read_texture_level(ctx, texture, 0, bytes_per_texel, what)
+}
+
+/// Reads mip level `level` of a texture (every layer or slice), as [`read_texture`].
+pub fn read_texture_level(
+    ctx: &GpuContext,
+    texture: &wgpu::Texture,
+    level: u32,
+    bytes_per_texel: u32,
+    what: &str,
+) -> Result<Vec<u8>, GpuError> {
+    let size = texture.size().mip_level_size(level, texture.dimension());
     let row = size.width * bytes_per_texel;
     let padded =
         row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
@@ -67,7 +78,7 @@ pub fn read_texture(
     enc.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             texture,
-            mip_level: 0,
+            mip_level: level,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },

@@ -10,6 +10,7 @@
 
 use super::mc::{self, Vertex, Volume};
 use super::readback::{read_buffer, read_texture};
+use super::rock_textures::RockTextures;
 use super::stages::{
     poisson_directions, FixedPipelines, FrameUniform, GraphPipelines, Layouts, VolumeConfig,
     WetVolumeUniform, COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT, LIGHTING_FORMAT,
@@ -175,6 +176,7 @@ pub struct Scene {
     wet_dims: [u32; 3],
     wet_buf: wgpu::Buffer,
     wet_bg: wgpu::BindGroup,
+    rock_textures: RockTextures,
     timestamps: Option<Timestamps>,
     memory_bytes: u64,
     /// Rendering quality.
@@ -288,6 +290,7 @@ impl Scene {
         let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
         let graph = GraphPipelines::new(ctx, lib, &layouts, compiled)?;
 
+        let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;
         let density_tex = texture_3d(ctx, "density", cfg.dims, DENSITY_FORMAT);
         let occlusion_dims = lattice_dims(cfg.dims);
         let occlusion_tex = texture_3d(ctx, "occlusion lattice", occlusion_dims, OCCLUSION_FORMAT);
@@ -512,7 +515,8 @@ impl Scene {
             + vertex_bytes
             + table.len() as u64 * 4
             + CONFIG_STRIDE * u64::from(ring_slots)
-            + wet_bytes;
+            + wet_bytes
+            + rock_textures.memory_bytes();
         let mut scene = Scene {
             voxel_size,
             window_first: -((dy as i32 - 1) / 2),
@@ -543,6 +547,7 @@ impl Scene {
             wet_dims,
             wet_buf,
             wet_bg,
+            rock_textures,
             timestamps,
             memory_bytes,
             quality: Quality::default(),
@@ -562,6 +567,11 @@ impl Scene {
     /// The configuration the scene was made with.
     pub fn config(&self) -> &SceneConfig {
         &self.cfg
+    }
+
+    /// The baked rock texture sets the renderer samples.
+    pub fn rock_textures(&self) -> &RockTextures {
+        &self.rock_textures
     }
 
     /// GPU memory the scene allocated, in bytes.
@@ -1138,6 +1148,7 @@ impl Scene {
         pass.set_bind_group(0, &self.frame_bg, &[]);
         pass.set_bind_group(1, &self.params_bg, &[]);
         pass.set_bind_group(2, &self.wet_bg, &[]);
+        pass.set_bind_group(3, &self.rock_textures.bind_group, &[]);
         pass.set_vertex_buffer(0, self.vertex_buf.slice(..));
         for chunk in self.visible_chunks() {
             pass.draw_indirect(&self.draw_args_buf, u64::from(self.slot_of(chunk)) * 16);

@@ -135,6 +135,9 @@ pub struct Layouts {
     pub frame: wgpu::BindGroupLayout,
     /// Group 2 of the rock renderer: the wetness volume (shaders/shared/wetness.wgsl).
     pub wetness: wgpu::BindGroupLayout,
+    /// Group 3 of the rock renderer: the baked rock texture sets
+    /// (shaders/shared/rock_sampled.wgsl, [`super::rock_textures`]).
+    pub rock_textures: wgpu::BindGroupLayout,
 }
 
 impl Layouts {
@@ -148,6 +151,8 @@ impl Layouts {
         };
         let all = wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::VERTEX_FRAGMENT;
         let compute = wgpu::ShaderStages::COMPUTE;
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        let array = wgpu::TextureViewDimension::D2Array;
         Layouts {
             params: layout("graph params", &[uniform_entry(PARAMS_BINDING, false, all)]),
             density: layout(
@@ -213,6 +218,19 @@ impl Layouts {
                             has_dynamic_offset: false,
                             min_binding_size: None,
                         },
+                        count: None,
+                    },
+                ],
+            ),
+            rock_textures: layout(
+                "rock textures",
+                &[
+                    float_texture_entry(0, array, true, fragment),
+                    float_texture_entry(1, array, true, fragment),
+                    wgpu::BindGroupLayoutEntry {
+                        binding: 2,
+                        visibility: fragment,
+                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                         count: None,
                     },
                 ],
@@ -320,7 +338,7 @@ impl GraphPipelines {
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
         let density = compiled.stage(lib, "density")?;
-        let rock = compiled.stage(lib, "rock")?;
+        let rock = compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         let vertex = wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<super::mc::Vertex>() as u64,
             step_mode: wgpu::VertexStepMode::Vertex,
@@ -338,7 +356,12 @@ impl GraphPipelines {
                 ctx,
                 "rock",
                 &rock,
-                &[Some(&l.frame), Some(&l.params), Some(&l.wetness)],
+                &[
+                    Some(&l.frame),
+                    Some(&l.params),
+                    Some(&l.wetness),
+                    Some(&l.rock_textures),
+                ],
                 &[vertex],
                 Output::OPAQUE,
             )?,

@@ -1,0 +1,41 @@
+// Rock texture baking: the procedural texture sets of shared/rock evaluated once at start-up
+// into two 2D texture arrays (one layer per set, one texture repeat each): colour + height
+// (rgba8unorm) and bump, the height's slope (rgba16float, xy). `bake` fills mip level 0 at
+// texel centres; `downsample` makes each further level the mean of 2 x 2 texels of the one
+// above. The rock renderer samples them through shared/rock_sampled.
+
+//#import shared/rock
+
+@group(0) @binding(0) var color_out: texture_storage_2d_array<rgba8unorm, write>;
+@group(0) @binding(1) var bump_out: texture_storage_2d_array<rgba16float, write>;
+@group(0) @binding(2) var color_in: texture_2d_array<f32>;
+@group(0) @binding(3) var bump_in: texture_2d_array<f32>;
+
+@compute @workgroup_size(8, 8, 1)
+fn bake(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = textureDimensions(color_out);
+    if id.x >= size.x || id.y >= size.y || id.z >= textureNumLayers(color_out) {
+        return;
+    }
+    let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
+    let zero = vec2<f32>(0.0);
+    textureStore(color_out, id.xy, id.z, rock_texture(uv, zero, zero, id.z));
+    textureStore(bump_out, id.xy, id.z, vec4<f32>(rock_bump(uv, zero, zero, id.z), 0.0, 0.0));
+}
+
+@compute @workgroup_size(8, 8, 1)
+fn downsample(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = textureDimensions(color_out);
+    if id.x >= size.x || id.y >= size.y || id.z >= textureNumLayers(color_out) {
+        return;
+    }
+    var color = vec4<f32>(0.0);
+    var bump = vec4<f32>(0.0);
+    for (var k = 0u; k < 4u; k++) {
+        let at = id.xy * 2u + vec2<u32>(k & 1u, k >> 1u);
+        color += textureLoad(color_in, at, id.z, 0);
+        bump += textureLoad(bump_in, at, id.z, 0);
+    }
+    textureStore(color_out, id.xy, id.z, color * 0.25);
+    textureStore(bump_out, id.xy, id.z, bump * 0.25);
+}

@@ -1,0 +1,209 @@
+//! The rock texture sets, baked at start-up: the procedural sets of `shaders/shared/rock.wgsl`
+//! evaluated once into two mip-mapped 2D texture arrays (one layer per set) that the rock
+//! renderer samples through `shaders/shared/rock_sampled.wgsl`: colour + height (`rgba8unorm`)
+//! and bump, the height's slope (`rgba16float`). A few texture reads per pixel replace the dozens
+//! of hashes the procedural sets cost, and mip-mapping keeps distant rock from shimmering.
+
+use super::readback::read_texture_level;
+use super::stages::{compute_pipeline, float_texture_entry};
+use super::{GpuContext, GpuError};
+use crate::compile::shaders::ShaderLibrary;
+
+/// Texels along each side of a set (one texture repeat). `ROCK_BUMP_STEP` in
+/// shaders/shared/rock.wgsl is one texel of this size.
+pub const SIZE: u32 = 256;
+/// Texture sets (layers), as the `triplanar` node's `texture_set` param allows.
+pub const SETS: u32 = 4;
+/// Mip levels down to 1 x 1.
+pub const MIP_LEVELS: u32 = SIZE.ilog2() + 1;
+/// Format of the colour + height array.
+pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// Format of the bump (slope) array.
+pub const BUMP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// The baked texture sets and the bind group (group 3 of the rock renderer) that samples them.
+pub struct RockTextures {
+    color: wgpu::Texture,
+    bump: wgpu::Texture,
+    /// The textures and their sampler, as shaders/shared/rock_sampled.wgsl binds them.
+    pub bind_group: wgpu::BindGroup,
+}
+
+fn array_texture(ctx: &GpuContext, label: &str, format: wgpu::TextureFormat) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: SIZE,
+            height: SIZE,
+            depth_or_array_layers: SETS,
+        },
+        mip_level_count: MIP_LEVELS,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
+}
+
+/// A view of `levels` mip levels from `base` of every layer.
+fn levels(texture: &wgpu::Texture, base: u32, count: u32) -> wgpu::TextureView {
+    texture.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        base_mip_level: base,
+        mip_level_count: Some(count),
+        ..Default::default()
+    })
+}
+
+fn storage_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+    wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::StorageTexture {
+            access: wgpu::StorageTextureAccess::WriteOnly,
+            format,
+            view_dimension: wgpu::TextureViewDimension::D2Array,
+        },
+        count: None,
+    }
+}
+
+fn view_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
+    wgpu::BindGroupEntry {
+        binding,
+        resource: wgpu::BindingResource::TextureView(view),
+    }
+}
+
+impl RockTextures {
+    /// Bakes every set and its mip levels (one submission; the GPU runs it before anything that
+    /// samples them). `layout` is [`Layouts::rock_textures`](super::stages::Layouts).
+    pub fn new(
+        ctx: &GpuContext,
+        lib: &ShaderLibrary,
+        layout: &wgpu::BindGroupLayout,
+    ) -> Result<Self, GpuError> {
+        let d = &ctx.device;
+        let array = wgpu::TextureViewDimension::D2Array;
+        let compute = wgpu::ShaderStages::COMPUTE;
+        let bake_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("rock texture baking"),
+            entries: &[
+                storage_entry(0, COLOR_FORMAT),
+                storage_entry(1, BUMP_FORMAT),
+                float_texture_entry(2, array, false, compute),
+                float_texture_entry(3, array, false, compute),
+            ],
+        });
+        let source = lib.resolve("rock_textures", &[])?;
+        let layouts = [Some(&bake_layout)];
+        let bake = compute_pipeline(ctx, "rock texture bake", &source, &layouts, "bake")?;
+        let downsample =
+            compute_pipeline(ctx, "rock texture mips", &source, &layouts, "downsample")?;
+        let color = array_texture(ctx, "rock colour + height", COLOR_FORMAT);
+        let bump = array_texture(ctx, "rock bump", BUMP_FORMAT);
+
+        let mut enc = d.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            // Level 0 from the procedural sets, then each level from the one above. The
+            // unused inputs of `bake` are bound to level 0 too (only written levels differ).
+            let mut groups = Vec::with_capacity(MIP_LEVELS as usize);
+            for level in 0..MIP_LEVELS {
+                let source_level = level.saturating_sub(1);
+                let (cw, bw) = (levels(&color, level, 1), levels(&bump, level, 1));
+                let (cr, br) = if level == 0 {
+                    // `bake` reads nothing; any level other than the written one will do.
+                    (levels(&color, 1, 1), levels(&bump, 1, 1))
+                } else {
+                    (
+                        levels(&color, source_level, 1),
+                        levels(&bump, source_level, 1),
+                    )
+                };
+                groups.push(d.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("rock texture level"),
+                    layout: &bake_layout,
+                    entries: &[
+                        view_entry(0, &cw),
+                        view_entry(1, &bw),
+                        view_entry(2, &cr),
+                        view_entry(3, &br),
+                    ],
+                }));
+            }
+            for (level, group) in groups.iter().enumerate() {
+                pass.set_pipeline(if level == 0 { &bake } else { &downsample });
+                pass.set_bind_group(0, group, &[]);
+                let side = (SIZE >> level).max(1);
+                pass.dispatch_workgroups(side.div_ceil(8), side.div_ceil(8), SETS);
+            }
+        }
+        ctx.queue.submit([enc.finish()]);
+
+        let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("rock textures"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: 4,
+            ..Default::default()
+        });
+        let (color_view, bump_view) = (levels(&color, 0, MIP_LEVELS), levels(&bump, 0, MIP_LEVELS));
+        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("rock textures"),
+            layout,
+            entries: &[
+                view_entry(0, &color_view),
+                view_entry(1, &bump_view),
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&sampler),
+                },
+            ],
+        });
+        Ok(RockTextures {
+            color,
+            bump,
+            bind_group,
+        })
+    }
+
+    /// GPU memory of both arrays, every level.
+    pub fn memory_bytes(&self) -> u64 {
+        let texels: u64 = (0..MIP_LEVELS)
+            .map(|l| u64::from((SIZE >> l).max(1)).pow(2) * u64::from(SETS))
+            .sum();
+        texels * (4 + 8)
+    }
+
+    /// Mip level `level` of every set read back, set after set, rows top first: colour +
+    /// height (RGBA8) and bump (d height / du, d height / dv).
+    pub fn read_level(&self, ctx: &GpuContext, level: u32) -> Result<Level, GpuError> {
+        let color = read_texture_level(ctx, &self.color, level, 4, "rock textures")?;
+        let bump = read_texture_level(ctx, &self.bump, level, 8, "rock bump maps")?;
+        let bump: Vec<[u16; 4]> = bytemuck::pod_collect_to_vec(&bump);
+        let f = |bits: u16| half::f16::from_bits(bits).to_f32();
+        Ok(Level {
+            side: (SIZE >> level).max(1),
+            color: bytemuck::pod_collect_to_vec(&color),
+            bump: bump.iter().map(|t| [f(t[0]), f(t[1])]).collect(),
+        })
+    }
+}
+
+/// One mip level of the texture sets on the CPU (see [`RockTextures::read_level`]).
+#[derive(Debug, Clone)]
+pub struct Level {
+    /// Texels along each side.
+    pub side: u32,
+    /// Colour (rgb) and height (a) of every texel, set after set.
+    pub color: Vec<[u8; 4]>,
+    /// Slope of the height of every texel, set after set.
+    pub bump: Vec<[f32; 2]>,
+}
