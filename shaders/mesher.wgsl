@@ -1,5 +1,6 @@
-// Mesher stage: marching cubes over `count` world cell rows from `first`, into chunk slot
-// `slot`. One thread per cell: the case from the 8 corner densities (inside = density > 0);
+// Mesher stage: marching cubes over `count` world cell rows from `first` (whole mesh chunks of
+// `chunk_rows` rows), each row into the slot of its chunk. One thread per cell, one dispatch
+// for every chunk of a rebuild: the case from the 8 corner densities (inside = density > 0);
 // a cell with triangles reserves space in the slot with one atomic add (only surface cells,
 // a few percent, do), then writes its triangles: positions interpolated on the cut edges,
 // normals from the interpolated density gradient, occlusion from the lighting volume at the
@@ -63,7 +64,8 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if count == 0u {
         return;
     }
-    let first_vertex = atomicAdd(&counters[cfg.slot], count);
+    let slot = wrap_row(floor_div(base.y, cfg.chunk_rows), cfg.slots);
+    let first_vertex = atomicAdd(&counters[slot], count);
 
     for (var k = 0u; k < count; k++) {
         let index = first_vertex + k;
@@ -86,7 +88,7 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         v.normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
         v.occlusion = occlusion_at(select(ca, cb, f[a] > 0.0));
         v.pad = 0.0;
-        vertices[cfg.slot * cfg.vertex_capacity + index] = v;
+        vertices[slot * cfg.vertex_capacity + index] = v;
     }
 }
 

@@ -13,8 +13,8 @@ struct VolumeConfig {
     first: i32,
     // Number of slices or cell rows of this dispatch.
     count: u32,
-    // Mesher: the chunk slot written.
-    slot: u32,
+    // Mesher: cell rows per mesh chunk; chunk c is written to slot c mod `slots`.
+    chunk_rows: u32,
     // Lighting: occlusion ray length in texels.
     ray_length: f32,
     // Lighting: samples per ray.
@@ -23,16 +23,24 @@ struct VolumeConfig {
     rays: u32,
     // Mesher: vertex capacity of one chunk slot.
     vertex_capacity: u32,
+    // Mesher: number of chunk slots.
+    slots: u32,
 }
 
-// slice mod rows, in [0, rows). A float floor-division, corrected to exact (any |slice| < 2^24):
-// an integer % does not vectorise on CPU adapters and dominated the mesher there.
+// floor(a / b): a float division corrected to exact (any |a| < 2^24). Integer / and % do not
+// vectorise on CPU adapters and dominated the mesher there.
+fn floor_div(a: i32, b: u32) -> i32 {
+    let r = i32(b);
+    var q = i32(floor(f32(a) / f32(b)));
+    let m = a - q * r;
+    q = select(q, q + 1, m >= r);
+    q = select(q, q - 1, m < 0);
+    return q;
+}
+
+// slice mod rows, in [0, rows).
 fn wrap_row(slice: i32, rows: u32) -> u32 {
-    let r = i32(rows);
-    var m = slice - r * i32(floor(f32(slice) / f32(rows)));
-    m = select(m, m - r, m >= r);
-    m = select(m, m + r, m < 0);
-    return u32(m);
+    return u32(slice - i32(rows) * floor_div(slice, rows));
 }
 
 // Density texel (x, world slice, z) of a volume holding `dims` texels from world slice

@@ -66,7 +66,7 @@ pub struct GpuContext {
     pub info: wgpu::AdapterInfo,
     /// Whether r32float textures can be sampled with linear filtering.
     pub float32_filterable: bool,
-    /// Whether GPU timestamp queries are available.
+    /// Whether GPU timestamp queries are available (and trusted: not on software adapters).
     pub timestamps: bool,
 }
 
@@ -115,7 +115,11 @@ impl GpuContext {
         let f = device.features();
         GpuContext {
             float32_filterable: f.contains(wgpu::Features::FLOAT32_FILTERABLE),
-            timestamps: f.contains(wgpu::Features::TIMESTAMP_QUERY),
+            // A software adapter's timestamps can bracket the recording of a pass rather than
+            // its execution (lavapipe reported 0.03 ms for a 240 ms density pass): wall time
+            // is measured there instead.
+            timestamps: f.contains(wgpu::Features::TIMESTAMP_QUERY)
+                && info.device_type != wgpu::DeviceType::Cpu,
             device,
             queue,
             info,

@@ -678,6 +678,19 @@ impl Scene {
         a as i32..b.max(a) as i32
     }
 
+    /// The cell rows of `chunks`, consecutive chunks merged into one range; empty ones dropped.
+    fn chunk_runs(&self, chunks: &[i64]) -> Vec<Range<i32>> {
+        let mut runs: Vec<Range<i32>> = Vec::new();
+        for rows in chunks.iter().map(|c| self.chunk_rows(*c)) {
+            match runs.last_mut() {
+                _ if rows.is_empty() => {}
+                Some(last) if last.end == rows.start => last.end = rows.end,
+                _ => runs.push(rows),
+            }
+        }
+        runs
+    }
+
     fn slot_of(&self, chunk: i64) -> u32 {
         chunk.rem_euclid(i64::from(self.slots)) as u32
     }
@@ -775,6 +788,8 @@ impl Scene {
             samples: self.cfg.samples,
             rays: self.cfg.rays,
             vertex_capacity: self.slot_capacity,
+            chunk_rows: self.cfg.chunk_rows,
+            slots: self.slots,
             ..Default::default()
         }
     }
@@ -813,13 +828,13 @@ impl Scene {
                 ..base
             };
         }
+        // One mesher dispatch per run of consecutive chunks (a rebuild is one run).
         let chunk_ring = 1 + LIGHTING_RANGES;
-        for (i, chunk) in work.chunks.iter().enumerate() {
-            let rows = self.chunk_rows(*chunk);
+        let runs = self.chunk_runs(&work.chunks);
+        for (i, rows) in runs.iter().enumerate() {
             configs[chunk_ring + i] = VolumeConfig {
                 first: rows.start,
                 count: (rows.end - rows.start) as u32,
-                slot: self.slot_of(*chunk),
                 ..base
             };
         }
@@ -890,11 +905,7 @@ impl Scene {
             });
             pass.set_pipeline(&self.fixed.mesher);
             let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
-            for (i, chunk) in work.chunks.iter().enumerate() {
-                let rows = self.chunk_rows(*chunk);
-                if rows.is_empty() {
-                    continue;
-                }
+            for (i, rows) in runs.iter().enumerate() {
                 pass.set_bind_group(0, &self.mesher_bg, &[ring(chunk_ring + i)]);
                 pass.dispatch_workgroups(plane, (rows.end - rows.start) as u32, 1);
             }

@@ -14,11 +14,14 @@ pub struct VolumeConfig {
     pub voxel_size: f32,
     pub first: i32,
     pub count: u32,
-    pub slot: u32,
+    pub chunk_rows: u32,
     pub ray_length: f32,
     pub samples: u32,
     pub rays: u32,
     pub vertex_capacity: u32,
+    pub slots: u32,
+    /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
+    pub _pad: [u32; 3],
 }
 
 /// Mirror of `Frame` in shaders/shared/frame.wgsl.
