@@ -1102,3 +1102,115 @@ fn a_click_on_the_rock_in_add_waterfall_mode_adds_one() {
     assert!((p.length() - 0.8).abs() < 0.25, "{p}");
     assert_eq!(app.state.undo_len(), 1);
 }
+
+#[test]
+fn moving_a_waterfall_along_rays_is_one_undo_step() {
+    let mut st = state_with("waterfall-move", small_graph());
+    let vol = sphere_volume();
+    st.add_waterfall_at_ray(&vol, glam::vec3(0.0, 3.0, 0.0), glam::Vec3::NEG_Y)
+        .expect("the ray meets the rock");
+    let mut w = st.graph.waterfalls[0];
+    w.rate = 1234.0;
+    w.spread = 0.3;
+    st.set_waterfall(0, w);
+    st.end_gesture();
+    let steps = st.undo_len();
+    // Two moves of one drag: onto the +X side, then onto the +Z side of the sphere.
+    assert!(st.move_waterfall_to_ray(0, &vol, glam::vec3(3.0, 0.0, 0.0), glam::Vec3::NEG_X));
+    assert!(st.move_waterfall_to_ray(0, &vol, glam::vec3(0.0, 0.0, 3.0), glam::Vec3::NEG_Z));
+    st.end_gesture();
+    let moved = st.graph.waterfalls[0];
+    let hit =
+        cascades::gpu::water::place_waterfall(&vol, glam::vec3(0.0, 0.0, 3.0), glam::Vec3::NEG_Z)
+            .unwrap();
+    assert_eq!(moved.position, hit.position);
+    assert!(moved.position[2] > 0.5, "{:?}", moved.position);
+    assert_eq!((moved.rate, moved.spread), (1234.0, 0.3));
+    assert_eq!(st.undo_len(), steps + 1, "a drag is one undo step");
+    // A ray past the rock, or a waterfall that is not there, changes nothing.
+    assert!(!st.move_waterfall_to_ray(0, &vol, glam::vec3(0.9, 3.0, 0.9), glam::Vec3::NEG_Y));
+    assert!(!st.move_waterfall_to_ray(1, &vol, glam::vec3(0.0, 3.0, 0.0), glam::Vec3::NEG_Y));
+    assert_eq!(st.graph.waterfalls, vec![moved]);
+    assert_eq!(st.undo_len(), steps + 1);
+    assert!(st.undo());
+    assert_eq!(st.graph.waterfalls, vec![w], "one undo puts it back");
+}
+
+#[test]
+fn dragging_a_waterfall_marker_moves_it_and_delete_over_it_removes_it() {
+    let mut h = gpu_harness(
+        state_with("gpu-drag", small_graph()),
+        egui::vec2(900.0, 600.0),
+    );
+    settle(&mut h);
+    // A waterfall on top of the sphere, with its own rate and spread.
+    h.state_mut()
+        .preview
+        .place_waterfall_along(glam::vec3(0.0, 0.95, 0.0), glam::Vec3::NEG_Y);
+    h.step();
+    h.run();
+    assert_eq!(h.state().state.graph.waterfalls.len(), 1);
+    let mut before = h.state().state.graph.waterfalls[0];
+    before.rate = 1234.0;
+    before.spread = 0.3;
+    h.state_mut().state.set_waterfall(0, before);
+    h.state_mut().state.end_gesture();
+    let app = h.state();
+    let camera = app.preview.camera;
+    let steps = app.state.undo_len();
+    let rect = app.preview.picture_rect();
+    let markers = app.preview.waterfall_markers(&app.state);
+    assert_eq!(markers.len(), 1, "{markers:?} in {rect:?}");
+    let marker = markers[0].1;
+    // Down to the middle of the picture, where the sphere faces the camera.
+    let target = rect.center();
+    assert!(marker.distance(target) > 40.0, "{marker:?} {target:?}");
+    let (origin, dir) = app.preview.ray_at(rect, target);
+    drag(&mut h, marker, target);
+    let app = h.state();
+    assert_eq!(
+        app.preview.camera, camera,
+        "dragging a marker does not orbit"
+    );
+    assert_eq!(app.state.undo_len(), steps + 1, "a drag is one undo step");
+    let after = app.state.graph.waterfalls[0];
+    let p = glam::Vec3::from(after.position);
+    assert!((p.length() - 0.8).abs() < 0.25, "{p}");
+    let off_ray = (p - origin).cross(dir).length();
+    assert!(
+        off_ray < 0.15,
+        "{p} is {off_ray} from the ray under the pointer"
+    );
+    assert!(p.distance(before.position.into()) > 0.3, "{p}");
+    assert_eq!((after.rate, after.spread), (before.rate, before.spread));
+    assert!(app.state.last_error.is_none(), "{:?}", app.state.last_error);
+    // Delete over the marker removes the waterfall, not the selected node.
+    let marker = app.preview.waterfall_markers(&app.state)[0].1;
+    let title = label_in_node(&h, BOX, "Box");
+    h.hover_at(title.center());
+    h.step();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: title.center(),
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run();
+    assert_eq!(h.state().state.selection, vec![BOX]);
+    h.hover_at(marker);
+    h.step();
+    h.key_press(egui::Key::Delete);
+    h.step();
+    let st = &h.state().state;
+    assert!(st.graph.waterfalls.is_empty());
+    assert!(
+        st.graph.nodes.contains_key(&BOX),
+        "the graph view deleted too"
+    );
+    assert_eq!(st.undo_len(), steps + 2);
+    h.state_mut().state.undo();
+    assert_eq!(h.state().state.graph.waterfalls, vec![after]);
+}

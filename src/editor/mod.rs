@@ -46,6 +46,14 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "Preview: hold W + click",
         "add a waterfall where the pointer meets the rock",
     ),
+    (
+        "Preview: drag a waterfall's ring",
+        "move the waterfall over the rock",
+    ),
+    (
+        "Preview: Del / Backspace over a ring",
+        "remove that waterfall",
+    ),
 ];
 
 /// The graph opened when none is named: `graphs/cascades.ron` in the data dir.

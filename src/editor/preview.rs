@@ -11,11 +11,14 @@
 //! plays, both take a step every frame (the water reads the volumes as they are, so it keeps
 //! flowing over the rock across param edits and recompiles). In "Add waterfall" mode (the
 //! header's button, or holding W over the picture) a click casts the camera ray through the
-//! pointer into a density read-back and adds a waterfall where it meets the rock.
+//! pointer into a density read-back and adds a waterfall where it meets the rock. Each
+//! waterfall's source is marked on the picture with a ring and its number: drag a marker to move
+//! the waterfall over the rock (one read-back at the start of the drag, the camera stays put,
+//! one undo step), or press Delete / Backspace over it to remove the waterfall.
 
 use super::state::EditorState;
 use crate::gpu::{
-    Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
+    mc::Volume, Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
     WaterConfig, WaterStats,
 };
 use eframe::egui;
@@ -120,6 +123,21 @@ struct Gpu {
 /// Seconds simulated per frame while the preview plays.
 pub const STEP_DT_S: f32 = 1.0 / 60.0;
 
+/// How close (in points) the pointer must be to a waterfall's marker to grab it.
+const MARKER_REACH: f32 = 8.0;
+
+/// A waterfall's marker held with the primary button.
+struct MarkerDrag {
+    /// Which waterfall.
+    index: usize,
+    /// The camera ray through the pointer, not yet applied.
+    ray: Option<(glam::Vec3, glam::Vec3)>,
+    /// The density the rays are cast into, read back once when the drag starts.
+    density: Option<Volume>,
+    /// The button is up: the gesture ends on the next update.
+    released: bool,
+}
+
 /// The preview panel's state.
 pub struct Preview {
     /// The camera.
@@ -153,6 +171,8 @@ pub struct Preview {
     pub placing: bool,
     reset_water: bool,
     clicks: Vec<(glam::Vec3, glam::Vec3)>,
+    drag: Option<MarkerDrag>,
+    remove: Option<usize>,
     picture: egui::Rect,
 }
 
@@ -181,6 +201,8 @@ impl Preview {
             placing: false,
             reset_water: false,
             clicks: Vec::new(),
+            drag: None,
+            remove: None,
             picture: egui::Rect::NOTHING,
         };
         if let Some(rs) = render_state {
@@ -272,7 +294,14 @@ impl Preview {
         let size = ui.available_size().max(egui::vec2(16.0, 16.0));
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
         self.picture = rect;
-        self.handle_input(ui, &response);
+        let ppp = ui.ctx().pixels_per_point() * self.render_scale;
+        self.size_px = [
+            (rect.width() * ppp).round().max(1.0) as u32,
+            (rect.height() * ppp).round().max(1.0) as u32,
+        ];
+        let texture = self
+            .ensure_target()
+            .and_then(|()| self.gpu.as_ref()?.texture);
         let holding_w = response.hovered()
             && !ui.ctx().egui_wants_keyboard_input()
             && ui.input(|i| i.key_down(egui::Key::W));
@@ -280,23 +309,20 @@ impl Preview {
             if response.hovered() {
                 ui.ctx().set_cursor_icon(egui::CursorIcon::Crosshair);
             }
-            if response.clicked_by(egui::PointerButton::Primary) {
+            // A click that let go of a marker adds nothing.
+            if response.clicked_by(egui::PointerButton::Primary) && self.drag.is_none() {
                 if let Some(p) = response.interact_pointer_pos() {
                     let (origin, dir) = self.ray_at(rect, p);
                     self.clicks.push((origin, dir));
                 }
             }
         }
-        let ppp = ui.ctx().pixels_per_point() * self.render_scale;
-        self.size_px = [
-            (rect.width() * ppp).round().max(1.0) as u32,
-            (rect.height() * ppp).round().max(1.0) as u32,
-        ];
+        if texture.is_some() && self.unavailable.is_none() {
+            self.handle_markers(ui, &response, st);
+        }
+        self.handle_input(ui, &response);
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 0.0, egui::Color32::from_rgb(20, 22, 26));
-        let texture = self
-            .ensure_target()
-            .and_then(|()| self.gpu.as_ref()?.texture);
         match (texture, &self.unavailable) {
             (Some(id), None) => {
                 painter.image(
@@ -306,28 +332,16 @@ impl Preview {
                     egui::Color32::WHITE,
                 );
                 // Where the waterfalls are born.
-                let vp = self.camera.view_proj(rect.width() / rect.height().max(1.0));
-                for (i, w) in st.graph.waterfalls.iter().enumerate() {
-                    let c = vp * glam::Vec3::from(w.position).extend(1.0);
-                    if c.w <= 0.0 {
-                        continue;
-                    }
-                    let n = c.truncate() / c.w;
-                    let at = egui::pos2(
-                        rect.left() + (n.x * 0.5 + 0.5) * rect.width(),
-                        rect.top() + (0.5 - n.y * 0.5) * rect.height(),
+                for (i, at) in self.waterfall_markers(st) {
+                    let blue = egui::Color32::from_rgb(90, 190, 255);
+                    painter.circle_stroke(at, 5.0, egui::Stroke::new(1.5, blue));
+                    painter.text(
+                        at + egui::vec2(7.0, -7.0),
+                        egui::Align2::LEFT_BOTTOM,
+                        i.to_string(),
+                        egui::FontId::proportional(11.0),
+                        blue,
                     );
-                    if rect.contains(at) {
-                        let blue = egui::Color32::from_rgb(90, 190, 255);
-                        painter.circle_stroke(at, 5.0, egui::Stroke::new(1.5, blue));
-                        painter.text(
-                            at + egui::vec2(7.0, -7.0),
-                            egui::Align2::LEFT_BOTTOM,
-                            i.to_string(),
-                            egui::FontId::proportional(11.0),
-                            blue,
-                        );
-                    }
                 }
             }
             _ => {
@@ -346,8 +360,51 @@ impl Preview {
         }
     }
 
+    /// The waterfalls' markers: a primary press near one starts dragging it (the moves are
+    /// applied in [`Preview::update`]), Delete or Backspace over one removes it.
+    fn handle_markers(&mut self, ui: &egui::Ui, response: &egui::Response, st: &EditorState) {
+        if let Some(mut drag) = self.drag.take() {
+            ui.ctx().set_cursor_icon(egui::CursorIcon::Grabbing);
+            if !ui.input(|i| i.pointer.primary_down()) {
+                drag.released = true;
+            } else if response.dragged_by(egui::PointerButton::Primary)
+                && response.drag_delta() != egui::Vec2::ZERO
+            {
+                if let Some(p) = response.interact_pointer_pos() {
+                    drag.ray = Some(self.ray_at(self.picture, p));
+                }
+            }
+            self.drag = Some(drag);
+            return;
+        }
+        let Some(index) = response.hover_pos().and_then(|p| self.marker_at(st, p)) else {
+            return;
+        };
+        ui.ctx().set_cursor_icon(egui::CursorIcon::Grab);
+        response
+            .clone()
+            .on_hover_text_at_pointer(format!("Waterfall {index}: drag to move, Delete to remove"));
+        if ui.input(|i| i.pointer.primary_pressed()) {
+            self.drag = Some(MarkerDrag {
+                index,
+                ray: None,
+                density: None,
+                released: false,
+            });
+        } else if !ui.ctx().egui_wants_keyboard_input() {
+            // Consumed, so the graph view does not also delete its selected nodes.
+            let none = egui::Modifiers::NONE;
+            let delete = ui.ctx().input_mut(|i| {
+                i.consume_key(none, egui::Key::Delete) | i.consume_key(none, egui::Key::Backspace)
+            });
+            if delete {
+                self.remove = Some(index);
+            }
+        }
+    }
+
     fn handle_input(&mut self, ui: &egui::Ui, response: &egui::Response) {
-        if response.dragged_by(egui::PointerButton::Primary) {
+        if response.dragged_by(egui::PointerButton::Primary) && self.drag.is_none() {
             let d = response.drag_delta();
             self.camera.orbit(-d.x * 0.01, d.y * 0.01);
         }
@@ -386,6 +443,40 @@ impl Preview {
     /// Where the picture was drawn last frame.
     pub fn picture_rect(&self) -> egui::Rect {
         self.picture
+    }
+
+    /// The waterfalls' markers on the picture, in points, with the waterfalls' indices: where
+    /// their sources are seen from the camera, leaving out those behind it or off the picture.
+    pub fn waterfall_markers(&self, st: &EditorState) -> Vec<(usize, egui::Pos2)> {
+        let rect = self.picture;
+        let vp = self.camera.view_proj(rect.width() / rect.height().max(1.0));
+        st.graph
+            .waterfalls
+            .iter()
+            .enumerate()
+            .filter_map(|(i, w)| {
+                let c = vp * glam::Vec3::from(w.position).extend(1.0);
+                if c.w <= 0.0 {
+                    return None;
+                }
+                let n = c.truncate() / c.w;
+                let at = egui::pos2(
+                    rect.left() + (n.x * 0.5 + 0.5) * rect.width(),
+                    rect.top() + (0.5 - n.y * 0.5) * rect.height(),
+                );
+                rect.contains(at).then_some((i, at))
+            })
+            .collect()
+    }
+
+    /// The waterfall whose marker is nearest `p`, if one is within [`MARKER_REACH`] of it.
+    fn marker_at(&self, st: &EditorState, p: egui::Pos2) -> Option<usize> {
+        self.waterfall_markers(st)
+            .into_iter()
+            .map(|(i, at)| (i, at.distance(p)))
+            .filter(|&(_, d)| d <= MARKER_REACH)
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
     }
 
     /// Adds a waterfall where the ray meets the rock, on the next [`Preview::update`] (what a
@@ -467,6 +558,14 @@ impl Preview {
     /// parameter buffer after a param edit, the window after a move along Y) and renders the
     /// picture. Call once per frame after the UI has handled its input.
     pub fn update(&mut self, st: &mut EditorState) {
+        // What the markers did that needs no GPU: a removal, the end of a drag.
+        if let Some(i) = self.remove.take() {
+            st.remove_waterfall(i);
+        }
+        if self.drag.as_ref().is_some_and(|d| d.released) {
+            self.drag = None;
+            st.end_gesture();
+        }
         let cfg = self.scene_config(st);
         let Some(gpu) = self.gpu.as_mut() else {
             return;
@@ -604,6 +703,19 @@ impl Preview {
                     st.add_waterfall_at_ray(&vol, origin, dir);
                 }
                 Err(e) => st.last_error = Some(format!("add waterfall: {e}")),
+            }
+        }
+        // A dragged marker follows the pointer over the rock, by the same rule: the density is
+        // read back once, when the drag starts, and every move is cast into it.
+        if let Some(drag) = self.drag.as_mut().filter(|_| self.pending.is_empty()) {
+            if drag.density.is_none() {
+                match scene.read_density(&gpu.ctx) {
+                    Ok(vol) => drag.density = Some(vol),
+                    Err(e) => st.last_error = Some(format!("move waterfall: {e}")),
+                }
+            }
+            if let (Some(vol), Some((origin, dir))) = (&drag.density, drag.ray.take()) {
+                st.move_waterfall_to_ray(drag.index, vol, origin, dir);
             }
         }
         // The water: made once per scene, then only fed new waterfalls.

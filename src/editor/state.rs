@@ -604,6 +604,34 @@ impl EditorState {
         }
     }
 
+    /// Moves waterfall `i` to where the ray from `origin` along `dir` first meets the rock of
+    /// `vol`, keeping its rate and spread, as dragging its marker in the preview does. Like
+    /// [`Self::set_waterfall`], successive calls are one undo step until
+    /// [`Self::end_gesture`]. False (and nothing changes) when the ray misses the rock or there
+    /// is no waterfall `i`.
+    pub fn move_waterfall_to_ray(
+        &mut self,
+        i: usize,
+        vol: &Volume,
+        origin: glam::Vec3,
+        dir: glam::Vec3,
+    ) -> bool {
+        let Some(&old) = self.graph.waterfalls.get(i) else {
+            return false;
+        };
+        let Some(at) = water::place_waterfall(vol, origin, dir) else {
+            return false;
+        };
+        self.set_waterfall(
+            i,
+            Waterfall {
+                position: at.position,
+                ..old
+            },
+        );
+        true
+    }
+
     /// Changes waterfall `i` (position, rate, spread); successive calls for the same waterfall
     /// are one undo step until [`Self::end_gesture`]. Values are clamped to what a file allows.
     pub fn set_waterfall(&mut self, i: usize, w: Waterfall) {
