@@ -1,12 +1,15 @@
 // Mesher stage: marching cubes over `count` world cell rows from `first` (whole mesh chunks of
-// `chunk_rows` rows), each row into the slot of its chunk. One thread per cell, one dispatch
-// for every chunk of a rebuild: the case from the 8 corner densities (inside = density > 0);
-// a cell with triangles reserves space in the slot with one atomic add (only surface cells,
-// a few percent, do), then writes its triangles: positions interpolated on the cut edges,
-// normals from the interpolated density gradient, occlusion from the lighting volume at the
-// edge's air corner. The slot's counter keeps the true total, so overflow past
-// `vertex_capacity` is reported, never silent. `finalize` turns counters into indirect draws.
-// Keep Vertex in sync with src/gpu/mc.rs and the tables' layout with mc::gpu_table.
+// `chunk_rows` rows), each row into the slot of its chunk, one dispatch for every chunk of a
+// rebuild. A workgroup takes 64 cells of one row: each thread finds its cell's case from the 8
+// corner densities (inside = density > 0); the cells with triangles (only surface cells, a few
+// percent) are listed in workgroup memory, the workgroup reserves their vertices in its slot
+// with one atomic add, and then every thread writes vertices of the listed cells in turn, so
+// no thread idles while a neighbour loops over its triangles. A vertex is interpolated on its
+// cut edge, with the normal from the interpolated density gradient and the occlusion of the
+// lighting volume at the edge's air corner. The slot's counter keeps the true total, so
+// overflow past `vertex_capacity` is reported, never silent. `finalize` turns counters into
+// indirect draws. Keep Vertex in sync with src/gpu/mc.rs and the tables' layout with
+// mc::gpu_table.
 
 //#import shared/volume
 
@@ -27,68 +30,115 @@ struct Vertex {
 
 const TRI_STRIDE: u32 = 24u;
 
+const WORKGROUP: u32 = 64u;
+
+// Active cells of the workgroup (low 16 bits) and their vertices (high 16 bits): one atomic
+// hands each cell its list entry and its first vertex, so entries are in vertex order.
+var<workgroup> wg_packed: atomic<u32>;
+// Per active cell: local index, case, first vertex within the workgroup.
+var<workgroup> wg_cells: array<vec3<u32>, WORKGROUP>;
+// Where the workgroup's vertices start: its slot's first vertex, and its own within the slot.
+var<workgroup> wg_slot_start: u32;
+var<workgroup> wg_first: u32;
+
 fn corner_offset(c: u32) -> vec3<i32> {
     return vec3<i32>(i32(c & 1u), i32((c >> 1u) & 1u), i32((c >> 2u) & 1u));
 }
 
-fn load(c: vec3<i32>) -> f32 {
-    return load_window(density_tex, c, cfg.dims, cfg.window_first);
+// Texel of corner c of the cell at `base`: cells never reach past the volume or the window,
+// so only the row wraps.
+fn corner_texel(base: vec3<i32>, c: u32) -> vec3<i32> {
+    let o = corner_offset(c);
+    return vec3<i32>(base.x + o.x, i32(wrap_row(base.y + o.y, cfg.dims.y)), base.z + o.z);
+}
+
+// Cell `i` of an X-Z slice (X fastest) in world cell row `row`.
+fn cell_base(i: u32, row: i32) -> vec3<i32> {
+    let cells_x = cfg.dims.x - 1u;
+    let z = floor_div(i32(i), cells_x);
+    return vec3<i32>(i32(i) - z * i32(cells_x), row, z);
 }
 
 fn gradient(c: vec3<i32>) -> vec3<f32> {
     return window_gradient(density_tex, c, cfg.dims, cfg.window_first);
 }
 
-fn occlusion_at(c: vec3<i32>) -> f32 {
-    let t = vec3<i32>(c.x, i32(wrap_row(c.y, cfg.dims.y)), c.z);
-    return textureLoad(lighting_tex, t, 0).w;
-}
-
 @compute @workgroup_size(64)
-fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
-    var edge_a = array<u32, 12>(0u, 2u, 4u, 6u, 0u, 1u, 4u, 5u, 0u, 1u, 2u, 3u);
-    var edge_b = array<u32, 12>(1u, 3u, 5u, 7u, 2u, 3u, 6u, 7u, 4u, 5u, 6u, 7u);
-    let cells_x = cfg.dims.x - 1u;
-    let cells_z = cfg.dims.z - 1u;
-    let valid = gid.x < cells_x * cells_z && gid.y < cfg.count;
-    let base = vec3<i32>(i32(gid.x % cells_x), cfg.first + i32(gid.y), i32(gid.x / max(cells_x, 1u)));
-    var f: array<f32, 8>;
+fn main(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) lid: u32,
+    @builtin(workgroup_id) wid: vec3<u32>,
+) {
+    if lid == 0u {
+        atomicStore(&wg_packed, 0u);
+    }
+    workgroupBarrier();
+    let cells = (cfg.dims.x - 1u) * (cfg.dims.z - 1u);
+    let row = cfg.first + i32(wid.y);
     var mc_case = 0u;
-    if valid {
+    if gid.x < cells && wid.y < cfg.count {
+        let base = cell_base(gid.x, row);
         for (var c = 0u; c < 8u; c++) {
-            f[c] = load(base + corner_offset(c));
-            mc_case |= select(0u, 1u << c, f[c] > 0.0);
+            let f = textureLoad(density_tex, corner_texel(base, c), 0).x;
+            mc_case |= select(0u, 1u << c, f > 0.0);
         }
     }
-    let count = select(0u, u32(mc_table[mc_case]), valid);
-    if count == 0u {
-        return;
+    let count = u32(mc_table[mc_case]);
+    if count > 0u {
+        let old = atomicAdd(&wg_packed, (count << 16u) | 1u);
+        wg_cells[old & 0xffffu] = vec3<u32>(lid, mc_case, old >> 16u);
     }
-    let slot = wrap_row(floor_div(base.y, cfg.chunk_rows), cfg.slots);
-    let first_vertex = atomicAdd(&counters[slot], count);
+    workgroupBarrier();
+    let packed = atomicLoad(&wg_packed);
+    let listed = packed & 0xffffu;
+    let total = packed >> 16u;
+    if lid == 0u && total > 0u {
+        let slot = wrap_row(floor_div(row, cfg.chunk_rows), cfg.slots);
+        wg_slot_start = slot * cfg.vertex_capacity;
+        wg_first = atomicAdd(&counters[slot], total);
+    }
+    workgroupBarrier();
 
-    for (var k = 0u; k < count; k++) {
-        let index = first_vertex + k;
+    var edge_a = array<u32, 12>(0u, 2u, 4u, 6u, 0u, 1u, 4u, 5u, 0u, 1u, 2u, 3u);
+    var edge_b = array<u32, 12>(1u, 3u, 5u, 7u, 2u, 3u, 6u, 7u, 4u, 5u, 6u, 7u);
+    for (var i = lid; i < total; i += WORKGROUP) {
+        let index = wg_first + i;
         if index >= cfg.vertex_capacity {
             break;
         }
-        let e = u32(mc_table[256u + mc_case * TRI_STRIDE + k]);
+        // The listed cell holding vertex i: the last entry whose first vertex is <= i.
+        var lo = 0u;
+        var hi = listed;
+        while hi - lo > 1u {
+            let mid = (lo + hi) / 2u;
+            if wg_cells[mid].z <= i {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let cell = wg_cells[lo];
+        let base = cell_base(wid.x * WORKGROUP + cell.x, row);
+        let e = u32(mc_table[256u + cell.y * TRI_STRIDE + i - cell.z]);
         let a = edge_a[e];
         let b = edge_b[e];
-        let t = clamp(f[a] / (f[a] - f[b]), 0.0, 1.0);
+        let ta = corner_texel(base, a);
+        let tb = corner_texel(base, b);
+        let fa = textureLoad(density_tex, ta, 0).x;
+        let fb = textureLoad(density_tex, tb, 0).x;
+        let t = clamp(fa / (fa - fb), 0.0, 1.0);
         let ca = base + corner_offset(a);
         let cb = base + corner_offset(b);
-        let pa = vec3<f32>(ca);
-        let pb = vec3<f32>(cb);
-        let q = pa + t * (pb - pa);
-        let g = gradient(ca) + t * (gradient(cb) - gradient(ca));
+        let q = mix(vec3<f32>(ca), vec3<f32>(cb), t);
+        let ga = gradient(ca);
+        let g = ga + t * (gradient(cb) - ga);
         let len = length(g);
         var v: Vertex;
         v.position = texel_world(q.x, q.y, q.z, cfg.voxel_size);
         v.normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
-        v.occlusion = occlusion_at(select(ca, cb, f[a] > 0.0));
+        v.occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
         v.pad = 0.0;
-        vertices[slot * cfg.vertex_capacity + index] = v;
+        vertices[wg_slot_start + index] = v;
     }
 }
 
