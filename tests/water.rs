@@ -234,6 +234,46 @@ fn wetness_rises_under_a_waterfall_and_dries_when_it_is_removed() {
 }
 
 #[test]
+fn wetness_of_the_slices_a_scroll_drops_does_not_reappear_on_the_new_ones() {
+    let mut s = setup(1 << 16, 1500.0);
+    steps(&mut s, 150);
+    let [wx, wy, wz] = s.scene.wetness_dims().map(|d| d as usize);
+    // Wetness of the rows that will hold the slices a scroll up by `by` brings in: the rows
+    // of the lowest slices, where the water pools.
+    let by = s.scene.config().dims[1] as i32 / 4;
+    let end = s.scene.window_first() + s.scene.config().dims[1] as i32;
+    let rows: Vec<usize> = (end..end + by)
+        .map(|slice| slice.div_euclid(2).rem_euclid(wy as i32) as usize)
+        .collect();
+    let wet_in_rows = |wet: &[f32]| {
+        let mut n = 0;
+        for z in 0..wz {
+            for &r in &rows {
+                n += wet[(z * wy + r) * wx..(z * wy + r + 1) * wx]
+                    .iter()
+                    .filter(|w| **w > 0.0)
+                    .count();
+            }
+        }
+        n
+    };
+    let before = water::read_wetness(ctx(), &s.scene).unwrap();
+    assert!(
+        wet_in_rows(&before) > 10,
+        "the low rows are wet before the scroll"
+    );
+    let first = s.scene.window_first();
+    s.scene.scroll_to(ctx(), first + by);
+    let after = water::read_wetness(ctx(), &s.scene).unwrap();
+    assert_eq!(wet_in_rows(&after), 0, "the new slices start dry");
+    let kept = after.iter().filter(|w| **w > 0.1).count();
+    assert!(
+        kept > 0,
+        "the rows that stay in the window keep their wetness"
+    );
+}
+
+#[test]
 fn water_survives_a_graph_recompile() {
     let mut s = setup(1 << 16, 1500.0);
     steps(&mut s, 90);

@@ -114,6 +114,9 @@ pub struct Work {
     pub lighting: Vec<Range<i32>>,
     /// Chunks re-meshed.
     pub chunks: Vec<i64>,
+    /// World slices that entered the window on a scroll: their wetness rows held the slices
+    /// that left, and are cleared (dry rock).
+    pub dry: Option<Range<i32>>,
 }
 
 /// Something drawn into the scene's render pass after the rock (water, swarm): depth-tested
@@ -705,6 +708,7 @@ impl Scene {
             density: Some(self.window()),
             lighting: vec![self.window()],
             chunks: self.visible_chunks().collect(),
+            dry: None,
         }
     }
 
@@ -730,7 +734,10 @@ impl Scene {
             return Work::default();
         }
         if (new.start - old.start).unsigned_abs() >= self.cfg.dims[1] {
-            return self.full_work();
+            return Work {
+                dry: Some(new),
+                ..self.full_work()
+            };
         }
         let up = new.start > old.start;
         let fresh = if up {
@@ -769,9 +776,10 @@ impl Scene {
         chunks.sort_unstable();
         chunks.dedup();
         Work {
-            density: Some(fresh),
+            density: Some(fresh.clone()),
             lighting,
             chunks,
+            dry: Some(fresh),
         }
     }
 
@@ -851,6 +859,9 @@ impl Scene {
         }
         ctx.queue.write_buffer(&self.config_ring, 0, &bytes);
 
+        if let Some(r) = &work.dry {
+            self.clear_wetness(enc, r.clone());
+        }
         if let Some(r) = &work.density {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("density"),
@@ -927,6 +938,26 @@ impl Scene {
             for r in written {
                 let offset = u64::from(r.start / 2) * wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT;
                 enc.resolve_query_set(&t.set, r, &t.resolve, offset);
+            }
+        }
+    }
+
+    /// Clears the wetness rows of world slices `slices` (a wetness row spans two slices; the
+    /// row past the last one is cleared too, as wetness is interpolated across it).
+    fn clear_wetness(&self, enc: &mut wgpu::CommandEncoder, slices: Range<i32>) {
+        let [wx, wy, wz] = self.wet_dims.map(u64::from);
+        let first = slices.start.div_euclid(2);
+        let count = ((slices.end - 1).div_euclid(2) - first + 2).clamp(0, wy as i32) as u64;
+        let row = first.rem_euclid(wy as i32) as u64;
+        // The rows, split where they wrap.
+        let runs = [
+            (row, count.min(wy - row)),
+            (0, count.saturating_sub(wy - row)),
+        ];
+        for z in 0..wz {
+            for (start, len) in runs.into_iter().filter(|(_, len)| *len > 0) {
+                let at = ((z * wy + start) * wx) * 4;
+                enc.clear_buffer(&self.wet_buf, at, Some(len * wx * 4));
             }
         }
     }
