@@ -2,10 +2,11 @@
 // lights, diffuse and Phong specular; occlusion darkens diffuse as-is and specular faster
 // (saturate((occ - 0.2) / 0.2)); low-frequency colour noise comes from the graph. The rock
 // texture sets are the textures baked at start-up (this stage is built with shared/rock_sampled
-// in place of shared/rock), mip-mapped by the pixel's footprint. Quality 1 adds the detail bump
-// map (tri-planar, the seed's narrowed blend) scaled by the material's bump strength; quality 2 adds displacement mapping where a pixel is smaller than the relief: 10 linear
-// ray-march steps into the detail height field plus 5 refinement steps, and the material is
-// evaluated at the displaced point.
+// in place of shared/rock), mip-mapped by the pixel's footprint. Quality 1 adds the seed's
+// detail maps (texture set 4, tri-planar): a colour detail map on the albedo and a bump detail
+// map scaled by the material's bump strength. Quality 2 adds displacement mapping where a pixel
+// is smaller than the relief: each projection of the material's tri-planar lookups marches the
+// eye ray 10 + 5 steps into its own height map and reads its colour there (shared/triplanar).
 // Wetness comes from the water stage's half-resolution wetness volume (group 2): the graph's
 // material darkens and shines where wet, and the normal is perturbed by three octaves of
 // animated noise flowing downward (time added to .y of each octave's coordinate).
@@ -40,49 +41,14 @@ fn vs_main(v: VertexIn) -> VertexOut {
     return out;
 }
 
+// Repeats per world unit of the detail set.
 const DETAIL_SCALE: f32 = 6.0;
-const DISPLACEMENT_DEPTH: f32 = 0.02;
-
-fn detail_height(p: vec3<f32>, n: vec3<f32>) -> f32 {
-    return rock_triplanar(p, n, DETAIL_SCALE, 2u).a;
-}
 
 // Normal perturbed by the slope of the detail height (the bump map), projected onto the surface.
 fn bumped_normal(p: vec3<f32>, n: vec3<f32>, strength: f32) -> vec3<f32> {
-    let g = rock_triplanar_gradient(p, n, DETAIL_SCALE, 2u);
+    let g = rock_triplanar_gradient(p, n, DETAIL_SCALE, ROCK_DETAIL_SET);
     let tangential = g - n * dot(g, n);
-    return normalize(n - 0.02 * strength * tangential);
-}
-
-// March the eye ray below the surface until it passes under the detail height field.
-fn displaced_point(p: vec3<f32>, n: vec3<f32>, eye_dir: vec3<f32>) -> vec3<f32> {
-    let cos_in = max(dot(eye_dir, n), 0.2);
-    let step = DISPLACEMENT_DEPTH / cos_in / 10.0;
-    var t = 0.0;
-    var hit = -1.0;
-    for (var i = 0; i < 10; i++) {
-        t += step;
-        let q = p - eye_dir * t;
-        let depth = t * cos_in;
-        if hit < 0.0 && depth >= (1.0 - detail_height(q, n)) * DISPLACEMENT_DEPTH {
-            hit = t;
-        }
-    }
-    if hit < 0.0 {
-        return p - eye_dir * t;
-    }
-    var lo = hit - step;
-    var hi = hit;
-    for (var i = 0; i < 5; i++) {
-        let mid = 0.5 * (lo + hi);
-        let q = p - eye_dir * mid;
-        if mid * cos_in >= (1.0 - detail_height(q, n)) * DISPLACEMENT_DEPTH {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    return p - eye_dir * hi;
+    return normalize(n - 0.008 * strength * tangential);
 }
 
 // Three octaves of noise at varying scales and swizzles, each flowing down over time; only the
@@ -103,17 +69,21 @@ fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
     let eye_dir = normalize(frame.eye.xyz - v.world);
     let quality = u32(frame.params.y);
     let dist = length(frame.eye.xyz - v.world);
-    var p = v.world;
-    // Displace where the relief spans more than a pixel (further away it could not show).
+    let p = v.world;
+    // The material's tri-planar lookups displace where the relief spans more than a pixel
+    // (further away it could not show).
     let pixel = max(length(rock_footprint[0]), length(rock_footprint[1]));
-    if quality >= 2u && pixel < DISPLACEMENT_DEPTH {
-        p = displaced_point(v.world, n0, eye_dir);
-    }
+    rock_eye = eye_dir;
+    rock_displace = quality >= 2u && pixel < ROCK_RELIEF_DEPTH;
     let occ = saturate(v.occlusion);
     let wet = wetness_at(p);
-    let m = material(Surface(p, n0, occ, wet));
+    var m = material(Surface(p, n0, occ, wet));
+    rock_displace = false;
     var n = n0;
     if quality >= 1u {
+        // The detail maps: sandy colour (mean 0.5, so twice it keeps the albedo on average)
+        // and divots; mip-mapping fades both out with distance.
+        m.albedo *= 2.0 * rock_triplanar(p, n0, DETAIL_SCALE, ROCK_DETAIL_SET).rgb;
         n = bumped_normal(p, n0, m.bump);
     }
     if wet > 0.0 {

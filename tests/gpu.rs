@@ -491,3 +491,43 @@ fn baked_rock_textures_repeat_and_match_their_mips_and_slopes() {
     // The sets differ.
     assert_ne!(top.color[..n * n], top.color[n * n..2 * n * n]);
 }
+
+#[test]
+fn each_quality_level_adds_detail_and_displacement_only_up_close() {
+    use cascades::gpu::Quality;
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [48, 96, 48];
+    let mut s = scene_for(&g);
+    let far = s.framing_camera();
+    let mut close = far;
+    close.zoom(0.25);
+    let mut picture = |q: Quality, size: [u32; 2], camera: &cascades::gpu::Camera| {
+        s.quality = q;
+        let target = RenderTarget::new(ctx(), size).unwrap();
+        target.render_image(ctx(), &s, camera).unwrap()
+    };
+    let size = [256, 192];
+    let low = picture(Quality::Low, size, &close);
+    let medium = picture(Quality::Medium, size, &close);
+    let high = picture(Quality::High, size, &close);
+    let (detail, displaced) = (
+        mean_abs_error(&low, &medium),
+        mean_abs_error(&medium, &high),
+    );
+    eprintln!("low -> medium {detail:.3}, medium -> high {displaced:.3} per channel");
+    assert!(
+        detail > 0.5,
+        "the detail maps change the picture ({detail})"
+    );
+    assert!(
+        displaced > 0.2,
+        "displacement changes the close-up ({displaced})"
+    );
+    // From afar a pixel covers more than the relief: high draws what medium draws.
+    let tiny = [48, 36];
+    let (m, h) = (
+        picture(Quality::Medium, tiny, &far),
+        picture(Quality::High, tiny, &far),
+    );
+    assert_eq!(mean_abs_error(&m, &h), 0.0);
+}

@@ -1,7 +1,8 @@
 // Procedural rock texture sets: for a 2D texture coordinate, a colour, a matching height (the
 // seed derived heights from the colour maps; here both come from the same 2D noise, so they
-// always line up) and the height's slope (the bump map). Sets differ in palette and grain. Every
-// octave has a whole number of cells per uv unit and its lattice wraps there, so a set repeats
+// always line up) and the height's slope (the bump map). Sets 0 to 3 differ in palette and
+// grain; set 4 is the seed's detail set, one for all rock: sandy grey colour noise around 0.5
+// (the renderer multiplies the albedo by twice it) and divots and creases. Every octave has a whole number of cells per uv unit and its lattice wraps there, so a set repeats
 // seamlessly every uv unit: the renderer bakes them into textures at start-up
 // (shaders/rock_textures.wgsl) and samples those instead (shared/rock_sampled); exported
 // shaders evaluate these functions.
@@ -32,6 +33,12 @@ fn rock_noise2(uv: vec2<f32>, period: vec2<i32>, tex_set: u32) -> f32 {
 // Height in [0, 1] of set `tex_set` at `uv`: four octaves of 4, 8, 16 and 32 cells per unit (the
 // strata of sets 1 and 3 run along u: a quarter of the cells along u, twice along v).
 fn rock_height(uv: vec2<f32>, tex_set: u32) -> f32 {
+    if tex_set == ROCK_DETAIL_SET {
+        // Shallow creases: ridges of two octaves of noise.
+        let a = 1.0 - abs(2.0 * rock_noise2(uv, vec2<i32>(16), 401u) - 1.0);
+        let b = 1.0 - abs(2.0 * rock_noise2(uv, vec2<i32>(32), 433u) - 1.0);
+        return 0.6 + 0.4 * (0.65 * a + 0.35 * b);
+    }
     var cells = vec2<i32>(4, 4);
     if (tex_set % 2u) == 1u {
         cells = vec2<i32>(1, 8);
@@ -59,6 +66,11 @@ fn rock_palette(tex_set: u32) -> mat2x3<f32> {
 // (`duv_dx`, `duv_dy`, for the sampled twin's mip level) is not used.
 fn rock_texture(uv: vec2<f32>, duv_dx: vec2<f32>, duv_dy: vec2<f32>, tex_set: u32) -> vec4<f32> {
     let h = rock_height(uv, tex_set);
+    if tex_set == ROCK_DETAIL_SET {
+        let sand = 0.5 + 0.18 * (rock_noise2(uv, vec2<i32>(128), 503u) - 0.5)
+            + 0.1 * (rock_noise2(uv, vec2<i32>(32), 509u) - 0.5);
+        return vec4<f32>(vec3<f32>(sand), h);
+    }
     let pal = rock_palette(tex_set);
     let grain = rock_noise2(uv, vec2<i32>(64), tex_set + 101u);
     let col = mix(pal[0], pal[1], saturate(h * 1.2 - 0.1)) * (0.88 + 0.24 * grain);

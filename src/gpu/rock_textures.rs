@@ -12,8 +12,9 @@ use crate::compile::shaders::ShaderLibrary;
 /// Texels along each side of a set (one texture repeat). `ROCK_BUMP_STEP` in
 /// shaders/shared/rock.wgsl is one texel of this size.
 pub const SIZE: u32 = 256;
-/// Texture sets (layers), as the `triplanar` node's `texture_set` param allows.
-pub const SETS: u32 = 4;
+/// Texture sets (layers): the four the `triplanar` node's `texture_set` param picks, and the
+/// detail set (4) the renderer's detail maps use.
+pub const SETS: u32 = 5;
 /// Mip levels down to 1 x 1.
 pub const MIP_LEVELS: u32 = SIZE.ilog2() + 1;
 /// Format of the colour + height array.

@@ -27,10 +27,10 @@ use wgpu::util::DeviceExt;
 pub enum Quality {
     /// Material and lighting only.
     Low,
-    /// Plus the detail bump map.
+    /// Plus the detail maps (colour and bump).
     #[default]
     Medium,
-    /// Plus displacement mapping (10 + 5 ray-march steps).
+    /// Plus displacement mapping up close (10 + 5 ray-march steps per projection).
     High,
 }
 
