@@ -31,12 +31,15 @@ struct Vertex {
 const TRI_STRIDE: u32 = 24u;
 
 const WORKGROUP: u32 = 64u;
+// Most cell rows one thread classifies (cfg.rows_per_thread; src/gpu/scene.rs).
+const MAX_ROWS_PER_THREAD: u32 = 4u;
 
 // Active cells of the workgroup (low 16 bits) and their vertices (high 16 bits): one atomic
 // hands each cell its list entry and its first vertex, so entries are in vertex order.
 var<workgroup> wg_packed: atomic<u32>;
-// Per active cell: local index, case, first vertex within the workgroup.
-var<workgroup> wg_cells: array<vec3<u32>, WORKGROUP>;
+// Per active cell: local index + row in the block * WORKGROUP, case, first vertex within the
+// workgroup.
+var<workgroup> wg_cells: array<vec3<u32>, WORKGROUP * MAX_ROWS_PER_THREAD>;
 // Where the workgroup's vertices start: its slot's first vertex, and its own within the slot.
 var<workgroup> wg_slot_start: u32;
 var<workgroup> wg_first: u32;
@@ -63,6 +66,28 @@ fn gradient(c: vec3<i32>) -> vec3<f32> {
     return window_gradient(density_tex, c, cfg.dims, cfg.window_first);
 }
 
+// Density of the 4 texels (x, z), (x + 1, z), (x, z + 1), (x + 1, z + 1) of world slice
+// `slice` (clamped to the window): one face of a cell.
+fn face(base: vec3<i32>, slice: i32) -> vec4<f32> {
+    let s = clamp(slice, cfg.window_first, cfg.window_first + i32(cfg.dims.y) - 1);
+    let r = i32(wrap_row(s, cfg.dims.y));
+    return vec4<f32>(
+        textureLoad(density_tex, vec3<i32>(base.x, r, base.z), 0).x,
+        textureLoad(density_tex, vec3<i32>(base.x + 1, r, base.z), 0).x,
+        textureLoad(density_tex, vec3<i32>(base.x, r, base.z + 1), 0).x,
+        textureLoad(density_tex, vec3<i32>(base.x + 1, r, base.z + 1), 0).x,
+    );
+}
+
+// The marching cubes case of a cell from its bottom and top faces (corner bit c: x = c & 1,
+// y = (c >> 1) & 1, z = (c >> 2) & 1).
+fn cell_case(bottom: vec4<f32>, top: vec4<f32>) -> u32 {
+    let b = vec4<u32>(bottom > vec4<f32>(0.0));
+    let t = vec4<u32>(top > vec4<f32>(0.0));
+    return b.x | (b.y << 1u) | (t.x << 2u) | (t.y << 3u) | (b.z << 4u) | (b.w << 5u) | (t.z << 6u)
+        | (t.w << 7u);
+}
+
 @compute @workgroup_size(64)
 fn main(
     @builtin(global_invocation_id) gid: vec3<u32>,
@@ -73,27 +98,35 @@ fn main(
         atomicStore(&wg_packed, 0u);
     }
     workgroupBarrier();
+    // The workgroup's block of rows: `rows_per_thread` rows aligned to world multiples of it,
+    // so a block never straddles two chunks; rows outside [first, first + count) are skipped.
+    let k = cfg.rows_per_thread;
+    let block = (floor_div(cfg.first, k) + i32(wid.y)) * i32(k);
+    let end = cfg.first + i32(cfg.count);
     let cells = (cfg.dims.x - 1u) * (cfg.dims.z - 1u);
-    let row = cfg.first + i32(wid.y);
-    var mc_case = 0u;
-    if gid.x < cells && wid.y < cfg.count {
-        let base = cell_base(gid.x, row);
-        for (var c = 0u; c < 8u; c++) {
-            let f = textureLoad(density_tex, corner_texel(base, c), 0).x;
-            mc_case |= select(0u, 1u << c, f > 0.0);
+    let base = cell_base(min(gid.x, cells - 1u), block);
+    // Each row's top face is the next row's bottom face: 4 loads per cell, not 8.
+    var bottom = face(base, block);
+    for (var j = 0u; j < k; j++) {
+        let row = block + i32(j);
+        let top = face(base, row + 1);
+        var mc_case = cell_case(bottom, top);
+        bottom = top;
+        if gid.x >= cells || row < cfg.first || row >= end {
+            mc_case = 0u;
         }
-    }
-    let count = u32(mc_table[mc_case]);
-    if count > 0u {
-        let old = atomicAdd(&wg_packed, (count << 16u) | 1u);
-        wg_cells[old & 0xffffu] = vec3<u32>(lid, mc_case, old >> 16u);
+        let count = u32(mc_table[mc_case]);
+        if count > 0u {
+            let old = atomicAdd(&wg_packed, (count << 16u) | 1u);
+            wg_cells[old & 0xffffu] = vec3<u32>(lid + j * WORKGROUP, mc_case, old >> 16u);
+        }
     }
     workgroupBarrier();
     let packed = atomicLoad(&wg_packed);
     let listed = packed & 0xffffu;
     let total = packed >> 16u;
     if lid == 0u && total > 0u {
-        let slot = wrap_row(floor_div(row, cfg.chunk_rows), cfg.slots);
+        let slot = wrap_row(floor_div(block, cfg.chunk_rows), cfg.slots);
         wg_slot_start = slot * cfg.vertex_capacity;
         wg_first = atomicAdd(&counters[slot], total);
     }
@@ -118,7 +151,8 @@ fn main(
             }
         }
         let cell = wg_cells[lo];
-        let base = cell_base(wid.x * WORKGROUP + cell.x, row);
+        let local = cell.x % WORKGROUP;
+        let base = cell_base(wid.x * WORKGROUP + local, block + i32(cell.x / WORKGROUP));
         let e = u32(mc_table[256u + cell.y * TRI_STRIDE + i - cell.z]);
         let a = edge_a[e];
         let b = edge_b[e];

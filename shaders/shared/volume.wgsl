@@ -25,6 +25,8 @@ struct VolumeConfig {
     vertex_capacity: u32,
     // Mesher: number of chunk slots.
     slots: u32,
+    // Mesher: cell rows per thread (divides chunk_rows; at most MAX_ROWS_PER_THREAD).
+    rows_per_thread: u32,
 }
 
 // floor(a / b): a float division corrected to exact (any |a| < 2^24). Integer / and % do not

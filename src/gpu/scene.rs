@@ -681,6 +681,15 @@ impl Scene {
         a as i32..b.max(a) as i32
     }
 
+    /// Cell rows one mesher thread classifies: up to 4 (`MAX_ROWS_PER_THREAD` in
+    /// shaders/mesher.wgsl), dividing the chunk rows so no thread's rows straddle two chunks.
+    fn rows_per_thread(&self) -> u32 {
+        [4, 2, 1]
+            .into_iter()
+            .find(|k| self.cfg.chunk_rows % k == 0)
+            .unwrap_or(1)
+    }
+
     /// The cell rows of `chunks`, consecutive chunks merged into one range; empty ones dropped.
     fn chunk_runs(&self, chunks: &[i64]) -> Vec<Range<i32>> {
         let mut runs: Vec<Range<i32>> = Vec::new();
@@ -798,6 +807,7 @@ impl Scene {
             vertex_capacity: self.slot_capacity,
             chunk_rows: self.cfg.chunk_rows,
             slots: self.slots,
+            rows_per_thread: self.rows_per_thread(),
             ..Default::default()
         }
     }
@@ -916,9 +926,12 @@ impl Scene {
             });
             pass.set_pipeline(&self.fixed.mesher);
             let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
+            let k = self.rows_per_thread() as i32;
             for (i, rows) in runs.iter().enumerate() {
                 pass.set_bind_group(0, &self.mesher_bg, &[ring(chunk_ring + i)]);
-                pass.dispatch_workgroups(plane, (rows.end - rows.start) as u32, 1);
+                // Blocks of k rows aligned to world multiples of k (see mesher.wgsl).
+                let blocks = (rows.end - 1).div_euclid(k) - rows.start.div_euclid(k) + 1;
+                pass.dispatch_workgroups(plane, blocks as u32, 1);
             }
             pass.set_pipeline(&self.fixed.finalize);
             pass.set_bind_group(0, &self.mesher_bg, &[ring(finalize)]);

@@ -20,8 +20,9 @@ pub struct VolumeConfig {
     pub rays: u32,
     pub vertex_capacity: u32,
     pub slots: u32,
+    pub rows_per_thread: u32,
     /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 
 /// Mirror of `Frame` in shaders/shared/frame.wgsl.
