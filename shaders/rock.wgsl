@@ -44,6 +44,9 @@ fn vs_main(v: VertexIn) -> VertexOut {
 // Repeats per world unit of the detail set.
 const DETAIL_SCALE: f32 = 6.0;
 
+// Whether displacement mapping is compiled in (the pipeline for --quality high).
+override DISPLACEMENT: bool = false;
+
 // Normal perturbed by the slope of the detail height (the bump map), projected onto the surface.
 fn bumped_normal(p: vec3<f32>, n: vec3<f32>, strength: f32) -> vec3<f32> {
     let g = rock_triplanar_gradient(p, n, DETAIL_SCALE, ROCK_DETAIL_SET);
@@ -74,7 +77,7 @@ fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
     // (further away it could not show).
     let pixel = max(length(rock_footprint[0]), length(rock_footprint[1]));
     rock_eye = eye_dir;
-    rock_displace = quality >= 2u && pixel < ROCK_RELIEF_DEPTH;
+    rock_displace = DISPLACEMENT && pixel < ROCK_RELIEF_DEPTH;
     let occ = saturate(v.occlusion);
     let wet = wetness_at(p);
     var m = material(Surface(p, n0, occ, wet));

@@ -18,9 +18,8 @@ fn bake(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
-    let zero = vec2<f32>(0.0);
-    textureStore(color_out, id.xy, id.z, rock_texture(uv, zero, zero, id.z));
-    textureStore(bump_out, id.xy, id.z, vec4<f32>(rock_bump(uv, zero, zero, id.z), 0.0, 0.0));
+    textureStore(color_out, id.xy, id.z, rock_texture(uv, id.z));
+    textureStore(bump_out, id.xy, id.z, vec4<f32>(rock_bump(uv, id.z), 0.0, 0.0));
 }
 
 @compute @workgroup_size(8, 8, 1)

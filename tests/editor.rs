@@ -101,6 +101,21 @@ fn socket(h: &Harness<'_, EditorApp>, id: NodeId, port: &str, output: bool) -> e
 }
 
 /// Drags the primary button from `a` to `b` the way a hand does: press, move, move, release.
+/// A primary click at `at`: hover, press, release, a frame after each.
+fn click(h: &mut Harness<'_, EditorApp>, at: egui::Pos2) {
+    h.hover_at(at);
+    h.step();
+    for pressed in [true, false] {
+        h.event(egui::Event::PointerButton {
+            pos: at,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+}
+
 fn drag(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
     h.hover_at(a);
     h.step();
@@ -750,18 +765,8 @@ fn delete_key_removes_the_selection_and_f_frames_all() {
         );
     }
     // Select the box by clicking its title, then press Delete.
-    let title = label_in_node(&h, BOX, "Box");
-    h.hover_at(title.center());
-    h.step();
-    for pressed in [true, false] {
-        h.event(egui::Event::PointerButton {
-            pos: title.center(),
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: egui::Modifiers::NONE,
-        });
-        h.step();
-    }
+    let title = label_in_node(&h, BOX, "Box").center();
+    click(&mut h, title);
     h.run();
     assert_eq!(h.state().state.selection, vec![BOX]);
     h.key_press(egui::Key::Delete);
@@ -1070,26 +1075,15 @@ fn a_click_on_the_rock_in_add_waterfall_mode_adds_one() {
     settle(&mut h);
     let rect = h.state().preview.picture_rect();
     assert!(rect.width() > 16.0, "{rect:?}");
-    let click = |h: &mut Harness<'_, EditorApp>| {
-        let at = rect.center();
-        h.hover_at(at);
-        h.step();
-        for pressed in [true, false] {
-            h.event(egui::Event::PointerButton {
-                pos: at,
-                button: egui::PointerButton::Primary,
-                pressed,
-                modifiers: egui::Modifiers::NONE,
-            });
-            h.step();
-        }
+    let click_centre = |h: &mut Harness<'_, EditorApp>| {
+        click(h, rect.center());
         h.step();
     };
     // Outside the mode a click only orbits (nothing is added).
-    click(&mut h);
+    click_centre(&mut h);
     assert!(h.state().state.graph.waterfalls.is_empty());
     h.state_mut().preview.placing = true;
-    click(&mut h);
+    click_centre(&mut h);
     let app = h.state();
     assert_eq!(
         app.state.graph.waterfalls.len(),
@@ -1186,18 +1180,8 @@ fn dragging_a_waterfall_marker_moves_it_and_delete_over_it_removes_it() {
     assert!(app.state.last_error.is_none(), "{:?}", app.state.last_error);
     // Delete over the marker removes the waterfall, not the selected node.
     let marker = app.preview.waterfall_markers(&app.state)[0].1;
-    let title = label_in_node(&h, BOX, "Box");
-    h.hover_at(title.center());
-    h.step();
-    for pressed in [true, false] {
-        h.event(egui::Event::PointerButton {
-            pos: title.center(),
-            button: egui::PointerButton::Primary,
-            pressed,
-            modifiers: egui::Modifiers::NONE,
-        });
-        h.step();
-    }
+    let title = label_in_node(&h, BOX, "Box").center();
+    click(&mut h, title);
     h.run();
     assert_eq!(h.state().state.selection, vec![BOX]);
     h.hover_at(marker);

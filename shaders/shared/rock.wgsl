@@ -62,9 +62,8 @@ fn rock_palette(tex_set: u32) -> mat2x3<f32> {
     }
 }
 
-// Colour (rgb) and height (a) of set `tex_set` at `uv`. Evaluated exactly: the footprint
-// (`duv_dx`, `duv_dy`, for the sampled twin's mip level) is not used.
-fn rock_texture(uv: vec2<f32>, duv_dx: vec2<f32>, duv_dy: vec2<f32>, tex_set: u32) -> vec4<f32> {
+// Colour (rgb) and height (a) of set `tex_set` at `uv`.
+fn rock_texture(uv: vec2<f32>, tex_set: u32) -> vec4<f32> {
     let h = rock_height(uv, tex_set);
     if tex_set == ROCK_DETAIL_SET {
         let sand = 0.5 + 0.18 * (rock_noise2(uv, vec2<i32>(128), 503u) - 0.5)
@@ -80,11 +79,22 @@ fn rock_texture(uv: vec2<f32>, duv_dx: vec2<f32>, duv_dy: vec2<f32>, tex_set: u3
 // Uv step of the bump map's central differences: a texel of the baked textures.
 const ROCK_BUMP_STEP: f32 = 1.0 / 256.0;
 
-// Slope of the height of set `tex_set` at `uv` (d height / du, d height / dv), as above.
-fn rock_bump(uv: vec2<f32>, duv_dx: vec2<f32>, duv_dy: vec2<f32>, tex_set: u32) -> vec2<f32> {
+// Slope of the height of set `tex_set` at `uv` (d height / du, d height / dv).
+fn rock_bump(uv: vec2<f32>, tex_set: u32) -> vec2<f32> {
     let e = vec2<f32>(ROCK_BUMP_STEP, 0.0);
     return vec2<f32>(
         rock_height(uv + e.xy, tex_set) - rock_height(uv - e.xy, tex_set),
         rock_height(uv + e.yx, tex_set) - rock_height(uv - e.yx, tex_set),
     ) / (2.0 * ROCK_BUMP_STEP);
+}
+
+// The height for the displacement march, evaluated exactly (the sampled twin reads mip level
+// `lod`).
+fn rock_relief(uv: vec2<f32>, lod: f32, tex_set: u32) -> f32 {
+    return rock_height(uv, tex_set);
+}
+
+// Mip level of a footprint: the procedural sets have none (see shared/rock_sampled).
+fn rock_lod(duv_dx: vec2<f32>, duv_dy: vec2<f32>) -> f32 {
+    return 0.0;
 }

@@ -5,7 +5,7 @@
 //! of hashes the procedural sets cost, and mip-mapping keeps distant rock from shimmering.
 
 use super::readback::read_texture_level;
-use super::stages::{compute_pipeline, float_texture_entry};
+use super::stages::{compute_pipeline, float_texture_entry, stage_texture, write_only_entry};
 use super::{GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 
@@ -31,22 +31,13 @@ pub struct RockTextures {
 }
 
 fn array_texture(ctx: &GpuContext, label: &str, format: wgpu::TextureFormat) -> wgpu::Texture {
-    ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: SIZE,
-            height: SIZE,
-            depth_or_array_layers: SETS,
-        },
-        mip_level_count: MIP_LEVELS,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
+    let size = wgpu::Extent3d {
+        width: SIZE,
+        height: SIZE,
+        depth_or_array_layers: SETS,
+    };
+    let d2 = wgpu::TextureDimension::D2;
+    stage_texture(ctx, label, size, d2, MIP_LEVELS, format)
 }
 
 /// A view of `levels` mip levels from `base` of every layer.
@@ -57,19 +48,6 @@ fn levels(texture: &wgpu::Texture, base: u32, count: u32) -> wgpu::TextureView {
         mip_level_count: Some(count),
         ..Default::default()
     })
-}
-
-fn storage_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::StorageTexture {
-            access: wgpu::StorageTextureAccess::WriteOnly,
-            format,
-            view_dimension: wgpu::TextureViewDimension::D2Array,
-        },
-        count: None,
-    }
 }
 
 fn view_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
@@ -93,8 +71,8 @@ impl RockTextures {
         let bake_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("rock texture baking"),
             entries: &[
-                storage_entry(0, COLOR_FORMAT),
-                storage_entry(1, BUMP_FORMAT),
+                write_only_entry(0, COLOR_FORMAT, array),
+                write_only_entry(1, BUMP_FORMAT, array),
                 float_texture_entry(2, array, false, compute),
                 float_texture_entry(3, array, false, compute),
             ],
@@ -152,7 +130,13 @@ impl RockTextures {
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: 4,
+            // Anisotropic filtering keeps grazing rock sharp; a software adapter filters it
+            // texel by texel, many times slower, and gets trilinear.
+            anisotropy_clamp: if ctx.info.device_type == wgpu::DeviceType::Cpu {
+                1
+            } else {
+                4
+            },
             ..Default::default()
         });
         let (color_view, bump_view) = (levels(&color, 0, MIP_LEVELS), levels(&bump, 0, MIP_LEVELS));

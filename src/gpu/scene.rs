@@ -12,9 +12,9 @@ use super::mc::{self, Vertex, Volume};
 use super::readback::{read_buffer, read_texture};
 use super::rock_textures::RockTextures;
 use super::stages::{
-    poisson_directions, FixedPipelines, FrameUniform, GraphPipelines, Layouts, VolumeConfig,
-    WetVolumeUniform, COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT, LIGHTING_FORMAT,
-    MAX_RAYS, OCCLUSION_FORMAT,
+    poisson_directions, stage_texture, FixedPipelines, FrameUniform, GraphPipelines, Layouts,
+    VolumeConfig, WetVolumeUniform, COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT,
+    LIGHTING_FORMAT, MAX_RAYS, OCCLUSION_FORMAT,
 };
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -194,22 +194,12 @@ fn texture_3d(
     dims: [u32; 3],
     format: wgpu::TextureFormat,
 ) -> wgpu::Texture {
-    ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: dims[0],
-            height: dims[1],
-            depth_or_array_layers: dims[2],
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D3,
-        format,
-        usage: wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
+    let size = wgpu::Extent3d {
+        width: dims[0],
+        height: dims[1],
+        depth_or_array_layers: dims[2],
+    };
+    stage_texture(ctx, label, size, wgpu::TextureDimension::D3, 1, format)
 }
 
 /// Dims of the occlusion lattice's texture: X and Z compacted to the even texels plus the last,
@@ -1199,7 +1189,7 @@ impl Scene {
         pass.set_pipeline(&self.fixed.sky);
         pass.set_bind_group(0, &self.frame_bg, &[]);
         pass.draw(0..3, 0..1);
-        pass.set_pipeline(&self.graph.rock);
+        pass.set_pipeline(self.graph.rock(ctx, &self.layouts, self.quality));
         pass.set_bind_group(0, &self.frame_bg, &[]);
         pass.set_bind_group(1, &self.params_bg, &[]);
         pass.set_bind_group(2, &self.wet_bg, &[]);

@@ -2,7 +2,7 @@
 //! with the Rust mirrors of their uniforms. Explicit bind group layouts: the density sampler is
 //! filtering only where the adapter can filter r32float.
 
-use super::{GpuContext, GpuError};
+use super::{GpuContext, GpuError, Quality};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
 
 /// Mirror of `VolumeConfig` in shaders/shared/volume.wgsl.
@@ -117,16 +117,48 @@ fn texture_entry(binding: u32, filterable: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
+    write_only_entry(binding, format, wgpu::TextureViewDimension::D3)
+}
+
+/// A write-only storage texture binding of a compute layout.
+pub(super) fn write_only_entry(
+    binding: u32,
+    format: wgpu::TextureFormat,
+    dim: wgpu::TextureViewDimension,
+) -> wgpu::BindGroupLayoutEntry {
     wgpu::BindGroupLayoutEntry {
         binding,
         visibility: wgpu::ShaderStages::COMPUTE,
         ty: wgpu::BindingType::StorageTexture {
             access: wgpu::StorageTextureAccess::WriteOnly,
             format,
-            view_dimension: wgpu::TextureViewDimension::D3,
+            view_dimension: dim,
         },
         count: None,
     }
+}
+
+/// A texture the stages write (storage) and read (sampled), that can be read back.
+pub(super) fn stage_texture(
+    ctx: &GpuContext,
+    label: &str,
+    size: wgpu::Extent3d,
+    dimension: wgpu::TextureDimension,
+    mip_level_count: u32,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size,
+        mip_level_count,
+        sample_count: 1,
+        dimension,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
 }
 
 /// The layouts every pipeline is built against (made once per device).
@@ -292,7 +324,42 @@ pub struct FixedPipelines {
 /// rock renderer. A failed build leaves the previous set in use.
 pub struct GraphPipelines {
     pub density: wgpu::ComputePipeline,
-    pub rock: wgpu::RenderPipeline,
+    /// The rock renderer at low and medium quality.
+    rock: wgpu::RenderPipeline,
+    /// At high quality, with displacement mapping compiled in (`DISPLACEMENT` in
+    /// shaders/rock.wgsl); built on first use. Without it the displacement code would cost
+    /// software adapters, which run both sides of a branch, at every quality.
+    rock_high: std::cell::OnceCell<Option<wgpu::RenderPipeline>>,
+    rock_source: String,
+}
+
+/// The rock renderer's vertex layout: the mesher's vertices.
+const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+    array_stride: std::mem::size_of::<super::mc::Vertex>() as u64,
+    step_mode: wgpu::VertexStepMode::Vertex,
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
+};
+
+fn rock_pipeline(
+    ctx: &GpuContext,
+    l: &Layouts,
+    source: &str,
+    displacement: bool,
+) -> Result<wgpu::RenderPipeline, GpuError> {
+    render_pipeline_with(
+        ctx,
+        "rock",
+        source,
+        &[
+            Some(&l.frame),
+            Some(&l.params),
+            Some(&l.wetness),
+            Some(&l.rock_textures),
+        ],
+        &[ROCK_VERTEX],
+        Output::OPAQUE,
+        &[("DISPLACEMENT", if displacement { 1.0 } else { 0.0 })],
+    )
 }
 
 impl FixedPipelines {
@@ -342,12 +409,8 @@ impl GraphPipelines {
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
         let density = compiled.stage(lib, "density")?;
-        let rock = compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
-        let vertex = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<super::mc::Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
-        };
+        let rock_source =
+            compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         Ok(GraphPipelines {
             density: compute_pipeline(
                 ctx,
@@ -356,20 +419,28 @@ impl GraphPipelines {
                 &[Some(&l.density), Some(&l.params)],
                 "main",
             )?,
-            rock: render_pipeline(
-                ctx,
-                "rock",
-                &rock,
-                &[
-                    Some(&l.frame),
-                    Some(&l.params),
-                    Some(&l.wetness),
-                    Some(&l.rock_textures),
-                ],
-                &[vertex],
-                Output::OPAQUE,
-            )?,
+            rock: rock_pipeline(ctx, l, &rock_source, false)?,
+            rock_high: Default::default(),
+            rock_source,
         })
+    }
+
+    /// The rock renderer for `quality` (the high one is built on first use; should that fail,
+    /// the medium one draws, with a warning).
+    pub fn rock(&self, ctx: &GpuContext, l: &Layouts, quality: Quality) -> &wgpu::RenderPipeline {
+        if quality != Quality::High {
+            return &self.rock;
+        }
+        self.rock_high
+            .get_or_init(|| match rock_pipeline(ctx, l, &self.rock_source, true) {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    eprintln!("warning: high-quality rock renderer: {e}; drawing medium quality");
+                    None
+                }
+            })
+            .as_ref()
+            .unwrap_or(&self.rock)
     }
 }
 
@@ -411,6 +482,23 @@ pub(super) fn render_pipeline(
     buffers: &[wgpu::VertexBufferLayout<'_>],
     output: Output,
 ) -> Result<wgpu::RenderPipeline, GpuError> {
+    render_pipeline_with(ctx, label, source, layouts, buffers, output, &[])
+}
+
+/// [`render_pipeline`] with values for the shader's pipeline-overridable constants.
+pub(super) fn render_pipeline_with(
+    ctx: &GpuContext,
+    label: &str,
+    source: &str,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    buffers: &[wgpu::VertexBufferLayout<'_>],
+    output: Output,
+    constants: &[(&str, f64)],
+) -> Result<wgpu::RenderPipeline, GpuError> {
+    let options = || wgpu::PipelineCompilationOptions {
+        constants,
+        ..Default::default()
+    };
     let depth_stencil = |write: bool, compare| wgpu::DepthStencilState {
         format: DEPTH_FORMAT,
         depth_write_enabled: Some(write),
@@ -440,7 +528,7 @@ pub(super) fn render_pipeline(
                 vertex: wgpu::VertexState {
                     module: &m,
                     entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
+                    compilation_options: options(),
                     buffers,
                 },
                 primitive: wgpu::PrimitiveState {
@@ -453,7 +541,7 @@ pub(super) fn render_pipeline(
                 fragment: Some(wgpu::FragmentState {
                     module: &m,
                     entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
+                    compilation_options: options(),
                     targets: &[Some(wgpu::ColorTargetState {
                         format: output.format,
                         blend: output.blend,
