@@ -756,7 +756,9 @@ impl Preview {
             }
             rebuilt = true;
         }
-        if self.playing {
+        // A rebuild spread over frames (software adapters) holds the water and the swarm until
+        // it is in, so each of its frames costs only its own piece of the rebuild.
+        if self.playing && self.pending.is_empty() {
             if let Some(water) = gpu.water.as_mut() {
                 water.step(&gpu.ctx, scene, STEP_DT_S, false);
                 scene.time_s = water.time_s();
