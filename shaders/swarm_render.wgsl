@@ -26,22 +26,8 @@ struct FlyOut {
     @location(4) shine: f32,
 }
 
-fn load_occlusion(x: i32, slice: i32, z: i32) -> f32 {
-    return textureLoad(lighting_tex, vec3<i32>(x, i32(wrap_row(slice, cfg.dims.y)), z), 0).w;
-}
-
 fn occlusion_at(p: vec3<f32>) -> f32 {
-    let t = swarm_texel(p, cfg.lo);
-    let first = f32(cfg.window_first);
-    let top = vec3<f32>(f32(cfg.dims.x) - 2.0, first + f32(cfg.dims.y) - 2.0, f32(cfg.dims.z) - 2.0);
-    let c = clamp(floor(t), vec3<f32>(0.0, first, 0.0), top);
-    let f = clamp(t - c, vec3<f32>(0.0), vec3<f32>(1.0));
-    let i = vec3<i32>(c);
-    let x00 = mix(load_occlusion(i.x, i.y, i.z), load_occlusion(i.x + 1, i.y, i.z), f.x);
-    let x10 = mix(load_occlusion(i.x, i.y + 1, i.z), load_occlusion(i.x + 1, i.y + 1, i.z), f.x);
-    let x01 = mix(load_occlusion(i.x, i.y, i.z + 1), load_occlusion(i.x + 1, i.y, i.z + 1), f.x);
-    let x11 = mix(load_occlusion(i.x, i.y + 1, i.z + 1), load_occlusion(i.x + 1, i.y + 1, i.z + 1), f.x);
-    return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
+    return window_trilinear(lighting_tex, swarm_texel(p, cfg.lo), cfg.dims, cfg.window_first).w;
 }
 
 @vertex

@@ -25,31 +25,9 @@ const WANDER_GAIN: f32 = 1.2;
 const AVOID_GAIN: f32 = 14.0;
 const TAU: f32 = 6.28318530718;
 
-fn load_density(x: i32, slice: i32, z: i32) -> f32 {
-    return textureLoad(density_tex, vec3<i32>(x, i32(wrap_row(slice, cfg.dims.y)), z), 0).x;
-}
-
 // Trilinear density at a world position; outside the held window the nearest cell's values.
 fn density_at(p: vec3<f32>) -> f32 {
-    let t = swarm_texel(p, cfg.lo);
-    let first = f32(cfg.window_first);
-    let top = vec3<f32>(f32(cfg.dims.x) - 2.0, first + f32(cfg.dims.y) - 2.0, f32(cfg.dims.z) - 2.0);
-    let c = clamp(floor(t), vec3<f32>(0.0, first, 0.0), top);
-    let f = clamp(t - c, vec3<f32>(0.0), vec3<f32>(1.0));
-    let i = vec3<i32>(c);
-    let d000 = load_density(i.x, i.y, i.z);
-    let d100 = load_density(i.x + 1, i.y, i.z);
-    let d010 = load_density(i.x, i.y + 1, i.z);
-    let d110 = load_density(i.x + 1, i.y + 1, i.z);
-    let d001 = load_density(i.x, i.y, i.z + 1);
-    let d101 = load_density(i.x + 1, i.y, i.z + 1);
-    let d011 = load_density(i.x, i.y + 1, i.z + 1);
-    let d111 = load_density(i.x + 1, i.y + 1, i.z + 1);
-    let x00 = mix(d000, d100, f.x);
-    let x10 = mix(d010, d110, f.x);
-    let x01 = mix(d001, d101, f.x);
-    let x11 = mix(d011, d111, f.x);
-    return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
+    return window_trilinear(density_tex, swarm_texel(p, cfg.lo), cfg.dims, cfg.window_first).x;
 }
 
 // Unit vector out of the rock (minus the density gradient) at p.

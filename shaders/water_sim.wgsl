@@ -46,12 +46,6 @@ const AIR_DRAG: f32 = 0.35;
 const MIST_DRAG: f32 = 2.2;
 const SLIDE_FRICTION: f32 = 1.2;
 
-fn density_texel(x: i32, s: i32, z: i32) -> f32 {
-    let d = vec3<i32>(params.dims);
-    let c = vec3<i32>(clamp(x, 0, d.x - 1), i32(wrap_row(s, params.dims.y)), clamp(z, 0, d.z - 1));
-    return textureLoad(density_tex, c, 0).x;
-}
-
 // Density at a world position; air (-1) outside the held window on Y.
 fn density_at(p: vec3<f32>) -> f32 {
     let q = to_texel(p, params.voxel_size);
@@ -59,37 +53,13 @@ fn density_at(p: vec3<f32>) -> f32 {
     if q.y < lo || q.y > lo + f32(params.dims.y - 1u) {
         return -1.0;
     }
-    let top = params.window_first + i32(params.dims.y) - 1;
-    let c = floor(q);
-    let f = q - c;
-    let i = vec3<i32>(c);
-    let s1 = min(i.y + 1, top);
-    let x00 = mix(density_texel(i.x, i.y, i.z), density_texel(i.x + 1, i.y, i.z), f.x);
-    let x10 = mix(density_texel(i.x, s1, i.z), density_texel(i.x + 1, s1, i.z), f.x);
-    let x01 = mix(density_texel(i.x, i.y, i.z + 1), density_texel(i.x + 1, i.y, i.z + 1), f.x);
-    let x11 = mix(density_texel(i.x, s1, i.z + 1), density_texel(i.x + 1, s1, i.z + 1), f.x);
-    return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
-}
-
-fn normal_texel(x: i32, s: i32, z: i32) -> vec3<f32> {
-    let d = vec3<i32>(params.dims);
-    let lo = params.window_first;
-    let row = i32(wrap_row(clamp(s, lo, lo + d.y - 1), params.dims.y));
-    let c = vec3<i32>(clamp(x, 0, d.x - 1), row, clamp(z, 0, d.z - 1));
-    return textureLoad(lighting_tex, c, 0).xyz * 2.0 - 1.0;
+    return window_trilinear(density_tex, q, params.dims, params.window_first).x;
 }
 
 // The rock's outward normal near p (lighting volume, trilinear), or zero where it is undefined.
 fn normal_at(p: vec3<f32>) -> vec3<f32> {
     let q = to_texel(p, params.voxel_size);
-    let c = floor(q);
-    let f = q - c;
-    let i = vec3<i32>(c);
-    let x00 = mix(normal_texel(i.x, i.y, i.z), normal_texel(i.x + 1, i.y, i.z), f.x);
-    let x10 = mix(normal_texel(i.x, i.y + 1, i.z), normal_texel(i.x + 1, i.y + 1, i.z), f.x);
-    let x01 = mix(normal_texel(i.x, i.y, i.z + 1), normal_texel(i.x + 1, i.y, i.z + 1), f.x);
-    let x11 = mix(normal_texel(i.x, i.y + 1, i.z + 1), normal_texel(i.x + 1, i.y + 1, i.z + 1), f.x);
-    let n = mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
+    let n = window_trilinear(lighting_tex, q, params.dims, params.window_first).xyz * 2.0 - 1.0;
     let len = length(n);
     if len < 0.2 {
         return vec3<f32>(0.0);

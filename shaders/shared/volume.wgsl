@@ -65,6 +65,24 @@ fn window_gradient(tex: texture_3d<f32>, c: vec3<i32>, dims: vec3<u32>, window_f
     );
 }
 
+// Trilinear texel of a volume texture at texel-space point t (x, world slice, z), clamped to
+// the volume and the held window (edge values extend outwards): the CPU twin is
+// `Volume::trilinear`. Callers pick the channel (density .x, normal .xyz, occlusion .w).
+fn window_trilinear(tex: texture_3d<f32>, t: vec3<f32>, dims: vec3<u32>, window_first: i32) -> vec4<f32> {
+    let first = f32(window_first);
+    let top = vec3<f32>(f32(dims.x) - 2.0, first + f32(dims.y) - 2.0, f32(dims.z) - 2.0);
+    let c = clamp(floor(t), vec3<f32>(0.0, first, 0.0), top);
+    let f = clamp(t - c, vec3<f32>(0.0), vec3<f32>(1.0));
+    let i = vec3<i32>(c);
+    let r0 = i32(wrap_row(i.y, dims.y));
+    let r1 = i32(wrap_row(i.y + 1, dims.y));
+    let x00 = mix(textureLoad(tex, vec3<i32>(i.x, r0, i.z), 0), textureLoad(tex, vec3<i32>(i.x + 1, r0, i.z), 0), f.x);
+    let x10 = mix(textureLoad(tex, vec3<i32>(i.x, r1, i.z), 0), textureLoad(tex, vec3<i32>(i.x + 1, r1, i.z), 0), f.x);
+    let x01 = mix(textureLoad(tex, vec3<i32>(i.x, r0, i.z + 1), 0), textureLoad(tex, vec3<i32>(i.x + 1, r0, i.z + 1), 0), f.x);
+    let x11 = mix(textureLoad(tex, vec3<i32>(i.x, r1, i.z + 1), 0), textureLoad(tex, vec3<i32>(i.x + 1, r1, i.z + 1), 0), f.x);
+    return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
+}
+
 // World position of texel column x, world slice `slice`, column z.
 fn texel_world(x: f32, slice: f32, z: f32, voxel_size: f32) -> vec3<f32> {
     return vec3<f32>(-1.0 + x * voxel_size, slice * voxel_size, -1.0 + z * voxel_size);
