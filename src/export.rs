@@ -2,7 +2,7 @@
 //! `.vti`) and pictures (PNG). Every file is encoded in memory first and written atomically, so
 //! a failure leaves nothing behind.
 
-use crate::gpu::mc::{Vertex, Volume};
+use crate::volume::{mc::Vertex, Volume};
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;

@@ -10,6 +10,7 @@ pub mod export;
 pub mod gpu;
 pub mod graph;
 pub mod nodes;
+pub mod volume;
 
 use std::path::{Path, PathBuf};
 

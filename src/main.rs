@@ -420,7 +420,7 @@ fn start_water(lib: &Library, o: &Opened, cfg: WaterConfig) -> Result<Water> {
     if !w.waterfalls().is_empty() {
         let vol = o.scene.read_density(&o.ctx)?;
         for (i, f) in w.waterfalls().iter().enumerate() {
-            if water::inside_rock(&vol, f) {
+            if cascades::volume::inside_rock(&vol, f.position.into()) {
                 eprintln!(
                     "warning: waterfall {i} at {:?} is inside rock: it makes no water until the rock moves away",
                     f.position

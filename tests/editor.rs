@@ -906,7 +906,7 @@ fn the_running_app_reloads_an_edited_node_file() {
 }
 
 /// A sphere of radius 0.5 at the origin sampled on 32^3 texels over [-1, 1]^3 (rock inside).
-fn sphere_volume() -> cascades::gpu::mc::Volume {
+fn sphere_volume() -> cascades::volume::Volume {
     let n = 32u32;
     let voxel = 2.0 / (n - 1) as f32;
     let mut data = Vec::new();
@@ -918,7 +918,7 @@ fn sphere_volume() -> cascades::gpu::mc::Volume {
             }
         }
     }
-    cascades::gpu::mc::Volume {
+    cascades::volume::Volume {
         dims: [n; 3],
         origin: [-1.0; 3],
         voxel_size: voxel,
@@ -947,7 +947,7 @@ fn a_waterfall_added_along_a_ray_is_saved_and_undone() {
         "{:?}",
         w.position
     );
-    assert!(cascades::gpu::water::sample_density(&vol, w.position.into()) < 0.0);
+    assert!(cascades::volume::sample_density(&vol, w.position.into()) < 0.0);
     assert!(st.dirty);
     assert_eq!(st.undo_len(), 1);
     // A drag of the rate is one undo step; it is clamped to the file's range.
@@ -1115,9 +1115,9 @@ fn moving_a_waterfall_along_rays_is_one_undo_step() {
     st.end_gesture();
     let moved = st.graph.waterfalls[0];
     let hit =
-        cascades::gpu::water::place_waterfall(&vol, glam::vec3(0.0, 0.0, 3.0), glam::Vec3::NEG_Z)
+        cascades::volume::waterfall_source(&vol, glam::vec3(0.0, 0.0, 3.0), glam::Vec3::NEG_Z)
             .unwrap();
-    assert_eq!(moved.position, hit.position);
+    assert_eq!(moved.position, hit.to_array());
     assert!(moved.position[2] > 0.5, "{:?}", moved.position);
     assert_eq!((moved.rate, moved.spread), (1234.0, 0.3));
     assert_eq!(st.undo_len(), steps + 1, "a drag is one undo step");

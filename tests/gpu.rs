@@ -7,10 +7,11 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::mc::{cpu_marching_cubes, Vertex, Volume};
 use cascades::gpu::{poisson_directions, GpuContext, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
+use cascades::volume::mc::{cpu_marching_cubes, Vertex};
+use cascades::volume::Volume;
 use common::*;
 use std::collections::BTreeMap;
 use std::sync::OnceLock;

@@ -7,10 +7,10 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::mc::Volume;
 use cascades::gpu::water::{self, Particle, ParticleKind, DEFAULT_DT, MAX_RATE};
 use cascades::gpu::{GpuContext, Layer, RenderTarget, Scene, SceneConfig, Water, WaterConfig};
 use cascades::graph::{self, Graph, Waterfall};
+use cascades::volume::{self, Volume};
 use common::*;
 use glam::Vec3;
 use std::collections::HashSet;
@@ -50,10 +50,10 @@ fn waterfall_over(vol: &Volume, scene: &Scene, x: f32, z: f32, rate: f32) -> Wat
     for j in -10..=10 {
         for i in -10..=10 {
             let c = Vec3::new(x + i as f32 * vs, start_y, z + j as f32 * vs);
-            if water::sample_density(vol, c) > -0.05 {
+            if volume::sample_density(vol, c) > -0.05 {
                 continue;
             }
-            let Some(hit) = water::pick(vol, c, Vec3::NEG_Y) else {
+            let Some(hit) = volume::pick(vol, c, Vec3::NEG_Y) else {
                 continue;
             };
             if start_y - hit.y < 8.0 * vs {
@@ -143,7 +143,7 @@ fn falling_water_stays_out_of_rock_and_sliding_water_on_it() {
     let tolerance = 0.05;
     let inside: Vec<f32> = falling
         .iter()
-        .map(|p| water::sample_density(&s.vol, Vec3::from(p.position)))
+        .map(|p| volume::sample_density(&s.vol, Vec3::from(p.position)))
         .filter(|d| *d > tolerance)
         .collect();
     assert!(
@@ -158,7 +158,7 @@ fn falling_water_stays_out_of_rock_and_sliding_water_on_it() {
     for p in &sliding {
         let c = Vec3::from(p.position);
         assert!(
-            water::sample_density(&s.vol, c) <= tolerance,
+            volume::sample_density(&s.vol, c) <= tolerance,
             "sliding particle inside rock at {c:?}"
         );
         let mut near_rock = false;
@@ -166,7 +166,7 @@ fn falling_water_stays_out_of_rock_and_sliding_water_on_it() {
             for dy in -1..=1 {
                 for dx in -1..=1 {
                     let q = c + Vec3::new(dx as f32, dy as f32, dz as f32) * vs;
-                    near_rock |= water::sample_density(&s.vol, q) > 0.0;
+                    near_rock |= volume::sample_density(&s.vol, q) > 0.0;
                 }
             }
         }
@@ -358,7 +358,7 @@ fn bad_input_is_refused_or_clamped_without_faults() {
         }
     }
     let buried = buried.expect("some rock");
-    assert!(water::inside_rock(&vol, &buried));
+    assert!(volume::inside_rock(&vol, buried.position.into()));
     let notes = w.set_waterfalls(ctx(), &scene, &[huge, zero, nan, outside, buried]);
     let all = notes.join("\n");
     assert!(all.contains("clamped to"), "{all}");
@@ -421,26 +421,26 @@ fn pick_finds_the_first_rock_along_a_ray() {
     let vol = scene.read_density(ctx()).unwrap();
     let cam = scene.framing_camera();
     let eye = cam.eye();
-    let hit = water::pick(&vol, eye, cam.target - eye).expect("the camera looks at rock");
-    assert!(water::sample_density(&vol, hit) > 0.0);
+    let hit = volume::pick(&vol, eye, cam.target - eye).expect("the camera looks at rock");
+    assert!(volume::sample_density(&vol, hit) > 0.0);
     // Just before the hit is air, all the way back to the eye.
     let dir = (cam.target - eye).normalize();
     let back = hit - dir * 0.5 * vol.voxel_size;
-    assert!(water::sample_density(&vol, back) <= 0.0);
+    assert!(volume::sample_density(&vol, back) <= 0.0);
     let t = (hit - eye).length();
     let mut d = 0.0;
     while d < t - vol.voxel_size {
         assert!(
-            water::sample_density(&vol, eye + dir * d) <= 0.0,
+            volume::sample_density(&vol, eye + dir * d) <= 0.0,
             "rock before the hit at {d}"
         );
         d += 0.25 * vol.voxel_size;
     }
     assert!(
-        water::pick(&vol, eye, eye - cam.target).is_none(),
+        volume::pick(&vol, eye, eye - cam.target).is_none(),
         "looking away misses"
     );
-    assert!(water::pick(&vol, eye, Vec3::ZERO).is_none());
-    let w = water::place_waterfall(&vol, eye, cam.target - eye).unwrap();
-    assert!(!water::inside_rock(&vol, &w));
+    assert!(volume::pick(&vol, eye, Vec3::ZERO).is_none());
+    let w = volume::waterfall_source(&vol, eye, cam.target - eye).unwrap();
+    assert!(!volume::inside_rock(&vol, w));
 }

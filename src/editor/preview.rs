@@ -18,9 +18,10 @@
 
 use super::state::EditorState;
 use crate::gpu::{
-    mc::Volume, Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
+    Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
     WaterConfig, WaterStats,
 };
+use crate::volume::Volume;
 use eframe::egui;
 use eframe::egui_wgpu;
 use std::path::{Path, PathBuf};

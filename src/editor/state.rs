@@ -5,11 +5,11 @@
 
 use super::files::{Recent, Recovery};
 use crate::compile::{self, shaders::ShaderLibrary, CompileOptions, CompiledGraph};
-use crate::gpu::{mc::Volume, water};
 use crate::graph::{
     self, Command, Edge, EditError, Graph, Node, NodeId, PortRef, Settings, Swarm, Waterfall,
 };
 use crate::nodes::{NodeRegistry, ParamValue};
+use crate::volume::{self, Volume};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -590,7 +590,7 @@ impl EditorState {
         origin: glam::Vec3,
         dir: glam::Vec3,
     ) -> Option<usize> {
-        match water::place_waterfall(vol, origin, dir) {
+        match volume::waterfall_source(vol, origin, dir).map(|p| Waterfall::at(p.to_array())) {
             Some(w) => {
                 let i = self.add_waterfall(w);
                 let [x, y, z] = w.position;
@@ -619,7 +619,9 @@ impl EditorState {
         let Some(&old) = self.graph.waterfalls.get(i) else {
             return false;
         };
-        let Some(at) = water::place_waterfall(vol, origin, dir) else {
+        let Some(at) =
+            volume::waterfall_source(vol, origin, dir).map(|p| Waterfall::at(p.to_array()))
+        else {
             return false;
         };
         self.set_waterfall(

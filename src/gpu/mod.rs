@@ -4,7 +4,6 @@
 //! adapter (`WGPU_BACKEND` picks the backend). No egui here.
 
 pub mod camera;
-pub mod mc;
 mod readback;
 pub mod rock_textures;
 pub mod scene;

@@ -8,7 +8,6 @@
 //! plus the rows whose occlusion rays reach them, and re-meshes the chunks those rows touch.
 //! The CPU only writes a few uniforms.
 
-use super::mc::{self, Vertex, Volume};
 use super::readback::{read_buffer, read_texture};
 use super::rock_textures::RockTextures;
 use super::stages::{
@@ -18,6 +17,8 @@ use super::stages::{
 };
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::volume::mc::{self, Vertex};
+use crate::volume::Volume;
 use glam::Vec3;
 use std::ops::Range;
 use wgpu::util::DeviceExt;

@@ -335,7 +335,7 @@ pub struct GraphPipelines {
 
 /// The rock renderer's vertex layout: the mesher's vertices.
 const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: std::mem::size_of::<super::mc::Vertex>() as u64,
+    array_stride: std::mem::size_of::<crate::volume::mc::Vertex>() as u64,
     step_mode: wgpu::VertexStepMode::Vertex,
     attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
 };

@@ -14,7 +14,6 @@
 //! `shaders/wetness.wgsl` folds it into the scene's half-resolution wetness volume, dries it a
 //! little and clamps it to [0, 1], once per step.
 
-use super::mc::Volume;
 use super::readback::read_buffer;
 use super::scene::{Layer, Scene};
 use super::stages::{
@@ -23,6 +22,7 @@ use super::stages::{
 use super::{GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph::Waterfall;
+use crate::volume::Volume;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
@@ -883,67 +883,4 @@ pub fn read_wetness(ctx: &GpuContext, scene: &Scene) -> Result<Vec<f32>, GpuErro
     let n: u64 = scene.wetness_dims().iter().map(|d| u64::from(*d)).product();
     let raw = read_buffer(ctx, scene.wetness_buffer(), 0, n * 4, "wetness")?;
     Ok(bytemuck::pod_collect_to_vec(&raw))
-}
-
-/// Trilinear density of a read-back volume at world point `p` (air, -1, outside it).
-pub fn sample_density(vol: &Volume, p: Vec3) -> f32 {
-    if vol.contains(p) {
-        vol.trilinear(p)
-    } else {
-        -1.0
-    }
-}
-
-/// The first point where the ray from `origin` along `dir` enters rock (density > 0) in a
-/// read-back density volume, or `None` if it misses: marched in half-cell steps through the
-/// volume's box, then refined by bisection. This is how an editor places a waterfall on a click.
-pub fn pick(vol: &Volume, origin: Vec3, dir: Vec3) -> Option<Vec3> {
-    let dir = dir.try_normalize()?;
-    if !origin.is_finite() {
-        return None;
-    }
-    let lo = Vec3::from(vol.origin);
-    let hi = lo + Vec3::from(vol.dims.map(|d| (d - 1) as f32)) * vol.voxel_size;
-    // Slab test: the part of the ray inside the box.
-    let inv = dir.recip();
-    let (t0, t1) = ((lo - origin) * inv, (hi - origin) * inv);
-    let near = t0.min(t1).max_element().max(0.0);
-    let far = t0.max(t1).min_element();
-    if near.is_nan() || far.is_nan() || near > far {
-        return None;
-    }
-    let step = 0.5 * vol.voxel_size;
-    let mut t = near;
-    let mut prev = near;
-    while t <= far {
-        if sample_density(vol, origin + dir * t) > 0.0 {
-            let (mut a, mut b) = (prev, t);
-            for _ in 0..12 {
-                let m = 0.5 * (a + b);
-                if sample_density(vol, origin + dir * m) > 0.0 {
-                    b = m;
-                } else {
-                    a = m;
-                }
-            }
-            return Some(origin + dir * b);
-        }
-        prev = t;
-        t += step;
-    }
-    None
-}
-
-/// A waterfall for a click: the first rock hit of the ray, moved a few cells back towards the
-/// viewer and up so the source sits in air; `None` if the ray misses the rock.
-pub fn place_waterfall(vol: &Volume, origin: Vec3, dir: Vec3) -> Option<Waterfall> {
-    let hit = pick(vol, origin, dir)?;
-    let back = -dir.normalize() * 2.0 * vol.voxel_size + Vec3::Y * 2.0 * vol.voxel_size;
-    Some(Waterfall::at((hit + back).to_array()))
-}
-
-/// Whether a waterfall's source sits inside rock in a read-back density volume (such an
-/// emitter makes no water; the GPU counts it in [`WaterStats::blocked_emitters`]).
-pub fn inside_rock(vol: &Volume, w: &Waterfall) -> bool {
-    sample_density(vol, Vec3::from(w.position)) > 0.0
 }
