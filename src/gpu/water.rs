@@ -22,7 +22,6 @@ use super::stages::{
 use super::{GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph::Waterfall;
-use crate::volume::Volume;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
