@@ -2,6 +2,7 @@
 //! status bar below), shortcuts, file dialogs, drag-and-drop, the unsaved-changes prompt,
 //! autosave and hot reload. The work itself is [`EditorState`]'s.
 
+use super::error::EditorError;
 use super::graph_view::GraphView;
 use super::hot_reload::HotReload;
 use super::preview::{GpuExport, Preview};
@@ -93,7 +94,7 @@ impl EditorApp {
         ];
         match HotReload::new(&dirs, move || ctx.request_repaint()) {
             Ok(h) => self.hot_reload = Some(h),
-            Err(e) => self.state.last_error = Some(format!("hot reload unavailable: {e}")),
+            Err(e) => self.state.report(EditorError::HotReload(e)),
         }
     }
 
@@ -167,18 +168,23 @@ impl EditorApp {
         while let Ok(r) = self.dialog_rx.try_recv() {
             match r {
                 DialogResult::Open(p) => {
-                    let _ = self.state.open(&p);
+                    if let Err(e) = self.state.open(&p) {
+                        self.state.report(e);
+                    }
                     self.view.request_frame_all();
                 }
-                DialogResult::SaveAs(p, then) => {
-                    if self.state.save_as(&p).is_ok() {
+                DialogResult::SaveAs(p, then) => match self.state.save_as(&p) {
+                    Ok(()) => {
                         if let Some(then) = then {
                             self.proceed(ctx, then);
                         }
                     }
-                }
+                    Err(e) => self.state.report(e),
+                },
                 DialogResult::ExportShaders(targets, dir) => {
-                    let _ = self.state.export_shaders(&targets, &dir);
+                    if let Err(e) = self.state.export_shaders(&targets, &dir) {
+                        self.state.report(e);
+                    }
                 }
                 DialogResult::ExportGpu(kind, path) => {
                     self.preview.export(&mut self.state, kind, path);
@@ -280,11 +286,10 @@ impl EditorApp {
                 self.state.set_document(new_graph(), None);
                 self.view.request_frame_all();
             }
-            Pending::Open(path) => {
-                if self.state.open(&path).is_ok() {
-                    self.view.request_frame_all();
-                }
-            }
+            Pending::Open(path) => match self.state.open(&path) {
+                Ok(()) => self.view.request_frame_all(),
+                Err(e) => self.state.report(e),
+            },
             Pending::OpenDialog => {
                 let tx = self.dialog_tx.clone();
                 let ctx = ctx.clone();
@@ -321,7 +326,8 @@ impl EditorApp {
                 }
             }
             Ok(false) => self.save_as_dialog(ctx, then),
-            Err(_) => {} // shown in the status bar; the old file is untouched
+            // The old file is untouched.
+            Err(e) => self.state.report(e),
         }
     }
 
@@ -443,7 +449,9 @@ impl EditorApp {
                 .clicked()
             {
                 let sel = self.state.selection.clone();
-                let _ = self.state.remove_nodes(&sel);
+                if let Err(e) = self.state.remove_nodes(&sel) {
+                    self.state.report(e);
+                }
             }
         });
         ui.menu_button("View", |ui| {
@@ -454,7 +462,9 @@ impl EditorApp {
                 self.view.request_frame_all();
             }
             if ui.button("Arrange nodes").clicked() {
-                let _ = self.state.arrange();
+                if let Err(e) = self.state.arrange() {
+                    self.state.report(e);
+                }
                 self.view.request_frame_all();
             }
             let previewing = self.state.preview.is_some();
@@ -537,7 +547,8 @@ impl EditorApp {
                 ui.colored_label(egui::Color32::LIGHT_RED, first_line(&e.message))
                     .on_hover_text(&e.message);
             } else if let Some(e) = &self.state.last_error {
-                ui.colored_label(egui::Color32::LIGHT_RED, first_line(e))
+                let e = e.to_string();
+                ui.colored_label(egui::Color32::LIGHT_RED, first_line(&e))
                     .on_hover_text(e);
             }
         });
@@ -593,7 +604,7 @@ impl EditorApp {
                     if ui.button("Restore").clicked() {
                         then = Some(Box::new(|app: &mut EditorApp| {
                             if let Err(e) = app.state.restore_recovery() {
-                                app.state.last_error = Some(format!("restore: {e}"));
+                                app.state.report(e);
                             }
                             app.view.request_frame_all();
                         }));
@@ -632,7 +643,7 @@ impl EditorApp {
             self.modal = None;
             if restore {
                 if let Err(e) = self.state.restore_recovery() {
-                    self.state.last_error = Some(format!("restore: {e}"));
+                    self.state.report(e);
                 }
             } else {
                 self.state.recovery.clear();

@@ -109,8 +109,8 @@ impl Recovery {
     }
 
     /// Reads the graph back, with the path it belongs to.
-    pub fn read(&self) -> Result<(Graph, Option<PathBuf>), String> {
-        let g = graph::load(&self.graph_file).map_err(|e| e.to_string())?;
+    pub fn read(&self) -> Result<(Graph, Option<PathBuf>), graph::LoadError> {
+        let g = graph::load(&self.graph_file)?;
         let path = std::fs::read_to_string(&self.path_file)
             .ok()
             .map(|s| s.trim().to_owned())

@@ -603,7 +603,9 @@ impl GraphView {
             && ui.input(|i| i.key_pressed(egui::Key::Delete) || i.key_pressed(egui::Key::Backspace))
         {
             let sel = st.selection.clone();
-            let _ = st.remove_nodes(&sel);
+            if let Err(e) = st.remove_nodes(&sel) {
+                st.report(e);
+            }
             self.sync(st);
         }
 
@@ -654,7 +656,9 @@ impl GraphView {
                 ge::NodeResponse::ConnectEventEnded { output, input } => {
                     if let (Some(from), Some(to)) = (self.output_ref(output), self.input_ref(input))
                     {
-                        let _ = st.connect(from, to);
+                        if let Err(e) = st.connect(from, to) {
+                            st.report(e);
+                        }
                     }
                     resync = true;
                 }
@@ -666,7 +670,9 @@ impl GraphView {
                         .any(|n| n.is_none_or(|n| deleted_widgets.contains(&n)));
                     if !touches_deleted {
                         if let Some(to) = self.input_ref(input) {
-                            let _ = st.disconnect(to);
+                            if let Err(e) = st.disconnect(to) {
+                                st.report(e);
+                            }
                         }
                     }
                 }
@@ -696,7 +702,7 @@ impl GraphView {
                 ge::NodeResponse::User(ViewResponse::SetParam { node, name, value }) => {
                     let value = crate::nodes::ParamValue::from_components(&value);
                     if let Err(e) = st.set_param(node, &name, value) {
-                        st.last_error = Some(e);
+                        st.report(e);
                     }
                 }
                 ge::NodeResponse::User(ViewResponse::TogglePreview(node)) => {
@@ -709,7 +715,9 @@ impl GraphView {
             for wid in &deleted_widgets {
                 self.remove_widget_node(*wid);
             }
-            let _ = st.remove_nodes(&deleted);
+            if let Err(e) = st.remove_nodes(&deleted) {
+                st.report(e);
+            }
         }
         if let Some(group) = &self.drag_group {
             if self.moved.iter().any(|m| group.contains(m)) {
@@ -732,7 +740,9 @@ impl GraphView {
                 })
                 .collect();
             self.moved.clear();
-            let _ = st.move_nodes(&moves);
+            if let Err(e) = st.move_nodes(&moves) {
+                st.report(e);
+            }
         }
         // The widget owns clicks and box selection; the model learns the result.
         let sel: Vec<NodeId> = self

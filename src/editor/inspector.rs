@@ -75,7 +75,7 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
                 if param_editor(ui, p, &mut value) {
                     let v = crate::nodes::ParamValue::from_components(&value);
                     if let Err(e) = st.set_param(id, &p.name, v) {
-                        st.last_error = Some(e);
+                        st.report(e);
                     }
                 }
                 let is_default = !node.params.contains_key(&p.name);
@@ -84,7 +84,9 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
                     .on_hover_text(format!("Reset to {}", p.default))
                     .clicked()
                 {
-                    let _ = st.reset_param(id, &p.name);
+                    if let Err(e) = st.reset_param(id, &p.name) {
+                        st.report(e);
+                    }
                 }
             });
             let range = format!("[{}, {}]", p.min, p.max);
@@ -222,7 +224,7 @@ fn swarm_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     });
     if sw != before {
         if let Err(e) = st.set_swarm(sw) {
-            st.last_error = Some(e);
+            st.report(e);
         }
     }
 }

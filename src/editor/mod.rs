@@ -4,15 +4,18 @@
 //! node-graph widget crate.
 
 mod app;
+mod error;
 pub mod files;
 pub mod graph_view;
 mod hot_reload;
 pub mod inspector;
+pub mod live_scene;
 pub mod preview;
 mod state;
 pub mod widgets;
 
 pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL};
+pub use error::EditorError;
 pub use hot_reload::HotReload;
 pub use state::{EditorConfig, EditorState, NodeError, Stats};
 
@@ -222,7 +225,7 @@ pub fn headless_render_state() -> Result<egui_wgpu::RenderState, String> {
 pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
     let path = path.unwrap_or_else(default_graph);
     let config = EditorConfig::from_env();
-    let state = EditorState::open_startup(config, Some(&path)).map_err(anyhow::Error::msg)?;
+    let state = EditorState::open_startup(config, Some(&path))?;
     let title = format!("Cascades Studio - {}", state.file_label());
     let mut options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

@@ -3,6 +3,7 @@
 //! file and its dirty flag, and the errors to show. Every edit the UI makes goes through a
 //! method here, so the tests drive exactly what a user drives.
 
+use super::error::EditorError;
 use super::files::{Recent, Recovery};
 use crate::compile::{self, shaders::ShaderLibrary, CompileOptions, CompiledGraph};
 use crate::graph::{
@@ -120,8 +121,9 @@ pub struct EditorState {
     pub path: Option<PathBuf>,
     /// Unsaved changes.
     pub dirty: bool,
-    /// The last error to show in the status bar (load, save, compile, reload, export).
-    pub last_error: Option<String>,
+    /// The last error to show in the status bar (load, save, reload, export, preview); set
+    /// through [`Self::report`].
+    pub last_error: Option<EditorError>,
     /// A short notice (a refused connection, a saved file), with when it was set.
     pub notice: Option<(String, Instant)>,
     /// A broken file under `nodes/` or `shaders/` (the previous library stays in use).
@@ -178,34 +180,32 @@ impl EditorState {
 
     /// Loads the libraries from `config` and opens `path` (a missing or broken file leaves an
     /// empty graph and the error in `last_error`).
-    pub fn open_startup(config: EditorConfig, path: Option<&Path>) -> Result<Self, String> {
-        let registry = NodeRegistry::load_dir(&config.nodes_dir).map_err(|e| e.to_string())?;
-        let shaders = if config.shaders_dir.is_dir() {
-            ShaderLibrary::load_dir(&config.shaders_dir).map_err(|e| e.to_string())?
-        } else {
-            ShaderLibrary::embedded()
-        };
+    pub fn open_startup(config: EditorConfig, path: Option<&Path>) -> Result<Self, EditorError> {
+        let (registry, shaders) = load_libraries(&config)?;
         let mut s = EditorState::new(registry, shaders, config);
         if let Some(p) = path {
-            let _ = s.open(p);
+            if let Err(e) = s.open(p) {
+                s.report(e);
+            }
         }
         Ok(s)
     }
 
     /// Replaces the document with the file at `path`. A file that does not load leaves the
-    /// current graph as it was and returns (and shows) the error, `file:line:col` included.
-    pub fn open(&mut self, path: &Path) -> Result<(), String> {
-        match graph::load(path) {
-            Ok(g) => {
-                self.set_document(g, Some(path.to_owned()));
-                self.recent.add(path);
-                Ok(())
-            }
-            Err(e) => {
-                let msg = e.to_string();
-                self.last_error = Some(msg.clone());
-                Err(msg)
-            }
+    /// current graph as it was and returns the error, `file:line:col` included.
+    pub fn open(&mut self, path: &Path) -> Result<(), EditorError> {
+        let g = graph::load(path)?;
+        self.set_document(g, Some(path.to_owned()));
+        self.recent.add(path);
+        Ok(())
+    }
+
+    /// Shows `e`, the one place errors are reported: a refused connection as a notice where
+    /// the user is looking, everything else on the status line until the next document.
+    pub fn report(&mut self, e: impl Into<EditorError>) {
+        match e.into() {
+            EditorError::Connection(reason) => self.notify(reason),
+            e => self.last_error = Some(e),
         }
     }
 
@@ -334,8 +334,11 @@ impl EditorState {
                 self.after_change(change);
                 true
             }
-            Err(e) => {
-                self.last_error = Some(format!("undo: {e}"));
+            Err(source) => {
+                self.report(EditorError::History {
+                    which: "undo",
+                    source,
+                });
                 false
             }
         }
@@ -353,8 +356,11 @@ impl EditorState {
                 self.after_change(change);
                 true
             }
-            Err(e) => {
-                self.last_error = Some(format!("redo: {e}"));
+            Err(source) => {
+                self.report(EditorError::History {
+                    which: "redo",
+                    source,
+                });
                 false
             }
         }
@@ -428,12 +434,11 @@ impl EditorState {
         None
     }
 
-    /// Connects an output to an input (replacing the input's edge), or refuses with the reason,
-    /// which is also shown as a notice.
-    pub fn connect(&mut self, from: PortRef, to: PortRef) -> Result<(), String> {
+    /// Connects an output to an input (replacing the input's edge), or refuses with the reason
+    /// ([`EditorError::Connection`], which [`Self::report`] shows as a notice).
+    pub fn connect(&mut self, from: PortRef, to: PortRef) -> Result<(), EditorError> {
         if let Some(reason) = self.connection_problem(&from, &to) {
-            self.notify(reason.clone());
-            return Err(reason);
+            return Err(EditorError::Connection(reason));
         }
         if self
             .graph
@@ -442,8 +447,7 @@ impl EditorState {
         {
             return Ok(());
         }
-        self.apply(Command::Connect(Edge { from, to }))
-            .map_err(|e| e.to_string())
+        Ok(self.apply(Command::Connect(Edge { from, to }))?)
     }
 
     /// Removes the edge into an input.
@@ -456,16 +460,22 @@ impl EditorState {
 
     /// Sets a param. Successive calls for the same param without [`Self::end_gesture`] in
     /// between are one undo step (a slider drag). Values are clamped to the param's range.
-    pub fn set_param(&mut self, node: NodeId, name: &str, value: ParamValue) -> Result<(), String> {
+    pub fn set_param(
+        &mut self,
+        node: NodeId,
+        name: &str,
+        value: ParamValue,
+    ) -> Result<(), EditorError> {
         let def = self
             .graph
             .nodes
             .get(&node)
             .and_then(|n| self.registry.get(&n.kind))
-            .ok_or_else(|| format!("node {node} does not exist"))?;
-        let p = def
-            .param(name)
-            .ok_or_else(|| format!("'{}' has no param '{name}'", def.title))?;
+            .ok_or(EditorError::NoNode(node))?;
+        let p = def.param(name).ok_or_else(|| EditorError::NoParam {
+            title: def.title.clone(),
+            param: name.to_owned(),
+        })?;
         let clamped: Vec<f32> = value
             .components()
             .iter()
@@ -479,8 +489,7 @@ impl EditorState {
             name: name.to_owned(),
             value: Some(value),
         };
-        self.apply_edit(Edit::Graph(cmd), record)
-            .map_err(|e| e.to_string())?;
+        self.apply_edit(Edit::Graph(cmd), record)?;
         self.gesture = Some(key);
         Ok(())
     }
@@ -683,14 +692,13 @@ impl EditorState {
 
     /// Changes the swarm (count, speed, size, ...); successive calls are one undo step until
     /// [`Self::end_gesture`]. Settings that fail [`Swarm::check`] are refused with the reason.
-    pub fn set_swarm(&mut self, swarm: Swarm) -> Result<(), String> {
-        swarm.check()?;
+    pub fn set_swarm(&mut self, swarm: Swarm) -> Result<(), EditorError> {
+        swarm.check().map_err(EditorError::Swarm)?;
         if self.graph.swarm_or_default() == swarm && self.graph.swarm.is_some() {
             return Ok(());
         }
         let record = self.gesture != Some(Gesture::Swarm);
-        self.apply_edit(Edit::Swarm(Some(swarm)), record)
-            .map_err(|e| e.to_string())?;
+        self.apply_edit(Edit::Swarm(Some(swarm)), record)?;
         self.gesture = Some(Gesture::Swarm);
         Ok(())
     }
@@ -744,14 +752,8 @@ impl EditorState {
     /// Reloads `nodes/` and `shaders/` from disk. A broken file keeps the libraries in use and
     /// shows its error; a good reload recompiles the graph.
     pub fn reload_library(&mut self) {
-        let reg = NodeRegistry::load_dir(&self.config.nodes_dir).map_err(|e| e.to_string());
-        let lib = if self.config.shaders_dir.is_dir() {
-            ShaderLibrary::load_dir(&self.config.shaders_dir).map_err(|e| e.to_string())
-        } else {
-            Ok(ShaderLibrary::embedded())
-        };
-        match (reg, lib) {
-            (Ok(reg), Ok(lib)) => {
+        match load_libraries(&self.config) {
+            Ok((reg, lib)) => {
                 self.registry = reg;
                 self.shaders = lib;
                 self.registry_revision += 1;
@@ -760,9 +762,9 @@ impl EditorState {
                 self.recompile();
                 self.notify("reloaded nodes/ and shaders/");
             }
-            (Err(e), _) | (_, Err(e)) => {
-                self.library_error = Some(e.clone());
-                self.last_error = Some(e);
+            Err(e) => {
+                self.library_error = Some(e.to_string());
+                self.report(e);
             }
         }
     }
@@ -786,7 +788,7 @@ impl EditorState {
     // ----------------------------------------------------------------- files
 
     /// Saves to the current file; without one, returns false (the UI asks for a path).
-    pub fn save(&mut self) -> Result<bool, String> {
+    pub fn save(&mut self) -> Result<bool, EditorError> {
         match self.path.clone() {
             Some(p) => self.save_as(&p).map(|()| true),
             None => Ok(false),
@@ -795,23 +797,15 @@ impl EditorState {
 
     /// Saves to `path` (atomically) and makes it the current file. On failure the old file and
     /// the dirty flag stay as they were.
-    pub fn save_as(&mut self, path: &Path) -> Result<(), String> {
-        match graph::save(&self.graph, path) {
-            Ok(()) => {
-                self.path = Some(path.to_owned());
-                self.dirty = false;
-                self.recent.add(path);
-                self.recovery.clear();
-                self.autosaved_revision = self.revision;
-                self.notify(format!("saved {}", path.display()));
-                Ok(())
-            }
-            Err(e) => {
-                let msg = e.to_string();
-                self.last_error = Some(msg.clone());
-                Err(msg)
-            }
-        }
+    pub fn save_as(&mut self, path: &Path) -> Result<(), EditorError> {
+        graph::save(&self.graph, path)?;
+        self.path = Some(path.to_owned());
+        self.dirty = false;
+        self.recent.add(path);
+        self.recovery.clear();
+        self.autosaved_revision = self.revision;
+        self.notify(format!("saved {}", path.display()));
+        Ok(())
     }
 
     /// Writes the recovery file if there are changes since the last autosave or save.
@@ -821,13 +815,13 @@ impl EditorState {
         }
         match self.recovery.write(&self.graph, self.path.as_deref()) {
             Ok(()) => self.autosaved_revision = self.revision,
-            Err(e) => self.last_error = Some(format!("autosave: {e}")),
+            Err(e) => self.report(EditorError::Autosave(e)),
         }
     }
 
     /// Restores the graph from the recovery file (it stays unsaved, with its original path).
-    pub fn restore_recovery(&mut self) -> Result<(), String> {
-        let (g, path) = self.recovery.read()?;
+    pub fn restore_recovery(&mut self) -> Result<(), EditorError> {
+        let (g, path) = self.recovery.read().map_err(EditorError::Restore)?;
         self.set_document(g, path);
         self.dirty = true;
         self.revision += 1;
@@ -835,41 +829,54 @@ impl EditorState {
     }
 
     /// Exports the compiled graph's shaders for `targets` into `dir`; nothing is written unless
-    /// every target succeeds. Returns the files written.
+    /// every target succeeds. Returns the files written (and says so in a notice).
     pub fn export_shaders(
         &mut self,
         targets: &[compile::export::Target],
         dir: &Path,
-    ) -> Result<Vec<PathBuf>, String> {
-        let result = (|| {
-            // Export what the graph is now, not a preview of one node.
-            let compiled = compile::compile(&self.graph, &self.registry, &self.shaders)
-                .map_err(|e| e.to_string())?;
-            let stem = self
-                .path
-                .as_ref()
-                .and_then(|p| p.file_stem())
-                .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
-            let source = self
-                .path
-                .as_ref()
-                .map_or("unsaved".into(), |p| p.display().to_string());
-            let files = compile::export::export(&compiled, &self.shaders, targets, &stem, &source)
-                .map_err(|e| e.to_string())?;
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            let mut written = Vec::new();
-            for f in files {
-                let dest = dir.join(&f.name);
-                crate::write_atomic(&dest, &f.bytes)
-                    .map_err(|e| format!("{}: {e}", dest.display()))?;
-                written.push(dest);
-            }
-            Ok(written)
-        })();
-        match &result {
-            Ok(w) => self.notify(format!("exported {} file(s) to {}", w.len(), dir.display())),
-            Err(e) => self.last_error = Some(format!("export: {e}")),
+    ) -> Result<Vec<PathBuf>, EditorError> {
+        // Export what the graph is now, not a preview of one node.
+        let compiled = compile::compile(&self.graph, &self.registry, &self.shaders)
+            .map_err(EditorError::ExportCompile)?;
+        let stem = self
+            .path
+            .as_ref()
+            .and_then(|p| p.file_stem())
+            .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
+        let source = self
+            .path
+            .as_ref()
+            .map_or("unsaved".into(), |p| p.display().to_string());
+        let files = compile::export::export(&compiled, &self.shaders, targets, &stem, &source)
+            .map_err(EditorError::ShaderExport)?;
+        let write_error = |path: &Path| {
+            let path = path.to_owned();
+            move |source| EditorError::Write { path, source }
+        };
+        std::fs::create_dir_all(dir).map_err(write_error(dir))?;
+        let mut written = Vec::new();
+        for f in files {
+            let dest = dir.join(&f.name);
+            crate::write_atomic(&dest, &f.bytes).map_err(write_error(&dest))?;
+            written.push(dest);
         }
-        result
+        self.notify(format!(
+            "exported {} file(s) to {}",
+            written.len(),
+            dir.display()
+        ));
+        Ok(written)
     }
+}
+
+/// The node and shader libraries `config` names (the embedded shaders when its folder is
+/// missing).
+fn load_libraries(config: &EditorConfig) -> Result<(NodeRegistry, ShaderLibrary), EditorError> {
+    let registry = NodeRegistry::load_dir(&config.nodes_dir)?;
+    let shaders = if config.shaders_dir.is_dir() {
+        ShaderLibrary::load_dir(&config.shaders_dir)?
+    } else {
+        ShaderLibrary::embedded()
+    };
+    Ok((registry, shaders))
 }

@@ -1,0 +1,585 @@
+//! The preview's live scene: its GPU side, without egui. It owns the GPU context, the
+//! [`Scene`], the picture's [`RenderTarget`], the water and the dragonfly swarm, keeps them in
+//! step with the compiled graph and its params (a rebuild spread over frames on a software
+//! adapter) and renders the picture. Its inputs are plain data ([`GraphInputs`],
+//! [`LayerInputs`], [`FrameInputs`]: the compiled graph, params, camera, picture size, time
+//! step), so it runs and is tested without a window; the panel around it is
+//! [`super::preview`].
+
+use super::error::EditorError;
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::gpu::{
+    Camera, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
+    WaterConfig, WaterStats, Work,
+};
+use crate::graph::{Swarm as SwarmSettings, Waterfall};
+use crate::volume::Volume;
+use std::collections::VecDeque;
+use std::time::Instant;
+
+/// Timings and counts the status bar shows.
+#[derive(Debug, Clone, Default)]
+pub struct PreviewStats {
+    /// Triangles in the mesh.
+    pub triangles: u64,
+    /// GPU milliseconds of density, lighting and mesher in the last rebuild (when the adapter
+    /// has timestamp queries).
+    pub stage_ms: Option<[f64; 3]>,
+    /// Wall milliseconds from the start of the last rebuild until its mesh was done.
+    pub rebuild_ms: f64,
+    /// Wall milliseconds of the last render into the texture (until the GPU finished).
+    pub render_ms: f64,
+    /// Wall milliseconds of the last pipeline creation (a topology change).
+    pub pipelines_ms: f64,
+    /// Stage runs so far (density + lighting + mesh over the whole volume).
+    pub rebuilds: u64,
+    /// Pipeline sets made so far (a new scene or a new graph).
+    pub pipeline_builds: u64,
+    /// Pictures rendered so far.
+    pub renders: u64,
+}
+
+/// The scene configuration of a draft preview: 64 x 64 x 64 with fewer occlusion rays,
+/// interactive on a software adapter.
+pub fn draft_config() -> SceneConfig {
+    SceneConfig {
+        rays: 8,
+        samples: 8,
+        ..SceneConfig::new([64, 64, 64])
+    }
+}
+
+/// What the rock is made of: the compiled graph, its parameter buffer, the volume to compute,
+/// and revision counters that change whenever the graph or the params do (so an unchanged
+/// input costs nothing).
+pub struct GraphInputs<'a> {
+    /// The last good compiled graph.
+    pub compiled: &'a CompiledGraph,
+    /// Changes whenever `compiled` is replaced.
+    pub compiled_revision: u64,
+    /// The shader library the graph compiled against.
+    pub shaders: &'a ShaderLibrary,
+    /// Parameter buffer contents for `compiled`.
+    pub params: &'a [[f32; 4]],
+    /// Changes whenever `params` is rewritten.
+    pub params_revision: u64,
+    /// The volume and shading the scene computes.
+    pub config: SceneConfig,
+}
+
+/// The scene's layers over the rock: waterfalls and the swarm, with their revision counters.
+pub struct LayerInputs<'a> {
+    /// The shader library the layers' stages import from.
+    pub shaders: &'a ShaderLibrary,
+    /// The graph's waterfalls.
+    pub waterfalls: &'a [Waterfall],
+    /// Changes whenever `waterfalls` does.
+    pub waterfalls_revision: u64,
+    /// The graph's swarm settings (a count of 0: no swarm).
+    pub swarm: SwarmSettings,
+    /// Changes whenever `swarm` does.
+    pub swarm_revision: u64,
+}
+
+/// What one frame shows and how far it moves.
+#[derive(Debug, Clone, Copy)]
+pub struct FrameInputs {
+    /// The camera the picture is rendered from (its target also steers the roaming window).
+    pub camera: Camera,
+    /// Seconds the water and swarm move this frame; `None` while paused.
+    pub step_dt_s: Option<f32>,
+    /// Whether the swarm is stepped and drawn.
+    pub show_swarm: bool,
+    /// Remove every water particle first (the waterfalls start again).
+    pub reset_water: bool,
+}
+
+/// What an update produced for the user: errors (the last good scene stays on screen) and
+/// notes about the waterfalls.
+#[derive(Debug, Default)]
+pub struct Outcome {
+    /// Failures, each to be reported once.
+    pub errors: Vec<EditorError>,
+    /// Notices (a waterfall that found no rock, ...).
+    pub notes: Vec<String>,
+    /// A new scene was made this update (the camera may want framing again).
+    pub new_scene: bool,
+}
+
+impl Outcome {
+    fn gpu(&mut self, what: &'static str, e: GpuError) {
+        self.errors.push(EditorError::Preview {
+            what,
+            source: Box::new(e),
+        });
+    }
+}
+
+/// The preview's GPU state; see the module doc.
+pub struct LiveScene {
+    ctx: GpuContext,
+    scene: Option<Scene>,
+    target: Option<RenderTarget>,
+    config: Option<SceneConfig>,
+    water: Option<Water>,
+    swarm: Option<Swarm>,
+    seen_compiled: u64,
+    seen_params: u64,
+    seen_waterfalls: u64,
+    seen_swarm: u64,
+    /// The rest of a rebuild spread over frames.
+    pending: VecDeque<Work>,
+    rebuild_started: Instant,
+    stage_acc_ms: [f64; 3],
+    /// Something changed that the last picture does not show.
+    stale: bool,
+    /// What the last picture was rendered with (camera, swarm shown).
+    rendered: Option<(Camera, bool)>,
+    /// Counts and timings.
+    pub stats: PreviewStats,
+    /// Shading quality of the rock, for scenes made from now on.
+    pub quality: Quality,
+    /// Whether rebuilds run in pieces over several frames (software adapters).
+    pub progressive: bool,
+}
+
+impl LiveScene {
+    /// A live scene on `ctx`, with no scene until the first update.
+    pub fn new(ctx: GpuContext) -> Self {
+        LiveScene {
+            ctx,
+            scene: None,
+            target: None,
+            config: None,
+            water: None,
+            swarm: None,
+            seen_compiled: u64::MAX,
+            seen_params: u64::MAX,
+            seen_waterfalls: u64::MAX,
+            seen_swarm: u64::MAX,
+            pending: VecDeque::new(),
+            rebuild_started: Instant::now(),
+            stage_acc_ms: [0.0; 3],
+            stale: true,
+            rendered: None,
+            stats: PreviewStats::default(),
+            quality: Quality::Medium,
+            progressive: false,
+        }
+    }
+
+    /// The GPU context everything runs on.
+    pub fn ctx(&self) -> &GpuContext {
+        &self.ctx
+    }
+
+    /// The scene, once one was made.
+    pub fn scene(&self) -> Option<&Scene> {
+        self.scene.as_ref()
+    }
+
+    /// The render target the picture is drawn into, once there is one.
+    pub fn target(&self) -> Option<&RenderTarget> {
+        self.target.as_ref()
+    }
+
+    /// The volume configuration of the current scene.
+    pub fn config(&self) -> Option<&SceneConfig> {
+        self.config.as_ref()
+    }
+
+    /// Whether a rebuild is still under way (more frames are needed).
+    pub fn busy(&self) -> bool {
+        !self.pending.is_empty()
+    }
+
+    /// The water, once there is water.
+    pub fn water(&self) -> Option<&Water> {
+        self.water.as_ref()
+    }
+
+    /// The swarm, once there is one.
+    pub fn swarm(&self) -> Option<&Swarm> {
+        self.swarm.as_ref()
+    }
+
+    /// The water's counters (reads a few bytes back), once there is water.
+    pub fn water_stats(&self) -> Option<WaterStats> {
+        self.water.as_ref()?.stats(&self.ctx).ok()
+    }
+
+    /// A camera that frames the scene's volume, once there is a scene.
+    pub fn framing_camera(&self) -> Option<Camera> {
+        self.scene.as_ref().map(Scene::framing_camera)
+    }
+
+    /// Makes the render target `size_px` pixels; true when a new one was made (a texture that
+    /// shows it must be pointed at it again).
+    pub fn ensure_target(&mut self, size_px: [u32; 2]) -> Result<bool, GpuError> {
+        if self.target.as_ref().is_some_and(|t| t.size == size_px) {
+            return Ok(false);
+        }
+        self.target = Some(RenderTarget::new(&self.ctx, size_px)?);
+        self.rendered = None;
+        Ok(true)
+    }
+
+    /// The density volume as it is now, read back (for rays cast from the picture).
+    pub fn read_density(&self) -> Option<Result<Volume, GpuError>> {
+        Some(self.scene.as_ref()?.read_density(&self.ctx))
+    }
+
+    /// Removes every water particle (the waterfalls start again).
+    fn reset_water(&mut self) {
+        if let Some(water) = self.water.as_mut() {
+            water.reset(&self.ctx);
+            self.stale = true;
+        }
+    }
+
+    /// One whole frame: [`Self::sync_graph`], then [`Self::finish_frame`], into a picture of
+    /// `size_px` pixels.
+    pub fn update(
+        &mut self,
+        graph: &GraphInputs,
+        layers: &LayerInputs,
+        frame: &FrameInputs,
+        size_px: [u32; 2],
+    ) -> Outcome {
+        let mut out = Outcome::default();
+        if let Err(e) = self.ensure_target(size_px) {
+            out.gpu("preview picture", e);
+        }
+        self.sync_graph(graph, &mut out);
+        self.finish_frame(layers, frame, &mut out);
+        out
+    }
+
+    /// Brings the rock up to date with the graph: a new scene when the volume changes, new
+    /// pipelines after a recompile, the parameter buffer and a rebuild after a param edit, and
+    /// this frame's piece of a rebuild.
+    pub fn sync_graph(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        if self.config.as_ref() != Some(&g.config) || self.scene.is_none() {
+            self.make_scene(g, out);
+        }
+        if self.scene.is_none() {
+            return;
+        }
+        self.sync_pipelines(g, out);
+        if !out.new_scene {
+            self.sync_params(g);
+        }
+        self.run_pending();
+    }
+
+    /// The rest of a frame, once the rock is in: the layers follow the graph, the water and
+    /// the swarm take a step, the volume's window roams with the camera and the picture is
+    /// rendered if anything it shows changed.
+    pub fn finish_frame(&mut self, layers: &LayerInputs, frame: &FrameInputs, out: &mut Outcome) {
+        if self.scene.is_none() {
+            return;
+        }
+        self.sync_water(layers, out);
+        self.sync_swarm(layers, out);
+        if frame.reset_water {
+            self.reset_water();
+        }
+        if let Some(dt_s) = frame.step_dt_s {
+            self.step(dt_s, frame.show_swarm);
+        }
+        self.follow(&frame.camera);
+        self.render(&frame.camera, frame.show_swarm);
+    }
+
+    /// A new scene for `g.config`; on failure what is on screen stays.
+    fn make_scene(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        let t = Instant::now();
+        self.config = Some(g.config.clone());
+        match Scene::new(&self.ctx, g.compiled, g.shaders, g.config.clone(), g.params) {
+            Ok(mut scene) => {
+                scene.quality = self.quality;
+                self.stats.pipelines_ms = t.elapsed().as_secs_f64() * 1e3;
+                self.stats.pipeline_builds += 1;
+                // Scene::new ran every stage already.
+                self.stats.rebuild_ms = self.stats.pipelines_ms;
+                self.stats.rebuilds += 1;
+                if let Ok(m) = scene.mesh_stats(&self.ctx) {
+                    self.stats.triangles = m.triangles();
+                }
+                self.scene = Some(scene);
+                self.seen_compiled = g.compiled_revision;
+                self.seen_params = g.params_revision;
+                self.pending.clear();
+                self.stale = true;
+                out.new_scene = true;
+                // The layers belong to the scene's volumes: make them afresh.
+                self.water = None;
+                self.swarm = None;
+                self.seen_waterfalls = u64::MAX;
+                self.seen_swarm = u64::MAX;
+            }
+            Err(e) => out.gpu("preview", e),
+        }
+    }
+
+    /// New pipelines after a recompile; a failure keeps the last good ones.
+    fn sync_pipelines(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        let Some(scene) = self.scene.as_mut() else {
+            return;
+        };
+        if self.seen_compiled == g.compiled_revision {
+            return;
+        }
+        self.seen_compiled = g.compiled_revision;
+        let t = Instant::now();
+        match scene.set_graph(&self.ctx, g.compiled, g.shaders) {
+            Ok(()) => {
+                self.stats.pipelines_ms = t.elapsed().as_secs_f64() * 1e3;
+                self.stats.pipeline_builds += 1;
+                self.seen_params = u64::MAX; // the buffer may be new: write it
+            }
+            Err(e) => out.gpu("preview pipelines", e),
+        }
+    }
+
+    /// Writes new params and queues a rebuild of the whole volume.
+    fn sync_params(&mut self, g: &GraphInputs) {
+        let Some(scene) = self.scene.as_mut() else {
+            return;
+        };
+        if self.seen_params == g.params_revision {
+            return;
+        }
+        self.seen_params = g.params_revision;
+        scene.write_params(&self.ctx, g.params);
+        // A new edit supersedes whatever of the previous rebuild is left.
+        let full = scene.full_work();
+        self.pending = if self.progressive {
+            split_work(full)
+        } else {
+            vec![full].into()
+        };
+        self.rebuild_started = Instant::now();
+        self.stage_acc_ms = [0.0; 3];
+    }
+
+    /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), a
+    /// piece on a software adapter, so the window keeps answering while the rock is rebuilt.
+    fn run_pending(&mut self) {
+        let Some(scene) = self.scene.as_ref() else {
+            return;
+        };
+        if self.pending.is_empty() {
+            return;
+        }
+        let pieces = if self.progressive {
+            1
+        } else {
+            self.pending.len()
+        };
+        for work in self.pending.drain(..pieces).collect::<Vec<_>>() {
+            let t = Instant::now();
+            let times = scene.submit(&self.ctx, &work, scene.has_timestamps());
+            self.ctx.wait();
+            let wall_ms = t.elapsed().as_secs_f64() * 1e3;
+            match times {
+                Some(s) => {
+                    self.stage_acc_ms[0] += s.density_ms;
+                    self.stage_acc_ms[1] += s.lighting_ms;
+                    self.stage_acc_ms[2] += s.mesh_ms;
+                }
+                None => {
+                    let k = if work.density.is_some() {
+                        0
+                    } else if !work.lighting.is_empty() {
+                        1
+                    } else {
+                        2
+                    };
+                    self.stage_acc_ms[k] += wall_ms;
+                }
+            }
+        }
+        if self.pending.is_empty() {
+            self.stats.rebuild_ms = self.rebuild_started.elapsed().as_secs_f64() * 1e3;
+            self.stats.rebuilds += 1;
+            self.stats.stage_ms = Some(self.stage_acc_ms);
+            if let Ok(m) = scene.mesh_stats(&self.ctx) {
+                self.stats.triangles = m.triangles();
+            }
+            // Draw once the whole rebuild is in (not after every piece of it).
+            self.stale = true;
+        }
+    }
+
+    /// The water: made once per scene, then only fed new waterfalls.
+    fn sync_water(&mut self, l: &LayerInputs, out: &mut Outcome) {
+        let Some(scene) = self.scene.as_ref() else {
+            return;
+        };
+        if self.water.is_none() && self.seen_waterfalls == u64::MAX {
+            match Water::new(&self.ctx, scene, l.shaders, WaterConfig::default()) {
+                Ok(w) => self.water = Some(w),
+                Err(e) => {
+                    out.gpu("preview water", e);
+                    self.seen_waterfalls = l.waterfalls_revision;
+                }
+            }
+        }
+        let Some(water) = self.water.as_mut() else {
+            return;
+        };
+        if self.seen_waterfalls != l.waterfalls_revision {
+            self.seen_waterfalls = l.waterfalls_revision;
+            let notes = water.set_waterfalls(&self.ctx, scene, l.waterfalls);
+            match notes.len() {
+                0 => {}
+                1 => out.notes.push(notes[0].clone()),
+                n => out.notes.push(format!("{} (and {} more)", notes[0], n - 1)),
+            }
+            self.stale = true;
+        }
+    }
+
+    /// The swarm: made afresh whenever its settings change.
+    fn sync_swarm(&mut self, l: &LayerInputs, out: &mut Outcome) {
+        let Some(scene) = self.scene.as_ref() else {
+            return;
+        };
+        if self.seen_swarm == l.swarm_revision {
+            return;
+        }
+        self.seen_swarm = l.swarm_revision;
+        self.swarm = None;
+        if l.swarm.count > 0 {
+            match Swarm::new(&self.ctx, l.shaders, scene, &l.swarm) {
+                Ok(s) => self.swarm = Some(s),
+                Err(e) => out.gpu("preview swarm", e),
+            }
+        }
+        self.stale = true;
+    }
+
+    /// Moves the water and the swarm on by `dt_s`. A rebuild spread over frames (software
+    /// adapters) holds them until it is in, so each of its frames costs only its own piece.
+    fn step(&mut self, dt_s: f32, show_swarm: bool) {
+        let Some(scene) = self.scene.as_mut() else {
+            return;
+        };
+        if !self.pending.is_empty() {
+            return;
+        }
+        if let Some(water) = self.water.as_mut() {
+            water.step(&self.ctx, scene, dt_s, false);
+            scene.time_s = water.time_s();
+            self.stale = true;
+        }
+        if let Some(swarm) = self.swarm.as_mut().filter(|_| show_swarm) {
+            swarm.step(&self.ctx, scene, dt_s);
+            self.stale = true;
+        }
+    }
+
+    /// Roaming: keeps the camera's target in the middle of the volume's window along Y.
+    fn follow(&mut self, camera: &Camera) {
+        let Some(scene) = self.scene.as_mut() else {
+            return;
+        };
+        let rows = scene.config().dims[1] as i32;
+        let want = (camera.target.y / scene.voxel_size()).floor() as i32 - rows / 2;
+        if want != scene.window_first() && self.pending.is_empty() {
+            scene.scroll_to(&self.ctx, want);
+            self.stale = true;
+        }
+    }
+
+    /// The layers drawn over the rock.
+    fn layers(&self, show_swarm: bool) -> Vec<&dyn Layer> {
+        let mut layers: Vec<&dyn Layer> = Vec::new();
+        if let Some(w) = &self.water {
+            layers.push(w);
+        }
+        if let Some(s) = self.swarm.as_ref().filter(|_| show_swarm) {
+            layers.push(s);
+        }
+        layers
+    }
+
+    /// Renders the picture into the target when anything it shows changed.
+    fn render(&mut self, camera: &Camera, show_swarm: bool) {
+        if !self.stale && self.rendered == Some((*camera, show_swarm)) {
+            return;
+        }
+        let (Some(scene), Some(target)) = (&self.scene, &self.target) else {
+            return;
+        };
+        let t = Instant::now();
+        let mut enc = self.ctx.device.create_command_encoder(&Default::default());
+        scene.render_layers(
+            &self.ctx,
+            &mut enc,
+            &target.color_view,
+            &target.depth_view,
+            target.size,
+            camera,
+            &self.layers(show_swarm),
+        );
+        self.ctx.queue.submit([enc.finish()]);
+        self.ctx.wait();
+        self.stats.render_ms = t.elapsed().as_secs_f64() * 1e3;
+        self.stats.renders += 1;
+        self.rendered = Some((*camera, show_swarm));
+        self.stale = false;
+    }
+
+    /// The picture from `camera` at `size_px`, read back (a screenshot, rendered afresh into a
+    /// target of its own); `None` before the first scene.
+    pub fn picture(
+        &self,
+        camera: &Camera,
+        size_px: [u32; 2],
+        show_swarm: bool,
+    ) -> Option<Result<image::RgbaImage, GpuError>> {
+        let scene = self.scene.as_ref()?;
+        Some(RenderTarget::new(&self.ctx, size_px).and_then(|target| {
+            target.render_image_layers(&self.ctx, scene, camera, &self.layers(show_swarm))
+        }))
+    }
+}
+
+/// A rebuild in pieces of a frame or so each on a software adapter: the density in four bands,
+/// the lighting in six, the mesh a chunk at a time (each stage reads only what the ones before
+/// it wrote, so the pieces run in this order).
+fn split_work(full: Work) -> VecDeque<Work> {
+    let mut out = VecDeque::new();
+    let bands = |r: &std::ops::Range<i32>, n: i32| {
+        let len = (r.end - r.start).max(0);
+        (0..n)
+            .map(move |i| (r.start + len * i / n)..(r.start + len * (i + 1) / n))
+            .filter(|b| b.end > b.start)
+            .collect::<Vec<_>>()
+    };
+    if let Some(r) = &full.density {
+        for b in bands(r, 4) {
+            out.push_back(Work {
+                density: Some(b),
+                ..Default::default()
+            });
+        }
+    }
+    for r in &full.lighting {
+        for b in bands(r, 6) {
+            out.push_back(Work {
+                lighting: std::iter::once(b).collect(),
+                ..Default::default()
+            });
+        }
+    }
+    for chunk in &full.chunks {
+        out.push_back(Work {
+            chunks: vec![*chunk],
+            ..Default::default()
+        });
+    }
+    out
+}

@@ -1,0 +1,207 @@
+//! The preview panel on the software adapter: the snapshot, same-frame param edits, GPU
+//! exports, the water and the swarm.
+
+use super::*;
+
+#[test]
+fn snapshot_of_the_editor_on_the_default_graph() {
+    let mut st = EditorState::new(registry(), shaders(), config("snapshot", None));
+    st.open(&root().join("graphs/cascades.ron")).unwrap();
+    st.selection = vec![NodeId(7)];
+    let mut app_state = Some(st);
+    let mut h = gpu_harness(app_state.take().unwrap(), egui::vec2(1024.0, 600.0));
+    h.state_mut().view.request_frame_all();
+    h.run();
+    let stats = h.state().preview.stats.clone();
+    assert!(
+        stats.triangles > 1000,
+        "the preview shows the rock: {stats:?}"
+    );
+    // The status bar's timings differ run to run (and move what follows them).
+    let status = h.get_by_label_contains("27 nodes").rect();
+    h.mask(egui::Rect::from_x_y_ranges(
+        0.0..=1024.0,
+        status.top() - 4.0..=600.0,
+    ));
+    h.snapshot("editor_default_graph");
+}
+
+#[test]
+fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
+    let mut h = gpu_harness(
+        state_with("gpu-param", small_graph()),
+        egui::vec2(1000.0, 600.0),
+    );
+    let before = h.state().preview.stats.clone();
+    assert!(before.triangles > 0, "{before:?}");
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.3))
+        .unwrap();
+    // The next frame writes the buffer, runs the stages and redraws the picture; a software
+    // adapter spreads the stages over a few frames so the window keeps answering.
+    h.step();
+    if h.state().preview.progressive() {
+        assert!(h.state().preview.busy(), "the rebuild has started");
+        settle(&mut h);
+    } else {
+        assert!(
+            h.state().preview.stats.renders > before.renders,
+            "redrawn in the same frame"
+        );
+    }
+    assert!(h.state().preview.stats.renders > before.renders);
+    assert!(!h.state().preview.busy());
+    let after = h.state().preview.stats.clone();
+    assert_eq!(after.rebuilds, before.rebuilds + 1);
+    assert_eq!(
+        after.pipeline_builds, before.pipeline_builds,
+        "no new pipelines"
+    );
+    assert!(
+        after.triangles < before.triangles,
+        "a smaller sphere has fewer triangles: {} -> {}",
+        before.triangles,
+        after.triangles
+    );
+    // A topology edit makes new pipelines, also within the frame.
+    h.state_mut()
+        .state
+        .connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"))
+        .unwrap();
+    h.step();
+    assert_eq!(
+        h.state().preview.stats.pipeline_builds,
+        after.pipeline_builds + 1
+    );
+    settle(&mut h);
+    let topo = h.state().preview.stats.clone();
+    assert_eq!(topo.rebuilds, after.rebuilds + 1);
+}
+
+#[test]
+fn export_menu_writes_mesh_volume_and_screenshot() {
+    use cascades::editor::preview::GpuExport;
+    let dir = temp_dir("editor-gpu-export");
+    let mut h = gpu_harness(
+        state_with("gpu-export", small_graph()),
+        egui::vec2(800.0, 500.0),
+    );
+    {
+        let app = h.state_mut();
+        app.state.graph.settings.dims = [32, 32, 32];
+        assert!(app.preview.can_export());
+        let shot = dir.join("shot.png");
+        app.preview
+            .export(&mut app.state, GpuExport::Screenshot, shot.clone());
+        assert!(shot.is_file(), "{:?}", app.state.last_error);
+        app.preview
+            .export(&mut app.state, GpuExport::Mesh, dir.join("rock.obj"));
+        assert!(
+            app.preview.progress().is_some(),
+            "the mesh is made on a thread"
+        );
+    }
+    let start = std::time::Instant::now();
+    while h.state().preview.progress().is_some() {
+        assert!(start.elapsed().as_secs() < 60, "the export finishes");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    assert!(
+        h.state().state.last_error.is_none(),
+        "{:?}",
+        h.state().state.last_error
+    );
+    let obj = std::fs::read_to_string(dir.join("rock.obj")).unwrap();
+    assert!(obj.lines().filter(|l| l.starts_with("f ")).count() > 100);
+    {
+        let app = h.state_mut();
+        app.preview
+            .export(&mut app.state, GpuExport::Volume, dir.join("rock.npy"));
+    }
+    while h.state().preview.progress().is_some() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    let npy = std::fs::metadata(dir.join("rock.npy")).unwrap().len();
+    assert!(npy >= 32 * 32 * 32 * 4, "{npy} bytes");
+    // A wrong extension is refused with a message, and nothing is written.
+    {
+        let app = h.state_mut();
+        app.preview
+            .export(&mut app.state, GpuExport::Mesh, dir.join("rock.txt"));
+    }
+    while h.state().preview.progress().is_some() {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        h.step();
+    }
+    assert!(h
+        .state()
+        .state
+        .last_error
+        .as_ref()
+        .map(ToString::to_string)
+        .unwrap_or_default()
+        .contains(".glb"));
+    assert!(!dir.join("rock.txt").exists());
+}
+
+#[test]
+fn the_preview_steps_water_and_swarm_on_a_draft_volume() {
+    use cascades::editor::preview::PreviewVolume;
+    let mut st = state_with("gpu-water", small_graph());
+    let mut sw = st.graph.swarm_or_default();
+    sw.count = 64;
+    st.set_swarm(sw).unwrap();
+    let mut h = gpu_harness(st, egui::vec2(900.0, 600.0));
+    h.state_mut().preview.volume = PreviewVolume::Draft;
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().preview.swarm_count(), 64);
+    // A click's ray, straight down onto the sphere: one density read-back, one waterfall.
+    h.state_mut()
+        .preview
+        .place_waterfall_along(glam::vec3(0.0, 0.95, 0.0), glam::Vec3::NEG_Y);
+    h.step();
+    assert_eq!(
+        h.state().state.graph.waterfalls.len(),
+        1,
+        "{:?}",
+        h.state().state.current_notice()
+    );
+    h.state_mut().preview.playing = true;
+    let renders = h.state().preview.stats.renders;
+    for _ in 0..20 {
+        h.step();
+    }
+    let app = h.state();
+    assert!(app.state.last_error.is_none(), "{:?}", app.state.last_error);
+    assert!(
+        app.preview.stats.renders >= renders + 20,
+        "a picture per frame"
+    );
+    assert!(app.preview.water_time_s().unwrap() > 0.3);
+    let stats = app.preview.water_stats().unwrap();
+    assert!(stats.particles > 1, "water flows: {stats:?}");
+    assert_eq!(stats.culled, 0);
+    // It keeps flowing across a param edit and a recompile, and Reset clears it.
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.45))
+        .unwrap();
+    h.step();
+    settle(&mut h);
+    h.state_mut()
+        .state
+        .connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"))
+        .unwrap();
+    h.step();
+    settle(&mut h);
+    assert!(h.state().preview.water_time_s().unwrap() > 0.35);
+    h.state_mut().preview.playing = false;
+    h.state_mut().preview.reset_water();
+    h.step();
+    assert!(h.state().preview.water_stats().unwrap().particles <= 64);
+    assert!(h.state().state.last_error.is_none());
+}
