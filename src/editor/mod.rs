@@ -1,7 +1,9 @@
 //! The editor: an eframe app (wgpu renderer) for authoring graphs visually. The only module that
-//! uses egui. [`EditorState`] holds the document and every edit, testable without a window;
-//! [`EditorApp`] is the window around it; [`graph_view`] is the one file that knows the
-//! node-graph widget crate.
+//! uses egui. [`EditorState`] holds the document and every edit, testable without a window or a
+//! GPU; [`live_scene::LiveScene`] is the preview's GPU side, testable without a window (neither
+//! imports egui); [`EditorApp`] is the window around them; [`graph_view`] is the one file that
+//! knows the node-graph widget crate. Errors are [`EditorError`]s, shown by
+//! [`EditorState::report`].
 
 mod app;
 mod error;
