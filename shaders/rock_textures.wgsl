@@ -11,10 +11,16 @@
 @group(0) @binding(2) var color_in: texture_2d_array<f32>;
 @group(0) @binding(3) var bump_in: texture_2d_array<f32>;
 
+// Level 0's side and the number of sets: keep in sync with gpu::rock_textures::{SIZE, SETS}.
+// Sizes come from constants and from the sampled input, never from textureDimensions of a
+// storage texture array, which naga's GLSL output gets wrong (the GL backend would refuse it).
+const SIZE: u32 = 256u;
+const SETS: u32 = 5u;
+
 @compute @workgroup_size(8, 8, 1)
 fn bake(@builtin(global_invocation_id) id: vec3<u32>) {
-    let size = textureDimensions(color_out);
-    if id.x >= size.x || id.y >= size.y || id.z >= textureNumLayers(color_out) {
+    let size = vec2<u32>(SIZE);
+    if id.x >= size.x || id.y >= size.y || id.z >= SETS {
         return;
     }
     let uv = (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size);
@@ -24,8 +30,9 @@ fn bake(@builtin(global_invocation_id) id: vec3<u32>) {
 
 @compute @workgroup_size(8, 8, 1)
 fn downsample(@builtin(global_invocation_id) id: vec3<u32>) {
-    let size = textureDimensions(color_out);
-    if id.x >= size.x || id.y >= size.y || id.z >= textureNumLayers(color_out) {
+    // The written level is half the level above (color_in), at least one texel.
+    let size = max(textureDimensions(color_in, 0) / 2u, vec2<u32>(1u));
+    if id.x >= size.x || id.y >= size.y || id.z >= SETS {
         return;
     }
     var color = vec4<f32>(0.0);
