@@ -2,10 +2,9 @@
 
 use anyhow::{Context, Result};
 use cascades::compile::{self, export::Target, shaders::ShaderLibrary};
-use cascades::gpu::water::{self, DEFAULT_DT};
-use cascades::gpu::{
-    GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water, WaterConfig, Work,
-};
+use cascades::gpu::swarm::Swarm;
+use cascades::gpu::water::{self, Water, WaterConfig, DEFAULT_DT};
+use cascades::gpu::{GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Work};
 use cascades::graph::{self, Graph};
 use cascades::nodes::NodeRegistry;
 use clap::{Args, Parser, Subcommand};

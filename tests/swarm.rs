@@ -8,8 +8,8 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::swarm::{density_at, Dragonfly, LODS};
-use cascades::gpu::{Camera, GpuContext, Layer, RenderTarget, Scene, SceneConfig, Swarm};
+use cascades::gpu::swarm::{density_at, Dragonfly, Swarm, LODS};
+use cascades::gpu::{Camera, GpuContext, Layer, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph};
 use common::*;
 use glam::Vec3;

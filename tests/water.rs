@@ -7,8 +7,10 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::water::{self, Particle, ParticleKind, DEFAULT_DT, MAX_RATE};
-use cascades::gpu::{GpuContext, Layer, RenderTarget, Scene, SceneConfig, Water, WaterConfig};
+use cascades::gpu::water::{
+    self, Particle, ParticleKind, Water, WaterConfig, DEFAULT_DT, MAX_RATE,
+};
+use cascades::gpu::{GpuContext, Layer, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph, Waterfall};
 use cascades::volume::{self, Volume};
 use common::*;

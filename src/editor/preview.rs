@@ -17,10 +17,9 @@
 //! one undo step), or press Delete / Backspace over it to remove the waterfall.
 
 use super::state::EditorState;
-use crate::gpu::{
-    Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
-    WaterConfig, WaterStats,
-};
+use crate::gpu::swarm::Swarm;
+use crate::gpu::water::{Water, WaterConfig, WaterStats};
+use crate::gpu::{Camera, GpuContext, Layer, Quality, RenderTarget, Scene, SceneConfig};
 use crate::volume::Volume;
 use eframe::egui;
 use eframe::egui_wgpu;

@@ -1,14 +1,32 @@
 //! GPU stages on wgpu: the density volume, the lighting volume (normals + occlusion), the
 //! marching-cubes mesher, the rock renderer, the water particles and wet rock, the
-//! [`Scene`] that owns them, and the dragonfly [`Swarm`] drawn into it. Runs headless on any
-//! adapter (`WGPU_BACKEND` picks the backend). No egui here.
+//! [`Scene`] that owns them, and the dragonfly [`swarm::Swarm`] drawn into it. Runs headless on
+//! any adapter (`WGPU_BACKEND` picks the backend). No egui here.
+//!
+//! One path per item: the scene and its toolkit are re-exported here (`gpu::Scene`,
+//! `gpu::Camera`, ...); each layer drawn into the scene is a public module of its own with its
+//! records and constants (`gpu::water::Water`, `gpu::swarm::Swarm`,
+//! `gpu::rock_textures::SIZE`). Every stage builds its bind groups with [`bind`] and times
+//! itself with [`timestamps`]; the mesher's vertex is [`crate::volume::mc::Vertex`].
+//!
+//! Dependencies: `gpu` reads the graph's scene data, [`crate::graph::Waterfall`] (the water's
+//! emitters) and [`crate::graph::Swarm`] (the dragonflies' settings and attractor paths), and
+//! no other graph data; the one other item it takes from `graph` is the crate's seeded PRNG,
+//! [`crate::graph::generate::SplitMix`] (the occlusion rays' directions and the water's
+//! per-step seed), which has no home outside `graph` yet. Compiled shaders come through
+//! `compile`, CPU volumes through `volume`. Progress goes to the `log` facade (`debug` for
+//! pipeline builds and GPU waits, `warn` for a fallback).
 
-pub mod camera;
+mod bind;
+mod camera;
+#[cfg(test)]
+mod mirrors;
 mod readback;
 pub mod rock_textures;
-pub mod scene;
+mod scene;
 mod stages;
 pub mod swarm;
+mod timestamps;
 pub mod water;
 
 pub use camera::Camera;
@@ -16,8 +34,6 @@ pub use scene::{
     wetness_dims, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work,
 };
 pub use stages::poisson_directions;
-pub use swarm::Swarm;
-pub use water::{Water, WaterConfig, WaterStats};
 
 use std::fmt;
 
@@ -143,7 +159,7 @@ impl GpuContext {
 
     /// Runs `f` inside a validation error scope and returns its first error.
     pub(crate) fn scoped<T>(&self, stage: &str, f: impl FnOnce() -> T) -> Result<T, GpuError> {
-        trace(&format!("building {stage}"));
+        log::debug!("building {stage}");
         let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let value = f();
         match pollster::block_on(scope.pop()) {
@@ -154,16 +170,4 @@ impl GpuContext {
             None => Ok(value),
         }
     }
-}
-
-/// Prints a progress line on stderr when `CASCADES_TRACE` is set (for diagnosing drivers).
-pub(crate) fn trace(what: &str) {
-    if tracing() {
-        eprintln!("trace: {what}");
-    }
-}
-
-/// Whether `CASCADES_TRACE` is set.
-pub(crate) fn tracing() -> bool {
-    std::env::var_os("CASCADES_TRACE").is_some()
 }

@@ -31,7 +31,7 @@ pub fn map(ctx: &GpuContext, staging: &wgpu::Buffer, what: &str) -> Result<Vec<u
     staging.slice(..).map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    super::trace(&format!("waiting for {what}"));
+    log::debug!("waiting for {what}");
     ctx.wait();
     let err = |message: String| GpuError::Readback {
         what: what.into(),

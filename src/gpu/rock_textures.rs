@@ -4,8 +4,9 @@
 //! and bump, the height's slope (`rgba16float`). A few texture reads per pixel replace the dozens
 //! of hashes the procedural sets cost, and mip-mapping keeps distant rock from shimmering.
 
+use super::bind::{self, view};
 use super::readback::read_texture_level;
-use super::stages::{compute_pipeline, float_texture_entry, stage_texture, write_only_entry};
+use super::stages::{compute_pipeline, stage_texture};
 use super::{GpuContext, GpuError};
 use crate::compile::shaders::ShaderLibrary;
 
@@ -50,16 +51,9 @@ fn levels(texture: &wgpu::Texture, base: u32, count: u32) -> wgpu::TextureView {
     })
 }
 
-fn view_entry(binding: u32, view: &wgpu::TextureView) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: wgpu::BindingResource::TextureView(view),
-    }
-}
-
 impl RockTextures {
     /// Bakes every set and its mip levels (one submission; the GPU runs it before anything that
-    /// samples them). `layout` is [`Layouts::rock_textures`](super::stages::Layouts).
+    /// samples them). `layout` is [`Layouts::rock_textures`](super::stages::Layouts::rock_textures).
     pub fn new(
         ctx: &GpuContext,
         lib: &ShaderLibrary,
@@ -68,15 +62,16 @@ impl RockTextures {
         let d = &ctx.device;
         let array = wgpu::TextureViewDimension::D2Array;
         let compute = wgpu::ShaderStages::COMPUTE;
-        let bake_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("rock texture baking"),
-            entries: &[
-                write_only_entry(0, COLOR_FORMAT, array),
-                write_only_entry(1, BUMP_FORMAT, array),
-                float_texture_entry(2, array, false, compute),
-                float_texture_entry(3, array, false, compute),
+        let bake_layout = bind::layout(
+            ctx,
+            "rock texture baking",
+            &[
+                bind::write_only(COLOR_FORMAT, array),
+                bind::write_only(BUMP_FORMAT, array),
+                bind::texture(array, false, compute),
+                bind::texture(array, false, compute),
             ],
-        });
+        );
         let source = lib.resolve("rock_textures", &[])?;
         let layouts = [Some(&bake_layout)];
         let bake = compute_pipeline(ctx, "rock texture bake", &source, &layouts, "bake")?;
@@ -103,16 +98,12 @@ impl RockTextures {
                         levels(&bump, source_level, 1),
                     )
                 };
-                groups.push(d.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("rock texture level"),
-                    layout: &bake_layout,
-                    entries: &[
-                        view_entry(0, &cw),
-                        view_entry(1, &bw),
-                        view_entry(2, &cr),
-                        view_entry(3, &br),
-                    ],
-                }));
+                groups.push(bind::group(
+                    ctx,
+                    "rock texture level",
+                    &bake_layout,
+                    &[view(&cw), view(&bw), view(&cr), view(&br)],
+                ));
             }
             for (level, group) in groups.iter().enumerate() {
                 pass.set_pipeline(if level == 0 { &bake } else { &downsample });
@@ -140,18 +131,16 @@ impl RockTextures {
             ..Default::default()
         });
         let (color_view, bump_view) = (levels(&color, 0, MIP_LEVELS), levels(&bump, 0, MIP_LEVELS));
-        let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("rock textures"),
+        let bind_group = bind::group(
+            ctx,
+            "rock textures",
             layout,
-            entries: &[
-                view_entry(0, &color_view),
-                view_entry(1, &bump_view),
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&sampler),
-                },
+            &[
+                view(&color_view),
+                view(&bump_view),
+                bind::sampler_resource(&sampler),
             ],
-        });
+        );
         Ok(RockTextures {
             color,
             bump,

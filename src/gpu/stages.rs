@@ -2,7 +2,7 @@
 //! with the Rust mirrors of their uniforms. Explicit bind group layouts: the density sampler is
 //! filtering only where the adapter can filter r32float.
 
-use super::{GpuContext, GpuError, Quality};
+use super::{bind, GpuContext, GpuError, Quality};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
 
 /// Mirror of `VolumeConfig` in shaders/shared/volume.wgsl.
@@ -60,84 +60,6 @@ pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrg
 /// Depth target of the renderers.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// A buffer binding of a bind group layout (shared by every stage's layouts).
-pub(super) fn buffer_entry(
-    binding: u32,
-    ty: wgpu::BufferBindingType,
-    dynamic: bool,
-    vis: wgpu::ShaderStages,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: vis,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: dynamic,
-            min_binding_size: None,
-        },
-        count: None,
-    }
-}
-
-/// A float texture binding of a bind group layout.
-pub(super) fn float_texture_entry(
-    binding: u32,
-    dim: wgpu::TextureViewDimension,
-    filterable: bool,
-    vis: wgpu::ShaderStages,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: vis,
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable },
-            view_dimension: dim,
-            multisampled: false,
-        },
-        count: None,
-    }
-}
-
-fn uniform_entry(
-    binding: u32,
-    dynamic: bool,
-    vis: wgpu::ShaderStages,
-) -> wgpu::BindGroupLayoutEntry {
-    buffer_entry(binding, wgpu::BufferBindingType::Uniform, dynamic, vis)
-}
-
-fn storage_entry(binding: u32, read_only: bool) -> wgpu::BindGroupLayoutEntry {
-    let ty = wgpu::BufferBindingType::Storage { read_only };
-    buffer_entry(binding, ty, false, wgpu::ShaderStages::COMPUTE)
-}
-
-fn texture_entry(binding: u32, filterable: bool) -> wgpu::BindGroupLayoutEntry {
-    let dim = wgpu::TextureViewDimension::D3;
-    float_texture_entry(binding, dim, filterable, wgpu::ShaderStages::COMPUTE)
-}
-
-fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
-    write_only_entry(binding, format, wgpu::TextureViewDimension::D3)
-}
-
-/// A write-only storage texture binding of a compute layout.
-pub(super) fn write_only_entry(
-    binding: u32,
-    format: wgpu::TextureFormat,
-    dim: wgpu::TextureViewDimension,
-) -> wgpu::BindGroupLayoutEntry {
-    wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::StorageTexture {
-            access: wgpu::StorageTextureAccess::WriteOnly,
-            format,
-            view_dimension: dim,
-        },
-        count: None,
-    }
-}
-
 /// A texture the stages write (storage) and read (sampled), that can be read back.
 pub(super) fn stage_texture(
     ctx: &GpuContext,
@@ -177,98 +99,68 @@ pub struct Layouts {
 }
 
 impl Layouts {
+    /// Builds every layout on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> Self {
-        let d = &ctx.device;
-        let layout = |label: &str, entries: &[wgpu::BindGroupLayoutEntry]| {
-            d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries,
-            })
-        };
+        use bind::{storage, uniform, uniform_dynamic, volume, write_only};
+        // Every group of every stage numbers its bindings from 0.
+        const _: () = assert!(PARAMS_BINDING == 0);
         let all = wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::VERTEX_FRAGMENT;
         let compute = wgpu::ShaderStages::COMPUTE;
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let array = wgpu::TextureViewDimension::D2Array;
+        let d3 = wgpu::TextureViewDimension::D3;
+        let filtering = wgpu::SamplerBindingType::Filtering;
+        let density_sampler = if ctx.float32_filterable {
+            filtering
+        } else {
+            wgpu::SamplerBindingType::NonFiltering
+        };
+        let layout = |label: &str, slots: &[bind::Slot]| bind::layout(ctx, label, slots);
         Layouts {
-            params: layout("graph params", &[uniform_entry(PARAMS_BINDING, false, all)]),
+            params: layout("graph params", &[uniform(all)]),
             density: layout(
                 "density",
-                &[
-                    uniform_entry(0, true, compute),
-                    storage_texture_entry(1, DENSITY_FORMAT),
-                ],
+                &[uniform_dynamic(compute), write_only(DENSITY_FORMAT, d3)],
             ),
             occlusion: layout(
                 "occlusion",
                 &[
-                    uniform_entry(0, true, compute),
-                    texture_entry(1, ctx.float32_filterable),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 2,
-                        visibility: compute,
-                        ty: wgpu::BindingType::Sampler(if ctx.float32_filterable {
-                            wgpu::SamplerBindingType::Filtering
-                        } else {
-                            wgpu::SamplerBindingType::NonFiltering
-                        }),
-                        count: None,
-                    },
-                    uniform_entry(3, false, compute),
-                    storage_texture_entry(4, OCCLUSION_FORMAT),
+                    uniform_dynamic(compute),
+                    bind::texture(d3, ctx.float32_filterable, compute),
+                    bind::sampler(density_sampler, compute),
+                    uniform(compute),
+                    write_only(OCCLUSION_FORMAT, d3),
                 ],
             ),
             lighting: layout(
                 "lighting",
                 &[
-                    uniform_entry(0, true, compute),
-                    texture_entry(1, false),
-                    texture_entry(2, false),
-                    storage_texture_entry(3, LIGHTING_FORMAT),
+                    uniform_dynamic(compute),
+                    volume(compute),
+                    volume(compute),
+                    write_only(LIGHTING_FORMAT, d3),
                 ],
             ),
             mesher: layout(
                 "mesher",
                 &[
-                    uniform_entry(0, true, compute),
-                    texture_entry(1, false),
-                    texture_entry(2, false),
-                    storage_entry(3, true),
-                    storage_entry(4, false),
-                    storage_entry(5, false),
-                    storage_entry(6, false),
+                    uniform_dynamic(compute),
+                    volume(compute),
+                    volume(compute),
+                    storage(true, compute),
+                    storage(false, compute),
+                    storage(false, compute),
+                    storage(false, compute),
                 ],
             ),
-            frame: layout(
-                "frame",
-                &[uniform_entry(0, false, wgpu::ShaderStages::VERTEX_FRAGMENT)],
-            ),
-            wetness: layout(
-                "wetness",
-                &[
-                    uniform_entry(0, false, wgpu::ShaderStages::FRAGMENT),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 1,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Storage { read_only: true },
-                            has_dynamic_offset: false,
-                            min_binding_size: None,
-                        },
-                        count: None,
-                    },
-                ],
-            ),
+            frame: layout("frame", &[uniform(wgpu::ShaderStages::VERTEX_FRAGMENT)]),
+            wetness: layout("wetness", &[uniform(fragment), storage(true, fragment)]),
             rock_textures: layout(
                 "rock textures",
                 &[
-                    float_texture_entry(0, array, true, fragment),
-                    float_texture_entry(1, array, true, fragment),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 2,
-                        visibility: fragment,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                        count: None,
-                    },
+                    bind::texture(array, true, fragment),
+                    bind::texture(array, true, fragment),
+                    bind::sampler(filtering, fragment),
                 ],
             ),
         }
@@ -334,7 +226,7 @@ pub struct GraphPipelines {
 }
 
 /// The rock renderer's vertex layout: the mesher's vertices.
-const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
+pub(super) const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
     array_stride: std::mem::size_of::<crate::volume::mc::Vertex>() as u64,
     step_mode: wgpu::VertexStepMode::Vertex,
     attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
@@ -435,7 +327,7 @@ impl GraphPipelines {
             .get_or_init(|| match rock_pipeline(ctx, l, &self.rock_source, true) {
                 Ok(p) => Some(p),
                 Err(e) => {
-                    eprintln!("warning: high-quality rock renderer: {e}; drawing medium quality");
+                    log::warn!("high-quality rock renderer: {e}; drawing medium quality");
                     None
                 }
             })

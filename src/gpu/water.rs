@@ -14,12 +14,11 @@
 //! `shaders/wetness.wgsl` folds it into the scene's half-resolution wetness volume, dries it a
 //! little and clamps it to [0, 1], once per step.
 
+use super::bind::{self, storage, uniform, view};
 use super::readback::read_buffer;
-use super::scene::{Layer, Scene};
-use super::stages::{
-    compute_pipeline, float_texture_entry as texture, render_pipeline, Depth, Output, COLOR_FORMAT,
-};
-use super::{GpuContext, GpuError};
+use super::stages::{compute_pipeline, render_pipeline, Depth, Output, COLOR_FORMAT};
+use super::timestamps::Timestamps;
+use super::{GpuContext, GpuError, Layer, Scene};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph::Waterfall;
 use crate::volume::Volume;
@@ -115,35 +114,35 @@ impl Particle {
 /// Mirror of `WaterParams` in shaders/shared/water.wgsl.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct WaterParams {
-    dims: [u32; 3],
-    window_first: i32,
-    wet_dims: [u32; 3],
-    voxel_size: f32,
-    gravity: f32,
-    dt: f32,
-    time: f32,
-    random_seed: f32,
-    capacity: u32,
-    generation: u32,
-    inject_count: u32,
-    frame: u32,
-    dry_per_step: f32,
-    wet_per_particle: f32,
-    pad: [u32; 2],
+pub(super) struct WaterParams {
+    pub(super) dims: [u32; 3],
+    pub(super) window_first: i32,
+    pub(super) wet_dims: [u32; 3],
+    pub(super) voxel_size: f32,
+    pub(super) gravity: f32,
+    pub(super) dt: f32,
+    pub(super) time: f32,
+    pub(super) random_seed: f32,
+    pub(super) capacity: u32,
+    pub(super) generation: u32,
+    pub(super) inject_count: u32,
+    pub(super) frame: u32,
+    pub(super) dry_per_step: f32,
+    pub(super) wet_per_particle: f32,
+    pub(super) pad: [u32; 2],
 }
 
 /// Mirror of `Control` in shaders/water_sim.wgsl.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
-struct Control {
-    count: u32,
-    appended: u32,
-    next_id: u32,
-    dropped: u32,
-    blocked: u32,
-    culled: u32,
-    pad: [u32; 2],
+pub(super) struct Control {
+    pub(super) count: u32,
+    pub(super) appended: u32,
+    pub(super) next_id: u32,
+    pub(super) dropped: u32,
+    pub(super) blocked: u32,
+    pub(super) culled: u32,
+    pub(super) pad: [u32; 2],
 }
 
 /// Tunables of a water stage.
@@ -185,12 +184,6 @@ pub struct WaterStats {
     pub ids: u32,
 }
 
-struct Timestamps {
-    set: wgpu::QuerySet,
-    resolve: wgpu::Buffer,
-    period_ns: f32,
-}
-
 /// The water particle system of one scene.
 pub struct Water {
     cfg: WaterConfig,
@@ -220,22 +213,6 @@ pub struct Water {
     frame: u32,
     time_s: f32,
     memory_bytes: u64,
-}
-
-fn storage(binding: u32, read_only: bool, vis: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    let ty = wgpu::BufferBindingType::Storage { read_only };
-    super::stages::buffer_entry(binding, ty, false, vis)
-}
-
-fn uniform(binding: u32, vis: wgpu::ShaderStages) -> wgpu::BindGroupLayoutEntry {
-    super::stages::buffer_entry(binding, wgpu::BufferBindingType::Uniform, false, vis)
-}
-
-fn entry(binding: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
-    wgpu::BindGroupEntry {
-        binding,
-        resource: buffer.as_entire_binding(),
-    }
 }
 
 /// The wrapping sheet texture of sliding water: rgb = a normal map, a = streaky coverage.
@@ -302,54 +279,36 @@ impl Water {
         let wet_cells = wx * wy * wz;
         let compute = wgpu::ShaderStages::COMPUTE;
         let vf = wgpu::ShaderStages::VERTEX_FRAGMENT;
-        let d3 = wgpu::TextureViewDimension::D3;
-        let sim_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("water sim"),
-            entries: &[
-                uniform(0, compute),
-                storage(1, false, compute),
-                storage(2, false, compute),
-                storage(3, false, compute),
-                storage(4, true, compute),
-                texture(5, d3, false, compute),
-                texture(6, d3, false, compute),
-                storage(7, false, compute),
-                storage(8, false, compute),
+        let d2 = wgpu::TextureViewDimension::D2;
+        let fragment = wgpu::ShaderStages::FRAGMENT;
+        let sim_layout = bind::layout(
+            ctx,
+            "water sim",
+            &[
+                uniform(compute),
+                storage(false, compute),
+                storage(false, compute),
+                storage(false, compute),
+                storage(true, compute),
+                bind::volume(compute),
+                bind::volume(compute),
+                storage(false, compute),
+                storage(false, compute),
             ],
-        });
-        let args_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("water args"),
-            entries: &[storage(0, false, compute)],
-        });
-        let render_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("water render"),
-            entries: &[
-                storage(0, true, wgpu::ShaderStages::VERTEX),
-                texture(
-                    1,
-                    wgpu::TextureViewDimension::D2,
-                    true,
-                    wgpu::ShaderStages::FRAGMENT,
-                ),
-                texture(
-                    2,
-                    wgpu::TextureViewDimension::D2,
-                    true,
-                    wgpu::ShaderStages::FRAGMENT,
-                ),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 3,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                    count: None,
-                },
-                uniform(4, vf),
+        );
+        let args_layout = bind::layout(ctx, "water args", &[storage(false, compute)]);
+        let render_layout = bind::layout(
+            ctx,
+            "water render",
+            &[
+                storage(true, wgpu::ShaderStages::VERTEX),
+                bind::texture(d2, true, fragment),
+                bind::texture(d2, true, fragment),
+                bind::sampler(wgpu::SamplerBindingType::Filtering, fragment),
+                uniform(vf),
             ],
-        });
-        let droplet_layout = d.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("water droplets"),
-            entries: &[uniform(0, vf)],
-        });
+        );
+        let droplet_layout = bind::layout(ctx, "water droplets", &[uniform(vf)]);
 
         let buffer = |label: &str, size: u64, usage: wgpu::BufferUsages| {
             d.create_buffer(&wgpu::BufferDescriptor {
@@ -388,34 +347,25 @@ impl Water {
             wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
         );
         let sim_group = |src: usize| {
-            d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("water sim"),
-                layout: &sim_layout,
-                entries: &[
-                    entry(0, &params),
-                    entry(1, &control),
-                    entry(2, &particles[src]),
-                    entry(3, &particles[1 - src]),
-                    entry(4, &emitters),
-                    wgpu::BindGroupEntry {
-                        binding: 5,
-                        resource: wgpu::BindingResource::TextureView(scene.density_view()),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 6,
-                        resource: wgpu::BindingResource::TextureView(scene.lighting_view()),
-                    },
-                    entry(7, &accum),
-                    entry(8, scene.wetness_buffer()),
+            bind::group(
+                ctx,
+                "water sim",
+                &sim_layout,
+                &[
+                    params.as_entire_binding(),
+                    control.as_entire_binding(),
+                    particles[src].as_entire_binding(),
+                    particles[1 - src].as_entire_binding(),
+                    emitters.as_entire_binding(),
+                    view(scene.density_view()),
+                    view(scene.lighting_view()),
+                    accum.as_entire_binding(),
+                    scene.wetness_buffer().as_entire_binding(),
                 ],
-            })
+            )
         };
         let sim_bg = [sim_group(0), sim_group(1)];
-        let args_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("water args"),
-            layout: &args_layout,
-            entries: &[entry(0, &args)],
-        });
+        let args_bg = bind::group(ctx, "water args", &args_layout, &[args.as_entire_binding()]);
 
         let tex2d =
             |label: &'static str, size: u32, usage: wgpu::TextureUsages| wgpu::TextureDescriptor {
@@ -458,33 +408,26 @@ impl Water {
             ..Default::default()
         });
         let render_group = |live: usize| {
-            d.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("water render"),
-                layout: &render_layout,
-                entries: &[
-                    entry(0, &particles[live]),
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(&droplet_view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::TextureView(&sheet_view),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::Sampler(&sampler),
-                    },
-                    entry(4, &params),
+            bind::group(
+                ctx,
+                "water render",
+                &render_layout,
+                &[
+                    particles[live].as_entire_binding(),
+                    view(&droplet_view),
+                    view(&sheet_view),
+                    bind::sampler_resource(&sampler),
+                    params.as_entire_binding(),
                 ],
-            })
+            )
         };
         let render_bg = [render_group(0), render_group(1)];
-        let droplet_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("water droplets"),
-            layout: &droplet_layout,
-            entries: &[entry(0, &params)],
-        });
+        let droplet_bg = bind::group(
+            ctx,
+            "water droplets",
+            &droplet_layout,
+            &[params.as_entire_binding()],
+        );
 
         let sim_src = lib.resolve("water_sim", &[])?;
         let wet_src = lib.resolve("wetness", &[])?;
@@ -534,19 +477,8 @@ impl Water {
                 depth: Depth::None,
             },
         )?;
-        let timestamps = ctx.timestamps.then(|| Timestamps {
-            set: d.create_query_set(&wgpu::QuerySetDescriptor {
-                label: Some("water timestamps"),
-                ty: wgpu::QueryType::Timestamp,
-                count: 2,
-            }),
-            resolve: buffer(
-                "water timestamp resolve",
-                16,
-                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            ),
-            period_ns: ctx.queue.get_timestamp_period(),
-        });
+        // One pair around the simulation and wetness passes.
+        let timestamps = Timestamps::new(ctx, "water timestamps", 1);
         let memory_bytes = 2 * bytes
             + MAX_EMITTERS as u64 * stride
             + u64::from(wet_cells) * 4
@@ -754,11 +686,7 @@ impl Water {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("water begin"),
-                timestamp_writes: ts.map(|t| wgpu::ComputePassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: Some(0),
-                    end_of_pass_write_index: None,
-                }),
+                timestamp_writes: ts.map(|t| t.begin(0)),
             });
             pass.set_pipeline(&self.begin);
             pass.set_bind_group(0, bg, &[]);
@@ -777,11 +705,7 @@ impl Water {
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("water finish"),
-                timestamp_writes: ts.map(|t| wgpu::ComputePassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: None,
-                    end_of_pass_write_index: Some(1),
-                }),
+                timestamp_writes: ts.map(|t| t.end(0)),
             });
             pass.set_pipeline(&self.finish);
             pass.set_bind_group(0, bg, &[]);
@@ -794,7 +718,7 @@ impl Water {
             pass.dispatch_workgroups(x, groups.div_ceil(x), 1);
         }
         if let Some(t) = ts {
-            enc.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+            t.resolve(enc, 0..1);
         }
         {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -831,10 +755,7 @@ impl Water {
         self.encode_step(ctx, scene, &mut enc, dt, timed);
         ctx.queue.submit([enc.finish()]);
         let t = self.timestamps.as_ref().filter(|_| timed)?;
-        let raw = read_buffer(ctx, &t.resolve, 0, 16, "water timestamps").ok()?;
-        let ticks: Vec<u64> = bytemuck::pod_collect_to_vec(&raw);
-        (ticks[1] >= ticks[0] && ticks[0] != 0)
-            .then(|| (ticks[1] - ticks[0]) as f64 * f64::from(t.period_ns) * 1e-6)
+        t.read(ctx, "water timestamps")?.pair_ms(0)
     }
 
     /// Whether GPU timestamps are available.

@@ -1,0 +1,342 @@
+//! Making a [`Scene`]: the adapter checks, then every texture, buffer and bind group of the
+//! volume stages and the rock renderer, then the first rebuild.
+
+use super::encode::LIGHTING_RANGES;
+use super::work::{lattice_dims, wetness_dims, Window};
+use super::{Quality, Scene, SceneConfig};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::gpu::bind::{self, view};
+use crate::gpu::rock_textures::RockTextures;
+use crate::gpu::stages::{
+    poisson_directions, stage_texture, FixedPipelines, FrameUniform, GraphPipelines, Layouts,
+    VolumeConfig, WetVolumeUniform, CONFIG_STRIDE, DENSITY_FORMAT, LIGHTING_FORMAT, MAX_RAYS,
+    OCCLUSION_FORMAT,
+};
+use crate::gpu::timestamps::Timestamps;
+use crate::gpu::{GpuContext, GpuError};
+use crate::volume::mc::{self, Vertex};
+use wgpu::util::DeviceExt;
+
+fn texture_3d(
+    ctx: &GpuContext,
+    label: &str,
+    dims: [u32; 3],
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    let size = wgpu::Extent3d {
+        width: dims[0],
+        height: dims[1],
+        depth_or_array_layers: dims[2],
+    };
+    stage_texture(ctx, label, size, wgpu::TextureDimension::D3, 1, format)
+}
+
+fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
+/// Checks dims and buffer sizes against the adapter before anything is allocated.
+fn check_limits(ctx: &GpuContext, cfg: &SceneConfig, vertex_bytes: u64) -> Result<(), GpuError> {
+    let l = ctx.device.limits();
+    let [x, y, z] = cfg.dims;
+    if cfg.dims.iter().any(|d| *d < 2) {
+        return Err(GpuError::Limits(format!(
+            "volume dims {x}x{y}x{z}: each must be at least 2"
+        )));
+    }
+    let max3 = l.max_texture_dimension_3d;
+    if cfg.dims.iter().any(|d| *d > max3) {
+        return Err(GpuError::Limits(format!(
+            "volume dims {x}x{y}x{z} exceed this adapter's 3D texture limit of {max3} per axis"
+        )));
+    }
+    let groups = (u64::from(x - 1) * u64::from(z - 1)).div_ceil(64);
+    if groups > u64::from(l.max_compute_workgroups_per_dimension) {
+        return Err(GpuError::Limits(format!(
+            "volume dims {x}x{y}x{z}: an X-Z slice of {} cells is more than this adapter dispatches at once",
+            (x - 1) * (z - 1)
+        )));
+    }
+    let max_buf = l.max_buffer_size.min(l.max_storage_buffer_binding_size);
+    if vertex_bytes > max_buf {
+        return Err(GpuError::Limits(format!(
+            "the mesh buffer for {x}x{y}x{z} needs {} MiB; this adapter allows {} MiB per buffer (use smaller dims or a smaller vertex capacity)",
+            vertex_bytes >> 20,
+            max_buf >> 20
+        )));
+    }
+    if cfg.rays as usize > MAX_RAYS || cfg.rays == 0 || cfg.samples == 0 {
+        return Err(GpuError::Limits(format!(
+            "occlusion needs 1..={MAX_RAYS} rays and at least one sample (got {} rays, {} samples)",
+            cfg.rays, cfg.samples
+        )));
+    }
+    Ok(())
+}
+
+/// The graph's parameter buffer of `slots` and its bind group (group 1 of the graph stages).
+pub(super) fn params_buffer(
+    ctx: &GpuContext,
+    layouts: &Layouts,
+    slots: u32,
+) -> (wgpu::Buffer, wgpu::BindGroup) {
+    let buf = buffer(
+        ctx,
+        "graph params",
+        u64::from(slots.max(1)) * 16,
+        wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    );
+    let bg = bind::group(
+        ctx,
+        "graph params",
+        &layouts.params,
+        &[buf.as_entire_binding()],
+    );
+    (buf, bg)
+}
+
+impl Scene {
+    /// Creates the scene for `compiled` with the parameter buffer `params` (from
+    /// `compiled.layout.fill`) and generates the whole volume and mesh.
+    pub fn new(
+        ctx: &GpuContext,
+        compiled: &CompiledGraph,
+        lib: &ShaderLibrary,
+        cfg: SceneConfig,
+        params: &[[f32; 4]],
+    ) -> Result<Self, GpuError> {
+        let stride = std::mem::size_of::<Vertex>() as u64;
+        let limits = ctx.device.limits();
+        let max_buf = limits
+            .max_buffer_size
+            .min(limits.max_storage_buffer_binding_size);
+        // The default shrinks to what the adapter can bind; an explicit capacity is honoured or
+        // refused.
+        let wanted = cfg
+            .vertex_capacity
+            .unwrap_or_else(|| cfg.default_capacity().min(max_buf / stride));
+        check_limits(ctx, &cfg, wanted * stride)?;
+        let [dx, dy, dz] = cfg.dims;
+        let window = Window::centred(dy, cfg.chunk_rows);
+        let slots = window.slots;
+        let slot_capacity =
+            u32::try_from((wanted / u64::from(slots)).max(3)).unwrap_or(u32::MAX / 2);
+        let d = &ctx.device;
+        let layouts = Layouts::new(ctx);
+        let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
+        let graph = GraphPipelines::new(ctx, lib, &layouts, compiled)?;
+
+        let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;
+        let density_tex = texture_3d(ctx, "density", cfg.dims, DENSITY_FORMAT);
+        let occlusion_dims = lattice_dims(cfg.dims);
+        let occlusion_tex = texture_3d(ctx, "occlusion lattice", occlusion_dims, OCCLUSION_FORMAT);
+        let lighting_tex = texture_3d(ctx, "lighting", cfg.dims, LIGHTING_FORMAT);
+        let density_view = density_tex.create_view(&Default::default());
+        let lighting_view = lighting_tex.create_view(&Default::default());
+        let occlusion_view = occlusion_tex.create_view(&Default::default());
+        let filter = if ctx.float32_filterable {
+            wgpu::FilterMode::Linear
+        } else {
+            wgpu::FilterMode::Nearest
+        };
+        let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("density"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: filter,
+            min_filter: filter,
+            ..Default::default()
+        });
+        // Density, the lighting ranges, one per chunk, finalize.
+        let ring_slots = 1 + LIGHTING_RANGES as u32 + slots + 1;
+        let config_ring = buffer(
+            ctx,
+            "volume configs",
+            CONFIG_STRIDE * u64::from(ring_slots),
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let mut dirs = poisson_directions(cfg.rays as usize);
+        dirs.resize(MAX_RAYS, [0.0; 4]);
+        let rays_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("occlusion rays"),
+            contents: bytemuck::cast_slice(&dirs),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let table = mc::gpu_table();
+        let table_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("marching cubes table"),
+            contents: bytemuck::cast_slice(&table),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        let readable = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        let vertex_bytes = u64::from(slots) * u64::from(slot_capacity) * stride;
+        let vertex_buf = buffer(
+            ctx,
+            "mesh vertices",
+            vertex_bytes,
+            readable | wgpu::BufferUsages::VERTEX,
+        );
+        let counters_buf = buffer(
+            ctx,
+            "mesh counters",
+            u64::from(slots) * 4,
+            readable | wgpu::BufferUsages::COPY_DST,
+        );
+        let draw_args_buf = buffer(
+            ctx,
+            "mesh draws",
+            u64::from(slots) * 16,
+            readable | wgpu::BufferUsages::INDIRECT,
+        );
+        // Every volume stage reads one config of the ring, chosen by a dynamic offset.
+        let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &config_ring,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<VolumeConfig>() as u64),
+        });
+        let density_bg = bind::group(
+            ctx,
+            "density",
+            &layouts.density,
+            &[ring.clone(), view(&density_view)],
+        );
+        let occlusion_bg = bind::group(
+            ctx,
+            "occlusion",
+            &layouts.occlusion,
+            &[
+                ring.clone(),
+                view(&density_view),
+                bind::sampler_resource(&sampler),
+                rays_buf.as_entire_binding(),
+                view(&occlusion_view),
+            ],
+        );
+        let lighting_bg = bind::group(
+            ctx,
+            "lighting",
+            &layouts.lighting,
+            &[
+                ring.clone(),
+                view(&density_view),
+                view(&occlusion_view),
+                view(&lighting_view),
+            ],
+        );
+        let mesher_bg = bind::group(
+            ctx,
+            "mesher",
+            &layouts.mesher,
+            &[
+                ring,
+                view(&density_view),
+                view(&lighting_view),
+                table_buf.as_entire_binding(),
+                vertex_buf.as_entire_binding(),
+                counters_buf.as_entire_binding(),
+                draw_args_buf.as_entire_binding(),
+            ],
+        );
+        let frame_buf = buffer(
+            ctx,
+            "frame",
+            std::mem::size_of::<FrameUniform>() as u64,
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        );
+        let frame_bg = bind::group(
+            ctx,
+            "frame",
+            &layouts.frame,
+            &[frame_buf.as_entire_binding()],
+        );
+        let (params_buf, params_bg) = params_buffer(ctx, &layouts, compiled.layout.slot_count);
+        let voxel_size = 2.0 / (dx - 1) as f32;
+        let wet_dims = wetness_dims(cfg.dims);
+        let wet_bytes = wet_dims.iter().map(|d| u64::from(*d)).product::<u64>() * 4;
+        // Created zeroed: dry rock until a water stage splats into it.
+        let wet_buf = buffer(
+            ctx,
+            "wetness",
+            wet_bytes,
+            readable | wgpu::BufferUsages::COPY_DST,
+        );
+        let wet_uniform = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("wetness volume"),
+            contents: bytemuck::bytes_of(&WetVolumeUniform {
+                dims: wet_dims,
+                cell: 2.0 * voxel_size,
+            }),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let wet_bg = bind::group(
+            ctx,
+            "wetness",
+            &layouts.wetness,
+            &[wet_uniform.as_entire_binding(), wet_buf.as_entire_binding()],
+        );
+        // One pair per stage: density, lighting, mesher.
+        let timestamps = Timestamps::new(ctx, "stage timestamps", 3);
+        let texels = u64::from(dx) * u64::from(dy) * u64::from(dz);
+        let memory_bytes = texels * 8
+            + occlusion_dims
+                .iter()
+                .map(|d| u64::from(*d))
+                .product::<u64>()
+                * 4
+            + vertex_bytes
+            + table.len() as u64 * 4
+            + CONFIG_STRIDE * u64::from(ring_slots)
+            + wet_bytes
+            + rock_textures.memory_bytes();
+        let mut scene = Scene {
+            voxel_size,
+            window,
+            slot_capacity,
+            layouts,
+            fixed,
+            graph,
+            params_buf,
+            params_slots: compiled.layout.slot_count,
+            params_bg,
+            density_tex,
+            lighting_tex,
+            _occlusion_tex: occlusion_tex,
+            density_view,
+            lighting_view,
+            config_ring,
+            ring_slots,
+            vertex_buf,
+            counters_buf,
+            draw_args_buf,
+            density_bg,
+            occlusion_bg,
+            lighting_bg,
+            mesher_bg,
+            frame_buf,
+            frame_bg,
+            wet_dims,
+            wet_buf,
+            wet_bg,
+            rock_textures,
+            timestamps,
+            memory_bytes,
+            quality: Quality::default(),
+            time_s: 0.0,
+            cfg,
+        };
+        scene.write_params(ctx, params);
+        scene.rebuild(ctx);
+        if log::log_enabled!(log::Level::Debug) {
+            // Only when debugging: wait, so a stalled stage shows up here.
+            ctx.wait();
+            log::debug!("first rebuild done");
+        }
+        Ok(scene)
+    }
+}

@@ -1,0 +1,204 @@
+//! Recording [`Work`] for the GPU: the config ring of the volume stages, the density, lighting
+//! and mesher passes, the wetness rows a scroll clears, and the timestamps around each stage.
+
+use super::work::{lattice_count, lattice_dims, mesher_blocks, wetness_runs, Work};
+use super::{Scene, StageTimes};
+use crate::gpu::stages::{VolumeConfig, CONFIG_STRIDE};
+use crate::gpu::GpuContext;
+use std::ops::Range;
+
+/// Most lighting ranges one submission re-lights.
+pub(super) const LIGHTING_RANGES: usize = 2;
+
+/// Timestamp pairs of the stages.
+const DENSITY: u32 = 0;
+/// See [`DENSITY`].
+const LIGHTING: u32 = 1;
+/// See [`DENSITY`].
+const MESHER: u32 = 2;
+
+impl Scene {
+    fn base_config(&self) -> VolumeConfig {
+        VolumeConfig {
+            dims: self.cfg.dims,
+            window_first: self.window.first,
+            voxel_size: self.voxel_size,
+            ray_length: self.ray_length(),
+            samples: self.cfg.samples,
+            rays: self.cfg.rays,
+            vertex_capacity: self.slot_capacity,
+            chunk_rows: self.cfg.chunk_rows,
+            slots: self.window.slots,
+            rows_per_thread: self.window.rows_per_thread(),
+            ..Default::default()
+        }
+    }
+
+    /// Writes the config of every dispatch of `work` into the ring: density at 0, the lighting
+    /// ranges from 1, one per run of chunks after them, finalize last. Returns the runs.
+    fn write_configs(&self, ctx: &GpuContext, work: &Work) -> Vec<Range<i32>> {
+        let base = self.base_config();
+        let span = |first: i32, end: i32| VolumeConfig {
+            first,
+            count: (end - first) as u32,
+            ..base
+        };
+        let mut configs = vec![VolumeConfig::default(); self.ring_slots as usize];
+        if let Some(r) = &work.density {
+            configs[0] = span(r.start, r.end);
+        }
+        for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+            configs[1 + i] = span(r.start, r.end);
+        }
+        // One mesher dispatch per run of consecutive chunks (a rebuild is one run).
+        let runs = self.window.chunk_runs(&work.chunks);
+        for (i, rows) in runs.iter().enumerate() {
+            configs[1 + LIGHTING_RANGES + i] = span(rows.start, rows.end);
+        }
+        configs[self.ring_slots as usize - 1] = VolumeConfig {
+            count: self.window.slots,
+            ..base
+        };
+        let mut bytes = vec![0u8; (CONFIG_STRIDE * u64::from(self.ring_slots)) as usize];
+        for (i, c) in configs.iter().enumerate() {
+            let at = i * CONFIG_STRIDE as usize;
+            bytes[at..at + std::mem::size_of::<VolumeConfig>()]
+                .copy_from_slice(bytemuck::bytes_of(c));
+        }
+        ctx.queue.write_buffer(&self.config_ring, 0, &bytes);
+        runs
+    }
+
+    /// Encodes `work` into `enc`, with timestamps around each stage if `timed`.
+    pub fn encode(
+        &self,
+        ctx: &GpuContext,
+        enc: &mut wgpu::CommandEncoder,
+        work: &Work,
+        timed: bool,
+    ) {
+        let runs = self.write_configs(ctx, work);
+        let ring = |i: usize| (i as u64 * CONFIG_STRIDE) as u32;
+        let [dx, _, dz] = self.cfg.dims;
+        let ts = self.timestamps.as_ref().filter(|_| timed);
+
+        if let Some(r) = &work.dry {
+            self.clear_wetness(enc, r);
+        }
+        if let Some(r) = &work.density {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("density"),
+                timestamp_writes: ts.map(|t| t.pass(DENSITY)),
+            });
+            pass.set_pipeline(&self.graph.density);
+            pass.set_bind_group(0, &self.density_bg, &[ring(0)]);
+            pass.set_bind_group(1, &self.params_bg, &[]);
+            pass.dispatch_workgroups(
+                dx.div_ceil(4),
+                ((r.end - r.start) as u32).div_ceil(4),
+                dz.div_ceil(4),
+            );
+        }
+        if !work.lighting.is_empty() {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("lighting"),
+                timestamp_writes: ts.map(|t| t.pass(LIGHTING)),
+            });
+            let window = self.window.range();
+            let [lx, _, lz] = lattice_dims(self.cfg.dims);
+            pass.set_pipeline(&self.fixed.occlusion);
+            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                // The lattice slices that the slices of `r` interpolate (see occlusion.wgsl).
+                let lo = (r.start - 1).max(window.start);
+                let hi = r.end.min(window.end - 1);
+                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                pass.dispatch_workgroups(
+                    lx.div_ceil(4),
+                    lattice_count(lo, hi).div_ceil(4),
+                    lz.div_ceil(4),
+                );
+            }
+            pass.set_pipeline(&self.fixed.lighting);
+            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
+                pass.dispatch_workgroups(
+                    dx.div_ceil(4),
+                    ((r.end - r.start) as u32).div_ceil(4),
+                    dz.div_ceil(4),
+                );
+            }
+        }
+        for chunk in &work.chunks {
+            let slot = u64::from(self.window.slot_of(*chunk));
+            enc.clear_buffer(&self.counters_buf, slot * 4, Some(4));
+        }
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("mesher"),
+                timestamp_writes: ts.map(|t| t.pass(MESHER)),
+            });
+            pass.set_pipeline(&self.fixed.mesher);
+            let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
+            let k = self.window.rows_per_thread();
+            for (i, rows) in runs.iter().enumerate() {
+                pass.set_bind_group(0, &self.mesher_bg, &[ring(1 + LIGHTING_RANGES + i)]);
+                pass.dispatch_workgroups(plane, mesher_blocks(rows, k), 1);
+            }
+            pass.set_pipeline(&self.fixed.finalize);
+            pass.set_bind_group(0, &self.mesher_bg, &[ring(self.ring_slots as usize - 1)]);
+            pass.dispatch_workgroups(self.window.slots.div_ceil(64), 1, 1);
+        }
+        if let Some(t) = ts {
+            t.resolve(enc, MESHER..MESHER + 1);
+            if work.density.is_some() {
+                t.resolve(enc, DENSITY..DENSITY + 1);
+            }
+            if !work.lighting.is_empty() {
+                t.resolve(enc, LIGHTING..LIGHTING + 1);
+            }
+        }
+    }
+
+    /// Clears the wetness rows of world slices `slices` (see [`wetness_runs`]).
+    fn clear_wetness(&self, enc: &mut wgpu::CommandEncoder, slices: &Range<i32>) {
+        let [wx, wy, wz] = self.wet_dims.map(u64::from);
+        let runs = wetness_runs(slices, self.wet_dims[1]);
+        for z in 0..wz {
+            for (start, len) in runs.into_iter().filter(|(_, len)| *len > 0) {
+                let at = ((z * wy + start) * wx) * 4;
+                enc.clear_buffer(&self.wet_buf, at, Some(len * wx * 4));
+            }
+        }
+    }
+
+    /// Encodes and submits `work`; with `timed`, waits and returns the GPU time per stage
+    /// (where the adapter has timestamp queries).
+    pub fn submit(&self, ctx: &GpuContext, work: &Work, timed: bool) -> Option<StageTimes> {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        self.encode(ctx, &mut enc, work, timed);
+        ctx.queue.submit([enc.finish()]);
+        let t = self.timestamps.as_ref().filter(|_| timed)?;
+        let ticks = t.read(ctx, "timestamps")?;
+        let ms = |pair: u32, ran: bool| ran.then(|| ticks.pair_ms(pair)).flatten().unwrap_or(0.0);
+        let density = work.density.is_some();
+        let lighting = !work.lighting.is_empty();
+        let first = if density {
+            DENSITY
+        } else if lighting {
+            LIGHTING
+        } else {
+            MESHER
+        };
+        Some(StageTimes {
+            density_ms: ms(DENSITY, density),
+            lighting_ms: ms(LIGHTING, lighting),
+            mesh_ms: ms(MESHER, true),
+            total_ms: ticks.span_ms(2 * first, 2 * MESHER + 1).unwrap_or(0.0),
+        })
+    }
+
+    /// Whether GPU timestamps are available.
+    pub fn has_timestamps(&self) -> bool {
+        self.timestamps.is_some()
+    }
+}

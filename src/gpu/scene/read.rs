@@ -1,0 +1,95 @@
+//! Copies of the scene's results back to the CPU: the mesh's counts and vertices, the density
+//! volume and the lighting volume, rows put back in world order.
+
+use super::{MeshStats, Scene};
+use crate::gpu::readback::{read_buffer, read_texture};
+use crate::gpu::{GpuContext, GpuError};
+use crate::volume::mc::Vertex;
+use crate::volume::Volume;
+
+impl Scene {
+    fn counters(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
+        let raw = read_buffer(
+            ctx,
+            &self.counters_buf,
+            0,
+            u64::from(self.window.slots) * 4,
+            "mesh counters",
+        )?;
+        Ok(bytemuck::pod_collect_to_vec(&raw))
+    }
+
+    /// Vertex counts of the mesh (reads a few bytes back).
+    pub fn mesh_stats(&self, ctx: &GpuContext) -> Result<MeshStats, GpuError> {
+        let counters = self.counters(ctx)?;
+        let cap = u64::from(self.slot_capacity);
+        let mut s = MeshStats {
+            capacity: cap * u64::from(self.window.slots),
+            ..Default::default()
+        };
+        for chunk in self.window.visible_chunks() {
+            let n = u64::from(counters[self.window.slot_of(chunk) as usize]);
+            s.needed += n;
+            s.vertices += n.min(cap);
+            if n > cap {
+                s.overflowed_chunks += 1;
+            }
+        }
+        Ok(s)
+    }
+
+    /// The mesh read back: every visible chunk's triangles, bottom chunk first.
+    pub fn read_mesh(&self, ctx: &GpuContext) -> Result<Vec<Vertex>, GpuError> {
+        let counters = self.counters(ctx)?;
+        let stride = std::mem::size_of::<Vertex>() as u64;
+        let mut out = Vec::new();
+        for chunk in self.window.visible_chunks() {
+            let slot = self.window.slot_of(chunk);
+            let n = u64::from(counters[slot as usize].min(self.slot_capacity));
+            let at = u64::from(slot) * u64::from(self.slot_capacity) * stride;
+            let raw = read_buffer(ctx, &self.vertex_buf, at, n * stride, "mesh")?;
+            // Read-back bytes carry no alignment guarantee: copy rather than cast in place.
+            out.extend(bytemuck::pod_collect_to_vec::<u8, Vertex>(&raw));
+        }
+        Ok(out)
+    }
+
+    /// The density volume read back, rows in world order from the window's first slice.
+    pub fn read_density(&self, ctx: &GpuContext) -> Result<Volume, GpuError> {
+        let raw = read_texture(ctx, &self.density_tex, 4, "density volume")?;
+        let ring: Vec<f32> = bytemuck::pod_collect_to_vec(&raw);
+        let [dx, dy, dz] = self.cfg.dims.map(|v| v as usize);
+        let mut data = vec![0.0f32; dx * dy * dz];
+        for z in 0..dz {
+            for y in 0..dy {
+                let row = self.window.texel_row(self.window.first + y as i32) as usize;
+                let src = (z * dy + row) * dx;
+                let dst = (z * dy + y) * dx;
+                data[dst..dst + dx].copy_from_slice(&ring[src..src + dx]);
+            }
+        }
+        let (lo, _) = self.bounds();
+        Ok(Volume {
+            dims: self.cfg.dims,
+            origin: lo.to_array(),
+            voxel_size: self.voxel_size,
+            data,
+        })
+    }
+
+    /// The lighting volume read back (RGBA8: normal * 0.5 + 0.5, occlusion), world row order.
+    pub fn read_lighting(&self, ctx: &GpuContext) -> Result<Vec<[u8; 4]>, GpuError> {
+        let raw = read_texture(ctx, &self.lighting_tex, 4, "lighting volume")?;
+        let ring: Vec<[u8; 4]> = bytemuck::pod_collect_to_vec(&raw);
+        let [dx, dy, dz] = self.cfg.dims.map(|v| v as usize);
+        let mut out = vec![[0u8; 4]; dx * dy * dz];
+        for z in 0..dz {
+            for y in 0..dy {
+                let row = self.window.texel_row(self.window.first + y as i32) as usize;
+                let (src, dst) = ((z * dy + row) * dx, (z * dy + y) * dx);
+                out[dst..dst + dx].copy_from_slice(&ring[src..src + dx]);
+            }
+        }
+        Ok(out)
+    }
+}
