@@ -21,7 +21,6 @@ use super::timestamps::Timestamps;
 use super::{GpuContext, GpuError, Layer, Scene};
 use crate::compile::shaders::ShaderLibrary;
 use crate::graph::Waterfall;
-use crate::volume::Volume;
 use glam::Vec3;
 use wgpu::util::DeviceExt;
 
