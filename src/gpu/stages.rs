@@ -167,14 +167,27 @@ impl Layouts {
     }
 }
 
-fn module(ctx: &GpuContext, label: &str, source: &str) -> wgpu::ShaderModule {
-    ctx.device
-        .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(label),
-            source: wgpu::ShaderSource::Wgsl(source.into()),
-        })
+/// The shader module of `source` and a pipeline layout of `layouts`, both named `label`.
+fn module_and_layout(
+    ctx: &GpuContext,
+    label: &str,
+    source: &str,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+) -> (wgpu::ShaderModule, wgpu::PipelineLayout) {
+    let d = &ctx.device;
+    let module = d.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let layout = d.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some(label),
+        bind_group_layouts: layouts,
+        immediate_size: 0,
+    });
+    (module, layout)
 }
 
+/// A compute pipeline of `entry` in `source`; wgpu validation errors become [`GpuError`].
 pub(super) fn compute_pipeline(
     ctx: &GpuContext,
     label: &str,
@@ -183,14 +196,7 @@ pub(super) fn compute_pipeline(
     entry: &str,
 ) -> Result<wgpu::ComputePipeline, GpuError> {
     ctx.scoped(label, || {
-        let m = module(ctx, label, source);
-        let layout = ctx
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: layouts,
-                immediate_size: 0,
-            });
+        let (m, layout) = module_and_layout(ctx, label, source, layouts);
         ctx.device
             .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                 label: Some(label),
@@ -366,6 +372,7 @@ impl Output {
     };
 }
 
+/// A render pipeline of `vs_main` and `fs_main` in `source`, drawing into `output`.
 pub(super) fn render_pipeline(
     ctx: &GpuContext,
     label: &str,
@@ -405,14 +412,7 @@ pub(super) fn render_pipeline_with(
         Depth::TestWrite => Some(depth_stencil(true, wgpu::CompareFunction::Less)),
     };
     ctx.scoped(label, || {
-        let m = module(ctx, label, source);
-        let layout = ctx
-            .device
-            .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some(label),
-                bind_group_layouts: layouts,
-                immediate_size: 0,
-            });
+        let (m, layout) = module_and_layout(ctx, label, source, layouts);
         ctx.device
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
