@@ -8,9 +8,10 @@
 
 use super::error::EditorError;
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::gpu::swarm::Swarm;
+use crate::gpu::water::{Water, WaterConfig, WaterStats};
 use crate::gpu::{
-    Camera, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
-    WaterConfig, WaterStats, Work,
+    Camera, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene, SceneConfig, Work,
 };
 use crate::graph::{Swarm as SwarmSettings, Waterfall};
 use crate::volume::Volume;

@@ -22,7 +22,8 @@ pub use export_jobs::GpuExport;
 use super::error::EditorError;
 use super::live_scene::{self, FrameInputs, GraphInputs, LayerInputs, LiveScene, Outcome};
 use super::state::EditorState;
-use crate::gpu::{Camera, GpuContext, Quality, SceneConfig, WaterStats};
+use crate::gpu::water::WaterStats;
+use crate::gpu::{Camera, GpuContext, Quality, SceneConfig};
 use eframe::egui;
 use eframe::egui_wgpu;
 
@@ -288,14 +289,14 @@ impl Preview {
 
     /// Seconds the water has simulated, once there is water.
     pub fn water_time_s(&self) -> Option<f32> {
-        self.live()?.water().map(crate::gpu::Water::time_s)
+        self.live()?.water().map(crate::gpu::water::Water::time_s)
     }
 
     /// Dragonflies in the swarm (0 without one).
     pub fn swarm_count(&self) -> u32 {
         self.live()
             .and_then(LiveScene::swarm)
-            .map_or(0, crate::gpu::Swarm::count)
+            .map_or(0, crate::gpu::swarm::Swarm::count)
     }
 
     /// Makes the render target match the panel's size and points the egui texture at it.
