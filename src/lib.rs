@@ -2,8 +2,11 @@
 //!
 //! Data flows one way: `nodes/*.ron` -> [`nodes::NodeRegistry`], `graphs/*.ron` ->
 //! [`graph::Graph`]; both -> [`compile`] -> WGSL + parameter layout. `graph`, `nodes` and
-//! `compile` import neither egui nor wgpu; [`editor`] is the egui app over them.
+//! `compile` import neither egui nor wgpu; [`gpu`] runs the compiled graph; [`export`] writes
+//! shaders, meshes, volumes and pictures; [`bench`] measures; [`editor`] is the egui app over
+//! them. The `cascades` binary is a thin command line over these.
 
+pub mod bench;
 pub mod compile;
 pub mod editor;
 pub mod export;
@@ -39,6 +42,36 @@ pub fn load_shaders() -> Result<compile::shaders::ShaderLibrary, compile::shader
         compile::shaders::ShaderLibrary::load_dir(&dir)
     } else {
         Ok(compile::shaders::ShaderLibrary::embedded())
+    }
+}
+
+/// The node library and the shader library: what compiling and running a graph needs.
+#[derive(Debug, Clone)]
+pub struct Library {
+    /// Node definitions.
+    pub nodes: nodes::NodeRegistry,
+    /// Hand-written WGSL stages and the helpers they import.
+    pub shaders: compile::shaders::ShaderLibrary,
+}
+
+/// [`Library::load`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LibraryError {
+    /// A node definition did not load.
+    #[error("loading the node library: {0}")]
+    Nodes(nodes::NodeLoadError),
+    /// A shader did not load.
+    #[error("loading shaders: {0}")]
+    Shaders(compile::shaders::ShaderError),
+}
+
+impl Library {
+    /// Loads both from [`data_dir`] (see [`load_registry`] and [`load_shaders`]).
+    pub fn load() -> Result<Self, LibraryError> {
+        Ok(Library {
+            nodes: load_registry().map_err(LibraryError::Nodes)?,
+            shaders: load_shaders().map_err(LibraryError::Shaders)?,
+        })
     }
 }
 

@@ -256,3 +256,25 @@ fn bench_compile_prints_json_lines() {
         .all(|l| l["stage"] == "compile" && l["ms"].as_f64().unwrap() > 0.0));
     assert!(lines[1]["nodes"].as_u64().unwrap() >= 200);
 }
+
+#[test]
+fn export_writes_nothing_when_one_file_cannot_be_written() {
+    let out = temp_dir("export-squat");
+    // A folder squatting on one output name, and an older export of another.
+    let squat = out.join("caves.material.hlsl");
+    std::fs::create_dir(&squat).unwrap();
+    std::fs::write(out.join("caves.density.wgsl"), "older export").unwrap();
+    let (ok, text) = run_export(&root().join("graphs/caves.ron"), &out);
+    assert!(!ok, "{text}");
+    assert!(text.contains(squat.to_str().unwrap()), "{text}");
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["caves.density.wgsl", "caves.material.hlsl"]);
+    assert_eq!(
+        std::fs::read_to_string(out.join("caves.density.wgsl")).unwrap(),
+        "older export"
+    );
+}

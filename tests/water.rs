@@ -7,8 +7,10 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::water::{self, Particle, ParticleKind, DEFAULT_DT, MAX_RATE};
-use cascades::gpu::{GpuContext, Layer, RenderTarget, Scene, SceneConfig, Water, WaterConfig};
+use cascades::gpu::water::{self, Particle, ParticleKind, MAX_RATE};
+use cascades::gpu::{
+    GpuContext, Layer, RenderTarget, Scene, SceneConfig, Water, WaterConfig, STEP_S,
+};
 use cascades::graph::{self, Graph, Waterfall};
 use cascades::volume::{self, Volume};
 use common::*;
@@ -96,7 +98,7 @@ fn setup(capacity: u32, rate: f32) -> Setup {
 
 fn steps(s: &mut Setup, n: u32) {
     for _ in 0..n {
-        s.water.step(ctx(), &s.scene, DEFAULT_DT, false);
+        s.water.step(ctx(), &s.scene, STEP_S, false);
     }
 }
 
@@ -374,7 +376,7 @@ fn bad_input_is_refused_or_clamped_without_faults() {
     assert_eq!(w.waterfalls().len(), 3);
     assert_eq!(w.waterfalls()[0].rate, MAX_RATE);
     for _ in 0..20 {
-        w.step(ctx(), &scene, DEFAULT_DT, false);
+        w.step(ctx(), &scene, STEP_S, false);
     }
     // Bad time steps do nothing harmful.
     w.step(ctx(), &scene, f32::NAN, false);
@@ -395,7 +397,7 @@ fn bad_input_is_refused_or_clamped_without_faults() {
         p.position[1] = f32::NAN;
     }
     w.load_particles(ctx(), &load);
-    w.step(ctx(), &scene, DEFAULT_DT, false);
+    w.step(ctx(), &scene, STEP_S, false);
     let st = w.stats(ctx()).unwrap();
     assert!(st.culled >= 10, "{st:?}");
     assert!(st.particles as usize <= n + 2000);

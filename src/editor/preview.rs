@@ -121,9 +121,6 @@ struct Gpu {
     seen_swarm: u64,
 }
 
-/// Seconds simulated per frame while the preview plays.
-pub const STEP_DT_S: f32 = 1.0 / 60.0;
-
 /// How close (in points) the pointer must be to a waterfall's marker to grab it.
 const MARKER_REACH: f32 = 8.0;
 
@@ -761,12 +758,12 @@ impl Preview {
         // it is in, so each of its frames costs only its own piece of the rebuild.
         if self.playing && self.pending.is_empty() {
             if let Some(water) = gpu.water.as_mut() {
-                water.step(&gpu.ctx, scene, STEP_DT_S, false);
+                water.step(&gpu.ctx, scene, crate::gpu::STEP_S, false);
                 scene.time_s = water.time_s();
                 rebuilt = true;
             }
             if let Some(swarm) = gpu.swarm.as_mut().filter(|_| self.show_swarm) {
-                swarm.step(&gpu.ctx, scene, STEP_DT_S);
+                swarm.step(&gpu.ctx, scene, crate::gpu::STEP_S);
                 rebuilt = true;
             }
         }
@@ -946,34 +943,31 @@ fn export_on_gpu(
     path: &Path,
     source: &str,
 ) -> Result<String, String> {
-    let e = |e: &dyn std::fmt::Display| e.to_string();
-    match kind {
-        GpuExport::Mesh => crate::export::MeshFormat::from_path(path).map(|_| ()),
-        GpuExport::Volume => crate::export::VolumeFormat::from_path(path).map(|_| ()),
-        GpuExport::Screenshot => crate::export::check_png(path),
-    }
-    .map_err(|x| e(&x))?;
-    let scene =
-        Scene::new(ctx, compiled, shaders, SceneConfig::new(dims), params).map_err(|x| e(&x))?;
-    let generator = crate::compile::export::header(compiled, source);
-    match kind {
-        GpuExport::Mesh => {
-            let soup = scene.read_mesh(ctx).map_err(|x| e(&x))?;
-            let mesh = crate::export::IndexedMesh::weld(&soup);
-            crate::export::write_mesh(path, &mesh, &generator).map_err(|x| e(&x))?;
+    use crate::export::{BakeKind, Baked};
+    let kind = match kind {
+        GpuExport::Mesh => BakeKind::Mesh,
+        GpuExport::Volume => BakeKind::Volume,
+        GpuExport::Screenshot => return Err("screenshots are taken from the preview".into()),
+    };
+    let bake = crate::export::Bake {
+        compiled: compiled.clone(),
+        shaders: shaders.clone(),
+        params: params.to_vec(),
+        config: SceneConfig::new(dims),
+        source: source.into(),
+    };
+    match crate::export::bake_to_file(ctx, &bake, kind, path).map_err(|e| e.to_string())? {
+        Baked::Mesh {
+            triangles, stats, ..
+        } => {
+            let cut =
+                crate::export::overflow_note(&stats).map_or(String::new(), |n| format!("; {n}"));
             Ok(format!(
-                "wrote {} ({} triangles)",
-                path.display(),
-                mesh.triangles()
+                "wrote {} ({triangles} triangles{cut})",
+                path.display()
             ))
         }
-        GpuExport::Volume => {
-            let vol = scene.read_density(ctx).map_err(|x| e(&x))?;
-            crate::export::write_volume(path, &vol, &generator).map_err(|x| e(&x))?;
-            let [x, y, z] = vol.dims;
-            Ok(format!("wrote {} ({x}x{y}x{z})", path.display()))
-        }
-        GpuExport::Screenshot => Err("screenshots are taken from the preview".into()),
+        Baked::Volume { dims: [x, y, z] } => Ok(format!("wrote {} ({x}x{y}x{z})", path.display())),
     }
 }
 

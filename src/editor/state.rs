@@ -841,31 +841,26 @@ impl EditorState {
         targets: &[compile::export::Target],
         dir: &Path,
     ) -> Result<Vec<PathBuf>, String> {
-        let result = (|| {
-            // Export what the graph is now, not a preview of one node.
-            let compiled = compile::compile(&self.graph, &self.registry, &self.shaders)
-                .map_err(|e| e.to_string())?;
-            let stem = self
-                .path
-                .as_ref()
-                .and_then(|p| p.file_stem())
-                .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
-            let source = self
-                .path
-                .as_ref()
-                .map_or("unsaved".into(), |p| p.display().to_string());
-            let files = compile::export::export(&compiled, &self.shaders, targets, &stem, &source)
-                .map_err(|e| e.to_string())?;
-            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-            let mut written = Vec::new();
-            for f in files {
-                let dest = dir.join(&f.name);
-                crate::write_atomic(&dest, &f.bytes)
-                    .map_err(|e| format!("{}: {e}", dest.display()))?;
-                written.push(dest);
-            }
-            Ok(written)
-        })();
+        let stem = self
+            .path
+            .as_ref()
+            .and_then(|p| p.file_stem())
+            .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
+        let source = self
+            .path
+            .as_ref()
+            .map_or("unsaved".into(), |p| p.display().to_string());
+        // Export what the graph is now, not a preview of one node.
+        let result = crate::export::export_shaders(
+            &self.graph,
+            &self.registry,
+            &self.shaders,
+            targets,
+            &stem,
+            &source,
+            dir,
+        )
+        .map_err(|e| e.to_string());
         match &result {
             Ok(w) => self.notify(format!("exported {} file(s) to {}", w.len(), dir.display())),
             Err(e) => self.last_error = Some(format!("export: {e}")),

@@ -19,6 +19,10 @@ pub use stages::poisson_directions;
 pub use swarm::Swarm;
 pub use water::{Water, WaterConfig, WaterStats};
 
+/// Seconds one simulation step advances the water, the swarm and the scene's clock: the
+/// command line, the bench and the editor's preview all step by it.
+pub const STEP_S: f32 = 1.0 / 60.0;
+
 use std::fmt;
 
 /// A GPU failure with a message fit for the user.

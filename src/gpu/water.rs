@@ -38,9 +38,6 @@ pub const MAX_EMITTERS_PER_WATERFALL: u32 = 64;
 pub const EMITTER_RATE: f32 = 900.0;
 /// Highest rate one waterfall gets (higher ones are clamped, with a message).
 pub const MAX_RATE: f32 = EMITTER_RATE * MAX_EMITTERS_PER_WATERFALL as f32;
-/// Simulation step used by the command line and the editor (seconds).
-pub const DEFAULT_DT: f32 = 1.0 / 60.0;
-
 const WORKGROUP: u32 = 64;
 const DROPLET_SIZE: u32 = 256;
 const SHEET_SIZE: u32 = 256;

@@ -1,6 +1,16 @@
-//! Files made from GPU read-backs: meshes (glTF binary, OBJ, PLY), volumes (NumPy `.npy`, VTK
-//! `.vti`) and pictures (PNG). Every file is encoded in memory first and written atomically, so
-//! a failure leaves nothing behind.
+//! Files made from a graph: its shaders for other engines ([`export_shaders`], a folder written
+//! all or nothing), GPU bakes ([`bake_to_file`]: the mesh as glTF binary, OBJ or PLY, the
+//! density volume as NumPy `.npy` or VTK `.vti`) and pictures ([`render_to_png`]). Every file is
+//! encoded in memory first and written atomically, so a failure leaves nothing behind. The
+//! command line and the editor both go through these functions.
+
+mod bake;
+mod folder;
+
+pub use bake::{
+    bake_to_file, overflow_note, render_to_png, Bake, BakeKind, Baked, Picture, Rendered,
+};
+pub use folder::{export_shaders, write_folder};
 
 use crate::volume::{mc::Vertex, Volume};
 use std::collections::HashMap;
@@ -29,6 +39,21 @@ pub enum ExportError {
     /// Encoding failed.
     #[error("{0}")]
     Encode(String),
+    /// A folder has the name a file is to be written under.
+    #[error("cannot write {path}: a folder of that name is in the way")]
+    Occupied {
+        /// The file's path.
+        path: String,
+    },
+    /// The graph did not compile.
+    #[error(transparent)]
+    Compile(#[from] crate::compile::CompileError),
+    /// A shader target could not be generated.
+    #[error(transparent)]
+    Shader(#[from] crate::compile::export::ExportError),
+    /// The GPU refused or failed a stage.
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
 }
 
 /// Mesh file formats.
@@ -98,11 +123,15 @@ pub fn check_png(path: &Path) -> Result<(), ExportError> {
     }
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    crate::write_atomic(path, bytes).map_err(|source| ExportError::Io {
+pub(super) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExportError + '_ {
+    move |source| ExportError::Io {
         path: path.display().to_string(),
         source,
-    })
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
+    crate::write_atomic(path, bytes).map_err(io_error(path))
 }
 
 /// An indexed mesh: triangle-soup vertices welded where they are bit-for-bit equal (the mesher

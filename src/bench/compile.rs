@@ -1,0 +1,71 @@
+//! Graph compilation (validate + codegen + naga) per graph, and the graphs the compile and
+//! editor benches share.
+
+use super::{round3, BenchError, CompileLine, Line, Sink};
+use crate::graph::Graph;
+use crate::Library;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Function nodes of the generated graph both benches add.
+const GENERATED_NODES: usize = 200;
+
+/// The graphs the compile and editor benches measure, with the names their lines carry: the
+/// files given (none: every `.ron` in `graphs/`), then a generated 200-node graph.
+pub fn graphs(lib: &Library, given: &[PathBuf]) -> Result<Vec<(String, Graph)>, BenchError> {
+    let paths = if given.is_empty() {
+        let dir = crate::data_dir().join("graphs");
+        let io = |source| BenchError::Io {
+            path: dir.display().to_string(),
+            source,
+        };
+        let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(io)?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "ron"))
+            .collect();
+        paths.sort();
+        paths
+    } else {
+        given.to_vec()
+    };
+    let mut graphs = Vec::with_capacity(paths.len() + 1);
+    for path in paths {
+        let g = crate::graph::load(&path)?;
+        graphs.push((path.display().to_string(), g));
+    }
+    graphs.push((
+        format!("generated-{GENERATED_NODES}"),
+        crate::graph::generate::random_graph(&lib.nodes, GENERATED_NODES, 7),
+    ));
+    Ok(graphs)
+}
+
+/// One `compile` line per graph: the median time of a compile after one warm-up.
+pub fn compile(
+    lib: &Library,
+    graphs: &[(String, Graph)],
+    runs: usize,
+    sink: &mut dyn Sink,
+) -> Result<(), BenchError> {
+    for (name, g) in graphs {
+        let mut emitted = crate::compile::compile(g, &lib.nodes, &lib.shaders)?
+            .live
+            .len();
+        let mut times = Vec::with_capacity(runs.max(1));
+        for _ in 0..runs.max(1) {
+            let t = Instant::now();
+            emitted = crate::compile::compile(g, &lib.nodes, &lib.shaders)?
+                .live
+                .len();
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        sink.line(&Line::Compile(CompileLine {
+            graph: name.clone(),
+            nodes: g.nodes.len(),
+            emitted,
+            ms: round3(super::median(times)),
+        }));
+    }
+    Ok(())
+}

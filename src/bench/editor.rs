@@ -1,0 +1,51 @@
+//! Whole editor frames at 1600 x 900 without a window, through the editor's own API
+//! ([`crate::editor::measure_frames`]): UI, tessellation and the preview's GPU work.
+
+use super::{round3, BenchError, EditorFrameLine, Line, Sink};
+use crate::editor::{self, preview::PreviewVolume, EditorApp, EditorConfig, EditorState};
+use crate::graph::Graph;
+use crate::Library;
+
+/// The window size measured, in points.
+const WINDOW_PT: [f32; 2] = [1600.0, 900.0];
+
+/// One `editor_frame` line per graph. `dims` sets the preview volume (none: the editor's own
+/// choice, the draft volume on software adapters).
+pub fn editor_frames(
+    lib: &Library,
+    graphs: &[(String, Graph)],
+    dims: Option<[u32; 3]>,
+    runs: usize,
+    sink: &mut dyn Sink,
+) -> Result<(), BenchError> {
+    let render_state = editor::headless_render_state().map_err(BenchError::Editor)?;
+    sink.adapter(&render_state.adapter.get_info().name);
+    for (name, g) in graphs {
+        let config = EditorConfig {
+            // A bench must not touch the user's autosave and recent files.
+            state_dir: std::env::temp_dir().join("cascades-bench-state"),
+            ..EditorConfig::from_env()
+        };
+        let mut st = EditorState::new(lib.nodes.clone(), lib.shaders.clone(), config);
+        st.set_document(g.clone(), None);
+        let mut app = EditorApp::new(st, Some(render_state.clone()));
+        if let Some(dims) = dims {
+            app.state.graph.settings.dims = dims;
+            app.preview.volume = PreviewVolume::Graph;
+        }
+        let t = editor::measure_frames(&mut app, WINDOW_PT, runs);
+        sink.line(&Line::EditorFrame(EditorFrameLine {
+            graph: name.clone(),
+            nodes: g.nodes.len(),
+            preview_dims: app.preview.scene_dims(),
+            triangles: app.preview.stats.triangles,
+            idle_ms: round3(t.idle_ms),
+            orbit_ms: round3(t.orbit_ms),
+            param_frame_ms: round3(t.param_frame_ms),
+            param_to_mesh_ms: round3(t.param_to_mesh_ms),
+            topology_frame_ms: round3(t.topology_frame_ms),
+            topology_to_mesh_ms: round3(t.topology_to_mesh_ms),
+        }));
+    }
+    Ok(())
+}

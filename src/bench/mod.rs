@@ -1,0 +1,397 @@
+//! Every measurement `cascades bench` prints: the GPU stages of a graph's scene (density,
+//! lighting, mesh, rebuild, render), the water and the dragonfly swarm ([`gpu`]), graph
+//! compilation ([`compile`]) and whole editor frames ([`editor`], through the editor's own API).
+//! Each measurement is a [`Line`], a `Serialize` struct written as one JSON object; the fields
+//! are the ones the README documents, so scripts can compare runs.
+
+mod compile;
+mod editor;
+mod stages;
+mod swarm;
+mod water;
+
+pub use compile::{compile, graphs};
+pub use editor::editor_frames;
+pub use stages::gpu;
+
+use crate::gpu::{GpuContext, Quality};
+use crate::Library;
+use serde::Serialize;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// A bench could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// A graph file did not load.
+    #[error(transparent)]
+    Load(#[from] crate::graph::LoadError),
+    /// A graph did not compile.
+    #[error(transparent)]
+    Compile(#[from] crate::compile::CompileError),
+    /// The GPU refused or failed a stage.
+    #[error(transparent)]
+    Gpu(#[from] crate::gpu::GpuError),
+    /// The graphs folder could not be listed.
+    #[error("reading {path}: {source}")]
+    Io {
+        /// The folder.
+        path: String,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// No headless device for the editor.
+    #[error("{0}")]
+    Editor(String),
+}
+
+/// Where a bench's results go, as they are measured.
+pub trait Sink {
+    /// The adapter the measurements run on, once it is known.
+    fn adapter(&mut self, name: &str);
+    /// One measurement.
+    fn line(&mut self, line: &Line);
+    /// Something worth knowing about the graph measured (a waterfall that makes no water).
+    fn warning(&mut self, note: &str);
+}
+
+/// Collects the lines (warnings and the adapter are dropped): for tests and scripts.
+impl Sink for Vec<Line> {
+    fn adapter(&mut self, _name: &str) {}
+    fn line(&mut self, line: &Line) {
+        self.push(line.clone());
+    }
+    fn warning(&mut self, _note: &str) {}
+}
+
+/// One measurement; `stage` names it in the JSON object.
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "stage", rename_all = "snake_case")]
+pub enum Line {
+    /// The density pass over the whole volume.
+    Density(StageLine),
+    /// The lighting (normals + occlusion) pass.
+    Lighting(StageLine),
+    /// Marching cubes over every chunk.
+    Mesh(StageLine),
+    /// All three.
+    Rebuild(StageLine),
+    /// A frame of sky and rock.
+    Render(RenderLine),
+    /// A water step.
+    Water(WaterLine),
+    /// A water step plus sky, rock and water.
+    FrameWithWater(FrameLine),
+    /// A swarm step.
+    Swarm(SwarmLine),
+    /// Compiling a graph.
+    Compile(CompileLine),
+    /// Editor frames without a window.
+    EditorFrame(EditorFrameLine),
+}
+
+/// How a time was taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Timer {
+    /// GPU timestamp queries.
+    Gpu,
+    /// Wall-clock time from submit to the GPU's idle (software adapters always).
+    Wall,
+}
+
+/// A density, lighting, mesh or rebuild measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageLine {
+    /// The graph file.
+    pub graph: String,
+    /// Volume samples along X, Y, Z.
+    pub dims: [u32; 3],
+    /// Median milliseconds, by `timer`.
+    pub ms: f64,
+    /// How `ms` was taken.
+    pub timer: Timer,
+    /// Median wall-clock milliseconds.
+    pub wall_ms: f64,
+    /// Triangles of the mesh.
+    pub triangles: u64,
+    /// The adapter.
+    pub adapter: String,
+    /// GPU memory the scene holds.
+    pub gpu_memory_mb: f64,
+}
+
+/// A render measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct RenderLine {
+    /// The graph file.
+    pub graph: String,
+    /// Volume samples along X, Y, Z.
+    pub dims: [u32; 3],
+    /// Image width and height in pixels.
+    pub size: [u32; 2],
+    /// Shading quality (`low`, `medium`, `high`).
+    pub quality: &'static str,
+    /// Median milliseconds of a frame submitted and waited for alone.
+    pub ms: f64,
+    /// Frames per second submitted back to back.
+    pub fps: f64,
+    /// Always wall time.
+    pub timer: Timer,
+    /// Triangles of the mesh.
+    pub triangles: u64,
+    /// The adapter.
+    pub adapter: String,
+    /// GPU memory the scene holds.
+    pub gpu_memory_mb: f64,
+}
+
+/// A water step measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct WaterLine {
+    /// The graph file.
+    pub graph: String,
+    /// Volume samples along X, Y, Z.
+    pub dims: [u32; 3],
+    /// Particles alive during the step.
+    pub particles: u32,
+    /// Median milliseconds, by `timer`.
+    pub ms: f64,
+    /// How `ms` was taken.
+    pub timer: Timer,
+    /// Median wall-clock milliseconds.
+    pub wall_ms: f64,
+    /// The adapter.
+    pub adapter: String,
+    /// GPU memory the water stage holds.
+    pub gpu_memory_mb: f64,
+}
+
+/// A whole frame with water.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameLine {
+    /// The graph file.
+    pub graph: String,
+    /// Volume samples along X, Y, Z.
+    pub dims: [u32; 3],
+    /// Image width and height in pixels.
+    pub size: [u32; 2],
+    /// Shading quality (`low`, `medium`, `high`).
+    pub quality: &'static str,
+    /// Particles alive after the frames.
+    pub particles: u32,
+    /// Median milliseconds of a frame submitted and waited for alone.
+    pub ms: f64,
+    /// Frames per second submitted back to back.
+    pub fps: f64,
+    /// Always wall time.
+    pub timer: Timer,
+    /// The adapter.
+    pub adapter: String,
+}
+
+/// A swarm step measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct SwarmLine {
+    /// Dragonflies flying.
+    pub dragonflies: u32,
+    /// Median milliseconds of the behaviour pass, by `timer`.
+    pub ms: f64,
+    /// Median milliseconds of the LOD pass (GPU timestamps only, else null).
+    pub lod_ms: Option<f64>,
+    /// How `ms` was taken.
+    pub timer: Timer,
+    /// Median wall-clock milliseconds of a step.
+    pub wall_ms: f64,
+    /// The graph file.
+    pub graph: String,
+    /// Volume samples along X, Y, Z.
+    pub dims: [u32; 3],
+    /// The adapter.
+    pub adapter: String,
+}
+
+/// A compile measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct CompileLine {
+    /// The graph file, or `generated-200`.
+    pub graph: String,
+    /// Nodes in the graph.
+    pub nodes: usize,
+    /// Nodes that reached the generated WGSL.
+    pub emitted: usize,
+    /// Median milliseconds of validate + codegen + naga.
+    pub ms: f64,
+}
+
+/// Editor frames, see [`crate::editor::FrameTimes`].
+#[derive(Debug, Clone, Serialize)]
+pub struct EditorFrameLine {
+    /// The graph file, or `generated-200`.
+    pub graph: String,
+    /// Nodes in the graph.
+    pub nodes: usize,
+    /// The preview's volume dims (null without a scene).
+    pub preview_dims: Option<[u32; 3]>,
+    /// Triangles in the preview.
+    pub triangles: u64,
+    /// Nothing changes.
+    pub idle_ms: f64,
+    /// The camera orbits.
+    pub orbit_ms: f64,
+    /// The longest frame after a param edit until the new mesh is drawn.
+    pub param_frame_ms: f64,
+    /// From a param edit until the new mesh is drawn.
+    pub param_to_mesh_ms: f64,
+    /// The longest frame after a topology change until the new mesh is drawn.
+    pub topology_frame_ms: f64,
+    /// From a topology change until the new mesh is drawn.
+    pub topology_to_mesh_ms: f64,
+}
+
+/// What `cascades bench` measures.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// Graph files (empty: `graphs/cascades.ron` for the GPU bench, every graph in `graphs/`
+    /// for the compile and editor benches).
+    pub graphs: Vec<PathBuf>,
+    /// Volume dims, each in turn (empty: [`crate::graph::DEFAULT_DIMS`]); the editor bench
+    /// takes the first as its preview volume.
+    pub dims: Vec<[u32; 3]>,
+    /// Image size of the render and frame lines, in pixels.
+    pub size: [u32; 2],
+    /// Timed repetitions per measurement (after warm-up).
+    pub runs: usize,
+    /// Shading quality of the render and frame lines.
+    pub quality: Quality,
+    /// Measure graph compilation instead of the GPU stages.
+    pub compile: bool,
+    /// Measure editor frames instead of the GPU stages.
+    pub editor: bool,
+}
+
+/// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over
+/// [`graphs`], or else the GPU bench on a headless device.
+pub fn run(lib: &Library, opts: &Options, sink: &mut dyn Sink) -> Result<(), BenchError> {
+    if opts.compile || opts.editor {
+        let graphs = graphs(lib, &opts.graphs)?;
+        if opts.editor {
+            editor_frames(lib, &graphs, opts.dims.first().copied(), opts.runs, sink)?;
+        }
+        if opts.compile {
+            compile(lib, &graphs, opts.runs, sink)?;
+        }
+        return Ok(());
+    }
+    let ctx = GpuContext::headless()?;
+    sink.adapter(&ctx.adapter_name());
+    gpu(&ctx, lib, opts, sink)
+}
+
+/// The name `--quality` takes for a quality.
+pub fn quality_name(q: Quality) -> &'static str {
+    match q {
+        Quality::Low => "low",
+        Quality::Medium => "medium",
+        Quality::High => "high",
+    }
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(0.0)
+}
+
+fn round3(v: f64) -> f64 {
+    (v * 1000.0).round() / 1000.0
+}
+
+fn mib(bytes: u64) -> f64 {
+    round3(bytes as f64 / 1_048_576.0)
+}
+
+/// Median of the GPU times where there are any, else of the wall times: (ms, timer, wall ms).
+fn gpu_or_wall(gpu_ms: Vec<f64>, wall_ms: Vec<f64>) -> (f64, Timer, f64) {
+    let wall = median(wall_ms);
+    if gpu_ms.is_empty() {
+        (wall, Timer::Wall, wall)
+    } else {
+        (median(gpu_ms), Timer::Gpu, wall)
+    }
+}
+
+/// Times the frames `encode` records: the median ms of a frame submitted and waited for alone
+/// (after two warm-up frames), and the frames per second of `runs` frames submitted back to
+/// back (as a window presents them, the GPU never waiting for the CPU).
+fn time_frames(
+    ctx: &GpuContext,
+    runs: usize,
+    mut encode: impl FnMut(&mut wgpu::CommandEncoder),
+) -> (f64, f64) {
+    let mut frame = || {
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        encode(&mut enc);
+        ctx.queue.submit([enc.finish()]);
+    };
+    let runs = runs.max(1);
+    let mut wall_ms = Vec::new();
+    for i in 0..runs + 2 {
+        let t = Instant::now();
+        frame();
+        ctx.wait();
+        if i >= 2 {
+            wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    let t = Instant::now();
+    for _ in 0..runs {
+        frame();
+    }
+    ctx.wait();
+    (median(wall_ms), runs as f64 / t.elapsed().as_secs_f64())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lines_carry_their_stage_first() {
+        let line = Line::FrameWithWater(FrameLine {
+            graph: "g.ron".into(),
+            dims: [2, 3, 4],
+            size: [8, 6],
+            quality: quality_name(Quality::Medium),
+            particles: 5,
+            ms: 1.5,
+            fps: 600.0,
+            timer: Timer::Wall,
+            adapter: "a".into(),
+        });
+        let text = serde_json::to_string(&line).unwrap();
+        assert!(
+            text.starts_with(r#"{"stage":"frame_with_water","graph":"g.ron","dims":[2,3,4]"#),
+            "{text}"
+        );
+        assert!(text.contains(r#""quality":"medium""#) && text.contains(r#""timer":"wall""#));
+        let swarm = serde_json::to_value(Line::Swarm(SwarmLine {
+            dragonflies: 1,
+            ms: 1.0,
+            lod_ms: None,
+            timer: Timer::Wall,
+            wall_ms: 1.0,
+            graph: String::new(),
+            dims: [2; 3],
+            adapter: String::new(),
+        }))
+        .unwrap();
+        assert!(swarm["lod_ms"].is_null() && swarm["stage"] == "swarm");
+    }
+
+    #[test]
+    fn median_takes_the_middle() {
+        assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median(Vec::new()), 0.0);
+        assert_eq!(round3(1.23456), 1.235);
+    }
+}

@@ -1,0 +1,156 @@
+//! The scene's stages, one at a time and all together, and a frame of sky and rock; then the
+//! water and swarm benches on the same scene.
+
+use super::{
+    gpu_or_wall, mib, quality_name, round3, time_frames, BenchError, Line, Options, RenderLine,
+    Sink, StageLine, Timer,
+};
+use crate::gpu::{GpuContext, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+use crate::Library;
+use std::time::Instant;
+
+/// One graph at one volume size on the GPU: what the water and swarm benches share.
+pub(super) struct Case<'a> {
+    pub ctx: &'a GpuContext,
+    pub lib: &'a Library,
+    pub scene: &'a Scene,
+    pub graph: &'a crate::graph::Graph,
+    pub name: String,
+    pub dims: [u32; 3],
+    pub opts: &'a Options,
+}
+
+/// Makes a stage's line from its measurement.
+type Wrap = fn(StageLine) -> Line;
+/// Picks a stage's GPU time out of the scene's timestamps.
+type Pick = fn(&StageTimes) -> f64;
+
+/// Runs the GPU bench: for each graph and dims, the `density`, `lighting`, `mesh`, `rebuild`
+/// and `render` lines, then `water` (twice), `frame_with_water` and `swarm` (at the graph's
+/// count and at 10 k).
+pub fn gpu(
+    ctx: &GpuContext,
+    lib: &Library,
+    opts: &Options,
+    sink: &mut dyn Sink,
+) -> Result<(), BenchError> {
+    let paths = if opts.graphs.is_empty() {
+        vec![crate::data_dir().join("graphs/cascades.ron")]
+    } else {
+        opts.graphs.clone()
+    };
+    let dims_list = if opts.dims.is_empty() {
+        vec![crate::graph::DEFAULT_DIMS]
+    } else {
+        opts.dims.clone()
+    };
+    let adapter = ctx.adapter_name();
+    for path in &paths {
+        let mut g = crate::graph::load(path)?;
+        for &dims in &dims_list {
+            g.settings.dims = dims;
+            let compiled = crate::compile::compile(&g, &lib.nodes, &lib.shaders)?;
+            let params = compiled.layout.fill(&g, &lib.nodes, 0.0);
+            let mut scene = Scene::new(
+                ctx,
+                &compiled,
+                &lib.shaders,
+                SceneConfig::new(dims),
+                &params,
+            )?;
+            scene.quality = opts.quality;
+            let triangles = scene.mesh_stats(ctx)?.triangles();
+            let name = path.display().to_string();
+            let full = scene.full_work();
+            let stages: [(Wrap, Work, Pick); 4] = [
+                (
+                    Line::Density,
+                    Work {
+                        density: full.density.clone(),
+                        ..Default::default()
+                    },
+                    |t| t.density_ms,
+                ),
+                (
+                    Line::Lighting,
+                    Work {
+                        lighting: full.lighting.clone(),
+                        ..Default::default()
+                    },
+                    |t| t.lighting_ms,
+                ),
+                (
+                    Line::Mesh,
+                    Work {
+                        chunks: full.chunks.clone(),
+                        ..Default::default()
+                    },
+                    |t| t.mesh_ms,
+                ),
+                (Line::Rebuild, full.clone(), |t| t.total_ms),
+            ];
+            let timed = scene.has_timestamps();
+            for (line, work, pick) in &stages {
+                for _ in 0..3 {
+                    scene.submit(ctx, work, false);
+                }
+                ctx.wait();
+                let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+                for _ in 0..opts.runs.max(1) {
+                    let t = Instant::now();
+                    let times = scene.submit(ctx, work, timed);
+                    ctx.wait();
+                    wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+                    gpu_ms.extend(times.as_ref().map(pick));
+                }
+                let (ms, timer, wall) = gpu_or_wall(gpu_ms, wall_ms);
+                sink.line(&line(StageLine {
+                    graph: name.clone(),
+                    dims,
+                    ms: round3(ms),
+                    timer,
+                    wall_ms: round3(wall),
+                    triangles,
+                    adapter: adapter.clone(),
+                    gpu_memory_mb: mib(scene.memory_bytes()),
+                }));
+            }
+            let target = RenderTarget::new(ctx, opts.size)?;
+            let camera = scene.framing_camera();
+            let (ms, fps) = time_frames(ctx, opts.runs, |enc| {
+                scene.render(
+                    ctx,
+                    enc,
+                    &target.color_view,
+                    &target.depth_view,
+                    target.size,
+                    &camera,
+                );
+            });
+            sink.line(&Line::Render(RenderLine {
+                graph: name.clone(),
+                dims,
+                size: opts.size,
+                quality: quality_name(opts.quality),
+                ms: round3(ms),
+                fps: round3(fps),
+                timer: Timer::Wall,
+                triangles,
+                adapter: adapter.clone(),
+                gpu_memory_mb: mib(scene.memory_bytes()),
+            }));
+            let case = Case {
+                ctx,
+                lib,
+                scene: &scene,
+                graph: &g,
+                name,
+                dims,
+                opts,
+            };
+            super::water::water(&case, &target, &camera, sink)?;
+            super::swarm::swarm(&case, sink)?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,231 @@
+//! The graph's scene built on the GPU and written out: the mesh or density volume, or a lit
+//! picture after the water and the swarm have run.
+
+use super::{check_png, write_mesh, write_png, write_volume, ExportError, IndexedMesh};
+use super::{MeshFormat, VolumeFormat};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::gpu::{
+    GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, Swarm, Water,
+    WaterConfig, STEP_S,
+};
+use crate::graph::Graph;
+use crate::nodes::NodeRegistry;
+use std::path::Path;
+
+/// A compiled graph on its way to the GPU: what [`bake_to_file`] and [`render_to_png`] build
+/// their scene from.
+#[derive(Debug, Clone)]
+pub struct Bake {
+    /// The compiled graph.
+    pub compiled: CompiledGraph,
+    /// The shader library its stages import.
+    pub shaders: ShaderLibrary,
+    /// Its parameter buffer.
+    pub params: Vec<[f32; 4]>,
+    /// Volume dims and buffer sizes.
+    pub config: SceneConfig,
+    /// Names the graph's file in the header of what is written.
+    pub source: String,
+}
+
+impl Bake {
+    /// Compiles `graph` for a scene of its own `settings.dims`; `source` names its file.
+    pub fn new(
+        graph: &Graph,
+        reg: &NodeRegistry,
+        shaders: &ShaderLibrary,
+        source: &str,
+    ) -> Result<Self, ExportError> {
+        let compiled = crate::compile::compile(graph, reg, shaders)?;
+        let params = compiled.layout.fill(graph, reg, 0.0);
+        Ok(Bake {
+            compiled,
+            shaders: shaders.clone(),
+            params,
+            config: SceneConfig::new(graph.settings.dims),
+            source: source.into(),
+        })
+    }
+
+    fn scene(&self, ctx: &GpuContext) -> Result<Scene, ExportError> {
+        Ok(Scene::new(
+            ctx,
+            &self.compiled,
+            &self.shaders,
+            self.config.clone(),
+            &self.params,
+        )?)
+    }
+}
+
+/// What [`bake_to_file`] writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BakeKind {
+    /// The GPU mesh read back and welded (.glb, .obj, .ply).
+    Mesh,
+    /// The density volume (.npy, .vti).
+    Volume,
+}
+
+impl BakeKind {
+    /// Checks that `path`'s extension names a format of this kind (cheap: call it before the
+    /// GPU starts).
+    pub fn check(self, path: &Path) -> Result<(), ExportError> {
+        match self {
+            BakeKind::Mesh => MeshFormat::from_path(path).map(drop),
+            BakeKind::Volume => VolumeFormat::from_path(path).map(drop),
+        }
+    }
+}
+
+/// What [`bake_to_file`] wrote.
+#[derive(Debug, Clone)]
+pub enum Baked {
+    /// A mesh file.
+    Mesh {
+        /// Triangles written.
+        triangles: usize,
+        /// Vertices after welding.
+        vertices: usize,
+        /// The mesher's counts (an overflow means the mesh was cut: raise the capacity).
+        stats: MeshStats,
+    },
+    /// A volume file.
+    Volume {
+        /// Samples along X, Y, Z.
+        dims: [u32; 3],
+    },
+}
+
+/// Builds the graph's scene on the GPU and writes its mesh or density volume to `path`, in the
+/// format the extension names.
+pub fn bake_to_file(
+    ctx: &GpuContext,
+    bake: &Bake,
+    kind: BakeKind,
+    path: &Path,
+) -> Result<Baked, ExportError> {
+    kind.check(path)?;
+    let scene = bake.scene(ctx)?;
+    let generator = crate::compile::export::header(&bake.compiled, &bake.source);
+    match kind {
+        BakeKind::Mesh => {
+            let stats = scene.mesh_stats(ctx)?;
+            let mesh = IndexedMesh::weld(&scene.read_mesh(ctx)?);
+            write_mesh(path, &mesh, &generator)?;
+            Ok(Baked::Mesh {
+                triangles: mesh.triangles(),
+                vertices: mesh.vertices.len(),
+                stats,
+            })
+        }
+        BakeKind::Volume => {
+            let vol = scene.read_density(ctx)?;
+            write_volume(path, &vol, &generator)?;
+            Ok(Baked::Volume { dims: vol.dims })
+        }
+    }
+}
+
+/// The warning for a mesh that needed more vertices than its buffers hold, if it did.
+pub fn overflow_note(stats: &MeshStats) -> Option<String> {
+    (stats.overflowed_chunks > 0).then(|| {
+        format!(
+            "the mesh needed {} vertices but {} chunk(s) overflowed the capacity of {}; {} drawn (raise --vertex-capacity)",
+            stats.needed, stats.overflowed_chunks, stats.capacity, stats.vertices
+        )
+    })
+}
+
+/// A picture for [`render_to_png`].
+#[derive(Debug, Clone)]
+pub struct Picture {
+    /// Width and height in pixels.
+    pub size: [u32; 2],
+    /// Shading quality.
+    pub quality: Quality,
+    /// Simulation steps of [`STEP_S`] before the picture (water flows, rock gets wet,
+    /// dragonflies fly, time moves).
+    pub steps: u32,
+    /// Whether the graph's waterfalls run.
+    pub water: bool,
+    /// Whether the dragonfly swarm flies.
+    pub swarm: bool,
+}
+
+/// What [`render_to_png`] drew.
+#[derive(Debug, Clone)]
+pub struct Rendered {
+    /// The mesher's counts.
+    pub mesh: MeshStats,
+    /// Water particles alive in the picture.
+    pub particles: u32,
+    /// Dragonflies in the picture.
+    pub dragonflies: u32,
+    /// Things the user should know (waterfalls clamped or inside rock, a mesh cut short).
+    pub notes: Vec<String>,
+}
+
+/// Builds the graph's scene, runs its water and swarm for `picture.steps`, and writes a lit
+/// picture from the framing camera to `path` (.png).
+pub fn render_to_png(
+    ctx: &GpuContext,
+    bake: &Bake,
+    graph: &Graph,
+    picture: &Picture,
+    path: &Path,
+) -> Result<Rendered, ExportError> {
+    check_png(path)?;
+    let mut scene = bake.scene(ctx)?;
+    scene.quality = picture.quality;
+    let target = RenderTarget::new(ctx, picture.size)?;
+    let camera = scene.framing_camera();
+    let mut notes = Vec::new();
+    let water = if picture.water {
+        let mut w = Water::new(ctx, &scene, &bake.shaders, WaterConfig::default())?;
+        notes.extend(w.set_waterfalls(ctx, &scene, &graph.waterfalls));
+        if !w.waterfalls().is_empty() {
+            let vol = scene.read_density(ctx)?;
+            for (i, f) in w.waterfalls().iter().enumerate() {
+                if crate::volume::inside_rock(&vol, f.position.into()) {
+                    notes.push(format!(
+                        "waterfall {i} at {:?} is inside rock: it makes no water until the rock moves away",
+                        f.position
+                    ));
+                }
+            }
+        }
+        for _ in 0..picture.steps {
+            w.step(ctx, &scene, STEP_S, false);
+        }
+        scene.time_s = w.time_s();
+        Some(w)
+    } else {
+        scene.time_s = picture.steps as f32 * STEP_S;
+        None
+    };
+    let settings = graph.swarm_or_default();
+    let swarm = if picture.swarm && settings.count > 0 {
+        let mut swarm = Swarm::new(ctx, &bake.shaders, &scene, &settings)?;
+        swarm.run(ctx, &scene, picture.steps, STEP_S);
+        Some(swarm)
+    } else {
+        None
+    };
+    let mut layers: Vec<&dyn Layer> = water.iter().map(|w| w as &dyn Layer).collect();
+    layers.extend(swarm.iter().map(|s| s as &dyn Layer));
+    let img = target.render_image_layers(ctx, &scene, &camera, &layers)?;
+    let mesh = scene.mesh_stats(ctx)?;
+    notes.extend(overflow_note(&mesh));
+    write_png(path, &img)?;
+    let particles = match &water {
+        Some(w) => w.stats(ctx)?.particles,
+        None => 0,
+    };
+    Ok(Rendered {
+        mesh,
+        particles,
+        dragonflies: swarm.as_ref().map_or(0, Swarm::count),
+        notes,
+    })
+}
