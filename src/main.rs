@@ -317,11 +317,7 @@ fn check(paths: &[PathBuf]) -> Result<ExitCode> {
             }
         }
     }
-    Ok(if failed > 0 {
-        ExitCode::FAILURE
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(ExitCode::from(u8::from(failed > 0)))
 }
 
 fn list_nodes(json: bool) -> Result<ExitCode> {
