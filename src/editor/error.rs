@@ -2,10 +2,10 @@
 //! [`EditorState::report`](super::EditorState::report), the one place that shows errors (the
 //! status line, or a notice for a refused connection).
 
-use crate::compile::{export::ExportError, shaders::ShaderError, CompileError};
+use crate::compile::{shaders::ShaderError, CompileError};
+use crate::export::ExportError;
 use crate::graph::{EditError, LoadError, NodeId, SaveError};
 use crate::nodes::NodeLoadError;
-use std::path::PathBuf;
 
 /// Something the editor could not do. The message is what the status line shows.
 #[derive(Debug, thiserror::Error)]
@@ -62,14 +62,6 @@ pub enum EditorError {
     /// A shader export failed (nothing was written).
     #[error("export: {0}")]
     ShaderExport(ExportError),
-    /// A file of an export could not be written.
-    #[error("export: {}: {source}", path.display())]
-    Write {
-        /// The file or folder.
-        path: PathBuf,
-        /// What the file system said.
-        source: std::io::Error,
-    },
     /// A GPU export (mesh, volume) failed on its thread.
     #[error("export: {0}")]
     GpuExport(String),

@@ -27,9 +27,6 @@ use crate::gpu::{Camera, GpuContext, Quality, SceneConfig};
 use eframe::egui;
 use eframe::egui_wgpu;
 
-/// Seconds simulated per frame while the preview plays.
-pub const STEP_DT_S: f32 = 1.0 / 60.0;
-
 /// Preview volume sizes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PreviewVolume {
@@ -363,7 +360,7 @@ impl Preview {
             self.apply_rays(st, &mut out);
             let frame = FrameInputs {
                 camera: self.camera,
-                step_dt_s: self.playing.then_some(STEP_DT_S),
+                step_dt_s: self.playing.then_some(crate::gpu::STEP_S),
                 show_swarm: self.show_swarm,
                 reset_water: std::mem::take(&mut self.reset_water),
             };

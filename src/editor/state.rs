@@ -835,9 +835,6 @@ impl EditorState {
         targets: &[compile::export::Target],
         dir: &Path,
     ) -> Result<Vec<PathBuf>, EditorError> {
-        // Export what the graph is now, not a preview of one node.
-        let compiled = compile::compile(&self.graph, &self.registry, &self.shaders)
-            .map_err(EditorError::ExportCompile)?;
         let stem = self
             .path
             .as_ref()
@@ -847,19 +844,17 @@ impl EditorState {
             .path
             .as_ref()
             .map_or("unsaved".into(), |p| p.display().to_string());
-        let files = compile::export::export(&compiled, &self.shaders, targets, &stem, &source)
-            .map_err(EditorError::ShaderExport)?;
-        let write_error = |path: &Path| {
-            let path = path.to_owned();
-            move |source| EditorError::Write { path, source }
-        };
-        std::fs::create_dir_all(dir).map_err(write_error(dir))?;
-        let mut written = Vec::new();
-        for f in files {
-            let dest = dir.join(&f.name);
-            crate::write_atomic(&dest, &f.bytes).map_err(write_error(&dest))?;
-            written.push(dest);
-        }
+        // Export what the graph is now, not a preview of one node; all files or none.
+        let written = crate::export::export_shaders(
+            &self.graph,
+            &self.registry,
+            &self.shaders,
+            targets,
+            &stem,
+            &source,
+            dir,
+        )
+        .map_err(EditorError::ShaderExport)?;
         self.notify(format!(
             "exported {} file(s) to {}",
             written.len(),

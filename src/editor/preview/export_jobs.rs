@@ -5,7 +5,7 @@
 use super::Preview;
 use crate::editor::error::EditorError;
 use crate::editor::state::EditorState;
-use crate::gpu::{GpuContext, Scene, SceneConfig};
+use crate::gpu::{GpuContext, SceneConfig};
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Receiver, TryRecvError};
 use std::time::Instant;
@@ -165,33 +165,30 @@ fn export_on_gpu(
     path: &Path,
     source: &str,
 ) -> Result<String, String> {
-    let e = |e: &dyn std::fmt::Display| e.to_string();
-    match kind {
-        GpuExport::Mesh => crate::export::MeshFormat::from_path(path).map(|_| ()),
-        GpuExport::Volume => crate::export::VolumeFormat::from_path(path).map(|_| ()),
-        GpuExport::Screenshot => crate::export::check_png(path),
-    }
-    .map_err(|x| e(&x))?;
-    let scene =
-        Scene::new(ctx, compiled, shaders, SceneConfig::new(dims), params).map_err(|x| e(&x))?;
-    let generator = crate::compile::export::header(compiled, source);
-    match kind {
-        GpuExport::Mesh => {
-            let soup = scene.read_mesh(ctx).map_err(|x| e(&x))?;
-            let mesh = crate::export::IndexedMesh::weld(&soup);
-            crate::export::write_mesh(path, &mesh, &generator).map_err(|x| e(&x))?;
+    use crate::bake::{BakeKind, Baked};
+    let kind = match kind {
+        GpuExport::Mesh => BakeKind::Mesh,
+        GpuExport::Volume => BakeKind::Volume,
+        GpuExport::Screenshot => return Err("screenshots are taken from the preview".into()),
+    };
+    let bake = crate::bake::Bake {
+        compiled: compiled.clone(),
+        shaders: shaders.clone(),
+        params: params.to_vec(),
+        config: SceneConfig::new(dims),
+        source: source.into(),
+    };
+    match crate::bake::bake_to_file(ctx, &bake, kind, path).map_err(|e| e.to_string())? {
+        Baked::Mesh {
+            triangles, stats, ..
+        } => {
+            let cut =
+                crate::bake::overflow_note(&stats).map_or(String::new(), |n| format!("; {n}"));
             Ok(format!(
-                "wrote {} ({} triangles)",
-                path.display(),
-                mesh.triangles()
+                "wrote {} ({triangles} triangles{cut})",
+                path.display()
             ))
         }
-        GpuExport::Volume => {
-            let vol = scene.read_density(ctx).map_err(|x| e(&x))?;
-            crate::export::write_volume(path, &vol, &generator).map_err(|x| e(&x))?;
-            let [x, y, z] = vol.dims;
-            Ok(format!("wrote {} ({x}x{y}x{z})", path.display()))
-        }
-        GpuExport::Screenshot => Err("screenshots are taken from the preview".into()),
+        Baked::Volume { dims: [x, y, z] } => Ok(format!("wrote {} ({x}x{y}x{z})", path.display())),
     }
 }
