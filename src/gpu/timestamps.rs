@@ -108,3 +108,22 @@ impl Ticks {
         self.span_ms(2 * pair, 2 * pair + 1)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Ticks;
+
+    #[test]
+    fn spans_scale_by_the_period_and_skip_unwritten_queries() {
+        let t = Ticks {
+            ticks: vec![1000, 3000, 0, 500, 9000, 8000],
+            period_ns: 2.0,
+        };
+        // 2000 ticks of 2 ns.
+        assert_eq!(t.pair_ms(0), Some(0.004));
+        // A query never written reads 0; one that runs backwards is no time either.
+        assert_eq!(t.pair_ms(1), None);
+        assert_eq!(t.pair_ms(2), None);
+        assert_eq!(t.span_ms(0, 4), Some(0.016));
+    }
+}
