@@ -1,18 +1,23 @@
 //! The editor: an eframe app (wgpu renderer) for authoring graphs visually. The only module that
-//! uses egui. [`EditorState`] holds the document and every edit, testable without a window;
-//! [`EditorApp`] is the window around it; [`graph_view`] is the one file that knows the
-//! node-graph widget crate.
+//! uses egui. [`EditorState`] holds the document and every edit, testable without a window or a
+//! GPU; [`live_scene::LiveScene`] is the preview's GPU side, testable without a window (neither
+//! imports egui); [`EditorApp`] is the window around them; [`graph_view`] is the one file that
+//! knows the node-graph widget crate. Errors are [`EditorError`]s, shown by
+//! [`EditorState::report`].
 
 mod app;
+mod error;
 pub mod files;
 pub mod graph_view;
 mod hot_reload;
 pub mod inspector;
+pub mod live_scene;
 pub mod preview;
 mod state;
 pub mod widgets;
 
 pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL};
+pub use error::EditorError;
 pub use hot_reload::HotReload;
 pub use state::{EditorConfig, EditorState, NodeError, Stats};
 
@@ -222,7 +227,7 @@ pub fn headless_render_state() -> Result<egui_wgpu::RenderState, String> {
 pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
     let path = path.unwrap_or_else(default_graph);
     let config = EditorConfig::from_env();
-    let state = EditorState::open_startup(config, Some(&path)).map_err(anyhow::Error::msg)?;
+    let state = EditorState::open_startup(config, Some(&path))?;
     let title = format!("Cascades Studio - {}", state.file_label());
     let mut options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
