@@ -16,29 +16,171 @@ fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
     }
 }
 
+/// The modules of `src/` and what each must not import: (module, crate modules, outside crates).
+/// A module is `src/<name>.rs` or the folder `src/<name>/`. This is the plan's table, from the
+/// bottom of the data flow up; `editor` and `main.rs` may use everything.
+const FORBIDDEN: &[(&str, &[&str], &[&str])] = &[
+    (
+        "nodes",
+        &[
+            "graph", "compile", "volume", "gpu", "export", "bake", "bench", "editor",
+        ],
+        &["egui", "eframe", "wgpu", "clap"],
+    ),
+    (
+        "graph",
+        &[
+            "compile", "volume", "gpu", "export", "bake", "bench", "editor",
+        ],
+        &["egui", "eframe", "wgpu", "clap"],
+    ),
+    (
+        "compile",
+        &["volume", "gpu", "export", "bake", "bench", "editor"],
+        &["egui", "eframe", "wgpu", "clap"],
+    ),
+    (
+        "volume",
+        &[
+            "nodes", "graph", "compile", "gpu", "export", "bake", "bench", "editor",
+        ],
+        &["egui", "eframe", "wgpu", "clap"],
+    ),
+    // gpu reads the graph's scene data (waterfalls, swarm settings) and nothing above it.
+    (
+        "gpu",
+        &["export", "bake", "bench", "editor"],
+        &["egui", "eframe", "clap"],
+    ),
+    (
+        "export",
+        &["gpu", "bake", "bench", "editor"],
+        &["egui", "eframe", "wgpu", "clap"],
+    ),
+    ("bake", &["bench", "editor"], &["egui", "eframe", "clap"]),
+    // The editor-frame bench goes through the editor's own API, never egui itself.
+    ("bench", &[], &["egui", "eframe", "clap"]),
+];
+
+/// The editor's window-free document state: no GPU, no window.
+const WINDOW_FREE_EDITOR: &[&str] = &["state.rs", "error.rs", "files.rs"];
+
+fn module_files(module: &str) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    let dir = root().join("src").join(module);
+    if dir.is_dir() {
+        rust_files(&dir, &mut files);
+    }
+    let single = root().join("src").join(format!("{module}.rs"));
+    if single.is_file() {
+        files.push(single);
+    }
+    assert!(!files.is_empty(), "src/{module} not found");
+    files
+}
+
+/// The crate modules a file names: `crate::x`, and each name of `use crate::{x, y::z}`.
+fn crate_modules(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let ident = |s: &str| {
+        s.chars()
+            .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
+            .collect::<String>()
+    };
+    for (i, _) in text.match_indices("crate::") {
+        let rest = &text[i + "crate::".len()..];
+        if let Some(group) = rest.strip_prefix('{') {
+            let group = &group[..group.find('}').unwrap_or(group.len())];
+            out.extend(group.split(',').map(|g| ident(g.trim())));
+        } else {
+            out.push(ident(rest));
+        }
+    }
+    out.retain(|m| !m.is_empty());
+    out
+}
+
+fn uses_crate(text: &str, name: &str) -> bool {
+    text.contains(&format!("{name}::")) || text.contains(&format!("use {name}"))
+}
+
 #[test]
-fn pure_modules_use_neither_egui_nor_wgpu() {
-    for module in ["graph", "nodes", "compile"] {
-        let mut files = Vec::new();
-        let dir = root().join("src").join(module);
-        if dir.is_dir() {
-            rust_files(&dir, &mut files);
-        }
-        let single = root().join("src").join(format!("{module}.rs"));
-        if single.is_file() {
-            files.push(single);
-        }
-        assert!(!files.is_empty(), "src/{module} not found");
-        for f in files {
+fn each_module_imports_only_what_the_plan_allows() {
+    for (module, inner, outer) in FORBIDDEN {
+        for f in module_files(module) {
             let text = std::fs::read_to_string(&f).unwrap();
-            for word in ["egui", "eframe", "wgpu"] {
+            for m in crate_modules(&text) {
                 assert!(
-                    !text.contains(&format!("{word}::")) && !text.contains(&format!("use {word}")),
-                    "{} mentions {word}",
+                    !inner.contains(&m.as_str()),
+                    "{} (module {module}) uses crate::{m}",
+                    f.display()
+                );
+            }
+            for word in *outer {
+                assert!(
+                    !uses_crate(&text, word),
+                    "{} (module {module}) uses {word}",
                     f.display()
                 );
             }
         }
+    }
+    for name in WINDOW_FREE_EDITOR {
+        let f = root().join("src/editor").join(name);
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(
+            !crate_modules(&text).iter().any(|m| m == "gpu"),
+            "{} is window-free editor state and must not use crate::gpu",
+            f.display()
+        );
+        for word in ["egui", "eframe", "wgpu"] {
+            assert!(!uses_crate(&text, word), "{} uses {word}", f.display());
+        }
+    }
+}
+
+#[test]
+fn clap_lives_only_in_main() {
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    for f in files {
+        if f == root().join("src/main.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&f).unwrap();
+        assert!(
+            !uses_crate(&text, "clap"),
+            "{} uses clap; only src/main.rs may",
+            f.display()
+        );
+    }
+}
+
+#[test]
+fn the_readme_module_table_names_every_module() {
+    let lib = std::fs::read_to_string(root().join("src/lib.rs")).unwrap();
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let table = &readme[readme
+        .find("## Architecture")
+        .expect("README has an Architecture section")..];
+    let modules: Vec<&str> = lib
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod "))
+        .map(|m| m.trim_end_matches(';'))
+        .collect();
+    assert!(modules.len() >= 8, "{modules:?}");
+    for m in modules {
+        assert!(
+            table.contains(&format!("| `{m}` |")),
+            "README's module table has no row for `{m}`"
+        );
+        assert!(
+            module_files(m).iter().any(|f| {
+                let text = std::fs::read_to_string(f).unwrap();
+                text.starts_with("//!")
+            }),
+            "src/{m} has no //! doc saying what it owns"
+        );
     }
 }
 

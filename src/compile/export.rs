@@ -7,7 +7,7 @@ use super::{naga_check, shaders::ShaderLibrary, CompiledGraph};
 use std::fmt;
 
 /// An export target language.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Target {
     /// WGSL modules and the bare function library.
     Wgsl,

@@ -1,7 +1,7 @@
 //! Files made from a graph: its shaders for other engines ([`export_shaders`], a folder written
 //! all or nothing), meshes (glTF binary, OBJ, PLY), density volumes (NumPy `.npy`, VTK `.vti`)
 //! and PNG pictures. Every file is encoded in memory first and written atomically, so a failure
-//! leaves nothing behind. No GPU here: `crate::bake` runs the GPU and hands the results over.
+//! leaves nothing behind. No GPU here: the `bake` module runs the GPU and hands the results over.
 
 mod folder;
 

@@ -30,7 +30,7 @@ use glam::Vec3;
 use work::Window;
 
 /// Rendering quality of the rock.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Quality {
     /// Material and lighting only.
     Low,
