@@ -99,7 +99,7 @@ pub fn check_png(path: &Path) -> Result<(), ExportError> {
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    crate::write_atomic(path, bytes).map_err(|source| ExportError::Io {
+    crate::files::write_atomic(path, bytes).map_err(|source| ExportError::Io {
         path: path.display().to_string(),
         source,
     })
@@ -139,6 +139,8 @@ impl IndexedMesh {
 
 /// Writes a mesh in the format its extension names; `generator` goes into the file's header.
 pub fn write_mesh(path: &Path, mesh: &IndexedMesh, generator: &str) -> Result<(), ExportError> {
+    // The header is one comment line whatever the graph's name or path holds.
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match MeshFormat::from_path(path)? {
         MeshFormat::Glb => glb(mesh, generator)?,
         MeshFormat::Obj => obj(mesh, generator).into_bytes(),
@@ -286,6 +288,7 @@ fn glb(mesh: &IndexedMesh, generator: &str) -> Result<Vec<u8>, ExportError> {
 
 /// Writes a volume in the format its extension names.
 pub fn write_volume(path: &Path, vol: &Volume, generator: &str) -> Result<(), ExportError> {
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match VolumeFormat::from_path(path)? {
         VolumeFormat::Npy => npy(vol),
         VolumeFormat::Vti => vti(vol, generator).into_bytes(),

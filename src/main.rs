@@ -333,7 +333,7 @@ fn export(path: &Path, targets: &[TargetArg], out: &Path) -> Result<ExitCode> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     for f in &files {
         let dest = out.join(&f.name);
-        cascades::write_atomic(&dest, &f.bytes)
+        cascades::files::write_atomic(&dest, &f.bytes)
             .with_context(|| format!("writing {}", dest.display()))?;
         println!("wrote {}", dest.display());
     }

@@ -387,12 +387,12 @@ fn is_ident(s: &str) -> bool {
 #[derive(Debug, thiserror::Error)]
 pub enum NodeLoadError {
     /// The file or folder could not be read.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The path.
         path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (part of the message, not a separate source, so it is said once).
+        cause: std::io::Error,
     },
     /// The RON did not parse into a node definition.
     #[error("{path}:{line}:{column}: {message}")]
@@ -477,7 +477,7 @@ impl NodeRegistry {
         let mut files = Vec::new();
         let io = |path: &Path| {
             let path = path.to_owned();
-            move |source| NodeLoadError::Io { path, source }
+            move |cause| NodeLoadError::Io { path, cause }
         };
         for entry in std::fs::read_dir(dir).map_err(io(dir))? {
             let category = entry.map_err(io(dir))?.path();

@@ -185,8 +185,9 @@ impl CompiledGraph {
 /// Why a graph did not compile.
 #[derive(Debug, thiserror::Error)]
 pub enum CompileError {
-    /// Validation found errors (each names its node and port).
-    #[error("{}", .0.iter().map(|d| d.to_string()).collect::<Vec<_>>().join("\n"))]
+    /// Validation found errors (each names its node and port). Every one is an error, so the
+    /// message does not repeat `error: ` before each.
+    #[error("{}", .0.iter().map(|d| d.body().to_string()).collect::<Vec<_>>().join("\n"))]
     Invalid(Vec<Diagnostic>),
     /// The generated WGSL failed naga's parser or validator.
     #[error("{}{message}", .node.as_ref().map(|(id, t)| format!("node {id} '{t}': ")).unwrap_or_default())]
@@ -363,7 +364,11 @@ pub fn compile_with(
     } else {
         &graph.name
     };
-    let _ = writeln!(w.code, "// Generated from graph \"{name}\".");
+    let _ = writeln!(
+        w.code,
+        "// Generated from graph \"{}\".",
+        comment_text(name)
+    );
     let _ = writeln!(
         w.code,
         "\nstruct GraphParams {{\n    slots: array<vec4<f32>, {}>,\n}}\n",
@@ -395,6 +400,7 @@ pub fn compile_with(
     };
     // Emits the calls of `nodes` in order; returns the output node's call, which the caller
     // turns into the `return`.
+    let into = graph.edges_by_input();
     let emit_calls = |w: &mut Writer, nodes: &BTreeSet<NodeId>| -> Option<(NodeId, String)> {
         let mut last_output_call = None;
         for &id in order.iter().filter(|id| nodes.contains(id)) {
@@ -402,7 +408,7 @@ pub fn compile_with(
             let mut args = vec!["ctx".to_owned()];
             for input in &def.inputs {
                 let to = PortRef::new(id, &input.name);
-                let arg = match graph.edge_into(&to) {
+                let arg = match into.get(&to) {
                     Some(e) => {
                         let src = def_of(e.from.node);
                         if src.outputs.len() == 1 {
@@ -535,7 +541,13 @@ fn emit_node_fn(c: &mut String, def: &NodeDef) {
             .iter()
             .map(|p| format!("{}: {}", p.name, p.ty.wgsl())),
     );
-    let _ = writeln!(c, "// {} ({}): {}", def.title, def.id, def.doc);
+    let _ = writeln!(
+        c,
+        "// {} ({}): {}",
+        comment_text(&def.title),
+        def.id,
+        comment_text(&def.doc)
+    );
     let _ = writeln!(c, "fn {}({}) -> {ret} {{", def.fn_name(), args.join(", "));
     let multi = def.role == NodeRole::Function && def.outputs.len() > 1;
     if multi {
@@ -561,6 +573,57 @@ fn emit_node_fn(c: &mut String, def: &NodeDef) {
         let _ = writeln!(c, "    return out;");
     }
     let _ = writeln!(c, "}}\n");
+}
+
+/// Most characters of a user string that [`comment_text`] keeps.
+pub const COMMENT_TEXT_CHARS: usize = 200;
+
+/// Whether `c` may not appear in a one-line comment: control characters (newlines, NUL, C1),
+/// the Unicode line and paragraph separators (line breaks to WGSL and JavaScript), bidi
+/// controls (they reorder how the code around them reads) and the byte order mark.
+fn unsafe_in_comment(c: char) -> bool {
+    c.is_control()
+        || matches!(
+            c,
+            '\u{2028}' | '\u{2029}' | '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{feff}'
+        )
+        || ('\u{202a}'..='\u{202e}').contains(&c)
+        || ('\u{2066}'..='\u{2069}').contains(&c)
+}
+
+/// Any user string (a graph name, a file path, a node's title or doc) made safe to paste into
+/// a one-line comment of generated text (WGSL, GLSL, HLSL, MSL, OBJ, PLY, XML): control
+/// characters, line breaks and bidi controls become spaces; comment markers (`/*`, `*/`, `//`,
+/// XML's `--`) are split by a space so they open or close nothing; a trailing backslash (a line
+/// continuation in GLSL and C) is dropped; the text is cut to [`COMMENT_TEXT_CHARS`] characters
+/// with an ellipsis. Other Unicode is kept.
+pub fn comment_text(s: &str) -> String {
+    let mut out = String::with_capacity(s.len().min(4 * COMMENT_TEXT_CHARS) + 4);
+    let mut count = 0;
+    let mut cut = false;
+    let mut prev = ' ';
+    for c in s.chars() {
+        if count >= COMMENT_TEXT_CHARS {
+            cut = true;
+            break;
+        }
+        let c = if unsafe_in_comment(c) { ' ' } else { c };
+        // `/*`, `*/`, `//` and `--` split apart.
+        if matches!((prev, c), ('/', '*') | ('*', '/') | ('/', '/') | ('-', '-')) {
+            out.push(' ');
+            count += 1;
+        }
+        out.push(c);
+        count += 1;
+        prev = c;
+    }
+    while out.ends_with('\\') {
+        out.pop();
+    }
+    if cut {
+        out.push('…');
+    }
+    out
 }
 
 /// Parses and validates a WGSL module with naga. On failure: the byte offset of the first

@@ -72,12 +72,12 @@ pub enum ShaderError {
         name: String,
     },
     /// Reading from disk failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The path.
         path: String,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (part of the message, not a separate source, so it is said once).
+        cause: std::io::Error,
     },
 }
 
@@ -98,7 +98,7 @@ impl ShaderLibrary {
         let mut stack = vec![dir.to_owned()];
         let io = |p: &Path| {
             let path = p.display().to_string();
-            move |source| ShaderError::Io { path, source }
+            move |cause| ShaderError::Io { path, cause }
         };
         while let Some(d) = stack.pop() {
             for entry in std::fs::read_dir(&d).map_err(io(&d))? {

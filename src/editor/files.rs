@@ -59,7 +59,7 @@ impl Recent {
         if let Some(dir) = self.file.parent() {
             let _ = std::fs::create_dir_all(dir);
         }
-        let _ = crate::write_atomic(&self.file, text.as_bytes());
+        let _ = crate::files::write_atomic(&self.file, text.as_bytes());
     }
 }
 
@@ -104,8 +104,8 @@ impl Recovery {
             std::fs::create_dir_all(dir)?;
         }
         let original = path.map(|p| p.display().to_string()).unwrap_or_default();
-        crate::write_atomic(&self.path_file, original.as_bytes())?;
-        crate::write_atomic(&self.graph_file, graph::to_ron(g).as_bytes())
+        crate::files::write_atomic(&self.path_file, original.as_bytes())?;
+        crate::files::write_atomic(&self.graph_file, graph::to_ron(g).as_bytes())
     }
 
     /// Reads the graph back, with the path it belongs to.

@@ -860,7 +860,7 @@ impl EditorState {
             let mut written = Vec::new();
             for f in files {
                 let dest = dir.join(&f.name);
-                crate::write_atomic(&dest, &f.bytes)
+                crate::files::write_atomic(&dest, &f.bytes)
                     .map_err(|e| format!("{}: {e}", dest.display()))?;
                 written.push(dest);
             }

@@ -23,46 +23,115 @@ use super::{
 };
 use crate::nodes::ParamValue;
 use ron::extensions::Extensions;
+use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
+use std::io::Read as _;
 use std::path::{Path, PathBuf};
 
 /// The version this program writes. Older files are migrated on load.
 pub const FORMAT_VERSION: u32 = 2;
 
+/// Largest graph file that is read (64 MiB); a larger one is refused before it is read.
+pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+/// Most nodes one graph file may hold; counted before the file is parsed.
+pub const MAX_NODES: usize = 1_000_000;
+/// Longest string literal (in bytes of file text) a graph file may hold (64 KiB): names, node
+/// types and port names are short, and the RON parser's cost grows with the square of an
+/// escaped string's length.
+pub const MAX_STRING_BYTES: usize = 64 * 1024;
+
+/// Bounds on what the loader accepts, checked before parsing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest file, in bytes.
+    pub max_bytes: u64,
+    /// Most nodes.
+    pub max_nodes: usize,
+    /// Longest string literal, in bytes of file text.
+    pub max_string_bytes: usize,
+}
+
+impl Limits {
+    /// [`MAX_FILE_BYTES`], [`MAX_NODES`], [`MAX_STRING_BYTES`].
+    pub const DEFAULT: Limits = Limits {
+        max_bytes: MAX_FILE_BYTES,
+        max_nodes: MAX_NODES,
+        max_string_bytes: MAX_STRING_BYTES,
+    };
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits::DEFAULT
+    }
+}
+
 /// A graph file that could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum LoadError {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
+    /// The file could not be read. The cause is part of the message (not a separate source),
+    /// so a report that prints error chains says it once.
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
-    /// The text is not a graph file (syntax or structure), at a position.
+    /// The path names a folder, a FIFO, a device...: only regular files are read.
+    #[error("{path}: not a regular file (graphs are read from plain files only)")]
+    NotAFile {
+        /// The path.
+        path: PathBuf,
+    },
+    /// The file is larger than [`Limits::max_bytes`].
+    #[error("{path}: {bytes} bytes is beyond the {} MiB limit of a graph file", limit / (1024 * 1024))]
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// Its size.
+        bytes: u64,
+        /// The limit.
+        limit: u64,
+    },
+    /// The file holds more nodes than [`Limits::max_nodes`].
+    #[error("{path}: {nodes} nodes is beyond the limit of {limit} nodes in a graph file")]
+    TooManyNodes {
+        /// The file.
+        path: PathBuf,
+        /// Nodes found.
+        nodes: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// The text is not a graph file (encoding, syntax or structure), at a position.
     #[error("{path}:{line}:{column}: {message}")]
     Parse {
         /// The file.
         path: PathBuf,
         /// 1-based line.
         line: usize,
-        /// 1-based column.
+        /// 1-based column (in characters).
         column: usize,
         /// What is wrong.
         message: String,
     },
     /// Written by a newer version of the program.
-    #[error("{path}: format version {found} is newer than this program's {FORMAT_VERSION}")]
+    #[error("{path}:{line}:{column}: format version {found} is newer than this program's {FORMAT_VERSION}")]
     TooNew {
         /// The file.
         path: PathBuf,
+        /// 1-based line of the version value.
+        line: usize,
+        /// 1-based column of the version value.
+        column: usize,
         /// The version found.
-        found: u32,
+        found: u64,
     },
-    /// Well-formed but inconsistent (duplicate ids, edges to missing nodes...).
+    /// Well-formed but inconsistent (duplicate ids, edges to missing nodes...); the message
+    /// names the node, edge or field.
     #[error("{path}: {message}")]
     Invalid {
         /// The file.
@@ -74,23 +143,26 @@ pub enum LoadError {
 
 /// A graph file that could not be written. The previous file, if any, is untouched.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot save {path}: {source}")]
+#[error("cannot save {path}: {cause}")]
 pub struct SaveError {
     /// The destination.
     pub path: PathBuf,
-    /// The cause.
-    pub source: std::io::Error,
+    /// The cause (part of the message, not a separate source).
+    pub cause: std::io::Error,
 }
 
+/// The file's top level; `N` is the node record of the file's version.
 #[derive(Deserialize)]
-struct FileV2 {
-    version: u32,
+#[serde(bound(deserialize = "N: Deserialize<'de>"))]
+struct FileOf<N> {
+    #[serde(rename = "version")]
+    _version: ron::Value,
     #[serde(default)]
     name: String,
     #[serde(default)]
     settings: SettingsFile,
-    #[serde(default)]
-    nodes: Vec<NodeFile>,
+    #[serde(default = "Vec::new")]
+    nodes: Vec<N>,
     #[serde(default)]
     edges: Vec<(u32, String, u32, String)>,
     #[serde(default)]
@@ -161,15 +233,145 @@ fn default_seed() -> u32 {
     Settings::default().seed
 }
 
+/// A node as the current version stores it: params as a map.
 #[derive(Deserialize)]
+#[serde(try_from = "NodeRecord<ParamMap>")]
 struct NodeFile {
+    id: u32,
+    kind: String,
+    params: BTreeMap<String, ParamValue>,
+    pos: Option<[f32; 2]>,
+}
+
+/// A node as version 1 stored it: params as a list of `(name, value)` pairs.
+#[derive(Deserialize)]
+#[serde(try_from = "NodeRecord<ParamPairs>")]
+struct NodeFileV1(NodeFile);
+
+/// The fields of a node record, before the position is checked.
+#[derive(Deserialize)]
+#[serde(bound(deserialize = "P: Deserialize<'de> + Default"))]
+struct NodeRecord<P> {
     id: u32,
     #[serde(rename = "type")]
     kind: String,
     #[serde(default)]
-    params: BTreeMap<String, ParamValue>,
+    params: P,
+    // f64, so a coordinate beyond f32's range is reported rather than read as infinity.
     #[serde(default)]
-    pos: Option<[f32; 2]>,
+    pos: Option<[f64; 2]>,
+}
+
+impl<P: Into<BTreeMap<String, ParamValue>>> TryFrom<NodeRecord<P>> for NodeFile {
+    type Error = String;
+
+    fn try_from(r: NodeRecord<P>) -> Result<Self, String> {
+        let pos = match r.pos {
+            None => None,
+            Some([x, y]) => {
+                let ok = |c: f64| c.is_finite() && c.abs() <= f64::from(f32::MAX);
+                if !(ok(x) && ok(y)) {
+                    return Err(format!(
+                        "node {}: pos ({x}, {y}) is not a finite position",
+                        r.id
+                    ));
+                }
+                Some([x as f32, y as f32])
+            }
+        };
+        Ok(NodeFile {
+            id: r.id,
+            kind: r.kind,
+            params: r.params.into(),
+            pos,
+        })
+    }
+}
+
+impl TryFrom<NodeRecord<ParamPairs>> for NodeFileV1 {
+    type Error = String;
+
+    fn try_from(r: NodeRecord<ParamPairs>) -> Result<Self, String> {
+        NodeFile::try_from(r).map(NodeFileV1)
+    }
+}
+
+/// Params written as a map (`{"radius": 0.5}`); a name given twice is an error.
+#[derive(Default)]
+struct ParamMap(BTreeMap<String, ParamValue>);
+
+/// Params written as version 1 did (`[("radius", 0.5)]`); a name given twice is an error.
+#[derive(Default)]
+struct ParamPairs(BTreeMap<String, ParamValue>);
+
+impl From<ParamMap> for BTreeMap<String, ParamValue> {
+    fn from(p: ParamMap) -> Self {
+        p.0
+    }
+}
+
+impl From<ParamPairs> for BTreeMap<String, ParamValue> {
+    fn from(p: ParamPairs) -> Self {
+        p.0
+    }
+}
+
+fn insert_param<E: de::Error>(
+    map: &mut BTreeMap<String, ParamValue>,
+    name: String,
+    value: ParamValue,
+) -> Result<(), E> {
+    if map.contains_key(&name) {
+        return Err(E::custom(format!("param \"{name}\" is given twice")));
+    }
+    map.insert(name, value);
+    Ok(())
+}
+
+impl<'de> Deserialize<'de> for ParamMap {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ParamMap;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a map of param names to values, like {\"radius\": 0.5}")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut a: A) -> Result<ParamMap, A::Error> {
+                let mut map = BTreeMap::new();
+                while let Some(name) = a.next_key::<String>()? {
+                    if map.contains_key(&name) {
+                        return Err(de::Error::custom(format!(
+                            "param \"{name}\" is given twice"
+                        )));
+                    }
+                    let value = a.next_value::<ParamValue>()?;
+                    map.insert(name, value);
+                }
+                Ok(ParamMap(map))
+            }
+        }
+        d.deserialize_map(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for ParamPairs {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ParamPairs;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a list of (name, value) pairs, like [(\"radius\", 0.5)]")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<ParamPairs, A::Error> {
+                let mut map = BTreeMap::new();
+                while let Some((name, value)) = a.next_element::<(String, ParamValue)>()? {
+                    insert_param(&mut map, name, value)?;
+                }
+                Ok(ParamPairs(map))
+            }
+        }
+        d.deserialize_seq(V)
+    }
 }
 
 const TOP_FIELDS: &[&str] = &[
@@ -190,51 +392,131 @@ fn options() -> ron::Options {
     ron::Options::default().with_default_extension(Extensions::IMPLICIT_SOME)
 }
 
-/// Reads and parses a graph file.
+/// Reads and parses a graph file within [`Limits::DEFAULT`].
 pub fn load(path: &Path) -> Result<Graph, LoadError> {
-    let text = std::fs::read_to_string(path).map_err(|source| LoadError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
-    parse(&text, path)
+    load_with_limits(path, &Limits::DEFAULT)
 }
 
-/// Parses graph file text; `path` names the file in messages.
+/// Reads and parses a graph file. Only a regular file is opened (a FIFO or device would block
+/// or never end); its size is checked before it is read.
+pub fn load_with_limits(path: &Path, limits: &Limits) -> Result<Graph, LoadError> {
+    let io = |cause| LoadError::Io {
+        path: path.to_owned(),
+        cause,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(LoadError::NotAFile {
+            path: path.to_owned(),
+        });
+    }
+    let too_large = |bytes| LoadError::TooLarge {
+        path: path.to_owned(),
+        bytes,
+        limit: limits.max_bytes,
+    };
+    if meta.len() > limits.max_bytes {
+        return Err(too_large(meta.len()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    // The file may grow between the check and the read: read one byte past the limit at most.
+    std::fs::File::open(path)
+        .and_then(|f| f.take(limits.max_bytes + 1).read_to_end(&mut bytes))
+        .map_err(io)?;
+    if bytes.len() as u64 > limits.max_bytes {
+        return Err(too_large(bytes.len() as u64));
+    }
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let at = e.valid_up_to();
+        // The valid prefix is text; the position is counted in it.
+        let prefix = std::str::from_utf8(&bytes[..at]).unwrap_or_default();
+        let (line, column) = position(prefix, at);
+        LoadError::Parse {
+            path: path.to_owned(),
+            line,
+            column,
+            message: format!("invalid UTF-8 at byte {at} (a graph file is text)"),
+        }
+    })?;
+    parse_with_limits(text, path, limits)
+}
+
+/// Parses graph file text within [`Limits::DEFAULT`]; `path` names the file in messages.
 pub fn parse(text: &str, path: &Path) -> Result<Graph, LoadError> {
+    parse_with_limits(text, path, &Limits::DEFAULT)
+}
+
+/// Parses graph file text; `path` names the file in messages. Limits are checked by a linear
+/// scan before the text is parsed.
+pub fn parse_with_limits(text: &str, path: &Path, limits: &Limits) -> Result<Graph, LoadError> {
+    let at = |offset: usize, message: String| {
+        let (line, column) = position(text, offset);
+        LoadError::Parse {
+            path: path.to_owned(),
+            line,
+            column,
+            message,
+        }
+    };
+    if text.len() as u64 > limits.max_bytes {
+        return Err(LoadError::TooLarge {
+            path: path.to_owned(),
+            bytes: text.len() as u64,
+            limit: limits.max_bytes,
+        });
+    }
+    let scanned = scan(text, limits.max_string_bytes).map_err(|(o, m)| at(o, m))?;
+    if scanned.nodes > limits.max_nodes {
+        return Err(LoadError::TooManyNodes {
+            path: path.to_owned(),
+            nodes: scanned.nodes,
+            limit: limits.max_nodes,
+        });
+    }
     let spanned = |e: ron::error::SpannedError| LoadError::Parse {
         path: path.to_owned(),
         line: e.span.start.line,
         column: e.span.start.col,
-        message: e.code.to_string(),
+        message: ron_message(&e.code),
     };
-    let mut value: ron::Value = options().from_str(text).map_err(spanned)?;
-    let version = match field(&value, "version") {
-        Some(ron::Value::Number(n)) => n.into_f64() as u32,
+    let value: ron::Value = options().from_str(text).map_err(spanned)?;
+    let version_at = scanned.version_at.unwrap_or(0);
+    let version = match &value {
+        ron::Value::Map(_) => match field(&value, "version") {
+            Some(v) => version_number(v).map_err(|m| at(version_at, m))?,
+            None => {
+                return Err(at(
+                    0,
+                    format!("missing `version` field (expected `version: {FORMAT_VERSION}`)"),
+                ))
+            }
+        },
         _ => {
-            return Err(LoadError::Invalid {
-                path: path.to_owned(),
-                message: "missing `version` field (expected `version: 2`)".into(),
-            })
+            return Err(at(
+                0,
+                format!("not a graph file: expected `(version: {FORMAT_VERSION}, ...)`"),
+            ))
         }
     };
-    if version > FORMAT_VERSION {
+    if version > u64::from(FORMAT_VERSION) {
+        let (line, column) = position(text, version_at);
         return Err(LoadError::TooNew {
             path: path.to_owned(),
+            line,
+            column,
             found: version,
         });
     }
-    let file: FileV2 = if version == FORMAT_VERSION {
-        // Typed parse of the text itself, so structural errors carry line:column.
-        options().from_str(text).map_err(spanned)?
-    } else {
-        migrate(&mut value, version).map_err(|message| LoadError::Invalid {
-            path: path.to_owned(),
-            message,
-        })?;
-        value.clone().into_rust().map_err(|e| LoadError::Invalid {
-            path: path.to_owned(),
-            message: format!("after migrating from version {version}: {e}"),
-        })?
+    // Typed parses of the text itself, so structural errors carry line:column.
+    let file: FileOf<NodeFile> = match version {
+        1 => migrate_v1(options().from_str(text).map_err(spanned)?),
+        2 => options().from_str(text).map_err(spanned)?,
+        v => {
+            return Err(at(
+                version_at,
+                format!("format version {v} does not exist (versions start at 1)"),
+            ))
+        }
     };
     build(file, &value).map_err(|message| LoadError::Invalid {
         path: path.to_owned(),
@@ -242,42 +524,249 @@ pub fn parse(text: &str, path: &Path) -> Result<Graph, LoadError> {
     })
 }
 
-/// Upgrades an older file's value tree to [`FORMAT_VERSION`], one version at a time.
-fn migrate(value: &mut ron::Value, from: u32) -> Result<(), String> {
-    let mut version = from;
-    while version < FORMAT_VERSION {
-        match version {
-            // Version 1 stored params as a list of (name, value) pairs.
-            1 => {
-                for node in seq_mut(value, "nodes") {
-                    if let Some(params) = field_mut(node, "params") {
-                        if let ron::Value::Seq(pairs) = params {
-                            let map = pairs
-                                .drain(..)
-                                .map(|pair| match pair {
-                                    ron::Value::Seq(mut kv) if kv.len() == 2 => {
-                                        let v = kv.pop().unwrap_or(ron::Value::Unit);
-                                        let k = kv.pop().unwrap_or(ron::Value::Unit);
-                                        Ok((k, v))
-                                    }
-                                    other => Err(format!(
-                                        "version 1 params must be (name, value) pairs, found {other:?}"
-                                    )),
-                                })
-                                .collect::<Result<ron::Map, String>>()?;
-                            *params = ron::Value::Map(map);
+/// Version 1 stored params as a list of `(name, value)` pairs; everything else is as in
+/// version 2.
+fn migrate_v1(file: FileOf<NodeFileV1>) -> FileOf<NodeFile> {
+    FileOf {
+        _version: ron::Value::Number(ron::value::Number::U32(FORMAT_VERSION)),
+        name: file.name,
+        settings: file.settings,
+        nodes: file.nodes.into_iter().map(|n| n.0).collect(),
+        edges: file.edges,
+        swarm: file.swarm,
+        view: file.view,
+        waterfalls: file.waterfalls,
+    }
+}
+
+/// The format version a `version` value names: a whole number from 1 up.
+fn version_number(v: &ron::Value) -> Result<u64, String> {
+    use ron::value::Number as N;
+    let expected = format!("expected a whole number such as `version: {FORMAT_VERSION}`");
+    let n = match v {
+        ron::Value::Number(n) => n,
+        ron::Value::String(s) => {
+            return Err(format!(
+                "version is the string {}, not a number ({expected})",
+                ron_str(s)
+            ))
+        }
+        _ => return Err(format!("version is not a number ({expected})")),
+    };
+    let whole: Option<u64> = match *n {
+        N::I8(x) => u64::try_from(x).ok(),
+        N::I16(x) => u64::try_from(x).ok(),
+        N::I32(x) => u64::try_from(x).ok(),
+        N::I64(x) => u64::try_from(x).ok(),
+        N::U8(x) => Some(x.into()),
+        N::U16(x) => Some(x.into()),
+        N::U32(x) => Some(x.into()),
+        N::U64(x) => Some(x),
+        _ => None,
+    };
+    let shown = match *n {
+        N::F32(x) => x.get().to_string(),
+        N::F64(x) => x.get().to_string(),
+        N::I8(x) => x.to_string(),
+        N::I16(x) => x.to_string(),
+        N::I32(x) => x.to_string(),
+        N::I64(x) => x.to_string(),
+        N::U8(x) => x.to_string(),
+        N::U16(x) => x.to_string(),
+        N::U32(x) => x.to_string(),
+        N::U64(x) => x.to_string(),
+        _ => "this value".to_owned(),
+    };
+    match whole {
+        Some(w) if w <= u64::from(u32::MAX) => Ok(w),
+        _ => Err(format!(
+            "version {shown} is not a format version ({expected})"
+        )),
+    }
+}
+
+/// ron's message for an error, in words (ron prints some causes with Rust's debug text).
+fn ron_message(code: &ron::Error) -> String {
+    let text = code.to_string();
+    // Debug text of ron's own types never helps a reader; say what was expected instead.
+    if ["Seq(", "Map(", "String(", "Number(", "Some("]
+        .iter()
+        .any(|d| text.contains(d))
+    {
+        return "unexpected value here".to_owned();
+    }
+    text
+}
+
+/// 1-based line and column (in characters) of byte `offset` of `text`.
+pub(crate) fn position(text: &str, offset: usize) -> (usize, usize) {
+    let mut offset = offset.min(text.len());
+    while !text.is_char_boundary(offset) {
+        offset -= 1;
+    }
+    let before = &text[..offset];
+    let line = 1 + before.bytes().filter(|&b| b == b'\n').count();
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    (line, 1 + before[line_start..].chars().count())
+}
+
+/// What the linear pre-scan of a file's text found.
+struct Scanned {
+    /// Byte offset of the top-level `version` field's value.
+    version_at: Option<usize>,
+    /// Entries of the top-level `nodes` list.
+    nodes: usize,
+}
+
+fn skip_trivia(b: &[u8], mut i: usize) -> usize {
+    loop {
+        while i < b.len() && b[i].is_ascii_whitespace() {
+            i += 1;
+        }
+        if b.get(i) == Some(&b'/') && b.get(i + 1) == Some(&b'/') {
+            while i < b.len() && b[i] != b'\n' {
+                i += 1;
+            }
+        } else if b.get(i) == Some(&b'/') && b.get(i + 1) == Some(&b'*') {
+            // Block comments nest in RON.
+            let mut level = 0usize;
+            while i < b.len() {
+                if b[i] == b'/' && b.get(i + 1) == Some(&b'*') {
+                    level += 1;
+                    i += 2;
+                } else if b[i] == b'*' && b.get(i + 1) == Some(&b'/') {
+                    level -= 1;
+                    i += 2;
+                    if level == 0 {
+                        break;
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+        } else {
+            return i;
+        }
+    }
+}
+
+fn is_ident(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_'
+}
+
+/// One pass over the text, before the RON parser sees it: refuses string literals longer than
+/// `max_string` (at the literal), finds the top-level `version` value and counts the entries of
+/// the top-level `nodes` list. Linear in the text; tolerant of text that does not parse (the
+/// parser reports that).
+fn scan(text: &str, max_string: usize) -> Result<Scanned, (usize, String)> {
+    let b = text.as_bytes();
+    let mut out = Scanned {
+        version_at: None,
+        nodes: 0,
+    };
+    let mut depth = 0usize;
+    let mut nodes_list_next = false;
+    let mut nodes_depth: Option<usize> = None;
+    let too_long = |start: usize, end: usize| {
+        (
+            start,
+            format!(
+                "a string of {} bytes is beyond the {} KiB limit of one string in a graph file",
+                end - start,
+                max_string / 1024
+            ),
+        )
+    };
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        match c {
+            b'/' if matches!(b.get(i + 1), Some(b'/' | b'*')) => i = skip_trivia(b, i),
+            b'"' => {
+                let mut j = i + 1;
+                while j < b.len() && b[j] != b'"' {
+                    j += if b[j] == b'\\' { 2 } else { 1 };
+                }
+                let end = j.min(b.len());
+                if end - i > max_string {
+                    return Err(too_long(i, end));
+                }
+                i = end + 1;
+            }
+            b'r' if (i == 0 || !is_ident(b[i - 1]))
+                && matches!(b.get(i + 1), Some(b'#' | b'"')) =>
+            {
+                let mut j = i + 1;
+                while b.get(j) == Some(&b'#') {
+                    j += 1;
+                }
+                if b.get(j) == Some(&b'"') {
+                    let closing = format!("\"{}", "#".repeat(j - i - 1));
+                    let end = text[j + 1..]
+                        .find(&closing)
+                        .map_or(b.len(), |k| j + 1 + k + closing.len());
+                    if end - i > max_string {
+                        return Err(too_long(i, end));
+                    }
+                    i = end;
+                } else {
+                    // A raw identifier (`r#name`).
+                    i = j;
+                }
+            }
+            b'\'' => {
+                // A char literal: '"', '\'' and '\u{..}' must not start a string.
+                let mut j = i + 1;
+                if b.get(j) == Some(&b'\\') {
+                    j += 2;
+                }
+                while j < b.len() && b[j] != b'\'' && j - i < 16 {
+                    j += 1;
+                }
+                i = j + 1;
+            }
+            b'(' | b'[' | b'{' => {
+                if c == b'(' && nodes_depth == Some(depth) {
+                    out.nodes += 1;
+                }
+                if c == b'[' && depth == 1 && nodes_list_next {
+                    nodes_depth = Some(2);
+                }
+                nodes_list_next = false;
+                depth += 1;
+                i += 1;
+            }
+            b')' | b']' | b'}' => {
+                depth = depth.saturating_sub(1);
+                if nodes_depth.is_some_and(|d| depth < d) {
+                    nodes_depth = None;
+                }
+                nodes_list_next = false;
+                i += 1;
+            }
+            c if is_ident(c) => {
+                let start = i;
+                while i < b.len() && is_ident(b[i]) {
+                    i += 1;
+                }
+                nodes_list_next = false;
+                if depth == 1 && !c.is_ascii_digit() {
+                    let colon = skip_trivia(b, i);
+                    if b.get(colon) == Some(&b':') {
+                        let value = skip_trivia(b, colon + 1);
+                        match &text[start..i] {
+                            "version" if out.version_at.is_none() => out.version_at = Some(value),
+                            "nodes" => nodes_list_next = true,
+                            _ => {}
                         }
+                        i = colon + 1;
                     }
                 }
             }
-            v => return Err(format!("no migration from format version {v}")),
+            _ => i += 1,
         }
-        version += 1;
     }
-    if let Some(v) = field_mut(value, "version") {
-        *v = ron::Value::Number(ron::value::Number::U32(FORMAT_VERSION));
-    }
-    Ok(())
+    Ok(out)
 }
 
 fn key(name: &str) -> ron::Value {
@@ -288,20 +777,6 @@ fn field<'a>(value: &'a ron::Value, name: &str) -> Option<&'a ron::Value> {
     match value {
         ron::Value::Map(m) => m.get(&key(name)),
         _ => None,
-    }
-}
-
-fn field_mut<'a>(value: &'a mut ron::Value, name: &str) -> Option<&'a mut ron::Value> {
-    match value {
-        ron::Value::Map(m) => m.get_mut(&key(name)),
-        _ => None,
-    }
-}
-
-fn seq_mut<'a>(value: &'a mut ron::Value, name: &str) -> impl Iterator<Item = &'a mut ron::Value> {
-    match field_mut(value, name) {
-        Some(ron::Value::Seq(items)) => items.iter_mut(),
-        _ => [].iter_mut(),
     }
 }
 
@@ -320,8 +795,7 @@ fn extra_fields(value: Option<&ron::Value>, known: &[&str]) -> Extra {
     extra
 }
 
-fn build(file: FileV2, value: &ron::Value) -> Result<Graph, String> {
-    debug_assert_eq!(file.version, FORMAT_VERSION);
+fn build(file: FileOf<NodeFile>, value: &ron::Value) -> Result<Graph, String> {
     let mut graph = Graph::new(file.name);
     graph.settings = Settings {
         dims: file.settings.dims,
@@ -365,23 +839,35 @@ fn build(file: FileV2, value: &ron::Value) -> Result<Graph, String> {
             return Err(format!("node id {} is used twice", n.id));
         }
     }
+    // Edges are checked against a map of the inputs seen so far and sorted once: loading is
+    // linear in the size of the graph.
+    let mut into: HashMap<PortRef, u32> = HashMap::with_capacity(file.edges.len());
+    let mut edges = Vec::with_capacity(file.edges.len());
     for (from, out, to, inp) in file.edges {
         for n in [from, to] {
             if !graph.nodes.contains_key(&NodeId(n)) {
                 return Err(format!(
-                    "edge ({from}, \"{out}\", {to}, \"{inp}\") names node {n}, which does not exist"
+                    "edge ({from}, {}, {to}, {}) names node {n}, which does not exist",
+                    ron_str(&out),
+                    ron_str(&inp)
                 ));
             }
         }
         let to = PortRef::new(NodeId(to), inp);
-        if let Some(e) = graph.edge_into(&to) {
+        if let Some(first) = into.insert(to.clone(), from) {
             return Err(format!(
-                "input '{}' of node {} has two edges (from node {} and node {from})",
-                to.port, to.node.0, e.from.node.0
+                "input {} of node {} has two edges (from node {first} and node {from})",
+                ron_str(&to.port),
+                to.node.0
             ));
         }
-        graph.connect(PortRef::new(NodeId(from), out), to);
+        edges.push(Edge {
+            from: PortRef::new(NodeId(from), out),
+            to,
+        });
     }
+    edges.sort();
+    graph.edges = edges;
     Ok(graph)
 }
 
@@ -477,9 +963,9 @@ pub fn to_ron(graph: &Graph) -> String {
 /// Writes `graph` to `path` atomically: a temporary file beside it, flushed, then renamed over
 /// the destination. On any failure the old file is untouched and the temporary is removed.
 pub fn save(graph: &Graph, path: &Path) -> Result<(), SaveError> {
-    crate::write_atomic(path, to_ron(graph).as_bytes()).map_err(|source| SaveError {
+    crate::files::write_atomic(path, to_ron(graph).as_bytes()).map_err(|cause| SaveError {
         path: path.to_owned(),
-        source,
+        cause,
     })
 }
 
@@ -663,7 +1149,11 @@ mod tests {
         let leftovers: Vec<_> = std::fs::read_dir(&dir)
             .unwrap()
             .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .filter(|e| {
+                e.file_name()
+                    .to_string_lossy()
+                    .contains(crate::files::TEMP_MARKER)
+            })
             .collect();
         assert!(leftovers.is_empty());
         std::fs::remove_dir_all(&dir).unwrap();

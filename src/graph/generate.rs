@@ -113,3 +113,27 @@ pub fn random_graph(reg: &NodeRegistry, function_nodes: usize, seed: u64) -> Gra
     }
     g
 }
+
+/// A chain of `n_nodes` nodes (at least 2): a Constant, `n_nodes - 2` Negates one after the
+/// other, then the Density Output; every node has a position. The loader's benchmark and its
+/// linear-time test load `to_ron(&chain(n))`.
+pub fn chain(n_nodes: usize) -> Graph {
+    let n = n_nodes.max(2);
+    let mut g = Graph::new(format!("chain-{n}"));
+    let mut prev = PortRef::new(g.add("constant"), "value_out");
+    for i in 1..n {
+        let last = i == n - 1;
+        let id = g.add(if last { "density_output" } else { "negate" });
+        let input = if last { "density" } else { "a" };
+        if let Some(node) = g.nodes.get_mut(&id) {
+            node.pos = Some([(i % 100) as f32 * 200.0, (i / 100) as f32 * 150.0]);
+        }
+        g.edges.push(super::Edge {
+            from: prev,
+            to: PortRef::new(id, input),
+        });
+        prev = PortRef::new(id, "negated");
+    }
+    g.edges.sort();
+    g
+}

@@ -9,9 +9,12 @@ mod swarm;
 mod validate;
 
 pub use edit::{Command, EditError};
-pub use file::{load, parse, save, to_ron, LoadError, SaveError, FORMAT_VERSION};
+pub use file::{
+    load, load_with_limits, parse, parse_with_limits, save, to_ron, Limits, LoadError, SaveError,
+    FORMAT_VERSION, MAX_FILE_BYTES, MAX_NODES, MAX_STRING_BYTES,
+};
 pub use swarm::{Attractor, Swarm, Wave, ATTRACTORS, MAX_DRAGONFLIES, MAX_WAVES};
-pub use validate::{live_nodes, upstream, validate, Diagnostic, Severity};
+pub use validate::{live_nodes, upstream, validate, Diagnostic, DiagnosticBody, Severity};
 
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};
 use serde::{Deserialize, Serialize};
@@ -239,6 +242,12 @@ impl Graph {
     /// The edge into an input port, if any.
     pub fn edge_into(&self, to: &PortRef) -> Option<&Edge> {
         self.edges.iter().find(|e| &e.to == to)
+    }
+
+    /// Every edge by the input port it feeds: one pass over the edges, for code that looks up
+    /// many inputs ([`Graph::edge_into`] is a linear search).
+    pub fn edges_by_input(&self) -> std::collections::HashMap<&PortRef, &Edge> {
+        self.edges.iter().map(|e| (&e.to, e)).collect()
     }
 
     /// Title of a node for messages: the definition's title, or the raw type id when unknown.

@@ -35,21 +35,38 @@ impl Diagnostic {
     }
 }
 
+impl Diagnostic {
+    /// The diagnostic without its `error: ` / `warning: ` prefix, for reports that already say
+    /// how bad it is.
+    pub fn body(&self) -> DiagnosticBody<'_> {
+        DiagnosticBody(self)
+    }
+}
+
+/// [`Diagnostic::body`]: the node, port and message.
+pub struct DiagnosticBody<'a>(&'a Diagnostic);
+
+impl fmt::Display for DiagnosticBody<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let d = self.0;
+        if let Some((id, title)) = &d.node {
+            write!(f, "node {id} '{title}'")?;
+            if let Some(port) = &d.port {
+                write!(f, ", '{port}'")?;
+            }
+            write!(f, ": ")?;
+        }
+        f.write_str(&d.message)
+    }
+}
+
 impl fmt::Display for Diagnostic {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let level = match self.severity {
             Severity::Error => "error",
             Severity::Warning => "warning",
         };
-        write!(f, "{level}: ")?;
-        if let Some((id, title)) = &self.node {
-            write!(f, "node {id} '{title}'")?;
-            if let Some(port) = &self.port {
-                write!(f, ", '{port}'")?;
-            }
-            write!(f, ": ")?;
-        }
-        f.write_str(&self.message)
+        write!(f, "{level}: {}", self.body())
     }
 }
 
@@ -118,10 +135,12 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
         }
     };
 
+    let into = graph.edges_by_input();
+    let feeding: BTreeSet<NodeId> = graph.edges.iter().map(|e| e.from.node).collect();
     // Node types and params.
     for node in graph.nodes.values() {
         let Some(def) = reg.get(&node.kind) else {
-            let feeds = graph.edges.iter().any(|e| e.from.node == node.id);
+            let feeds = feeding.contains(&node.id);
             let s = if feeds && live.contains(&node.id) {
                 Severity::Error
             } else {
@@ -183,7 +202,7 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
         }
         for input in &def.inputs {
             let to = super::PortRef::new(node.id, &input.name);
-            if input.default.is_none() && graph.edge_into(&to).is_none() {
+            if input.default.is_none() && !into.contains_key(&to) {
                 r.push(
                     sev(node.id),
                     Some(node.id),
@@ -324,71 +343,73 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
 }
 
 /// Each strongly connected set of two or more nodes (or a node feeding itself), in id order.
+/// Tarjan's algorithm with an explicit stack, so a long chain cannot overflow the call stack.
 fn find_cycles(graph: &Graph) -> Vec<Vec<NodeId>> {
-    // Tarjan's algorithm over the node ids, iterative-free for clarity: graphs are small.
-    struct T<'a> {
-        succ: &'a BTreeMap<NodeId, Vec<NodeId>>,
-        index: BTreeMap<NodeId, usize>,
-        low: BTreeMap<NodeId, usize>,
-        stack: Vec<NodeId>,
-        on: BTreeSet<NodeId>,
-        next: usize,
-        out: Vec<Vec<NodeId>>,
+    let mut succ: BTreeMap<NodeId, Vec<NodeId>> = BTreeMap::new();
+    for e in &graph.edges {
+        succ.entry(e.from.node).or_default().push(e.to.node);
     }
-    impl T<'_> {
-        fn visit(&mut self, v: NodeId) {
-            self.index.insert(v, self.next);
-            self.low.insert(v, self.next);
-            self.next += 1;
-            self.stack.push(v);
-            self.on.insert(v);
-            for &w in self.succ.get(&v).into_iter().flatten() {
-                if !self.index.contains_key(&w) {
-                    self.visit(w);
-                    let lw = self.low[&w];
-                    let lv = self.low.get_mut(&v).expect("visited");
-                    *lv = (*lv).min(lw);
-                } else if self.on.contains(&w) {
-                    let iw = self.index[&w];
-                    let lv = self.low.get_mut(&v).expect("visited");
-                    *lv = (*lv).min(iw);
+    let no_succ: Vec<NodeId> = Vec::new();
+    let succ_of = |v: NodeId| succ.get(&v).unwrap_or(&no_succ);
+    let mut index: BTreeMap<NodeId, usize> = BTreeMap::new();
+    let mut low: BTreeMap<NodeId, usize> = BTreeMap::new();
+    let mut stack: Vec<NodeId> = Vec::new();
+    let mut on: BTreeSet<NodeId> = BTreeSet::new();
+    let mut out = Vec::new();
+    let mut next = 0usize;
+    for &root in graph.nodes.keys() {
+        if index.contains_key(&root) {
+            continue;
+        }
+        // Each frame: a node and how many of its successors have been looked at.
+        let mut frames: Vec<(NodeId, usize)> = vec![(root, 0)];
+        index.insert(root, next);
+        low.insert(root, next);
+        next += 1;
+        stack.push(root);
+        on.insert(root);
+        while let Some(&mut (v, ref mut k)) = frames.last_mut() {
+            let succs = succ_of(v);
+            if let Some(&w) = succs.get(*k) {
+                *k += 1;
+                if !index.contains_key(&w) {
+                    index.insert(w, next);
+                    low.insert(w, next);
+                    next += 1;
+                    stack.push(w);
+                    on.insert(w);
+                    frames.push((w, 0));
+                } else if on.contains(&w) {
+                    let iw = index[&w];
+                    if let Some(lv) = low.get_mut(&v) {
+                        *lv = (*lv).min(iw);
+                    }
+                }
+                continue;
+            }
+            frames.pop();
+            let lv = low[&v];
+            if let Some(&(parent, _)) = frames.last() {
+                if let Some(lp) = low.get_mut(&parent) {
+                    *lp = (*lp).min(lv);
                 }
             }
-            if self.low[&v] == self.index[&v] {
+            if lv == index[&v] {
                 let mut comp = Vec::new();
-                while let Some(w) = self.stack.pop() {
-                    self.on.remove(&w);
+                while let Some(w) = stack.pop() {
+                    on.remove(&w);
                     comp.push(w);
                     if w == v {
                         break;
                     }
                 }
-                let self_loop = self.succ.get(&v).is_some_and(|s| s.contains(&v));
-                if comp.len() > 1 || self_loop {
+                if comp.len() > 1 || succs.contains(&v) {
                     comp.sort();
-                    self.out.push(comp);
+                    out.push(comp);
                 }
             }
         }
     }
-    let mut succ: BTreeMap<NodeId, Vec<NodeId>> = BTreeMap::new();
-    for e in &graph.edges {
-        succ.entry(e.from.node).or_default().push(e.to.node);
-    }
-    let mut t = T {
-        succ: &succ,
-        index: BTreeMap::new(),
-        low: BTreeMap::new(),
-        stack: Vec::new(),
-        on: BTreeSet::new(),
-        next: 0,
-        out: Vec::new(),
-    };
-    for &id in graph.nodes.keys() {
-        if !t.index.contains_key(&id) {
-            t.visit(id);
-        }
-    }
-    t.out.sort();
-    t.out
+    out.sort();
+    out
 }

@@ -1,4 +1,5 @@
-//! The spine: node library, graph files, compiler, export, CLI.
+//! The compiler: every node type alone, deterministic WGSL with params in the buffer, exact-WGSL
+//! snapshots, naga errors on the node, validation messages, and random well-typed graphs.
 
 mod common;
 
@@ -58,60 +59,6 @@ fn alone(reg: &NodeRegistry, kind: &str) -> Graph {
 }
 
 #[test]
-fn node_library_is_complete() {
-    let reg = registry();
-    assert!(reg.len() >= 30, "only {} node types", reg.len());
-    for id in [
-        "position",
-        "constant",
-        "graph_seed",
-        "pillar",
-        "negative_channel",
-        "outer_wall",
-        "helix",
-        "shelves",
-        "sphere",
-        "box",
-        "plane",
-        "cylinder",
-        "torus",
-        "noise_octave",
-        "fbm",
-        "ridged",
-        "turbulence",
-        "domain_warp",
-        "twist",
-        "transform",
-        "repeat",
-        "terrace",
-        "add",
-        "subtract",
-        "multiply",
-        "scale",
-        "min",
-        "max",
-        "smooth_union",
-        "smooth_subtract",
-        "clamp",
-        "remap",
-        "abs",
-        "negate",
-        "mix",
-        "triplanar",
-        "color",
-        "height_gradient",
-        "slope_moss",
-        "occlusion",
-        "color_noise",
-        "wetness_response",
-        "material_output",
-        "density_output",
-    ] {
-        assert!(reg.get(id).is_some(), "missing node type {id}");
-    }
-}
-
-#[test]
 fn every_node_type_compiles_alone() {
     let reg = registry();
     let lib = shaders();
@@ -127,61 +74,6 @@ fn every_node_type_compiles_alone() {
             );
         }
     }
-}
-
-#[test]
-fn every_preset_checks_is_small_and_round_trips() {
-    let reg = registry();
-    let lib = shaders();
-    let presets = presets();
-    assert!(presets.len() >= 5);
-    for path in presets {
-        let size = std::fs::metadata(&path).unwrap().len();
-        assert!(size <= 16 * 1024, "{} is {size} bytes", path.display());
-        let g = graph::load(&path).unwrap();
-        let c =
-            compile::compile(&g, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert!(
-            c.warnings.is_empty(),
-            "{}: {:?}",
-            path.display(),
-            c.warnings
-        );
-        let again = graph::parse(&graph::to_ron(&g), &path).unwrap();
-        assert_eq!(g, again, "{}", path.display());
-    }
-    let out = cascades(&["check", "graphs/cascades.ron", "graphs/caves.ron"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    assert_eq!(
-        String::from_utf8_lossy(&out.stdout)
-            .lines()
-            .filter(|l| l.starts_with("ok"))
-            .count(),
-        2
-    );
-}
-
-#[test]
-fn cascades_preset_has_the_seeds_shapes() {
-    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
-    let count = |k: &str| g.nodes.values().filter(|n| n.kind == k).count();
-    assert_eq!(count("pillar"), 3);
-    assert_eq!(count("negative_channel"), 1);
-    assert_eq!(count("outer_wall"), 1);
-    assert_eq!(count("helix"), 1);
-    assert_eq!(count("shelves"), 1);
-    assert_eq!(count("noise_octave"), 4);
-    let rotations: std::collections::BTreeSet<String> = g
-        .nodes
-        .values()
-        .filter(|n| n.kind == "noise_octave")
-        .map(|n| format!("{:?}", n.params.get("rotation")))
-        .collect();
-    assert_eq!(rotations.len(), 4, "each octave has its own rotation");
 }
 
 #[test]

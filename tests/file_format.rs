@@ -1,0 +1,486 @@
+//! The graph file format: presets, migrations, the version field, limits, positioned errors,
+//! linear-time loading, and user strings (graph names, file paths) reaching generated text.
+
+mod common;
+
+use cascades::compile;
+use cascades::graph::{self, Graph};
+use common::*;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+#[test]
+fn every_preset_checks_is_small_and_round_trips() {
+    let reg = registry();
+    let lib = shaders();
+    let presets = presets();
+    assert!(presets.len() >= 5);
+    for path in presets {
+        let size = std::fs::metadata(&path).unwrap().len();
+        assert!(size <= 16 * 1024, "{} is {size} bytes", path.display());
+        let g = graph::load(&path).unwrap();
+        let c =
+            compile::compile(&g, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(
+            c.warnings.is_empty(),
+            "{}: {:?}",
+            path.display(),
+            c.warnings
+        );
+        let again = graph::parse(&graph::to_ron(&g), &path).unwrap();
+        assert_eq!(g, again, "{}", path.display());
+    }
+    let out = cascades(&["check", "graphs/cascades.ron", "graphs/caves.ron"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout)
+            .lines()
+            .filter(|l| l.starts_with("ok"))
+            .count(),
+        2
+    );
+}
+
+#[test]
+fn cascades_preset_has_the_seeds_shapes() {
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let count = |k: &str| g.nodes.values().filter(|n| n.kind == k).count();
+    assert_eq!(count("pillar"), 3);
+    assert_eq!(count("negative_channel"), 1);
+    assert_eq!(count("outer_wall"), 1);
+    assert_eq!(count("helix"), 1);
+    assert_eq!(count("shelves"), 1);
+    assert_eq!(count("noise_octave"), 4);
+    let rotations: std::collections::BTreeSet<String> = g
+        .nodes
+        .values()
+        .filter(|n| n.kind == "noise_octave")
+        .map(|n| format!("{:?}", n.params.get("rotation")))
+        .collect();
+    assert_eq!(rotations.len(), 4, "each octave has its own rotation");
+}
+
+/// The error message of parsing `text` as file `name`.
+fn parse_err(text: &str, name: &str) -> String {
+    match graph::parse(text, Path::new(name)) {
+        Ok(_) => panic!("{name} parsed:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+/// Rust debug text that must never reach a message.
+fn assert_no_debug_text(msg: &str) {
+    for bad in [
+        "Seq(", "String(", "Number(", "Map(", "Some(", "Value::", "Error {", "kind: ",
+    ] {
+        assert!(!msg.contains(bad), "debug text {bad:?} in: {msg}");
+    }
+}
+
+/// `g` written the way format version 1 stored it: params as a list of `(name, value)` pairs.
+fn as_version_1(g: &Graph) -> String {
+    let mut text = graph::to_ron(g).replacen(
+        &format!("version: {},", graph::FORMAT_VERSION),
+        "version: 1,",
+        1,
+    );
+    for node in g.nodes.values() {
+        if node.params.is_empty() {
+            continue;
+        }
+        let map = format!("params: {}", ron::to_string(&node.params).unwrap());
+        let pairs: Vec<String> = node
+            .params
+            .iter()
+            .map(|(k, v)| {
+                format!(
+                    "({}, {})",
+                    ron::to_string(k).unwrap(),
+                    ron::to_string(v).unwrap()
+                )
+            })
+            .collect();
+        let list = format!("params: [{}]", pairs.join(", "));
+        assert!(text.contains(&map), "{map}");
+        text = text.replacen(&map, &list, 1);
+    }
+    text
+}
+
+#[test]
+fn every_preset_in_the_version_1_format_migrates() {
+    for path in presets() {
+        let g = graph::load(&path).unwrap();
+        let v1 = as_version_1(&g);
+        assert!(v1.contains("version: 1,") && v1.contains("params: [("));
+        let migrated =
+            graph::parse(&v1, &path).unwrap_or_else(|e| panic!("{}: {e}\n{v1}", path.display()));
+        assert_eq!(migrated, g, "{}", path.display());
+    }
+    // The reported case: a plain text edit of the version line.
+    let caves = std::fs::read_to_string(root().join("graphs/caves.ron")).unwrap();
+    let old = caves.replace("version: 2", "version: 1");
+    let err = graph::parse(&old, Path::new("v1.ron"));
+    // Version 1 had list params; a map there is a positioned error, never an unpositioned one.
+    if let Err(e) = err {
+        let e = e.to_string();
+        assert!(e.starts_with("v1.ron:"), "{e}");
+        assert!(!e.contains("Expected option"), "{e}");
+    }
+}
+
+#[test]
+fn malformed_version_1_params_are_positioned_errors_without_debug_text() {
+    let text =
+        "(version: 1,\n nodes: [(id: 0, type: \"sphere\", params: [(\"radius\")])], edges: [])";
+    let e = parse_err(text, "old.ron");
+    assert!(e.starts_with("old.ron:2:"), "{e}");
+    assert_no_debug_text(&e);
+}
+
+#[test]
+fn bad_version_values_are_positioned_errors() {
+    for (value, want) in [
+        ("1.9", "1.9"),
+        ("-5", "-5"),
+        ("NaN", "NaN"),
+        ("1e10", "10000000000"),
+        ("\"2\"", "string"),
+        ("()", "version"),
+        ("4294967296", "4294967296"),
+    ] {
+        let text = format!("(\n    version: {value},\n    nodes: [],\n    edges: [],\n)");
+        let e = parse_err(&text, "v.ron");
+        assert!(e.starts_with("v.ron:2:14:"), "{value}: {e}");
+        assert!(e.contains(want), "{value}: {e}");
+        assert!(!e.contains("missing"), "{value}: {e}");
+        assert!(!e.contains("version 0"), "{value}: {e}");
+        assert_no_debug_text(&e);
+    }
+    let e = parse_err("(nodes: [], edges: [])", "none.ron");
+    assert!(
+        e.starts_with("none.ron:1:1:") && e.contains("missing `version`"),
+        "{e}"
+    );
+    let e = parse_err("(version: 0, nodes: [])", "zero.ron");
+    assert!(e.starts_with("zero.ron:1:11:"), "{e}");
+    let e = parse_err("(version: 3, nodes: [])", "new.ron");
+    assert!(e.starts_with("new.ron:1:11:") && e.contains("newer"), "{e}");
+}
+
+#[test]
+fn duplicate_param_keys_are_refused_with_position() {
+    let text = "(version: 2, nodes: [\n    (id: 0, type: \"sphere\", params: {\"radius\": NaN, \"radius\": 0.5}),\n], edges: [])";
+    let e = parse_err(text, "d.ron");
+    assert!(e.starts_with("d.ron:2:"), "{e}");
+    assert!(e.contains("\"radius\"") && e.contains("twice"), "{e}");
+    let v1 = "(version: 1, nodes: [\n    (id: 0, type: \"sphere\", params: [(\"radius\", 1.0), (\"radius\", 0.5)]),\n], edges: [])";
+    let e = parse_err(v1, "d1.ron");
+    assert!(e.starts_with("d1.ron:2:") && e.contains("twice"), "{e}");
+}
+
+#[test]
+fn non_finite_node_positions_are_refused_with_node_and_position() {
+    for pos in ["(NaN, 0.0)", "(0.0, inf)", "(-inf, 1.0)", "(1e39, 0.0)"] {
+        let text = format!(
+            "(version: 2, nodes: [\n    (id: 0, type: \"sphere\"),\n    (id: 7, type: \"box\", pos: {pos}),\n], edges: [])"
+        );
+        let e = parse_err(&text, "p.ron");
+        assert!(e.starts_with("p.ron:3:"), "{pos}: {e}");
+        assert!(e.contains("node 7") && e.contains("pos"), "{pos}: {e}");
+    }
+}
+
+#[test]
+fn invalid_utf8_names_the_byte_offset_once() {
+    let dir = temp_dir("utf8");
+    let path = dir.join("bad.ron");
+    let mut bytes = b"(version: 2,\n name: \"ab".to_vec();
+    bytes.extend_from_slice(&[0xff, 0xfe]);
+    bytes.extend_from_slice(b"\", nodes: [])");
+    std::fs::write(&path, &bytes).unwrap();
+    let e = graph::load(&path).unwrap_err().to_string();
+    assert!(e.contains("bad.ron:2:11:"), "{e}");
+    assert!(e.contains("byte 23"), "{e}");
+    let out = cascades(&["check", path.to_str().unwrap()]);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(text.matches("UTF-8").count(), 1, "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn missing_file_error_is_said_once() {
+    let out = cascades(&["check", "/nonexistent/dir/graph.ron"]);
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert_eq!(text.matches("No such file").count(), 1, "{text}");
+}
+
+#[test]
+fn compile_errors_are_not_prefixed_twice() {
+    let dir = temp_dir("dims");
+    let path = dir.join("flat.ron");
+    std::fs::write(
+        &path,
+        "(version: 2, settings: (dims: (1, 1, 1)), nodes: [(id: 0, type: \"sphere\"), (id: 1, type: \"density_output\")], edges: [(0, \"d\", 1, \"density\")])",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let out = cascades(&[
+        "export",
+        path.to_str().unwrap(),
+        "--target",
+        "wgsl",
+        "--out",
+        out_dir.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("volume dims"), "{err}");
+    assert!(!err.contains("error: error:"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[cfg(unix)]
+#[test]
+fn a_fifo_is_refused_without_blocking() {
+    let dir = temp_dir("fifo");
+    let fifo = dir.join("pipe.ron");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    let (tx, rx) = std::sync::mpsc::channel();
+    let f = fifo.clone();
+    std::thread::spawn(move || {
+        let _ = tx.send(graph::load(&f).map(|_| ()).map_err(|e| e.to_string()));
+    });
+    let result = rx
+        .recv_timeout(Duration::from_secs(10))
+        .expect("loading a FIFO must not block");
+    let e = result.unwrap_err();
+    assert!(
+        e.contains("pipe.ron") && e.contains("not a regular file"),
+        "{e}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn files_beyond_the_size_limit_are_refused_before_reading() {
+    let dir = temp_dir("huge");
+    let path = dir.join("huge.ron");
+    let f = std::fs::File::create(&path).unwrap();
+    f.set_len(graph::MAX_FILE_BYTES + 1).unwrap();
+    drop(f);
+    let t = Instant::now();
+    let e = graph::load(&path).unwrap_err().to_string();
+    assert!(t.elapsed() < Duration::from_secs(1), "{:?}", t.elapsed());
+    assert!(e.contains("huge.ron") && e.contains("64 MiB"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn graphs_beyond_the_node_limit_are_refused() {
+    let text = graph::to_ron(&graph::generate::chain(12));
+    let limits = graph::Limits {
+        max_nodes: 10,
+        ..graph::Limits::DEFAULT
+    };
+    let e = graph::parse_with_limits(&text, Path::new("many.ron"), &limits)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("many.ron") && e.contains("12 nodes") && e.contains("10"),
+        "{e}"
+    );
+    assert!(graph::parse_with_limits(&text, Path::new("ok.ron"), &graph::Limits::DEFAULT).is_ok());
+}
+
+fn load_time(n: usize) -> Duration {
+    let text = graph::to_ron(&graph::generate::chain(n));
+    let t = Instant::now();
+    let g = graph::parse(&text, Path::new("chain.ron")).unwrap();
+    let elapsed = t.elapsed();
+    assert_eq!(g.nodes.len(), n);
+    assert_eq!(g.edges.len(), n - 1);
+    elapsed
+}
+
+#[test]
+fn loading_is_linear_in_the_node_count() {
+    let small = load_time(10_000);
+    let large = load_time(80_000);
+    // Linear would be 8x; quadratic 64x. Debug builds: a generous absolute bound too.
+    assert!(
+        large < small * 24 + Duration::from_millis(200),
+        "10k nodes {small:?}, 80k nodes {large:?}"
+    );
+    assert!(large < Duration::from_secs(20), "80k nodes took {large:?}");
+    // The chain validates without deep recursion.
+    let g = graph::generate::chain(80_000);
+    let diags = graph::validate(&g, &registry());
+    assert!(diags.iter().all(|d| !d.is_error()), "{:?}", diags.first());
+}
+
+#[test]
+fn a_long_string_of_escapes_loads_or_is_refused_quickly() {
+    let escapes = "\\n".repeat(1_000_000);
+    let text = format!("(version: 2, name: \"{escapes}\", nodes: [], edges: [])");
+    let t = Instant::now();
+    let result = graph::parse(&text, Path::new("esc.ron"));
+    assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+    if let Err(e) = result {
+        let e = e.to_string();
+        assert!(e.starts_with("esc.ron:1:20:") && e.contains("KiB"), "{e}");
+    }
+}
+
+/// Graph names meant to break out of a comment.
+fn hostile_names() -> Vec<String> {
+    vec![
+        "x\nalias injected = f32;\n//".into(),
+        "a */ fn evil() {} /* b".into(),
+        "/* unclosed".into(),
+        "*/".into(),
+        "// line\r\nvar<private> g: f32;".into(),
+        "tab\there\u{0}nul\u{7f}del\u{85}nel\u{2028}ls\u{2029}ps".into(),
+        "bidi \u{202e}desrever\u{202c} text".into(),
+        "trailing backslash \\".into(),
+        "xml --> <!-- comment".into(),
+        "Gießbach Wasserfall 滝 🌊".into(),
+        "#version 100\n#define x".into(),
+        "x".repeat(10_000),
+        "é".repeat(5_000),
+    ]
+}
+
+#[test]
+fn comment_text_makes_any_string_one_safe_line() {
+    for name in hostile_names() {
+        let safe = compile::comment_text(&name);
+        assert!(!safe.chars().any(|c| c.is_control()), "{safe:?}");
+        for bad in [
+            "*/", "/*", "//", "-->", "--", "\u{2028}", "\u{2029}", "\u{202e}",
+        ] {
+            assert!(!safe.contains(bad), "{bad:?} in {safe:?}");
+        }
+        assert!(!safe.ends_with('\\'), "{safe:?}");
+        assert!(
+            safe.chars().count() <= 201,
+            "{} chars",
+            safe.chars().count()
+        );
+    }
+    assert_eq!(compile::comment_text("Canyon"), "Canyon");
+    assert_eq!(
+        compile::comment_text("Gießbach 滝 🌊"),
+        "Gießbach 滝 🌊",
+        "unicode is kept"
+    );
+    assert!(compile::comment_text(&"x".repeat(10_000)).ends_with('…'));
+}
+
+fn sphere_named(name: &str) -> Graph {
+    let text = format!(
+        "(version: 2, name: {}, settings: (dims: (32, 32, 32)), nodes: [(id: 0, type: \"sphere\"), (id: 1, type: \"density_output\")], edges: [(0, \"d\", 1, \"density\")])",
+        ron::to_string(name).unwrap()
+    );
+    graph::parse(&text, Path::new("hostile.ron")).unwrap()
+}
+
+#[test]
+fn hostile_graph_names_and_paths_stay_inside_one_comment_line() {
+    let reg = registry();
+    let lib = shaders();
+    let glslang = tool("glslangValidator");
+    let dir = temp_dir("hostile");
+    for (i, name) in hostile_names().iter().enumerate() {
+        let g = sphere_named(name);
+        let c = compile::compile(&g, &reg, &lib).unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        let first = c.code.lines().next().unwrap();
+        assert!(first.starts_with("// "), "{first}");
+        assert_eq!(
+            c.code.lines().nth(1),
+            Some(""),
+            "{name:?}: the header is one line"
+        );
+        let source = format!("graphs/{name}.ron");
+        let head = compile::export::header(&c, &source);
+        assert!(!head.contains('\n') && !head.contains('\r'), "{head:?}");
+        assert!(head.len() < 1200, "{} bytes", head.len());
+        let files =
+            compile::export::export(&c, &lib, &compile::export::Target::ALL, "hostile", &source)
+                .unwrap_or_else(|e| panic!("{name:?}: {e}"));
+        for f in &files {
+            if f.name.ends_with(".spv") {
+                continue;
+            }
+            let text = String::from_utf8(f.bytes.clone()).unwrap();
+            if f.name.ends_with(".wgsl") {
+                compile::naga_check(&text)
+                    .unwrap_or_else(|(_, m)| panic!("{name:?} {}: {m}", f.name));
+            }
+            let header_lines = text
+                .lines()
+                .take(2)
+                .filter(|l| l.contains("Cascades Studio"))
+                .count();
+            assert_eq!(header_lines, 1, "{name:?} {}", f.name);
+            if let Some(glslang) = &glslang {
+                let ext = f.name.rsplit('.').next().unwrap();
+                if ["comp", "vert", "frag"].contains(&ext) {
+                    let p = dir.join(format!("s{i}.{ext}"));
+                    std::fs::write(&p, &f.bytes).unwrap();
+                    let out = std::process::Command::new(glslang)
+                        .arg(&p)
+                        .output()
+                        .unwrap();
+                    assert!(
+                        out.status.success(),
+                        "{name:?} {}: {}",
+                        f.name,
+                        String::from_utf8_lossy(&out.stdout)
+                    );
+                }
+            }
+        }
+        // Mesh headers: OBJ and PLY keep their structure, glTF stays valid JSON.
+        let mesh = cascades::export::IndexedMesh::default();
+        let obj = dir.join(format!("m{i}.obj"));
+        cascades::export::write_mesh(&obj, &mesh, &head).unwrap();
+        let obj = std::fs::read_to_string(&obj).unwrap();
+        let lines: Vec<&str> = obj.lines().collect();
+        assert!(lines[0].starts_with("# Generated by"), "{:?}", lines[0]);
+        assert_eq!(lines[1], "# vertex colour = ambient occlusion", "{name:?}");
+        let ply = dir.join(format!("m{i}.ply"));
+        cascades::export::write_mesh(&ply, &mesh, &head).unwrap();
+        let ply = std::fs::read(&ply).unwrap();
+        let ply = String::from_utf8_lossy(&ply);
+        let lines: Vec<&str> = ply.lines().collect();
+        assert!(lines[2].starts_with("comment "), "{name:?}");
+        assert!(
+            lines[3].starts_with("element vertex"),
+            "{name:?}: {:?}",
+            lines[3]
+        );
+        // A hostile generator string handed straight to the writers is made safe there too.
+        let obj = dir.join(format!("raw{i}.obj"));
+        cascades::export::write_mesh(&obj, &mesh, name).unwrap();
+        let obj = std::fs::read_to_string(&obj).unwrap();
+        assert_eq!(
+            obj.lines().nth(1),
+            Some("# vertex colour = ambient occlusion"),
+            "{name:?}"
+        );
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
