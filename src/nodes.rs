@@ -94,7 +94,7 @@ impl ParamType {
 
 /// A parameter value: one number, or a short list of numbers for vector and colour params.
 /// Written in RON as `1.5` or `[0.2, 0.3, 0.4]`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum ParamValue {
     /// A single number (scalar and int params).
@@ -119,6 +119,44 @@ impl ParamValue {
         } else {
             ParamValue::Vector(c.to_vec())
         }
+    }
+}
+
+// By hand rather than `untagged`, so a wrong value is reported as what was expected instead
+// of "data did not match any variant of untagged enum ParamValue".
+impl<'de> Deserialize<'de> for ParamValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{Error, SeqAccess, Visitor};
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ParamValue;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number or a list of numbers, like 0.5 or [0.1, 0.2, 0.3]")
+            }
+            fn visit_f64<E: Error>(self, v: f64) -> Result<ParamValue, E> {
+                Ok(ParamValue::Scalar(v as f32))
+            }
+            fn visit_i64<E: Error>(self, v: i64) -> Result<ParamValue, E> {
+                Ok(ParamValue::Scalar(v as f32))
+            }
+            fn visit_u64<E: Error>(self, v: u64) -> Result<ParamValue, E> {
+                Ok(ParamValue::Scalar(v as f32))
+            }
+            fn visit_i128<E: Error>(self, v: i128) -> Result<ParamValue, E> {
+                Ok(ParamValue::Scalar(v as f32))
+            }
+            fn visit_u128<E: Error>(self, v: u128) -> Result<ParamValue, E> {
+                Ok(ParamValue::Scalar(v as f32))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut a: A) -> Result<ParamValue, A::Error> {
+                let mut v = Vec::new();
+                while let Some(c) = a.next_element::<f32>()? {
+                    v.push(c);
+                }
+                Ok(ParamValue::Vector(v))
+            }
+        }
+        d.deserialize_any(V)
     }
 }
 

@@ -331,6 +331,24 @@ fn loading_is_linear_in_the_node_count() {
     assert!(diags.iter().all(|d| !d.is_error()), "{:?}", diags.first());
 }
 
+/// The figures for 200,000 nodes (`cargo test --release --test file_format -- --ignored
+/// --nocapture`); the benchmark loads the same graph.
+#[test]
+#[ignore]
+fn load_time_of_200k_nodes() {
+    for n in [10_000, 45_000, 200_000] {
+        eprintln!("{n} nodes: {:?}", load_time(n));
+    }
+    let g = graph::generate::chain(200_000);
+    let t = Instant::now();
+    let diags = graph::validate(&g, &registry());
+    eprintln!(
+        "validate 200k: {:?} ({} diagnostics)",
+        t.elapsed(),
+        diags.len()
+    );
+}
+
 #[test]
 fn a_long_string_of_escapes_loads_or_is_refused_quickly() {
     let escapes = "\\n".repeat(1_000_000);

@@ -16,6 +16,7 @@ use cascades::nodes::NodeRegistry;
 use common::*;
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 const HOSTILE_NUMBERS: &[&str] = &[
     "NaN",
@@ -94,20 +95,24 @@ const TOKENS: &[&str] = &[
 ];
 
 fn mutation() -> impl Strategy<Value = Mutation> {
+    // Weighted towards edits that keep the syntax, so more inputs reach validation and codegen.
     prop_oneof![
-        (any::<usize>(), 0u8..8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
-        (any::<usize>(), 1usize..64).prop_map(|(at, len)| Mutation::Delete { at, len }),
-        (any::<usize>(), 1usize..200, any::<usize>())
+        1 => (any::<usize>(), 0u8..8).prop_map(|(at, bit)| Mutation::FlipBit { at, bit }),
+        1 => (any::<usize>(), 1usize..64).prop_map(|(at, len)| Mutation::Delete { at, len }),
+        2 => (any::<usize>(), 1usize..200, any::<usize>())
             .prop_map(|(at, len, to)| Mutation::Duplicate { at, len, to }),
-        (any::<usize>(), 0..HOSTILE_NUMBERS.len())
+        4 => (any::<usize>(), 0..HOSTILE_NUMBERS.len())
             .prop_map(|(which, with)| Mutation::Number { which, with }),
-        (any::<usize>(), 0usize..13).prop_map(|(which, with)| Mutation::Str { which, with }),
-        (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
+        3 => (any::<usize>(), 0usize..13).prop_map(|(which, with)| Mutation::Str { which, with }),
+        1 => (any::<usize>(), 0..TOKENS.len()).prop_map(|(at, token)| Mutation::Insert { at, token }),
     ]
 }
 
+/// Byte ranges `(start, end)`.
+type Ranges = Vec<(usize, usize)>;
+
 /// Byte ranges of number literals and of string literals' contents.
-fn spans(text: &[u8]) -> (Vec<(usize, usize)>, Vec<(usize, usize)>) {
+fn spans(text: &[u8]) -> (Ranges, Ranges) {
     let (mut numbers, mut strings) = (Vec::new(), Vec::new());
     let mut i = 0;
     while i < text.len() {
@@ -186,6 +191,22 @@ fn debug_text(msg: &str) -> Option<&'static str> {
     .find(|bad| msg.contains(bad))
 }
 
+/// Cases that failed to load, loaded, and compiled (printed every 1,000 cases).
+static OUTCOMES: [AtomicUsize; 3] = [
+    AtomicUsize::new(0),
+    AtomicUsize::new(0),
+    AtomicUsize::new(0),
+];
+
+fn count(outcome: usize) {
+    OUTCOMES[outcome].fetch_add(1, Ordering::Relaxed);
+    let total: usize = OUTCOMES.iter().map(|o| o.load(Ordering::Relaxed)).sum();
+    if total % 1000 == 0 {
+        let [refused, loaded, compiled] = OUTCOMES.each_ref().map(|o| o.load(Ordering::Relaxed));
+        eprintln!("fuzz: {total} inputs: {refused} refused on load, {loaded} loaded, {compiled} of them compiled");
+    }
+}
+
 /// Loads `bytes` as a graph file and, if it loads, validates, compiles and round-trips it.
 /// Returns a description of what is wrong, if anything (a panic propagates).
 fn check(bytes: &[u8], file: &Path, reg: &NodeRegistry, lib: &ShaderLibrary) -> Result<(), String> {
@@ -200,6 +221,10 @@ fn check(bytes: &[u8], file: &Path, reg: &NodeRegistry, lib: &ShaderLibrary) -> 
             if let Some(bad) = debug_text(&msg) {
                 return Err(format!("debug text {bad:?} in: {msg}"));
             }
+            if std::env::var_os("FUZZ_PRINT_ERRORS").is_some() {
+                eprintln!("load error: {msg}");
+            }
+            count(0);
             return Ok(());
         }
     };
@@ -209,11 +234,14 @@ fn check(bytes: &[u8], file: &Path, reg: &NodeRegistry, lib: &ShaderLibrary) -> 
             return Err("an empty diagnostic".into());
         }
     }
-    if let Err(e) = compile::compile(&g, reg, lib) {
-        let msg = e.to_string();
-        if msg.trim().is_empty() {
-            return Err("an empty compile error".into());
+    match compile::compile(&g, reg, lib) {
+        Err(e) => {
+            if e.to_string().trim().is_empty() {
+                return Err("an empty compile error".into());
+            }
+            count(1);
         }
+        Ok(_) => count(2),
     }
     let text = graph::to_ron(&g);
     let again = graph::parse(&text, file)
@@ -254,7 +282,7 @@ fn cases() -> u32 {
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(), failure_persistence: None, .. ProptestConfig::default() })]
     #[test]
-    fn mutated_presets_never_panic(preset in any::<usize>(), edits in prop::collection::vec(mutation(), 1..5)) {
+    fn mutated_presets_never_panic(preset in any::<usize>(), edits in prop::collection::vec(mutation(), 1..4)) {
         SETUP.with(|(reg, lib, texts, file)| {
             let mut text = texts[preset % texts.len()].clone();
             for m in &edits {

@@ -152,8 +152,9 @@ pub struct SaveError {
 }
 
 /// The file's top level; `N` is the node record of the file's version.
+// Renamed so parser messages say `graph`, `node`... rather than the Rust type's name.
 #[derive(Deserialize)]
-#[serde(bound(deserialize = "N: Deserialize<'de>"))]
+#[serde(rename = "graph", bound(deserialize = "N: Deserialize<'de>"))]
 struct FileOf<N> {
     #[serde(rename = "version")]
     _version: ron::Value,
@@ -175,6 +176,7 @@ struct FileOf<N> {
 
 /// The `swarm` section; fields left out take [`Swarm::default`]'s values.
 #[derive(Deserialize)]
+#[serde(rename = "swarm")]
 struct SwarmFile {
     #[serde(default = "default_count")]
     count: u32,
@@ -209,6 +211,7 @@ fn default_attractors() -> Vec<Attractor> {
 }
 
 #[derive(Deserialize)]
+#[serde(rename = "settings")]
 struct SettingsFile {
     #[serde(default = "default_dims")]
     dims: [u32; 3],
@@ -250,7 +253,7 @@ struct NodeFileV1(NodeFile);
 
 /// The fields of a node record, before the position is checked.
 #[derive(Deserialize)]
-#[serde(bound(deserialize = "P: Deserialize<'de> + Default"))]
+#[serde(rename = "node", bound(deserialize = "P: Deserialize<'de> + Default"))]
 struct NodeRecord<P> {
     id: u32,
     #[serde(rename = "type")]
@@ -449,6 +452,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Graph, LoadError> {
 /// Parses graph file text; `path` names the file in messages. Limits are checked by a linear
 /// scan before the text is parsed.
 pub fn parse_with_limits(text: &str, path: &Path, limits: &Limits) -> Result<Graph, LoadError> {
+    // Some editors start UTF-8 files with a byte order mark; positions are counted without it,
+    // as those editors show the text.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let at = |offset: usize, message: String| {
         let (line, column) = position(text, offset);
         LoadError::Parse {

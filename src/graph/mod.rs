@@ -129,6 +129,7 @@ pub const MAX_WATERFALL_RATE: f32 = 1.0e6;
 /// A waterfall: where water is born and how much. Scene data saved with the graph; the water
 /// stage turns each into one or more emitter particles.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "waterfall")]
 pub struct Waterfall {
     /// World position of the source (in air, just above the rock).
     pub position: [f32; 3],

@@ -14,6 +14,7 @@ pub const ATTRACTORS: usize = 2;
 
 /// One sine wave of an attractor path, per axis: `amplitude * sin(frequency * t + phase)`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "wave")]
 pub struct Wave {
     /// World units along X, Y, Z.
     pub amplitude: [f32; 3],
@@ -27,6 +28,7 @@ pub struct Wave {
 /// The path of one attractor: `center + sum of waves`, relative to the centre of the volume's
 /// current window (so the flocks roam along with the rock).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "attractor")]
 pub struct Attractor {
     /// Offset from the window's centre, world units.
     #[serde(default)]

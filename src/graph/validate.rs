@@ -372,18 +372,22 @@ fn find_cycles(graph: &Graph) -> Vec<Vec<NodeId>> {
             let succs = succ_of(v);
             if let Some(&w) = succs.get(*k) {
                 *k += 1;
-                if !index.contains_key(&w) {
-                    index.insert(w, next);
-                    low.insert(w, next);
-                    next += 1;
-                    stack.push(w);
-                    on.insert(w);
-                    frames.push((w, 0));
-                } else if on.contains(&w) {
-                    let iw = index[&w];
-                    if let Some(lv) = low.get_mut(&v) {
-                        *lv = (*lv).min(iw);
+                match index.entry(w) {
+                    std::collections::btree_map::Entry::Vacant(slot) => {
+                        slot.insert(next);
+                        low.insert(w, next);
+                        next += 1;
+                        stack.push(w);
+                        on.insert(w);
+                        frames.push((w, 0));
                     }
+                    std::collections::btree_map::Entry::Occupied(seen) if on.contains(&w) => {
+                        let iw = *seen.get();
+                        if let Some(lv) = low.get_mut(&v) {
+                            *lv = (*lv).min(iw);
+                        }
+                    }
+                    std::collections::btree_map::Entry::Occupied(_) => {}
                 }
                 continue;
             }
