@@ -121,16 +121,13 @@ fn every_preset_in_the_version_1_format_migrates() {
             graph::parse(&v1, &path).unwrap_or_else(|e| panic!("{}: {e}\n{v1}", path.display()));
         assert_eq!(migrated, g, "{}", path.display());
     }
-    // The reported case: a plain text edit of the version line.
-    let caves = std::fs::read_to_string(root().join("graphs/caves.ron")).unwrap();
+    // The reported case: a plain text edit of the version line (map params in a version 1
+    // file) loads as the version 2 file does.
+    let path = root().join("graphs/caves.ron");
+    let caves = std::fs::read_to_string(&path).unwrap();
     let old = caves.replace("version: 2", "version: 1");
-    let err = graph::parse(&old, Path::new("v1.ron"));
-    // Version 1 had list params; a map there is a positioned error, never an unpositioned one.
-    if let Err(e) = err {
-        let e = e.to_string();
-        assert!(e.starts_with("v1.ron:"), "{e}");
-        assert!(!e.contains("Expected option"), "{e}");
-    }
+    let migrated = graph::parse(&old, Path::new("v1.ron")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(migrated, graph::load(&path).unwrap());
 }
 
 #[test]
@@ -347,6 +344,25 @@ fn load_time_of_200k_nodes() {
         t.elapsed(),
         diags.len()
     );
+}
+
+#[test]
+fn a_cycle_through_100k_nodes_is_reported_without_deep_recursion() {
+    let n = 100_000;
+    let mut g = graph::generate::chain(n);
+    // Feed the first Negate from the last one: a cycle through n - 2 nodes.
+    let first = graph::PortRef::new(graph::NodeId(1), "a");
+    g.edges.retain(|e| e.to != first);
+    g.connect(
+        graph::PortRef::new(graph::NodeId(n as u32 - 2), "negated"),
+        first,
+    );
+    let diags = graph::validate(&g, &registry());
+    let cycles: Vec<_> = diags
+        .iter()
+        .filter(|d| d.message.starts_with("cycle:"))
+        .collect();
+    assert_eq!(cycles.len(), 1, "{:?}", diags.first());
 }
 
 #[test]

@@ -303,7 +303,8 @@ impl TryFrom<NodeRecord<ParamPairs>> for NodeFileV1 {
 #[derive(Default)]
 struct ParamMap(BTreeMap<String, ParamValue>);
 
-/// Params written as version 1 did (`[("radius", 0.5)]`); a name given twice is an error.
+/// Params written as version 1 did (`[("radius", 0.5)]`), or as a map (a version 2 file whose
+/// version line was edited); a name given twice is an error.
 #[derive(Default)]
 struct ParamPairs(BTreeMap<String, ParamValue>);
 
@@ -372,8 +373,12 @@ impl<'de> Deserialize<'de> for ParamPairs {
                 }
                 Ok(ParamPairs(map))
             }
+            fn visit_map<A: MapAccess<'de>>(self, a: A) -> Result<ParamPairs, A::Error> {
+                ParamMap::deserialize(de::value::MapAccessDeserializer::new(a))
+                    .map(|m| ParamPairs(m.0))
+            }
         }
-        d.deserialize_seq(V)
+        d.deserialize_any(V)
     }
 }
 
