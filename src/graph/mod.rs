@@ -5,6 +5,7 @@
 mod edit;
 mod file;
 pub mod generate;
+mod scan;
 mod swarm;
 mod validate;
 
