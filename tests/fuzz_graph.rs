@@ -315,4 +315,7 @@ fn fuzz_corpus_never_panics() {
         let bytes = std::fs::read(&input).unwrap();
         check(&bytes, &file, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", input.display()));
     }
+    if let Some(dir) = file.parent() {
+        let _ = std::fs::remove_dir_all(dir);
+    }
 }
