@@ -123,7 +123,7 @@ pub(super) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExportErro
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    crate::write_atomic(path, bytes).map_err(io_error(path))
+    crate::files::write_atomic(path, bytes).map_err(io_error(path))
 }
 
 /// An indexed mesh: triangle-soup vertices welded where they are bit-for-bit equal (the mesher
@@ -160,6 +160,8 @@ impl IndexedMesh {
 
 /// Writes a mesh in the format its extension names; `generator` goes into the file's header.
 pub fn write_mesh(path: &Path, mesh: &IndexedMesh, generator: &str) -> Result<(), ExportError> {
+    // The header is one comment line whatever the graph's name or path holds.
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match MeshFormat::from_path(path)? {
         MeshFormat::Glb => glb(mesh, generator)?,
         MeshFormat::Obj => obj(mesh, generator).into_bytes(),
@@ -307,6 +309,7 @@ fn glb(mesh: &IndexedMesh, generator: &str) -> Result<Vec<u8>, ExportError> {
 
 /// Writes a volume in the format its extension names.
 pub fn write_volume(path: &Path, vol: &Volume, generator: &str) -> Result<(), ExportError> {
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match VolumeFormat::from_path(path)? {
         VolumeFormat::Npy => npy(vol),
         VolumeFormat::Vti => vti(vol, generator).into_bytes(),
