@@ -21,6 +21,11 @@ fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
 /// bottom of the data flow up; `editor` and `main.rs` may use everything.
 const FORBIDDEN: &[(&str, &[&str], &[&str])] = &[
     (
+        "files",
+        &["nodes", "graph", "compile", "volume", "gpu", "export", "bake", "bench", "editor"],
+        &["egui", "eframe", "wgpu", "clap"],
+    ),
+    (
         "nodes",
         &[
             "graph", "compile", "volume", "gpu", "export", "bake", "bench", "editor",
