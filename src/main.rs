@@ -298,7 +298,7 @@ fn check(paths: &[PathBuf]) -> Result<ExitCode> {
                 println!(
                     "ok    {}: \"{}\", {} nodes ({} emitted), {} param slots, {} bytes of WGSL, {} warning(s)",
                     path.display(),
-                    g.name,
+                    compile::comment_text(&g.name),
                     g.nodes.len(),
                     c.live.len(),
                     c.layout.slot_count,

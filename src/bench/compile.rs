@@ -15,9 +15,9 @@ const GENERATED_NODES: usize = 200;
 pub fn graphs(lib: &Library, given: &[PathBuf]) -> Result<Vec<(String, Graph)>, BenchError> {
     let paths = if given.is_empty() {
         let dir = crate::data_dir().join("graphs");
-        let io = |source| BenchError::Io {
+        let io = |cause| BenchError::Io {
             path: dir.display().to_string(),
-            source,
+            cause,
         };
         let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
             .map_err(io)?

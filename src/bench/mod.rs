@@ -33,12 +33,12 @@ pub enum BenchError {
     #[error(transparent)]
     Gpu(#[from] crate::gpu::GpuError),
     /// The graphs folder could not be listed.
-    #[error("reading {path}: {source}")]
+    #[error("reading {path}: {cause}")]
     Io {
         /// The folder.
         path: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// No headless device for the editor.
     #[error("{0}")]

@@ -24,12 +24,13 @@ pub enum ExportError {
         expected: &'static str,
     },
     /// Writing failed.
-    #[error("cannot write {path}: {source}")]
+    // The cause is part of the message, not a chained source, so it is printed once.
+    #[error("cannot write {path}: {cause}")]
     Io {
         /// The path.
         path: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Encoding failed.
     #[error("{0}")]
@@ -116,9 +117,9 @@ pub fn check_png(path: &Path) -> Result<(), ExportError> {
 }
 
 pub(super) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExportError + '_ {
-    move |source| ExportError::Io {
+    move |cause| ExportError::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     }
 }
 
@@ -372,6 +373,21 @@ pub fn write_png(path: &Path, img: &image::RgbaImage) -> Result<(), ExportError>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_write_error_says_its_cause_once() {
+        let path = std::env::temp_dir().join("cascades-no-such-folder/x.obj");
+        let err = write(&path, b"x").unwrap_err();
+        // What `{:#}` prints: the message and each source in turn.
+        let mut text = err.to_string();
+        let mut source = std::error::Error::source(&err);
+        while let Some(s) = source {
+            text += &format!(": {s}");
+            source = s.source();
+        }
+        assert_eq!(text.matches("os error").count(), 1, "{text}");
+        assert!(text.contains("x.obj"), "{text}");
+    }
 
     #[test]
     fn npy_header_is_aligned() {
