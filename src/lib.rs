@@ -6,6 +6,8 @@
 //! shaders, meshes, volumes and pictures; [`bench`] measures; [`editor`] is the egui app over
 //! them. The `cascades` binary is a thin command line over these.
 
+#![warn(missing_docs)]
+
 pub mod bake;
 pub mod bench;
 pub mod compile;

@@ -10,7 +10,6 @@ use std::path::{Path, PathBuf};
 /// Compiles `graph` and writes its shaders for `targets` into `dir` (created if missing) as
 /// `{stem}.*`; `source` names the graph's file in every header. All or nothing: see
 /// [`write_folder`]. Returns the paths written.
-#[allow(clippy::too_many_arguments)]
 pub fn export_shaders(
     graph: &Graph,
     reg: &NodeRegistry,

@@ -1,5 +1,8 @@
 //! Helpers shared by the integration tests.
-#![allow(dead_code)]
+#![expect(
+    dead_code,
+    reason = "each test binary uses its own part of the shared helpers"
+)]
 
 use cascades::compile::shaders::ShaderLibrary;
 use cascades::nodes::NodeRegistry;

@@ -154,7 +154,10 @@ impl Preview {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "each argument is an independent input of the one job; a struct would only rename them"
+)]
 fn export_on_gpu(
     ctx: &GpuContext,
     compiled: &crate::compile::CompiledGraph,

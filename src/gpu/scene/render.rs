@@ -65,7 +65,10 @@ impl Scene {
     }
 
     /// Like [`Scene::render`], then draws `layers` into the same pass.
-    #[allow(clippy::too_many_arguments)]
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "each argument is an independent input of the one job; a struct would only rename them"
+    )]
     pub fn render_layers(
         &self,
         ctx: &GpuContext,
