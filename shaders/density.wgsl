@@ -5,9 +5,10 @@
 
 //#import graph
 //#import shared/volume
+//#import shared/density_out
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
-@group(0) @binding(1) var density_out: texture_storage_3d<r32float, write>;
+// @binding(1): density_out, in shared/density_out.
 
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -19,5 +20,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let d = density(p);
     // NaN or infinite densities become air, so one bad node cannot poison the mesh.
     let safe = select(-1.0, clamp(d, -1e6, 1e6), d == d && abs(d) < 3.0e38);
-    textureStore(density_out, vec3<u32>(id.x, wrap_row(slice, cfg.dims.y), id.z), vec4<f32>(safe, 0.0, 0.0, 0.0));
+    store_density(vec3<u32>(id.x, wrap_row(slice, cfg.dims.y), id.z), cfg.dims, safe);
 }

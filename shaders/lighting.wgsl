@@ -6,11 +6,12 @@
 // (trilinear at the midpoints); rock texels get 0.
 
 //#import shared/volume
+//#import shared/lighting_out
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var occlusion_tex: texture_3d<f32>;
-@group(0) @binding(3) var lighting_out: texture_storage_3d<rgba8unorm, write>;
+// @binding(3): lighting_out, in shared/lighting_out.
 
 
 // Mean of the air lattice neighbours of air texel (x, slice, z); 0 when they are all rock.
@@ -53,5 +54,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         occlusion = interpolated_occlusion(x, slice, z);
     }
     let row = wrap_row(slice, cfg.dims.y);
-    textureStore(lighting_out, vec3<u32>(id.x, row, id.z), vec4<f32>(n * 0.5 + 0.5, occlusion));
+    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(n * 0.5 + 0.5, occlusion));
 }

@@ -11,6 +11,8 @@
 // rock), which skips most of the open air.
 
 //#import shared/volume
+//#import shared/occlusion_out
+//#import shared/density_sample
 
 struct RayDirs {
     dirs: array<vec4<f32>, 64>,
@@ -20,18 +22,16 @@ struct RayDirs {
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var density_sampler: sampler;
 @group(0) @binding(3) var<uniform> rays: RayDirs;
-@group(0) @binding(4) var occlusion_out: texture_storage_3d<r32float, write>;
+// @binding(4): occlusion_out, in shared/occlusion_out.
 
 
-// Trilinear (where the adapter filters r32float; else nearest) density at texel-space point q
-// (x, world slice, z). The sampler repeats on Y, so world slices map to rows by themselves.
+// Trilinear density at texel-space point q (x, world slice, z); air outside the held window.
 fn sample_density(q: vec3<f32>) -> f32 {
     let lo = f32(cfg.window_first);
     if q.y < lo || q.y > lo + f32(cfg.dims.y - 1u) {
         return -1.0;
     }
-    let uvw = (q + vec3<f32>(0.5)) / vec3<f32>(cfg.dims);
-    return textureSampleLevel(density_tex, density_sampler, uvw, 0.0).x;
+    return sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
 }
 
 @compute @workgroup_size(4, 4, 4)
@@ -70,6 +70,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
         occlusion = f32(escaped) / f32(max(cfg.rays, 1u));
     }
-    let at = vec3<i32>(lattice_index(x), i32(wrap_row(slice, cfg.dims.y)), lattice_index(z));
-    textureStore(occlusion_out, at, vec4<f32>(occlusion, 0.0, 0.0, 0.0));
+    let at = vec3<u32>(u32(lattice_index(x)), wrap_row(slice, cfg.dims.y), u32(lattice_index(z)));
+    store_occlusion(at, lattice_dims(cfg.dims), occlusion);
 }

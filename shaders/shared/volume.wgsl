@@ -83,6 +83,17 @@ fn window_trilinear(tex: texture_3d<f32>, t: vec3<f32>, dims: vec3<u32>, window_
     return mix(mix(x00, x10, f.y), mix(x01, x11, f.y), f.z);
 }
 
+// Texels per row of a volume staging buffer (shared/*_out_buffer): rows are padded to the 256
+// bytes a buffer-to-texture copy needs. Keep in sync with src/gpu (STAGING_ROW_TEXELS).
+const STAGING_ROW_TEXELS: u32 = 64u;
+
+// Index of texel `at` of a 4-byte-texel volume of `dims` texels in its staging buffer: the
+// texture's layout (x fastest, then rows, then slices along z) with padded rows.
+fn staging_index(at: vec3<u32>, dims: vec3<u32>) -> u32 {
+    let row = (dims.x + STAGING_ROW_TEXELS - 1u) / STAGING_ROW_TEXELS * STAGING_ROW_TEXELS;
+    return (at.z * dims.y + at.y) * row + at.x;
+}
+
 // World position of texel column x, world slice `slice`, column z.
 fn texel_world(x: f32, slice: f32, z: f32, voxel_size: f32) -> vec3<f32> {
     return vec3<f32>(-1.0 + x * voxel_size, slice * voxel_size, -1.0 + z * voxel_size);
@@ -92,6 +103,11 @@ fn texel_world(x: f32, slice: f32, z: f32, voxel_size: f32) -> vec3<f32> {
 // face; Y: even world slices plus the held window's two end slices). Occlusion is marched only
 // there (shaders/occlusion.wgsl) and interpolated to the other texels (shaders/lighting.wgsl).
 // It is stored in a texture of dims (x / 2 + 1, y, z / 2 + 1): X and Z compacted, Y in rows.
+
+// Texels of the lattice's texture for a volume of `dims` texels (`lattice_dims` in src/gpu).
+fn lattice_dims(dims: vec3<u32>) -> vec3<u32> {
+    return vec3<u32>(dims.x / 2u + 1u, dims.y, dims.z / 2u + 1u);
+}
 
 // Lattice index of lattice coordinate c along X or Z (even c, or the odd last texel).
 fn lattice_index(c: i32) -> i32 {

@@ -9,6 +9,7 @@ pub mod rock_textures;
 pub mod scene;
 mod stages;
 pub mod swarm;
+mod volume_staging;
 pub mod water;
 
 pub use camera::Camera;
@@ -113,7 +114,10 @@ impl GpuContext {
     pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
         let f = device.features();
         GpuContext {
-            float32_filterable: f.contains(wgpu::Features::FLOAT32_FILTERABLE),
+            // wgpu's GL backend reports FLOAT32_FILTERABLE from GL_EXT_color_buffer_float (a
+            // render-target extension); llvmpipe's GLES then samples r32float nearest.
+            float32_filterable: f.contains(wgpu::Features::FLOAT32_FILTERABLE)
+                && info.backend != wgpu::Backend::Gl,
             // A software adapter's timestamps can bracket the recording of a pass rather than
             // its execution (lavapipe reported 0.03 ms for a 240 ms density pass): wall time
             // is measured there instead.

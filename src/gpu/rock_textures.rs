@@ -40,6 +40,28 @@ fn array_texture(ctx: &GpuContext, label: &str, format: wgpu::TextureFormat) -> 
     stage_texture(ctx, label, size, d2, MIP_LEVELS, format)
 }
 
+/// Copies mip level `level` of every layer of `from` into `to`.
+fn copy_level(
+    enc: &mut wgpu::CommandEncoder,
+    from: &wgpu::Texture,
+    to: &wgpu::Texture,
+    level: u32,
+) {
+    let at = |texture| wgpu::TexelCopyTextureInfo {
+        texture,
+        mip_level: level,
+        origin: wgpu::Origin3d::ZERO,
+        aspect: wgpu::TextureAspect::All,
+    };
+    let side = (SIZE >> level).max(1);
+    let size = wgpu::Extent3d {
+        width: side,
+        height: side,
+        depth_or_array_layers: SETS,
+    };
+    enc.copy_texture_to_texture(at(from), at(to), size);
+}
+
 /// A view of `levels` mip levels from `base` of every layer.
 fn levels(texture: &wgpu::Texture, base: u32, count: u32) -> wgpu::TextureView {
     texture.create_view(&wgpu::TextureViewDescriptor {
@@ -84,41 +106,38 @@ impl RockTextures {
             compute_pipeline(ctx, "rock texture mips", &source, &layouts, "downsample")?;
         let color = array_texture(ctx, "rock colour + height", COLOR_FORMAT);
         let bump = array_texture(ctx, "rock bump", BUMP_FORMAT);
+        // Each level is read from a copy of the level above, not from the texture being
+        // written: GL keeps one mip range per texture object, so a sampled view of level n - 1
+        // makes image stores to level n of the same texture invalid (dropped).
+        let color_copy = array_texture(ctx, "rock colour + height, read side", COLOR_FORMAT);
+        let bump_copy = array_texture(ctx, "rock bump, read side", BUMP_FORMAT);
 
         let mut enc = d.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&Default::default());
-            // Level 0 from the procedural sets, then each level from the one above. The
-            // unused inputs of `bake` are bound to level 0 too (only written levels differ).
-            let mut groups = Vec::with_capacity(MIP_LEVELS as usize);
-            for level in 0..MIP_LEVELS {
-                let source_level = level.saturating_sub(1);
-                let (cw, bw) = (levels(&color, level, 1), levels(&bump, level, 1));
-                let (cr, br) = if level == 0 {
-                    // `bake` reads nothing; any level other than the written one will do.
-                    (levels(&color, 1, 1), levels(&bump, 1, 1))
-                } else {
-                    (
-                        levels(&color, source_level, 1),
-                        levels(&bump, source_level, 1),
-                    )
-                };
-                groups.push(d.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("rock texture level"),
-                    layout: &bake_layout,
-                    entries: &[
-                        view_entry(0, &cw),
-                        view_entry(1, &bw),
-                        view_entry(2, &cr),
-                        view_entry(3, &br),
-                    ],
-                }));
-            }
-            for (level, group) in groups.iter().enumerate() {
+        for level in 0..MIP_LEVELS {
+            // Level 0 from the procedural sets (`bake` reads nothing; its inputs are bound to
+            // level 0 of the copies), then each level from the one above.
+            let source_level = level.saturating_sub(1);
+            let group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("rock texture level"),
+                layout: &bake_layout,
+                entries: &[
+                    view_entry(0, &levels(&color, level, 1)),
+                    view_entry(1, &levels(&bump, level, 1)),
+                    view_entry(2, &levels(&color_copy, source_level, 1)),
+                    view_entry(3, &levels(&bump_copy, source_level, 1)),
+                ],
+            });
+            {
+                let mut pass = enc.begin_compute_pass(&Default::default());
                 pass.set_pipeline(if level == 0 { &bake } else { &downsample });
-                pass.set_bind_group(0, group, &[]);
+                pass.set_bind_group(0, &group, &[]);
                 let side = (SIZE >> level).max(1);
                 pass.dispatch_workgroups(side.div_ceil(8), side.div_ceil(8), SETS);
+            }
+            if level + 1 < MIP_LEVELS {
+                for (from, to) in [(&color, &color_copy), (&bump, &bump_copy)] {
+                    copy_level(&mut enc, from, to, level);
+                }
             }
         }
         ctx.queue.submit([enc.finish()]);

@@ -15,6 +15,7 @@ use super::stages::{
     VolumeConfig, WetVolumeUniform, COLOR_FORMAT, CONFIG_STRIDE, DENSITY_FORMAT, DEPTH_FORMAT,
     LIGHTING_FORMAT, MAX_RAYS, OCCLUSION_FORMAT,
 };
+use super::volume_staging::VolumeStaging;
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::volume::mc::{self, Vertex};
@@ -162,8 +163,9 @@ pub struct Scene {
     params_bg: wgpu::BindGroup,
     density_tex: wgpu::Texture,
     lighting_tex: wgpu::Texture,
-    /// Kept alive for its view in the occlusion and lighting bind groups.
-    _occlusion_tex: wgpu::Texture,
+    occlusion_tex: wgpu::Texture,
+    /// Where the volume stages write instead of the textures, on devices that need it.
+    staging: Option<VolumeStaging>,
     density_view: wgpu::TextureView,
     lighting_view: wgpu::TextureView,
     config_ring: wgpu::Buffer,
@@ -292,6 +294,12 @@ impl Scene {
         let density_view = density_tex.create_view(&Default::default());
         let lighting_view = lighting_tex.create_view(&Default::default());
         let occlusion_view = occlusion_tex.create_view(&Default::default());
+        let staging = VolumeStaging::new(ctx, cfg.dims, occlusion_dims);
+        let output =
+            |view, staged: fn(&VolumeStaging) -> &super::volume_staging::Staged| match &staging {
+                Some(s) => staged(s).binding(),
+                None => wgpu::BindingResource::TextureView(view),
+            };
         let filter = if ctx.float32_filterable {
             wgpu::FilterMode::Linear
         } else {
@@ -367,7 +375,7 @@ impl Scene {
                 ring_binding(0),
                 wgpu::BindGroupEntry {
                     binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&density_view),
+                    resource: output(&density_view, |s| &s.density),
                 },
             ],
         });
@@ -391,7 +399,10 @@ impl Scene {
                     binding: 3,
                     resource: rays_buf.as_entire_binding(),
                 },
-                texture(4, &occlusion_view),
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: output(&occlusion_view, |s| &s.occlusion),
+                },
             ],
         });
         let lighting_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -401,7 +412,10 @@ impl Scene {
                 ring_binding(0),
                 texture(1, &density_view),
                 texture(2, &occlusion_view),
-                texture(3, &lighting_view),
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: output(&lighting_view, |s| &s.lighting),
+                },
             ],
         });
         let mesher_bg = d.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -510,7 +524,8 @@ impl Scene {
             + table.len() as u64 * 4
             + CONFIG_STRIDE * u64::from(ring_slots)
             + wet_bytes
-            + rock_textures.memory_bytes();
+            + rock_textures.memory_bytes()
+            + staging.as_ref().map_or(0, VolumeStaging::bytes);
         let mut scene = Scene {
             voxel_size,
             window_first: -((dy as i32 - 1) / 2),
@@ -524,7 +539,8 @@ impl Scene {
             params_bg,
             density_tex,
             lighting_tex,
-            _occlusion_tex: occlusion_tex,
+            occlusion_tex,
+            staging,
             density_view,
             lighting_view,
             config_ring,
@@ -877,6 +893,9 @@ impl Scene {
                 dz.div_ceil(4),
             );
         }
+        if let (Some(s), Some(_)) = (&self.staging, &work.density) {
+            s.density.copy_to(enc, &self.density_tex);
+        }
         if !work.lighting.is_empty() {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("lighting"),
@@ -896,6 +915,15 @@ impl Scene {
                     lz.div_ceil(4),
                 );
             }
+            if let Some(s) = &self.staging {
+                // The lighting pass reads the lattice from its texture: copy it in between.
+                drop(pass);
+                s.occlusion.copy_to(enc, &self.occlusion_tex);
+                pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("lighting"),
+                    timestamp_writes: None,
+                });
+            }
             pass.set_pipeline(&self.fixed.lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
@@ -904,6 +932,10 @@ impl Scene {
                     ((r.end - r.start) as u32).div_ceil(4),
                     dz.div_ceil(4),
                 );
+            }
+            drop(pass);
+            if let Some(s) = &self.staging {
+                s.lighting.copy_to(enc, &self.lighting_tex);
             }
         }
         for chunk in &work.chunks {

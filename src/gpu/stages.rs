@@ -2,8 +2,9 @@
 //! with the Rust mirrors of their uniforms. Explicit bind group layouts: the density sampler is
 //! filtering only where the adapter can filter r32float.
 
-use super::{GpuContext, GpuError, Quality};
-use crate::compile::{shaders::ShaderLibrary, CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
+use super::{volume_staging, GpuContext, GpuError, Quality};
+use crate::compile::shaders::{ShaderError, ShaderLibrary};
+use crate::compile::{CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
 
 /// Mirror of `VolumeConfig` in shaders/shared/volume.wgsl.
 #[repr(C)]
@@ -116,8 +117,18 @@ fn texture_entry(binding: u32, filterable: bool) -> wgpu::BindGroupLayoutEntry {
     float_texture_entry(binding, dim, filterable, wgpu::ShaderStages::COMPUTE)
 }
 
-fn storage_texture_entry(binding: u32, format: wgpu::TextureFormat) -> wgpu::BindGroupLayoutEntry {
-    write_only_entry(binding, format, wgpu::TextureViewDimension::D3)
+/// Where a volume stage writes: a 3D storage texture, or its staging buffer where the device
+/// needs one (see [`super::volume_staging`]).
+fn volume_out_entry(
+    ctx: &GpuContext,
+    binding: u32,
+    format: wgpu::TextureFormat,
+) -> wgpu::BindGroupLayoutEntry {
+    if volume_staging::needed(ctx) {
+        storage_entry(binding, false)
+    } else {
+        write_only_entry(binding, format, wgpu::TextureViewDimension::D3)
+    }
 }
 
 /// A write-only storage texture binding of a compute layout.
@@ -154,9 +165,11 @@ pub(super) fn stage_texture(
         sample_count: 1,
         dimension,
         format,
+        // COPY_DST: filled from a staging buffer where 3D storage textures fall short.
         usage: wgpu::TextureUsages::STORAGE_BINDING
             | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     })
 }
@@ -195,7 +208,7 @@ impl Layouts {
                 "density",
                 &[
                     uniform_entry(0, true, compute),
-                    storage_texture_entry(1, DENSITY_FORMAT),
+                    volume_out_entry(ctx, 1, DENSITY_FORMAT),
                 ],
             ),
             occlusion: layout(
@@ -214,7 +227,7 @@ impl Layouts {
                         count: None,
                     },
                     uniform_entry(3, false, compute),
-                    storage_texture_entry(4, OCCLUSION_FORMAT),
+                    volume_out_entry(ctx, 4, OCCLUSION_FORMAT),
                 ],
             ),
             lighting: layout(
@@ -223,7 +236,7 @@ impl Layouts {
                     uniform_entry(0, true, compute),
                     texture_entry(1, false),
                     texture_entry(2, false),
-                    storage_texture_entry(3, LIGHTING_FORMAT),
+                    volume_out_entry(ctx, 3, LIGHTING_FORMAT),
                 ],
             ),
             mesher: layout(
@@ -362,10 +375,40 @@ fn rock_pipeline(
     )
 }
 
+/// The `//#import` substitutes (import, library file) of the volume stages on this device:
+/// buffer outputs where 3D storage textures fall short (see [`super::volume_staging`]), and
+/// texel-load interpolation where r32float cannot be filtered.
+fn volume_substitutes(ctx: &GpuContext) -> Vec<(&'static str, &'static str)> {
+    let mut subs = volume_staging::substitutes(ctx).to_vec();
+    if !ctx.float32_filterable {
+        subs.push(("shared/density_sample", "shared/density_sample_loads"));
+    }
+    subs
+}
+
+/// [`volume_substitutes`] with the files' text, as `resolve` takes them.
+fn volume_imports<'a>(
+    ctx: &GpuContext,
+    lib: &'a ShaderLibrary,
+) -> Result<Vec<(&'static str, &'a str)>, GpuError> {
+    volume_substitutes(ctx)
+        .into_iter()
+        .map(|(import, file)| {
+            let text = lib.get(file).ok_or_else(|| ShaderError::UnknownImport {
+                file: "(volume stages)".into(),
+                line: 0,
+                name: file.into(),
+            })?;
+            Ok((import, text))
+        })
+        .collect()
+}
+
 impl FixedPipelines {
     pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
-        let occlusion = lib.resolve("occlusion", &[])?;
-        let lighting = lib.resolve("lighting", &[])?;
+        let outputs = volume_imports(ctx, lib)?;
+        let occlusion = lib.resolve("occlusion", &outputs)?;
+        let lighting = lib.resolve("lighting", &outputs)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
@@ -408,7 +451,7 @@ impl GraphPipelines {
         compiled: &CompiledGraph,
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
-        let density = compiled.stage(lib, "density")?;
+        let density = compiled.stage_with(lib, "density", &volume_substitutes(ctx))?;
         let rock_source =
             compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         Ok(GraphPipelines {
