@@ -100,10 +100,13 @@ impl VolumeStaging {
     /// The buffers for volumes of `dims` and a lattice of `lattice_dims`, where the device
     /// needs them.
     pub fn new(ctx: &GpuContext, dims: [u32; 3], lattice_dims: [u32; 3]) -> Option<Self> {
-        needed(ctx).then(|| VolumeStaging {
-            density: Staged::new(ctx, "density staging", dims),
-            occlusion: Staged::new(ctx, "occlusion staging", lattice_dims),
-            lighting: Staged::new(ctx, "lighting staging", dims),
+        needed(ctx).then(|| {
+            log::debug!("volume stages write staging buffers (3D storage textures bind one slice)");
+            VolumeStaging {
+                density: Staged::new(ctx, "density staging", dims),
+                occlusion: Staged::new(ctx, "occlusion staging", lattice_dims),
+                lighting: Staged::new(ctx, "lighting staging", dims),
+            }
         })
     }
 
