@@ -2,11 +2,16 @@
 //!
 //! Data flows one way: `nodes/*.ron` -> [`nodes::NodeRegistry`], `graphs/*.ron` ->
 //! [`graph::Graph`]; both -> [`compile`] -> WGSL + parameter layout. `graph`, `nodes` and
-//! `compile` import neither egui nor wgpu; [`editor`] is the egui app over them.
+//! `compile` import neither egui nor wgpu; [`gpu`] runs the compiled graph; [`export`] writes
+//! shaders, meshes, volumes and pictures; [`bench`] measures; [`editor`] is the egui app over
+//! them. The `cascades` binary is a thin command line over these.
 
+pub mod bake;
+pub mod bench;
 pub mod compile;
 pub mod editor;
 pub mod export;
+pub mod files;
 pub mod gpu;
 pub mod graph;
 pub mod nodes;
@@ -42,30 +47,32 @@ pub fn load_shaders() -> Result<compile::shaders::ShaderLibrary, compile::shader
     }
 }
 
-/// Writes bytes to `path` through a temporary file and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_owned(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+/// The node library and the shader library: what compiling and running a graph needs.
+#[derive(Debug, Clone)]
+pub struct Library {
+    /// Node definitions.
+    pub nodes: nodes::NodeRegistry,
+    /// Hand-written WGSL stages and the helpers they import.
+    pub shaders: compile::shaders::ShaderLibrary,
+}
+
+/// [`Library::load`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LibraryError {
+    /// A node definition did not load.
+    #[error("loading the node library: {0}")]
+    Nodes(nodes::NodeLoadError),
+    /// A shader did not load.
+    #[error("loading shaders: {0}")]
+    Shaders(compile::shaders::ShaderError),
+}
+
+impl Library {
+    /// Loads both from [`data_dir`] (see [`load_registry`] and [`load_shaders`]).
+    pub fn load() -> Result<Self, LibraryError> {
+        Ok(Library {
+            nodes: load_registry().map_err(LibraryError::Nodes)?,
+            shaders: load_shaders().map_err(LibraryError::Shaders)?,
+        })
     }
-    result
 }

@@ -1,6 +1,11 @@
-//! Files made from GPU read-backs: meshes (glTF binary, OBJ, PLY), volumes (NumPy `.npy`, VTK
-//! `.vti`) and pictures (PNG). Every file is encoded in memory first and written atomically, so
-//! a failure leaves nothing behind.
+//! Files made from a graph: its shaders for other engines ([`export_shaders`], a folder written
+//! all or nothing), meshes (glTF binary, OBJ, PLY), density volumes (NumPy `.npy`, VTK `.vti`)
+//! and PNG pictures. Every file is encoded in memory first and written atomically, so a failure
+//! leaves nothing behind. No GPU here: the `bake` module runs the GPU and hands the results over.
+
+mod folder;
+
+pub use folder::{export_shaders, write_folder};
 
 use crate::volume::{mc::Vertex, Volume};
 use std::collections::HashMap;
@@ -29,6 +34,18 @@ pub enum ExportError {
     /// Encoding failed.
     #[error("{0}")]
     Encode(String),
+    /// A folder has the name a file is to be written under.
+    #[error("cannot write {path}: a folder of that name is in the way")]
+    Occupied {
+        /// The file's path.
+        path: String,
+    },
+    /// The graph did not compile.
+    #[error(transparent)]
+    Compile(#[from] crate::compile::CompileError),
+    /// A shader target could not be generated.
+    #[error(transparent)]
+    Shader(#[from] crate::compile::export::ExportError),
 }
 
 /// Mesh file formats.
@@ -98,11 +115,15 @@ pub fn check_png(path: &Path) -> Result<(), ExportError> {
     }
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    crate::write_atomic(path, bytes).map_err(|source| ExportError::Io {
+pub(super) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExportError + '_ {
+    move |source| ExportError::Io {
         path: path.display().to_string(),
         source,
-    })
+    }
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
+    crate::files::write_atomic(path, bytes).map_err(io_error(path))
 }
 
 /// An indexed mesh: triangle-soup vertices welded where they are bit-for-bit equal (the mesher
@@ -139,6 +160,8 @@ impl IndexedMesh {
 
 /// Writes a mesh in the format its extension names; `generator` goes into the file's header.
 pub fn write_mesh(path: &Path, mesh: &IndexedMesh, generator: &str) -> Result<(), ExportError> {
+    // The header is one comment line whatever the graph's name or path holds.
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match MeshFormat::from_path(path)? {
         MeshFormat::Glb => glb(mesh, generator)?,
         MeshFormat::Obj => obj(mesh, generator).into_bytes(),
@@ -286,6 +309,7 @@ fn glb(mesh: &IndexedMesh, generator: &str) -> Result<Vec<u8>, ExportError> {
 
 /// Writes a volume in the format its extension names.
 pub fn write_volume(path: &Path, vol: &Volume, generator: &str) -> Result<(), ExportError> {
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match VolumeFormat::from_path(path)? {
         VolumeFormat::Npy => npy(vol),
         VolumeFormat::Vti => vti(vol, generator).into_bytes(),
