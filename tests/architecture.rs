@@ -22,7 +22,9 @@ fn rust_files(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
 const FORBIDDEN: &[(&str, &[&str], &[&str])] = &[
     (
         "files",
-        &["nodes", "graph", "compile", "volume", "gpu", "export", "bake", "bench", "editor"],
+        &[
+            "nodes", "graph", "compile", "volume", "gpu", "export", "bake", "bench", "editor",
+        ],
         &["egui", "eframe", "wgpu", "clap"],
     ),
     (
