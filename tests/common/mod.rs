@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests.
-#![expect(
+#![allow(
     dead_code,
-    reason = "each test binary uses its own part of the shared helpers"
+    reason = "each test binary uses its own part of the shared helpers; `expect` would fail in the ones that use them all"
 )]
 
 use cascades::compile::shaders::ShaderLibrary;
