@@ -225,8 +225,10 @@ struct BenchArgs {
 fn init_logging() {
     // wgpu probes EGL for its GL backend and logs a failed probe as an error even when another
     // display or backend then serves; a GL backend that really fails is reported as "no GPU
-    // adapter" by the gpu module.
-    let default = "warn,wgpu_hal::gles::egl=off";
+    // adapter" by the gpu module. winit's notes about the X server's settings and egui_wgpu's
+    // "software rasterizer" note are not the user's to act on (every command prints its
+    // adapter itself).
+    let default = "warn,wgpu_hal::gles::egl=off,winit=error,egui_wgpu=error";
     let mut filter = std::env::var("RUST_LOG").unwrap_or_else(|_| default.into());
     if std::env::var_os("CASCADES_TRACE").is_some() {
         filter.push_str(",cascades=trace");

@@ -241,6 +241,13 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
         "Cascades Studio",
         options,
         Box::new(move |cc| {
+            // Every command names its adapter on stderr; the editor's is the window's.
+            if let Some(rs) = &cc.wgpu_render_state {
+                eprintln!(
+                    "adapter: {}",
+                    crate::gpu::adapter_label(&rs.adapter.get_info())
+                );
+            }
             let mut app = EditorApp::new(state, cc.wgpu_render_state.clone());
             app.watch_libraries(&cc.egui_ctx);
             app.view.request_frame_all();

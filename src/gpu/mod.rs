@@ -151,13 +151,7 @@ impl GpuContext {
 
     /// "name (backend, driver)".
     pub fn adapter_name(&self) -> String {
-        let i = &self.info;
-        let driver = if i.driver.is_empty() {
-            String::new()
-        } else {
-            format!(", {} {}", i.driver, i.driver_info)
-        };
-        format!("{} ({:?}{driver})", i.name, i.backend)
+        adapter_label(&self.info)
     }
 
     /// Blocks until the GPU is idle.
@@ -178,4 +172,14 @@ impl GpuContext {
             None => Ok(value),
         }
     }
+}
+
+/// An adapter's name, backend and driver, as every command prints it.
+pub fn adapter_label(i: &wgpu::AdapterInfo) -> String {
+    let driver = if i.driver.is_empty() {
+        String::new()
+    } else {
+        format!(", {} {}", i.driver, i.driver_info)
+    };
+    format!("{} ({:?}{driver})", i.name, i.backend)
 }
