@@ -278,3 +278,30 @@ fn export_writes_nothing_when_one_file_cannot_be_written() {
         "older export"
     );
 }
+
+#[test]
+fn a_headless_render_prints_no_error_when_all_is_well() {
+    // As on a bare server: no desktop session, so no runtime folder and no display.
+    let out = temp_dir("quiet-render").join("rock.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cascades"))
+        .args(["render", "graphs/cascades.ron", "-o"])
+        .arg(&out)
+        .args(["--size", "64x36", "--dims", "24,64,24", "--frames", "2"])
+        .current_dir(root())
+        .env_remove("XDG_RUNTIME_DIR")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("DISPLAY")
+        .env_remove("RUST_LOG")
+        .output()
+        .expect("cascades runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("adapter: "), "names its adapter: {stderr}");
+    for line in stderr.lines() {
+        assert!(
+            !line.to_lowercase().contains("error"),
+            "a line that looks like an error: {line}"
+        );
+    }
+    assert!(out.is_file());
+}
