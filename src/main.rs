@@ -203,6 +203,10 @@ struct BenchArgs {
     /// software adapters, else the graph's).
     #[arg(long)]
     editor: bool,
+    /// Benchmark loading graph files: generated chains of 10k to 200k nodes, parsed and
+    /// validated.
+    #[arg(long)]
+    load: bool,
     /// Print JSON lines (the default and only format; accepted for scripts).
     #[arg(long)]
     json: bool,
@@ -480,6 +484,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         quality: args.quality.into(),
         compile: args.compile,
         editor: args.editor,
+        load: args.load,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

@@ -6,12 +6,14 @@
 
 mod compile;
 mod editor;
+mod load;
 mod stages;
 mod swarm;
 mod water;
 
 pub use compile::{compile, graphs};
 pub use editor::editor_frames;
+pub use load::load;
 pub use stages::gpu;
 
 use crate::gpu::{GpuContext, Quality};
@@ -88,6 +90,8 @@ pub enum Line {
     Compile(CompileLine),
     /// Editor frames without a window.
     EditorFrame(EditorFrameLine),
+    /// Loading and validating a graph file.
+    Load(LoadLine),
 }
 
 /// How a time was taken.
@@ -211,6 +215,21 @@ pub struct SwarmLine {
     pub adapter: String,
 }
 
+/// A graph file loaded (text to `Graph`, every check of the format) and validated.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoadLine {
+    /// `generated-chain-N`.
+    pub graph: String,
+    /// Nodes in the graph.
+    pub nodes: usize,
+    /// Size of its text.
+    pub bytes: usize,
+    /// Median milliseconds to parse the text.
+    pub parse_ms: f64,
+    /// Median milliseconds to validate the graph.
+    pub validate_ms: f64,
+}
+
 /// A compile measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct CompileLine {
@@ -268,11 +287,19 @@ pub struct Options {
     pub compile: bool,
     /// Measure editor frames instead of the GPU stages.
     pub editor: bool,
+    /// Measure graph loading (generated chains up to 200k nodes) instead of the GPU stages.
+    pub load: bool,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over
 /// [`graphs`], or else the GPU bench on a headless device.
 pub fn run(lib: &Library, opts: &Options, sink: &mut dyn Sink) -> Result<(), BenchError> {
+    if opts.load {
+        load(opts.runs, sink)?;
+        if !(opts.compile || opts.editor) {
+            return Ok(());
+        }
+    }
     if opts.compile || opts.editor {
         let graphs = graphs(lib, &opts.graphs)?;
         if opts.editor {
