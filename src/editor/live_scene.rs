@@ -5,6 +5,14 @@
 //! [`LayerInputs`], [`FrameInputs`]: the compiled graph, params, camera, picture size, time
 //! step), so it runs and is tested without a window; the panel around it is
 //! [`super::preview`].
+//!
+//! A lost device (a driver reset, `Device::destroy`, or wgpu losing it after a failed
+//! allocation) is noticed at the start and end of every update: the scene, its layers and the
+//! target are dropped, the [`Outcome`] says why, and the next update makes a new headless
+//! device and builds the scene again from the same inputs (the graph is the caller's and is
+//! never touched). Scene, target and layer creation run in error scopes
+//! ([`GpuContext::guarded`]), so a failed allocation is a message; a scene that failed is not
+//! tried again until its inputs change.
 
 use super::error::EditorError;
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -38,6 +46,8 @@ pub struct PreviewStats {
     pub pipeline_builds: u64,
     /// Pictures rendered so far.
     pub renders: u64,
+    /// Devices made after the one before was lost.
+    pub device_resets: u64,
 }
 
 /// The scene configuration of a draft preview: 64 x 64 x 64 with fewer occlusion rays,
@@ -105,10 +115,13 @@ pub struct Outcome {
     pub notes: Vec<String>,
     /// A new scene was made this update (the camera may want framing again).
     pub new_scene: bool,
+    /// The device was lost this update: what the preview says while it makes a new one.
+    pub device_lost: Option<String>,
 }
 
 impl Outcome {
-    fn gpu(&mut self, what: &'static str, e: GpuError) {
+    /// Adds a GPU failure of `what` ("preview picture", ...).
+    pub fn gpu(&mut self, what: &'static str, e: GpuError) {
         self.errors.push(EditorError::Preview {
             what,
             source: Box::new(e),
@@ -116,9 +129,19 @@ impl Outcome {
     }
 }
 
+/// Seconds between attempts to make a new device when the last one failed.
+const DEVICE_RETRY_S: f64 = 2.0;
+
 /// The preview's GPU state; see the module doc.
 pub struct LiveScene {
     ctx: GpuContext,
+    /// The device was lost: make a new one before anything else.
+    needs_device: bool,
+    /// When making a new device last failed (it is tried again after [`DEVICE_RETRY_S`]).
+    device_failed_at: Option<Instant>,
+    /// The inputs (config, compiled and params revisions) of a scene that failed to build: not
+    /// tried again every frame.
+    failed: Option<(SceneConfig, u64, u64)>,
     scene: Option<Scene>,
     target: Option<RenderTarget>,
     config: Option<SceneConfig>,
@@ -149,6 +172,9 @@ impl LiveScene {
     pub fn new(ctx: GpuContext) -> Self {
         LiveScene {
             ctx,
+            needs_device: false,
+            device_failed_at: None,
+            failed: None,
             scene: None,
             target: None,
             config: None,
@@ -189,9 +215,15 @@ impl LiveScene {
         self.config.as_ref()
     }
 
-    /// Whether a rebuild is still under way (more frames are needed).
+    /// Whether a rebuild is still under way, or a lost device is being replaced (more frames
+    /// are needed).
     pub fn busy(&self) -> bool {
-        !self.pending.is_empty()
+        !self.pending.is_empty() || self.needs_device
+    }
+
+    /// Whether the device was lost and no new one could be made yet.
+    pub fn device_lost(&self) -> bool {
+        self.needs_device
     }
 
     /// The water, once there is water.
@@ -220,9 +252,119 @@ impl LiveScene {
         if self.target.as_ref().is_some_and(|t| t.size == size_px) {
             return Ok(false);
         }
-        self.target = Some(RenderTarget::new(&self.ctx, size_px)?);
+        if self.needs_device {
+            return Err(GpuError::Lost("a new device is being made".into()));
+        }
+        self.target = Some(
+            self.ctx
+                .guarded("preview picture", || RenderTarget::new(&self.ctx, size_px))?,
+        );
         self.rendered = None;
         Ok(true)
+    }
+
+    /// The last rendered picture, read back (the editor copies it to the window's device);
+    /// `None` before the first target.
+    pub fn read_picture(&self) -> Option<Result<image::RgbaImage, GpuError>> {
+        let target = self.target.as_ref()?;
+        Some(self.ctx.read_picture(&target.color))
+    }
+
+    /// Looks for a lost device and for errors wgpu reported outside any scope: a lost device
+    /// drops everything made on it, to be replaced by the next [`Self::sync_graph`] (a frame
+    /// later, so the message is seen); a failed allocation drops the scene so it is built
+    /// again; other errors are reported. Called by [`Self::sync_graph`] and
+    /// [`Self::finish_frame`].
+    pub fn check_device(&mut self, out: &mut Outcome) {
+        if self.needs_device {
+            return;
+        }
+        // The lost callback runs when wgpu polls the device.
+        self.ctx.poll();
+        if let Some(why) = self.ctx.lost() {
+            let oom = why.to_lowercase().contains("memory");
+            let note = if oom {
+                format!("preview out of GPU memory: {why}; recreating the preview…")
+            } else {
+                format!("GPU device lost: {why}; recreating the preview…")
+            };
+            log::warn!("{note}");
+            self.drop_gpu_state();
+            self.needs_device = true;
+            out.errors.push(EditorError::Preview {
+                what: "preview",
+                source: note.clone().into(),
+            });
+            out.device_lost = Some(note);
+            return;
+        }
+        let errors = self.ctx.take_errors();
+        if errors.is_empty() {
+            return;
+        }
+        let oom = errors
+            .iter()
+            .any(|e| matches!(e, GpuError::OutOfMemory { .. }));
+        if oom && self.scene.is_some() {
+            // Whatever failed to allocate is invalid now: build the scene again (once; a
+            // second failure stops at the scene's error scope).
+            self.drop_gpu_state();
+        }
+        let more = errors.len() - 1;
+        let mut errors = errors.into_iter();
+        if let Some(first) = errors.next() {
+            let first = if more > 0 {
+                GpuError::Uncaptured(format!("{first} (and {more} more)"))
+            } else {
+                first
+            };
+            out.gpu("preview", first);
+        }
+    }
+
+    /// Everything made on the device: a lost device's objects are useless, a failed
+    /// allocation's scene is not to be trusted.
+    fn drop_gpu_state(&mut self) {
+        self.scene = None;
+        self.water = None;
+        self.swarm = None;
+        self.target = None;
+        self.config = None;
+        self.failed = None;
+        self.pending.clear();
+        self.seen_compiled = u64::MAX;
+        self.seen_params = u64::MAX;
+        self.seen_waterfalls = u64::MAX;
+        self.seen_swarm = u64::MAX;
+        self.rendered = None;
+        self.stale = true;
+    }
+
+    /// A new headless device in place of the lost one (the window's device, if the preview
+    /// was on it, is not the preview's to replace); tried again every [`DEVICE_RETRY_S`].
+    fn replace_device(&mut self, out: &mut Outcome) {
+        if self
+            .device_failed_at
+            .is_some_and(|t| t.elapsed().as_secs_f64() < DEVICE_RETRY_S)
+        {
+            return;
+        }
+        match GpuContext::headless() {
+            Ok(ctx) => {
+                log::info!("preview device recreated on {}", ctx.adapter_name());
+                self.ctx = ctx;
+                self.needs_device = false;
+                self.device_failed_at = None;
+                self.stats.device_resets += 1;
+            }
+            Err(e) => {
+                // Reported once, not on every retry.
+                if self.device_failed_at.is_none() {
+                    out.gpu("preview device", e);
+                }
+                self.device_failed_at = Some(Instant::now());
+            }
+        }
     }
 
     /// The density volume as it is now, read back (for rays cast from the picture).
@@ -238,8 +380,8 @@ impl LiveScene {
         }
     }
 
-    /// One whole frame: [`Self::sync_graph`], then [`Self::finish_frame`], into a picture of
-    /// `size_px` pixels.
+    /// One whole frame: [`Self::sync_graph`], [`Self::ensure_target`], then
+    /// [`Self::finish_frame`], into a picture of `size_px` pixels.
     pub fn update(
         &mut self,
         graph: &GraphInputs,
@@ -248,10 +390,12 @@ impl LiveScene {
         size_px: [u32; 2],
     ) -> Outcome {
         let mut out = Outcome::default();
-        if let Err(e) = self.ensure_target(size_px) {
-            out.gpu("preview picture", e);
-        }
         self.sync_graph(graph, &mut out);
+        if !self.needs_device {
+            if let Err(e) = self.ensure_target(size_px) {
+                out.gpu("preview picture", e);
+            }
+        }
         self.finish_frame(layers, frame, &mut out);
         out
     }
@@ -260,7 +404,17 @@ impl LiveScene {
     /// pipelines after a recompile, the parameter buffer and a rebuild after a param edit, and
     /// this frame's piece of a rebuild.
     pub fn sync_graph(&mut self, g: &GraphInputs, out: &mut Outcome) {
-        if self.config.as_ref() != Some(&g.config) || self.scene.is_none() {
+        if self.needs_device {
+            self.replace_device(out);
+        } else {
+            self.check_device(out);
+        }
+        if self.needs_device {
+            return;
+        }
+        let inputs = (g.config.clone(), g.compiled_revision, g.params_revision);
+        let changed = self.config.as_ref() != Some(&g.config) || self.scene.is_none();
+        if changed && self.failed.as_ref() != Some(&inputs) {
             self.make_scene(g, out);
         }
         if self.scene.is_none() {
@@ -280,6 +434,17 @@ impl LiveScene {
         if self.scene.is_none() {
             return;
         }
+        self.finish_frame_on_device(layers, frame, out);
+        // A device lost during this frame's work is told this frame.
+        self.check_device(out);
+    }
+
+    fn finish_frame_on_device(
+        &mut self,
+        layers: &LayerInputs,
+        frame: &FrameInputs,
+        out: &mut Outcome,
+    ) {
         self.sync_water(layers, out);
         self.sync_swarm(layers, out);
         if frame.reset_water {
@@ -296,8 +461,12 @@ impl LiveScene {
     fn make_scene(&mut self, g: &GraphInputs, out: &mut Outcome) {
         let t = Instant::now();
         self.config = Some(g.config.clone());
-        match Scene::new(&self.ctx, g.compiled, g.shaders, g.config.clone(), g.params) {
+        let made = self.ctx.guarded("preview scene", || {
+            Scene::new(&self.ctx, g.compiled, g.shaders, g.config.clone(), g.params)
+        });
+        match made {
             Ok(mut scene) => {
+                self.failed = None;
                 scene.quality = self.quality;
                 self.stats.pipelines_ms = t.elapsed().as_secs_f64() * 1e3;
                 self.stats.pipeline_builds += 1;
@@ -319,7 +488,10 @@ impl LiveScene {
                 self.seen_waterfalls = u64::MAX;
                 self.seen_swarm = u64::MAX;
             }
-            Err(e) => out.gpu("preview", e),
+            Err(e) => {
+                self.failed = Some((g.config.clone(), g.compiled_revision, g.params_revision));
+                out.gpu("preview", e);
+            }
         }
     }
 
@@ -419,7 +591,10 @@ impl LiveScene {
             return;
         };
         if self.water.is_none() && self.seen_waterfalls == u64::MAX {
-            match Water::new(&self.ctx, scene, l.shaders, WaterConfig::default()) {
+            let made = self.ctx.guarded("preview water", || {
+                Water::new(&self.ctx, scene, l.shaders, WaterConfig::default())
+            });
+            match made {
                 Ok(w) => self.water = Some(w),
                 Err(e) => {
                     out.gpu("preview water", e);
@@ -453,7 +628,10 @@ impl LiveScene {
         self.seen_swarm = l.swarm_revision;
         self.swarm = None;
         if l.swarm.count > 0 {
-            match Swarm::new(&self.ctx, l.shaders, scene, &l.swarm) {
+            let made = self.ctx.guarded("preview swarm", || {
+                Swarm::new(&self.ctx, l.shaders, scene, &l.swarm)
+            });
+            match made {
                 Ok(s) => self.swarm = Some(s),
                 Err(e) => out.gpu("preview swarm", e),
             }

@@ -12,6 +12,15 @@
 //! The water and the dragonfly swarm are scene layers drawn after the rock; while the preview
 //! plays, both take a step every frame (the water reads the volumes as they are, so it keeps
 //! flowing over the rock across param edits and recompiles).
+//!
+//! The live scene runs on a headless device of its own, not on the window's: the heavy work
+//! (a large volume, a long dispatch, a failed allocation) can then lose only the preview's
+//! device, which the live scene replaces while the window, the graph and the undo history go
+//! on. The price is a copy of each new picture through the CPU into an egui texture (a few MB
+//! per frame at most, which the frame already waits for). Without a headless adapter the
+//! preview falls back to the window's device (a loss there ends egui's drawing as well; the
+//! live scene still moves to a headless device if one appears). The window's device gets the
+//! same handlers, so an error there is logged rather than a panic and autosave goes on.
 
 mod export_jobs;
 mod markers;
@@ -56,8 +65,13 @@ impl PreviewVolume {
 /// The live scene and the egui texture that shows its picture.
 struct Gpu {
     live: LiveScene,
-    render_state: egui_wgpu::RenderState,
-    texture: Option<egui::TextureId>,
+    /// The window's device, watched for a loss (reported once).
+    window: GpuContext,
+    window_lost_reported: bool,
+    /// The picture as egui shows it (made on the first frame that has an egui context).
+    texture: Option<egui::TextureHandle>,
+    /// The live scene's render count when the texture was last filled.
+    shown_renders: Option<u64>,
 }
 
 /// The preview panel's state.
@@ -90,13 +104,16 @@ pub struct Preview {
 }
 
 impl Preview {
-    /// A preview that draws with the window's wgpu device, or none without one.
+    /// A preview for a window that draws with wgpu (`render_state`), on a headless device of
+    /// its own (see the module doc); none without a wgpu window.
     pub fn new(render_state: Option<egui_wgpu::RenderState>) -> Self {
         let mut p = Preview {
             camera: Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)),
             volume: PreviewVolume::Graph,
             stats: PreviewStats::default(),
-            unavailable: Some("no wgpu device (the editor needs the wgpu renderer)".into()),
+            unavailable: Some(
+                "No preview: no wgpu device (the editor needs the wgpu renderer)".into(),
+            ),
             adapter: "no GPU".into(),
             render_scale: 1.0,
             playing: true,
@@ -111,8 +128,15 @@ impl Preview {
             picture: egui::Rect::NOTHING,
         };
         if let Some(rs) = render_state {
-            let ctx =
+            let window =
                 GpuContext::from_parts(rs.device.clone(), rs.queue.clone(), rs.adapter.get_info());
+            let ctx = match GpuContext::headless() {
+                Ok(ctx) => ctx,
+                Err(e) => {
+                    log::warn!("the preview draws on the window's device: {e}");
+                    window.clone()
+                }
+            };
             p.adapter = format!("{} ({:?})", ctx.info.name, ctx.info.backend);
             let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
             let mut live = LiveScene::new(ctx);
@@ -127,8 +151,10 @@ impl Preview {
             p.unavailable = None;
             p.gpu = Some(Gpu {
                 live,
-                render_state: rs,
+                window,
+                window_lost_reported: false,
                 texture: None,
+                shown_renders: None,
             });
         }
         p
@@ -145,7 +171,7 @@ impl Preview {
             (rect.width() * ppp).round().max(1.0) as u32,
             (rect.height() * ppp).round().max(1.0) as u32,
         ];
-        let texture = self.ensure_texture();
+        let texture = self.ensure_texture(ui.ctx());
         self.handle_placing(ui, &response);
         if texture.is_some() && self.unavailable.is_none() {
             self.handle_markers(ui, &response, st);
@@ -167,11 +193,11 @@ impl Preview {
                 let text = self
                     .unavailable
                     .clone()
-                    .unwrap_or_else(|| "preparing…".into());
+                    .unwrap_or_else(|| "No preview: preparing…".into());
                 painter.text(
                     rect.center(),
                     egui::Align2::CENTER_CENTER,
-                    format!("No preview: {text}"),
+                    text,
                     egui::FontId::proportional(14.0),
                     egui::Color32::GRAY,
                 );
@@ -275,6 +301,11 @@ impl Preview {
             })
     }
 
+    /// The device the live scene runs on (its own headless one; see the module doc).
+    pub fn gpu_context(&self) -> Option<&GpuContext> {
+        self.live().map(LiveScene::ctx)
+    }
+
     fn live(&self) -> Option<&LiveScene> {
         self.gpu.as_ref().map(|g| &g.live)
     }
@@ -296,38 +327,61 @@ impl Preview {
             .map_or(0, crate::gpu::swarm::Swarm::count)
     }
 
-    /// Makes the render target match the panel's size and points the egui texture at it.
-    fn ensure_texture(&mut self) -> Option<egui::TextureId> {
+    /// The texture the picture is shown in, once a picture was copied into it.
+    fn ensure_texture(&mut self, ctx: &egui::Context) -> Option<egui::TextureId> {
         let gpu = self.gpu.as_mut()?;
-        match gpu.live.ensure_target(self.size_px) {
-            Ok(false) => {}
-            Ok(true) => {
-                let target = gpu.live.target()?;
-                let device = &gpu.live.ctx().device;
-                let mut renderer = gpu.render_state.renderer.write();
-                let filter = wgpu::FilterMode::Linear;
-                match gpu.texture {
-                    Some(id) => renderer.update_egui_texture_from_wgpu_texture(
-                        device,
-                        &target.color_view,
-                        filter,
-                        id,
-                    ),
-                    None => {
-                        gpu.texture = Some(renderer.register_native_texture(
-                            device,
-                            &target.color_view,
-                            filter,
-                        ));
-                    }
-                }
-            }
-            Err(e) => {
-                self.unavailable = Some(e.to_string());
-                return None;
-            }
+        let texture = gpu.texture.get_or_insert_with(|| {
+            let blank = egui::ColorImage::filled([1, 1], egui::Color32::TRANSPARENT);
+            ctx.load_texture("preview", blank, egui::TextureOptions::LINEAR)
+        });
+        gpu.shown_renders.map(|_| texture.id())
+    }
+
+    /// Copies a newly rendered picture into the texture (through the CPU: the picture is on
+    /// the preview's device, the texture on the window's).
+    fn show_picture(&mut self) -> Option<EditorError> {
+        let gpu = self.gpu.as_mut()?;
+        let renders = gpu.live.stats.renders;
+        if gpu.shown_renders == Some(renders) || gpu.live.scene().is_none() {
+            return None;
         }
-        gpu.texture
+        let texture = gpu.texture.as_mut()?;
+        match gpu.live.read_picture()? {
+            Ok(img) => {
+                let size = [img.width() as usize, img.height() as usize];
+                let image = egui::ColorImage::from_rgba_unmultiplied(size, img.as_raw());
+                texture.set(image, egui::TextureOptions::LINEAR);
+                gpu.shown_renders = Some(renders);
+                None
+            }
+            Err(e) => Some(EditorError::Preview {
+                what: "preview picture",
+                source: Box::new(e),
+            }),
+        }
+    }
+
+    /// Reports, once, a loss of the window's own device (egui cannot draw any more; the
+    /// document is still autosaved).
+    fn check_window(&mut self, st: &mut EditorState) {
+        let Some(gpu) = self.gpu.as_mut() else {
+            return;
+        };
+        if gpu.window_lost_reported {
+            return;
+        }
+        if let Some(why) = gpu.window.lost() {
+            gpu.window_lost_reported = true;
+            let msg = format!(
+                "the window's GPU device was lost ({why}): save and restart the editor \
+                 (unsaved work is autosaved)"
+            );
+            log::error!("{msg}");
+            st.report(EditorError::Preview {
+                what: "window",
+                source: msg.into(),
+            });
+        }
     }
 
     /// Brings the live scene up to date with the state (new pipelines after a recompile, the
@@ -336,6 +390,7 @@ impl Preview {
     /// the UI has handled its input.
     pub fn update(&mut self, st: &mut EditorState) {
         self.apply_marker_edits(st);
+        self.check_window(st);
         let config = self.volume.config(st.graph.settings.dims);
         let Some(gpu) = self.gpu.as_mut() else {
             return;
@@ -356,6 +411,11 @@ impl Preview {
             &mut out,
         );
         self.after_sync(&out);
+        if let Some(gpu) = self.gpu.as_mut().filter(|g| g.live.scene().is_some()) {
+            if let Err(e) = gpu.live.ensure_target(self.size_px) {
+                out.gpu("preview picture", e);
+            }
+        }
         if self.live().is_some_and(|l| l.scene().is_some()) {
             self.apply_rays(st, &mut out);
             let frame = FrameInputs {
@@ -375,6 +435,12 @@ impl Preview {
             if let Some(gpu) = self.gpu.as_mut() {
                 gpu.live.finish_frame(&layers, &frame, &mut out);
             }
+            if let Some(e) = self.show_picture() {
+                out.errors.push(e);
+            }
+        }
+        if let Some(note) = &out.device_lost {
+            self.unavailable = Some(note.clone());
         }
         if let Some(live) = self.live() {
             self.stats = live.stats.clone();
@@ -395,10 +461,13 @@ impl Preview {
         };
         if out.new_scene {
             self.unavailable = None;
-            self.framed = false;
-        } else if framing.is_none() {
+            // A scene made again on a new device keeps the user's camera.
+            if self.stats.device_resets == self.live().map_or(0, |l| l.stats.device_resets) {
+                self.framed = false;
+            }
+        } else if framing.is_none() && out.device_lost.is_none() {
             if let Some(EditorError::Preview { source, .. }) = out.errors.first() {
-                self.unavailable = Some(source.to_string());
+                self.unavailable = Some(format!("No preview: {source}"));
             }
         }
         if let Some(camera) = framing.filter(|_| !self.framed) {
@@ -434,8 +503,13 @@ impl Preview {
             Some([d, l, m]) => format!("density {d:.1} · lighting {l:.1} · mesh {m:.1} ms"),
             None => format!("rebuild {:.1} ms", stats.rebuild_ms),
         };
+        let resets = match stats.device_resets {
+            0 => String::new(),
+            1 => " · device recreated once".into(),
+            n => format!(" · device recreated {n} times"),
+        };
         format!(
-            "{} · {} triangles · {stages} · draw {:.1} ms",
+            "{} · {} triangles · {stages} · draw {:.1} ms{resets}",
             self.adapter, stats.triangles, stats.render_ms
         )
     }

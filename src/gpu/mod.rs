@@ -40,6 +40,8 @@ pub use stages::poisson_directions;
 pub const STEP_S: f32 = 1.0 / 60.0;
 
 use std::fmt;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// A GPU failure with a message fit for the user.
 #[derive(Debug, thiserror::Error)]
@@ -72,6 +74,79 @@ pub enum GpuError {
     /// A shader import could not be resolved.
     #[error(transparent)]
     Shader(#[from] crate::compile::shaders::ShaderError),
+    /// An allocation failed (a volume, mesh or picture too large for the adapter's memory).
+    #[error("out of GPU memory ({what}): {message}")]
+    OutOfMemory {
+        /// What was being made.
+        what: String,
+        /// wgpu's message.
+        message: String,
+    },
+    /// The device is gone (a driver reset, `Device::destroy`, or wgpu losing it after a failed
+    /// allocation); nothing made on it works any more.
+    #[error("GPU device lost: {0}")]
+    Lost(String),
+    /// wgpu reported an error outside any error scope (recorded by the device's handler).
+    #[error("GPU error: {0}")]
+    Uncaptured(String),
+}
+
+/// Uncaptured errors a context keeps until they are taken; later ones are dropped (and counted)
+/// so a device that fails every frame cannot grow the list without bound.
+const KEPT_ERRORS: usize = 16;
+
+/// Uncaptured errors logged in full; after these only the count grows, so a failure repeated
+/// every frame does not flood the log.
+const LOGGED_ERRORS: u64 = 32;
+
+/// What a device's lost callback and uncaptured-error handler recorded.
+#[derive(Default)]
+struct Health {
+    /// Why the device was lost, once it was.
+    lost: Mutex<Option<String>>,
+    /// Uncaptured errors not yet taken: (out of memory, message).
+    errors: Mutex<Vec<(bool, String)>>,
+    /// Uncaptured errors ever seen.
+    error_count: AtomicU64,
+}
+
+impl Health {
+    fn record(&self, err: &wgpu::Error) {
+        let n = self.error_count.fetch_add(1, Ordering::Relaxed);
+        let oom = matches!(err, wgpu::Error::OutOfMemory { .. });
+        // The source chain carries the detail (which resource, which limit).
+        let mut message = err.to_string();
+        let mut source = std::error::Error::source(err);
+        while let Some(s) = source {
+            message = format!("{message}: {s}");
+            source = s.source();
+        }
+        if n < LOGGED_ERRORS {
+            log::error!("uncaptured GPU error: {message}");
+        } else if n == LOGGED_ERRORS {
+            log::error!("further uncaptured GPU errors are counted, not logged");
+        }
+        if let Ok(mut errors) = self.errors.lock() {
+            if errors.len() < KEPT_ERRORS {
+                errors.push((oom, message));
+            }
+        }
+    }
+
+    fn lose(&self, reason: wgpu::DeviceLostReason, message: &str) {
+        let why = match (reason, message.is_empty()) {
+            (wgpu::DeviceLostReason::Destroyed, true) => "the device was destroyed".to_string(),
+            (wgpu::DeviceLostReason::Destroyed, false) => {
+                format!("the device was destroyed ({message})")
+            }
+            (_, true) => "unknown reason (a driver reset?)".to_string(),
+            (_, false) => message.to_string(),
+        };
+        log::error!("GPU device lost: {why}");
+        if let Ok(mut lost) = self.lost.lock() {
+            lost.get_or_insert(why);
+        }
+    }
 }
 
 /// The device and queue every stage uses, and what the adapter can do.
@@ -87,6 +162,8 @@ pub struct GpuContext {
     pub float32_filterable: bool,
     /// Whether GPU timestamp queries are available (and trusted: not on software adapters).
     pub timestamps: bool,
+    /// What the device's callbacks recorded, shared by every clone.
+    health: Arc<Health>,
 }
 
 impl fmt::Debug for GpuContext {
@@ -129,10 +206,20 @@ impl GpuContext {
         Ok(Self::from_parts(device, queue, adapter.get_info()))
     }
 
-    /// Wraps a device made elsewhere (e.g. by the editor's window).
+    /// Wraps a device made elsewhere (e.g. by the editor's window), and takes over its lost
+    /// callback and uncaptured-error handler: a lost device is reported by [`Self::lost`], an
+    /// uncaptured error is logged and kept for [`Self::take_errors`] instead of panicking
+    /// (wgpu's default). Each device has one of each, so wrap a device once; clone the context
+    /// to share it.
     pub fn from_parts(device: wgpu::Device, queue: wgpu::Queue, info: wgpu::AdapterInfo) -> Self {
         let f = device.features();
+        let health = Arc::new(Health::default());
+        let on_error = Arc::clone(&health);
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| on_error.record(&e)));
+        let on_lost = Arc::clone(&health);
+        device.set_device_lost_callback(move |reason, message| on_lost.lose(reason, &message));
         GpuContext {
+            health,
             float32_filterable: f.contains(wgpu::Features::FLOAT32_FILTERABLE),
             // A software adapter's timestamps can bracket the recording of a pass rather than
             // its execution (lavapipe reported 0.03 ms for a 240 ms density pass): wall time
@@ -159,6 +246,90 @@ impl GpuContext {
     /// Blocks until the GPU is idle.
     pub fn wait(&self) {
         let _ = self.device.poll(wgpu::PollType::wait_indefinitely());
+    }
+
+    /// Why the device was lost, once it was (the callback runs when wgpu polls the device:
+    /// [`Self::wait`] or [`Self::poll`]). A lost device stays lost: make a new context.
+    pub fn lost(&self) -> Option<String> {
+        self.health.lost.lock().ok().and_then(|l| l.clone())
+    }
+
+    /// Lets wgpu run finished work's callbacks (the lost callback among them) without waiting.
+    pub fn poll(&self) {
+        let _ = self.device.poll(wgpu::PollType::Poll);
+    }
+
+    /// The uncaptured errors recorded since the last call, oldest first (at most a few; see
+    /// [`Self::error_count`] for all of them).
+    pub fn take_errors(&self) -> Vec<GpuError> {
+        let Ok(mut errors) = self.health.errors.lock() else {
+            return Vec::new();
+        };
+        errors
+            .drain(..)
+            .map(|(oom, message)| {
+                if oom {
+                    GpuError::OutOfMemory {
+                        what: "uncaptured".into(),
+                        message,
+                    }
+                } else {
+                    GpuError::Uncaptured(message)
+                }
+            })
+            .collect()
+    }
+
+    /// Uncaptured errors the device reported since it was made.
+    pub fn error_count(&self) -> u64 {
+        self.health.error_count.load(Ordering::Relaxed)
+    }
+
+    /// Runs `f` inside out-of-memory and validation error scopes: an allocation that fails is
+    /// [`GpuError::OutOfMemory`], a validation error [`GpuError::Pipeline`] naming `what`, and
+    /// a device lost meanwhile [`GpuError::Lost`], instead of a panic or an invalid resource
+    /// used later. A failed allocation is told before `f`'s own error, which comes before a
+    /// validation error.
+    pub fn guarded<T>(
+        &self,
+        what: &str,
+        f: impl FnOnce() -> Result<T, GpuError>,
+    ) -> Result<T, GpuError> {
+        let oom = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = f();
+        // Scopes pop innermost first.
+        let validation = pollster::block_on(validation.pop());
+        let oom = pollster::block_on(oom.pop());
+        // A failed allocation explains whatever failed after it, so it is told first.
+        if let Some(e) = oom {
+            return Err(GpuError::OutOfMemory {
+                what: what.into(),
+                message: e.to_string(),
+            });
+        }
+        let value = value?;
+        if let Some(e) = validation {
+            return Err(GpuError::Pipeline {
+                stage: what.into(),
+                message: e.to_string(),
+            });
+        }
+        if let Some(why) = self.lost() {
+            return Err(GpuError::Lost(why));
+        }
+        Ok(value)
+    }
+
+    /// Reads an Rgba8 texture back as a picture (the editor copies the preview's picture to
+    /// the window's device this way).
+    pub fn read_picture(&self, texture: &wgpu::Texture) -> Result<image::RgbaImage, GpuError> {
+        let size = texture.size();
+        let raw = readback::read_texture(self, texture, 4, "picture")?;
+        image::RgbaImage::from_raw(size.width, size.height, raw).ok_or_else(|| GpuError::Readback {
+            what: "picture".into(),
+            message: "size mismatch".into(),
+        })
     }
 
     /// Runs `f` inside a validation error scope and returns its first error.

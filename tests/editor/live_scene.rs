@@ -4,7 +4,7 @@
 
 use super::*;
 use cascades::editor::live_scene::{self, FrameInputs, GraphInputs, LayerInputs, LiveScene};
-use cascades::gpu::{Camera, GpuContext, Scene};
+use cascades::gpu::{Camera, GpuContext, Scene, SceneConfig};
 use cascades::graph::Command;
 
 /// The mesh as bytes, to tell two meshes apart.
@@ -89,6 +89,162 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
     assert_eq!(live.stats.renders, 2);
     assert!(!live.busy());
     assert_ne!(mesh_bytes(&live), before, "the mesh follows the param");
+}
+
+/// The default graph compiled, for the device-loss tests.
+struct Rock {
+    graph: Graph,
+    compiled: cascades::compile::CompiledGraph,
+    params: Vec<[f32; 4]>,
+    lib: cascades::compile::shaders::ShaderLibrary,
+}
+
+impl Rock {
+    fn default_graph() -> Rock {
+        let reg = registry();
+        let lib = shaders();
+        let graph = graph::load(&root().join("graphs").join("cascades.ron")).unwrap();
+        let compiled = cascades::compile::compile(&graph, &reg, &lib).unwrap();
+        let params = compiled.layout.fill(&graph, &reg, 0.0);
+        Rock {
+            graph,
+            compiled,
+            params,
+            lib,
+        }
+    }
+
+    /// One update of `live` with a still camera and no layers, at `config`.
+    fn update(&self, live: &mut LiveScene, config: SceneConfig) -> live_scene::Outcome {
+        let graph = GraphInputs {
+            compiled: &self.compiled,
+            compiled_revision: 1,
+            shaders: &self.lib,
+            params: &self.params,
+            params_revision: 1,
+            config,
+        };
+        let layers = LayerInputs {
+            shaders: &self.lib,
+            waterfalls: &[],
+            waterfalls_revision: 1,
+            swarm: self.graph.swarm_or_default(),
+            swarm_revision: 1,
+        };
+        let frame = FrameInputs {
+            camera: Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)),
+            step_dt_s: None,
+            show_swarm: false,
+            reset_water: false,
+        };
+        live.update(&graph, &layers, &frame, [48, 32])
+    }
+}
+
+#[test]
+fn a_lost_device_is_reported_and_the_scene_comes_back_on_a_new_one() {
+    let rock = Rock::default_graph();
+    let unchanged = rock.graph.clone();
+    let mut live = LiveScene::new(GpuContext::headless().expect("a headless adapter (lavapipe)"));
+    let out = rock.update(&mut live, live_scene::draft_config());
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(live.stats.triangles > 1000, "{:?}", live.stats);
+
+    // The device goes away mid-session (as after a driver reset).
+    live.ctx().device.destroy();
+    let out = rock.update(&mut live, live_scene::draft_config());
+    let note = out.device_lost.clone().expect("the loss is reported");
+    assert!(
+        note.starts_with("GPU device lost: ") && note.ends_with("recreating the preview…"),
+        "{note}"
+    );
+    assert!(
+        out.errors.iter().any(|e| e.to_string().contains(&note)),
+        "the status line hears of it: {:?}",
+        out.errors
+    );
+    assert!(live.scene().is_none() && live.target().is_none() && live.water().is_none());
+    assert!(
+        live.device_lost() && live.busy(),
+        "a new device is on its way"
+    );
+
+    // The next update makes a new device and the scene again, from the same inputs.
+    let rebuilds = live.stats.rebuilds;
+    let out = rock.update(&mut live, live_scene::draft_config());
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(out.new_scene && out.device_lost.is_none());
+    assert!(!live.device_lost() && !live.busy());
+    assert_eq!(live.stats.device_resets, 1);
+    assert_eq!(live.stats.rebuilds, rebuilds + 1);
+    assert!(live.ctx().lost().is_none(), "a new device");
+    let mesh = live.scene().unwrap().mesh_stats(live.ctx()).unwrap();
+    assert!(mesh.triangles() > 1000, "the rock is back: {mesh:?}");
+    let picture = live
+        .read_picture()
+        .expect("a target")
+        .expect("it reads back");
+    let corner = picture.get_pixel(0, 0);
+    assert!(picture.pixels().any(|p| p != corner), "a picture again");
+    assert_eq!(rock.graph, unchanged, "the graph is the caller's");
+
+    // Nothing left over: the next update is quiet.
+    let out = rock.update(&mut live, live_scene::draft_config());
+    assert!(out.errors.is_empty() && out.device_lost.is_none() && !out.new_scene);
+}
+
+#[test]
+fn a_volume_too_large_for_the_adapter_is_a_message_and_is_not_retried_every_frame() {
+    let rock = Rock::default_graph();
+    let mut live = LiveScene::new(GpuContext::headless().expect("a headless adapter (lavapipe)"));
+    // Wider than any adapter's 3D textures: the scene's allocations fail.
+    let absurd = SceneConfig::new([1 << 17, 8, 8]);
+    let out = rock.update(&mut live, absurd.clone());
+    assert!(live.scene().is_none());
+    let message = out
+        .errors
+        .first()
+        .map(ToString::to_string)
+        .expect("a message, not a panic");
+    assert!(message.starts_with("preview"), "{message}");
+    // The same inputs are not tried again (no message every frame).
+    let out = rock.update(&mut live, absurd);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    // A volume that fits works on the same device.
+    let out = rock.update(&mut live, live_scene::draft_config());
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(out.new_scene && live.stats.triangles > 1000);
+}
+
+#[test]
+fn gpu_errors_outside_a_scope_are_recorded_not_panics_and_scopes_catch_allocations() {
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let too_big = ctx.device.limits().max_buffer_size.saturating_add(4);
+    let buffer = |ctx: &GpuContext| {
+        ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("too big"),
+            size: too_big,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        })
+    };
+    let caught = ctx.guarded("a huge buffer", || Ok(buffer(&ctx)));
+    let e = caught.err().expect("the scope catches it");
+    assert!(e.to_string().starts_with("a huge buffer: "), "{e}");
+    assert_eq!(ctx.error_count(), 0, "a caught error is not uncaptured");
+
+    // Outside any scope: logged and recorded instead of wgpu's default panic.
+    let _lost_cause = buffer(&ctx);
+    assert_eq!(ctx.error_count(), 1);
+    let errors = ctx.take_errors();
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(
+        errors[0].to_string().starts_with("GPU error: "),
+        "{}",
+        errors[0]
+    );
+    assert!(ctx.take_errors().is_empty(), "taken once");
+    assert!(ctx.lost().is_none());
 }
 
 /// The code of a source file under `src/editor/`, without its comments.

@@ -205,3 +205,58 @@ fn the_preview_steps_water_and_swarm_on_a_draft_volume() {
     assert!(h.state().preview.water_stats().unwrap().particles <= 64);
     assert!(h.state().state.last_error.is_none());
 }
+
+#[test]
+fn a_lost_preview_device_is_shown_and_replaced_while_the_graph_and_undo_stay() {
+    let mut h = gpu_harness(
+        state_with("device-lost", small_graph()),
+        egui::vec2(1000.0, 600.0),
+    );
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.4))
+        .unwrap();
+    h.step();
+    settle(&mut h);
+    let graph = h.state().state.graph.clone();
+    let undo = h.state().state.undo_len();
+    assert!(h.state().preview.stats.triangles > 0);
+
+    // The preview's own device goes away; egui's is another one and keeps drawing.
+    let lost = h.state().preview.gpu_context().unwrap().device.clone();
+    lost.destroy();
+    h.step();
+    let note = h
+        .state()
+        .preview
+        .unavailable
+        .clone()
+        .expect("the panel says why");
+    assert!(note.starts_with("GPU device lost: "), "{note}");
+    let status = h.state().state.last_error.as_ref().map(ToString::to_string);
+    assert!(
+        status
+            .as_deref()
+            .is_some_and(|s| s.contains("GPU device lost")),
+        "{status:?}"
+    );
+
+    // The next frames make a new device and the rock again.
+    settle(&mut h);
+    h.run();
+    let app = h.state();
+    assert!(
+        app.preview.unavailable.is_none(),
+        "{:?}",
+        app.preview.unavailable
+    );
+    assert_eq!(app.preview.stats.device_resets, 1);
+    assert!(app.preview.stats.triangles > 0, "{:?}", app.preview.stats);
+    assert!(
+        app.preview.gpu_context().unwrap().lost().is_none(),
+        "a new device"
+    );
+    assert!(app.preview.status().contains("device recreated once"));
+    assert_eq!(app.state.graph, graph, "the graph is untouched");
+    assert_eq!(app.state.undo_len(), undo, "so is the undo history");
+}
