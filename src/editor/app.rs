@@ -65,8 +65,8 @@ pub struct EditorApp {
 }
 
 impl EditorApp {
-    /// An app over `state`, previewing with `render_state`'s device (the window's, or a test's;
-    /// `None`: no preview). Offers to restore the recovery file if the last session left one.
+    /// An app over `state` in a window drawn by `render_state` (the window's, or a test's;
+    /// `None`: no preview; the preview makes a device of its own, see [`Preview::new`]). Offers to restore the recovery file if the last session left one.
     pub fn new(state: EditorState, render_state: Option<egui_wgpu::RenderState>) -> Self {
         let (dialog_tx, dialog_rx) = channel();
         let modal = state.recovery.exists().then_some(Modal::Restore);

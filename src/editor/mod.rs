@@ -68,7 +68,8 @@ pub fn default_graph() -> PathBuf {
 
 /// `setup` with a device request fit for the GPU scene: the optional features it uses (linear
 /// filtering of float volumes, timestamp queries) and the adapter's full limits (the mesh buffers
-/// are large). egui draws with the same device, so the preview is a texture egui samples.
+/// are large). The preview runs on a headless device of its own and falls back to this one
+/// (see [`preview`]).
 pub fn with_scene_device(setup: egui_wgpu::WgpuSetup) -> egui_wgpu::WgpuSetup {
     match setup {
         egui_wgpu::WgpuSetup::CreateNew(mut new) => {

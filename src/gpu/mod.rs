@@ -99,6 +99,21 @@ const KEPT_ERRORS: usize = 16;
 /// every frame does not flood the log.
 const LOGGED_ERRORS: u64 = 32;
 
+/// wgpu's message for `err`. A validation error's description already tells its causes; an
+/// out-of-memory error's only says "Out of Memory", so its causes (which call, which resource)
+/// are added.
+fn wgpu_message(err: &wgpu::Error) -> String {
+    let mut message = err.to_string();
+    if matches!(err, wgpu::Error::OutOfMemory { .. }) {
+        let mut source = std::error::Error::source(err);
+        while let Some(s) = source {
+            message = format!("{message}: {s}");
+            source = s.source();
+        }
+    }
+    message
+}
+
 /// What a device's lost callback and uncaptured-error handler recorded.
 #[derive(Default)]
 struct Health {
@@ -114,13 +129,7 @@ impl Health {
     fn record(&self, err: &wgpu::Error) {
         let n = self.error_count.fetch_add(1, Ordering::Relaxed);
         let oom = matches!(err, wgpu::Error::OutOfMemory { .. });
-        // The source chain carries the detail (which resource, which limit).
-        let mut message = err.to_string();
-        let mut source = std::error::Error::source(err);
-        while let Some(s) = source {
-            message = format!("{message}: {s}");
-            source = s.source();
-        }
+        let message = wgpu_message(err);
         if n < LOGGED_ERRORS {
             log::error!("uncaptured GPU error: {message}");
         } else if n == LOGGED_ERRORS {
@@ -305,7 +314,7 @@ impl GpuContext {
         if let Some(e) = oom {
             return Err(GpuError::OutOfMemory {
                 what: what.into(),
-                message: e.to_string(),
+                message: wgpu_message(&e),
             });
         }
         let value = value?;

@@ -229,7 +229,7 @@ fn gpu_errors_outside_a_scope_are_recorded_not_panics_and_scopes_catch_allocatio
         })
     };
     let caught = ctx.guarded("a huge buffer", || Ok(buffer(&ctx)));
-    let e = caught.err().expect("the scope catches it");
+    let e = caught.expect_err("the scope catches it");
     assert!(e.to_string().starts_with("a huge buffer: "), "{e}");
     assert_eq!(ctx.error_count(), 0, "a caught error is not uncaptured");
 
