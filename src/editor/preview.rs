@@ -411,7 +411,13 @@ impl Preview {
             &mut out,
         );
         self.after_sync(&out);
-        if let Some(gpu) = self.gpu.as_mut().filter(|g| g.live.scene().is_some()) {
+        // The panel sets the size while it is laid out; before that there is nothing to draw into.
+        let sized = self.size_px.iter().all(|s| *s > 0);
+        if let Some(gpu) = self
+            .gpu
+            .as_mut()
+            .filter(|g| sized && g.live.scene().is_some())
+        {
             if let Err(e) = gpu.live.ensure_target(self.size_px) {
                 out.gpu("preview picture", e);
             }
