@@ -1,14 +1,19 @@
 //! The workflows from a graph to a file through the GPU, shared by the command line and the
 //! editor: the graph's scene built and its mesh or density volume written out
 //! ([`bake_to_file`]), or a lit picture after the water and the swarm have run
-//! ([`render_to_png`]). `gpu` computes, `export` encodes; this module joins the two.
+//! ([`render_to_png`]). `gpu` computes, `export` encodes; this module joins the two. What can
+//! be checked without the GPU (the output's extension and folder, [`check_output`]) is checked
+//! before any GPU work; every allocation runs inside the GPU's error scopes
+//! ([`crate::gpu::allocating`]), so a refusal is a [`BakeError`], never a panic.
 
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::export::{check_png, write_mesh, write_png, write_volume, ExportError, IndexedMesh};
 use crate::export::{MeshFormat, VolumeFormat};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig};
-use crate::gpu::{GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, STEP_S};
+use crate::gpu::{
+    allocating, GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, STEP_S,
+};
 use crate::graph::Graph;
 use crate::nodes::NodeRegistry;
 use std::path::Path;
@@ -25,6 +30,88 @@ pub enum BakeError {
     /// The file could not be encoded or written.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// The output path cannot take the file (checked before any GPU work).
+    #[error("cannot write {path}: {reason}")]
+    Output {
+        /// The path given.
+        path: String,
+        /// Why not, in words (the OS error's text included).
+        reason: String,
+    },
+}
+
+/// Checks that a new file can be written at `path` before the GPU starts: it is not a folder,
+/// its folder exists, is a folder and takes new files (a probe file is made there and removed;
+/// the file itself is written atomically beside it later, the same way).
+pub fn check_writable(path: &Path) -> Result<(), BakeError> {
+    let fail = |reason: String| BakeError::Output {
+        path: path.display().to_string(),
+        reason,
+    };
+    if path.is_dir() {
+        return Err(fail("a folder of that name is in the way".into()));
+    }
+    let name = path
+        .file_name()
+        .ok_or_else(|| fail("the path names no file".into()))?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    match std::fs::metadata(dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(fail(format!("its folder {} does not exist", dir.display())));
+        }
+        Err(e) => {
+            return Err(fail(format!(
+                "its folder {} cannot be read: {e}",
+                dir.display()
+            )))
+        }
+        Ok(m) if !m.is_dir() => {
+            return Err(fail(format!("{} is not a folder", dir.display())));
+        }
+        Ok(_) => {}
+    }
+    let probe = dir.join(format!(
+        ".{}.{}.probe",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    match std::fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&probe)
+    {
+        Ok(f) => {
+            drop(f);
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(fail(format!(
+            "its folder {} takes no new files: {e}",
+            dir.display()
+        ))),
+    }
+}
+
+/// What a command writes, for [`check_output`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Output {
+    /// A mesh or volume file ([`bake_to_file`]).
+    Bake(BakeKind),
+    /// A PNG picture ([`render_to_png`]).
+    Picture,
+}
+
+/// Everything about an output path that needs no GPU: the extension names a format of `what`,
+/// and the file can be written ([`check_writable`]). Call it before any GPU work.
+pub fn check_output(path: &Path, what: Output) -> Result<(), BakeError> {
+    match what {
+        Output::Bake(kind) => kind.check(path)?,
+        Output::Picture => check_png(path)?,
+    }
+    check_writable(path)
 }
 
 /// A compiled graph on its way to the GPU: what [`bake_to_file`] and [`render_to_png`] build
@@ -62,6 +149,7 @@ impl Bake {
         })
     }
 
+    /// The scene (checked against the adapter's limits and memory budget first).
     fn scene(&self, ctx: &GpuContext) -> Result<Scene, BakeError> {
         Ok(Scene::new(
             ctx,
@@ -121,7 +209,7 @@ pub fn bake_to_file(
     kind: BakeKind,
     path: &Path,
 ) -> Result<Baked, BakeError> {
-    kind.check(path)?;
+    check_output(path, Output::Bake(kind))?;
     let scene = bake.scene(ctx)?;
     let generator = crate::compile::export::header(&bake.compiled, &bake.source);
     match kind {
@@ -191,14 +279,17 @@ pub fn render_to_png(
     picture: &Picture,
     path: &Path,
 ) -> Result<Rendered, BakeError> {
-    check_png(path)?;
+    check_output(path, Output::Picture)?;
+    RenderTarget::check_size(&ctx.device.limits(), picture.size)?;
     let mut scene = bake.scene(ctx)?;
     scene.quality = picture.quality;
     let target = RenderTarget::new(ctx, picture.size)?;
     let camera = scene.framing_camera();
     let mut notes = Vec::new();
     let water = if picture.water {
-        let mut w = Water::new(ctx, &scene, &bake.shaders, WaterConfig::default())?;
+        let mut w = allocating(ctx, "the water", || {
+            Water::new(ctx, &scene, &bake.shaders, WaterConfig::default())
+        })?;
         notes.extend(w.set_waterfalls(ctx, &scene, &graph.waterfalls));
         if !w.waterfalls().is_empty() {
             let vol = scene.read_density(ctx)?;
@@ -222,7 +313,9 @@ pub fn render_to_png(
     };
     let settings = graph.swarm_or_default();
     let swarm = if picture.swarm && settings.count > 0 {
-        let mut swarm = Swarm::new(ctx, &bake.shaders, &scene, &settings)?;
+        let mut swarm = allocating(ctx, "the dragonfly swarm", || {
+            Swarm::new(ctx, &bake.shaders, &scene, &settings)
+        })?;
         swarm.run(ctx, &scene, picture.steps, STEP_S);
         Some(swarm)
     } else {

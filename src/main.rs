@@ -1,12 +1,13 @@
 //! The `cascades` command line: parses arguments, calls the library, prints what it did, and
-//! turns failures into a message and a non-zero exit.
+//! turns failures into one message and exit code 1. What needs no GPU (arguments, output paths)
+//! is checked before any GPU work.
 
 use anyhow::Result;
-use cascades::bake::{self, Bake, BakeKind, Baked, Picture};
+use cascades::bake::{self, Bake, BakeKind, Baked, Output, Picture};
 use cascades::bench::{self, Line, Sink};
 use cascades::compile::{self, export::Target};
 use cascades::export;
-use cascades::gpu::{GpuContext, Quality};
+use cascades::gpu::{GpuContext, Quality, SceneConfig};
 use cascades::graph::{self, Graph};
 use cascades::Library;
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -103,9 +104,9 @@ struct VolumeArgs {
     /// Volume samples along X,Y,Z (default: the graph's settings.dims).
     #[arg(long, value_parser = parse_dims)]
     dims: Option<[u32; 3]>,
-    /// Mesh vertex capacity (default: 96 per texel of the volume's three faces, or as many as
-    /// the adapter can bind).
-    #[arg(long)]
+    /// Mesh vertex capacity, at least 1 (default: 96 per texel of the volume's three faces, or
+    /// as many as the adapter can bind).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     vertex_capacity: Option<u64>,
 }
 
@@ -263,10 +264,32 @@ fn quiet_device_select() {
     }
 }
 
+/// The error and its causes on one line, each cause left out where the text before it already
+/// says it (library errors often quote their source).
+fn message(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
+}
+
 fn main() -> ExitCode {
     init_logging();
     quiet_device_select();
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // A bad argument exits 1 like every other error; help and version exit 0.
+        Err(e) if e.use_stderr() => {
+            let _ = e.print();
+            return ExitCode::FAILURE;
+        }
+        Err(e) => e.exit(),
+    };
     let result = match cli.command.unwrap_or(Command::Edit { graph: None }) {
         Command::Edit { graph } => cascades::editor::run(graph).map(|()| ExitCode::SUCCESS),
         Command::Check { graphs } => check(&graphs),
@@ -280,7 +303,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", message(&e));
             ExitCode::FAILURE
         }
     }
@@ -292,9 +315,15 @@ fn check(paths: &[PathBuf]) -> Result<ExitCode> {
     for path in paths {
         let result = graph::load(path)
             .map_err(anyhow::Error::from)
-            .and_then(|g| Ok((compile::compile(&g, &lib.nodes, &lib.shaders)?, g)));
+            .and_then(|g| Ok((compile::compile(&g, &lib.nodes, &lib.shaders)?, g)))
+            .and_then(|(c, g)| {
+                // No adapter here: the dims are held against what every adapter offers.
+                let dims = SceneConfig::new(g.settings.dims).check_unknown_adapter()?;
+                Ok((c, g, dims))
+            });
         match result {
-            Ok((c, g)) => {
+            Ok((c, g, dims)) => {
+                let warnings = c.warnings.len() + usize::from(dims.is_some());
                 println!(
                     "ok    {}: \"{}\", {} nodes ({} emitted), {} param slots, {} bytes of WGSL, {} warning(s)",
                     path.display(),
@@ -303,16 +332,19 @@ fn check(paths: &[PathBuf]) -> Result<ExitCode> {
                     c.live.len(),
                     c.layout.slot_count,
                     c.library.len(),
-                    c.warnings.len()
+                    warnings
                 );
                 for w in &c.warnings {
                     println!("      {w}");
+                }
+                if let Some(w) = dims {
+                    println!("      warning: {w}");
                 }
             }
             Err(e) => {
                 failed += 1;
                 println!("FAIL  {}", path.display());
-                for line in format!("{e:#}").lines() {
+                for line in message(&e).lines() {
                     println!("      {line}");
                 }
             }
@@ -398,7 +430,7 @@ fn prepare(lib: &Library, path: &Path, args: &VolumeArgs) -> Result<(Graph, Bake
 
 fn render(args: &RenderArgs) -> Result<ExitCode> {
     let (out, water) = (&args.out, &args.water);
-    export::check_png(out)?;
+    bake::check_output(out, Output::Picture)?;
     let lib = Library::load()?;
     let (graph, bake) = prepare(&lib, &args.graph, &args.volume)?;
     let ctx = gpu()?;
@@ -427,7 +459,7 @@ fn render(args: &RenderArgs) -> Result<ExitCode> {
 }
 
 fn bake(path: &Path, out: &Path, args: &VolumeArgs, kind: BakeKind) -> Result<ExitCode> {
-    kind.check(out)?;
+    bake::check_output(out, Output::Bake(kind))?;
     let lib = Library::load()?;
     let (_, bake) = prepare(&lib, path, args)?;
     match bake::bake_to_file(&gpu()?, &bake, kind, out)? {

@@ -278,3 +278,199 @@ fn export_writes_nothing_when_one_file_cannot_be_written() {
         "older export"
     );
 }
+
+/// Runs `cascades` with `args`; returns the exit code and stderr + stdout, after checking that
+/// nothing panicked and the error is printed once.
+fn refused(args: &[&str]) -> (Option<i32>, String) {
+    let o = cascades(args);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stderr),
+        String::from_utf8_lossy(&o.stdout)
+    );
+    assert!(!text.contains("panicked"), "{args:?} panicked: {text}");
+    assert!(
+        text.matches("error:").count() <= 1,
+        "{args:?}: the error is printed more than once: {text}"
+    );
+    (o.status.code(), text)
+}
+
+#[test]
+fn a_volume_beyond_the_gpu_memory_is_refused_with_the_figures() {
+    let out = temp_dir("mesh-oom").join("x.glb");
+    let o = out.to_str().unwrap();
+    let (code, text) = refused(&[
+        "mesh",
+        "graphs/caves.ron",
+        "-o",
+        o,
+        "--dims",
+        "2048,2048,2048",
+    ]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("volume dims 2048x2048x2048"), "{text}");
+    assert!(
+        text.contains("MiB") && (text.contains("budget") || text.contains("allows")),
+        "{text}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn huge_vertex_capacities_are_refused_with_their_true_size() {
+    let out = temp_dir("mesh-capacity").join("x.glb");
+    let o = out.to_str().unwrap();
+    for n in ["576460752303423488", "18446744073709551615"] {
+        let (code, text) = refused(&[
+            "mesh",
+            "graphs/caves.ron",
+            "-o",
+            o,
+            "--dims",
+            "16,16,16",
+            "--vertex-capacity",
+            n,
+        ]);
+        assert_eq!(code, Some(1), "{text}");
+        assert!(text.contains(&format!("vertex capacity {n}")), "{text}");
+        assert!(text.contains("overflow 64 bits"), "{text}");
+        assert!(text.contains("per buffer"), "{text}");
+    }
+    assert!(!out.exists());
+}
+
+#[test]
+fn a_zero_vertex_capacity_is_refused() {
+    let out = temp_dir("mesh-zero").join("x.glb");
+    let (code, text) = refused(&[
+        "mesh",
+        "graphs/caves.ron",
+        "-o",
+        out.to_str().unwrap(),
+        "--dims",
+        "16,16,16",
+        "--vertex-capacity",
+        "0",
+    ]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("--vertex-capacity"), "{text}");
+    assert!(
+        !text.contains("adapter:"),
+        "refused after the GPU started: {text}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn check_holds_dims_against_the_limits_it_knows() {
+    let dir = temp_dir("check-dims");
+    let graph = |dims: &str| {
+        let path = dir.join(format!("d{}.ron", dims.replace(", ", "_")));
+        std::fs::write(
+            &path,
+            GOOD.replace(
+                "name: \"t\",",
+                &format!("name: \"t\", settings: (dims: ({dims})),"),
+            ),
+        )
+        .unwrap();
+        path
+    };
+    for dims in ["100000, 100000, 100000", "4294967295, 2, 2"] {
+        let path = graph(dims);
+        let (code, text) = refused(&["check", path.to_str().unwrap()]);
+        assert_eq!(code, Some(1), "{dims}: {text}");
+        assert!(text.contains("FAIL"), "{dims}: {text}");
+        assert!(text.contains("16384 samples per axis"), "{dims}: {text}");
+    }
+    // Beyond wgpu's defaults, but a big GPU might take it: a warning that says what check
+    // cannot know.
+    let path = graph("4096, 64, 64");
+    let (code, text) = refused(&["check", path.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("ok "), "{text}");
+    assert!(text.contains("warning: volume dims 4096x64x64"), "{text}");
+    assert!(
+        text.contains("does not know the adapter's own limits"),
+        "{text}"
+    );
+    let path = graph("96, 256, 96");
+    let (code, text) = refused(&["check", path.to_str().unwrap()]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("0 warning(s)"), "{text}");
+}
+
+#[test]
+fn outputs_are_checked_before_any_gpu_work() {
+    let dir = temp_dir("early-outputs");
+    let ro = dir.join("read-only");
+    std::fs::create_dir(&ro).unwrap();
+    let mut perms = std::fs::metadata(&ro).unwrap().permissions();
+    perms.set_readonly(true);
+    std::fs::set_permissions(&ro, perms).unwrap();
+    // Root writes anywhere: a read-only folder only counts where it is refused.
+    let ro_refuses = std::fs::write(ro.join("probe"), b"").is_err();
+    let folder = dir.join("a-folder.png");
+    std::fs::create_dir(&folder).unwrap();
+    let mut cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["render".into(), "/nonexistent/dir/x.png".into()],
+            "/nonexistent/dir",
+        ),
+        (
+            vec!["render".into(), folder.display().to_string()],
+            "folder",
+        ),
+        (
+            vec!["render".into(), dir.join("x.jpg").display().to_string()],
+            ".png",
+        ),
+        (
+            vec!["mesh".into(), "/nonexistent/dir/x.glb".into()],
+            "/nonexistent/dir",
+        ),
+        (
+            vec!["mesh".into(), dir.join("x.stl").display().to_string()],
+            ".glb",
+        ),
+        (
+            vec!["volume".into(), "/nonexistent/dir/x.npy".into()],
+            "/nonexistent/dir",
+        ),
+        (
+            vec!["volume".into(), dir.join("x.raw").display().to_string()],
+            ".npy",
+        ),
+    ];
+    if ro_refuses {
+        for (cmd, ext) in [("render", "png"), ("mesh", "ply"), ("volume", "vti")] {
+            let path = ro.join(format!("x.{ext}")).display().to_string();
+            cases.push((vec![cmd.into(), path], "takes no new files"));
+        }
+    }
+    for (args, want) in cases {
+        let (cmd, out) = (&args[0], &args[1]);
+        let (code, text) = refused(&[cmd, "graphs/caves.ron", "-o", out, "--dims", "16,16,16"]);
+        assert_eq!(code, Some(1), "{cmd} {out}: {text}");
+        assert!(
+            text.contains(out.as_str()) && text.contains(want),
+            "{cmd} {out}: {text}"
+        );
+        assert!(
+            !text.contains("adapter:"),
+            "{cmd} {out}: refused only after the GPU started: {text}"
+        );
+    }
+    let (code, text) = refused(&[
+        "render",
+        "graphs/caves.ron",
+        "-o",
+        "/nonexistent/dir/x.png",
+        "--size",
+        "0x0",
+    ]);
+    assert_eq!(code, Some(1), "{text}");
+    assert!(text.contains("0x0"), "{text}");
+    assert!(!text.contains("adapter:"), "{text}");
+}

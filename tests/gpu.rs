@@ -532,3 +532,91 @@ fn each_quality_level_adds_detail_and_displacement_only_up_close() {
     );
     assert_eq!(mean_abs_error(&m, &h), 0.0);
 }
+
+/// The scene of `g` at `cfg`.
+fn scene_at(g: &Graph, cfg: SceneConfig) -> Scene {
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(g, &reg, &lib).unwrap();
+    Scene::new(ctx(), &c, &lib, cfg, &c.layout.fill(g, &reg, 0.0)).unwrap()
+}
+
+#[test]
+fn the_draft_covers_the_graphs_world_and_takes_its_waterfalls() {
+    use cascades::editor::live_scene::draft_config;
+    use cascades::gpu::water::{Water, WaterConfig};
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let full = scene_at(&g, SceneConfig::new(g.settings.dims));
+    let draft_cfg = draft_config(g.settings.dims);
+    let draft = scene_at(&g, draft_cfg.clone());
+    let [x, y, z] = draft_cfg.dims;
+    assert!(x >= 48 && x == z && y > 2 * x, "{:?}", draft_cfg.dims);
+    assert!(
+        u64::from(x * y * z) < 96 * 256 * 96 / 2,
+        "a draft is coarser: {:?}",
+        draft_cfg.dims
+    );
+    let cell = draft.voxel_size();
+    let ((lo, hi), (dlo, dhi)) = (full.bounds(), draft.bounds());
+    assert!(
+        (lo - dlo).abs().max_element() <= cell && (hi - dhi).abs().max_element() <= cell,
+        "graph box {lo}..{hi}, draft box {dlo}..{dhi}, cell {cell}"
+    );
+    assert_eq!(draft.bounds(), draft_cfg.bounds());
+    let (f, d) = (full.framing_camera(), draft.framing_camera());
+    assert!((f.target - d.target).length() <= cell, "{f:?} {d:?}");
+    assert!((f.distance - d.distance).abs() <= 3.0 * cell, "{f:?} {d:?}");
+    // The seed's three waterfalls sit high on the rock: all inside the draft's box.
+    assert_eq!(g.waterfalls.len(), 3);
+    let mut water = Water::new(ctx(), &draft, &shaders(), WaterConfig::default()).unwrap();
+    let notes = water.set_waterfalls(ctx(), &draft, &g.waterfalls);
+    assert!(
+        !notes.iter().any(|n| n.contains("outside the volume")),
+        "{notes:?}"
+    );
+    assert_eq!(water.waterfalls().len(), 3, "{notes:?}");
+}
+
+#[test]
+fn the_footprint_is_what_the_scene_allocates() {
+    let g = basis_graph([24, 40, 24]);
+    let mut small = SceneConfig::new([17, 40, 20]);
+    small.vertex_capacity = Some(301);
+    for cfg in [SceneConfig::new(g.settings.dims), small] {
+        let fp = cfg.footprint(&ctx().device.limits()).unwrap();
+        let s = scene_at(&g, cfg.clone());
+        assert_eq!(fp.total_bytes(), s.memory_bytes(), "{cfg:?}: {fp:?}");
+        assert_eq!(
+            fp.vertex_capacity(),
+            s.mesh_stats(ctx()).unwrap().capacity,
+            "{cfg:?}"
+        );
+    }
+}
+
+#[test]
+fn refused_allocations_are_errors_not_panics() {
+    let max = ctx().device.limits().max_texture_dimension_3d;
+    let e = cascades::gpu::allocating(ctx(), "a test volume", || {
+        Ok(ctx().device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("too big"),
+            size: wgpu::Extent3d {
+                width: max + 1,
+                height: 2,
+                depth_or_array_layers: 2,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D3,
+            format: wgpu::TextureFormat::R32Float,
+            usage: wgpu::TextureUsages::STORAGE_BINDING,
+            view_formats: &[],
+        }))
+    })
+    .expect_err("must fail")
+    .to_string();
+    assert!(e.contains("a test volume"), "{e}");
+    // The device still works after the refusal.
+    let s = scene_at(&basis_graph([8, 8, 8]), SceneConfig::new([8, 8, 8]));
+    assert!(s.mesh_stats(ctx()).is_ok());
+}

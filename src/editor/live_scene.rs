@@ -40,13 +40,17 @@ pub struct PreviewStats {
     pub renders: u64,
 }
 
-/// The scene configuration of a draft preview: 64 x 64 x 64 with fewer occlusion rays,
-/// interactive on a software adapter.
-pub fn draft_config() -> SceneConfig {
+/// Samples of a draft preview volume, at most: the seed's 96 x 256 x 96 box at 64 x 170 x 64.
+pub const DRAFT_SAMPLES: u64 = 64 * 171 * 64;
+
+/// The scene configuration of a draft preview of a graph whose own dims are `graph_dims`: the
+/// same world box at a lower resolution (cubic cells, about [`DRAFT_SAMPLES`] samples) with
+/// fewer occlusion rays, interactive on a software adapter.
+pub fn draft_config(graph_dims: [u32; 3]) -> SceneConfig {
     SceneConfig {
         rays: 8,
         samples: 8,
-        ..SceneConfig::new([64, 64, 64])
+        ..SceneConfig::new(graph_dims).with_resolution(DRAFT_SAMPLES)
     }
 }
 

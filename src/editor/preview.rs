@@ -32,7 +32,8 @@ use eframe::egui_wgpu;
 pub enum PreviewVolume {
     /// The graph's own dims (what export and `cascades render` use).
     Graph,
-    /// 64 x 64 x 64 with fewer occlusion rays: interactive on a software adapter.
+    /// The graph's box at a lower resolution with fewer occlusion rays: interactive on a
+    /// software adapter.
     Draft,
 }
 
@@ -40,7 +41,7 @@ impl PreviewVolume {
     fn label(self) -> &'static str {
         match self {
             PreviewVolume::Graph => "graph volume",
-            PreviewVolume::Draft => "draft 64³",
+            PreviewVolume::Draft => "draft volume",
         }
     }
 
@@ -48,7 +49,7 @@ impl PreviewVolume {
     pub fn config(self, graph_dims: [u32; 3]) -> SceneConfig {
         match self {
             PreviewVolume::Graph => SceneConfig::new(graph_dims),
-            PreviewVolume::Draft => live_scene::draft_config(),
+            PreviewVolume::Draft => live_scene::draft_config(graph_dims),
         }
     }
 }

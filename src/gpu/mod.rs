@@ -31,7 +31,9 @@ pub mod water;
 
 pub use camera::Camera;
 pub use scene::{
-    wetness_dims, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, StageTimes, Work,
+    allocating, wetness_dims, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget,
+    Scene, SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
+    MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
 pub use stages::poisson_directions;
 

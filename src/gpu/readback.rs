@@ -94,7 +94,7 @@ pub fn read_texture_level(
     );
     ctx.queue.submit([enc.finish()]);
     let raw = map(ctx, &staging, what)?;
-    let mut out = Vec::with_capacity((row * size.height * layers) as usize);
+    let mut out = Vec::with_capacity(raw.len() / padded as usize * row as usize);
     for r in raw.chunks(padded as usize) {
         out.extend_from_slice(&r[..row as usize]);
     }

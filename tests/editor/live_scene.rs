@@ -31,6 +31,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
         reset_water: false,
     };
     let swarm = g.swarm_or_default();
+    let draft = live_scene::draft_config(g.settings.dims);
     let update = |live: &mut LiveScene, params: &[[f32; 4]], params_revision: u64| {
         let graph = GraphInputs {
             compiled: &compiled,
@@ -38,7 +39,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
             shaders: &lib,
             params,
             params_revision,
-            config: live_scene::draft_config(),
+            config: draft.clone(),
         };
         let layers = LayerInputs {
             shaders: &lib,
@@ -55,7 +56,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
     let params = compiled.layout.fill(&g, &reg, 0.0);
     let out = update(&mut live, &params, 1);
     assert!(out.new_scene);
-    assert_eq!(live.config().map(|c| c.dims), Some([64, 64, 64]));
+    assert_eq!(live.config().map(|c| c.dims), Some([64, 170, 64]));
     assert!(live.stats.triangles > 1000, "{:?}", live.stats);
     assert_eq!(live.stats.renders, 1, "a picture was rendered");
     assert_eq!(live.target().map(|t| t.size), Some(size_px));

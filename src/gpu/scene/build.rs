@@ -1,7 +1,7 @@
-//! Making a [`Scene`]: the adapter checks, then every texture, buffer and bind group of the
-//! volume stages and the rock renderer, then the first rebuild.
+//! Making a [`Scene`]: the adapter checks (`limits`), then every texture, buffer and bind group
+//! of the volume stages and the rock renderer, then the first rebuild, each inside error scopes.
 
-use super::encode::LIGHTING_RANGES;
+use super::limits::{allocating, Footprint, MemoryBudget};
 use super::work::{lattice_dims, wetness_dims, Window};
 use super::{Quality, Scene, SceneConfig};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -14,7 +14,7 @@ use crate::gpu::stages::{
 };
 use crate::gpu::timestamps::Timestamps;
 use crate::gpu::{GpuContext, GpuError};
-use crate::volume::mc::{self, Vertex};
+use crate::volume::mc;
 use wgpu::util::DeviceExt;
 
 fn texture_3d(
@@ -40,45 +40,6 @@ fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -
     })
 }
 
-/// Checks dims and buffer sizes against the adapter before anything is allocated.
-fn check_limits(ctx: &GpuContext, cfg: &SceneConfig, vertex_bytes: u64) -> Result<(), GpuError> {
-    let l = ctx.device.limits();
-    let [x, y, z] = cfg.dims;
-    if cfg.dims.iter().any(|d| *d < 2) {
-        return Err(GpuError::Limits(format!(
-            "volume dims {x}x{y}x{z}: each must be at least 2"
-        )));
-    }
-    let max3 = l.max_texture_dimension_3d;
-    if cfg.dims.iter().any(|d| *d > max3) {
-        return Err(GpuError::Limits(format!(
-            "volume dims {x}x{y}x{z} exceed this adapter's 3D texture limit of {max3} per axis"
-        )));
-    }
-    let groups = (u64::from(x - 1) * u64::from(z - 1)).div_ceil(64);
-    if groups > u64::from(l.max_compute_workgroups_per_dimension) {
-        return Err(GpuError::Limits(format!(
-            "volume dims {x}x{y}x{z}: an X-Z slice of {} cells is more than this adapter dispatches at once",
-            (x - 1) * (z - 1)
-        )));
-    }
-    let max_buf = l.max_buffer_size.min(l.max_storage_buffer_binding_size);
-    if vertex_bytes > max_buf {
-        return Err(GpuError::Limits(format!(
-            "the mesh buffer for {x}x{y}x{z} needs {} MiB; this adapter allows {} MiB per buffer (use smaller dims or a smaller vertex capacity)",
-            vertex_bytes >> 20,
-            max_buf >> 20
-        )));
-    }
-    if cfg.rays as usize > MAX_RAYS || cfg.rays == 0 || cfg.samples == 0 {
-        return Err(GpuError::Limits(format!(
-            "occlusion needs 1..={MAX_RAYS} rays and at least one sample (got {} rays, {} samples)",
-            cfg.rays, cfg.samples
-        )));
-    }
-    Ok(())
-}
-
 /// The graph's parameter buffer of `slots` and its bind group (group 1 of the graph stages).
 pub(super) fn params_buffer(
     ctx: &GpuContext,
@@ -100,9 +61,20 @@ pub(super) fn params_buffer(
     (buf, bg)
 }
 
+/// Bytes of mip level 0 of a texture, as allocated.
+fn texture_bytes(t: &wgpu::Texture) -> u64 {
+    let texel = t.format().block_copy_size(None).unwrap_or(0);
+    [t.width(), t.height(), t.depth_or_array_layers(), texel]
+        .iter()
+        .map(|v| u64::from(*v))
+        .product()
+}
+
 impl Scene {
     /// Creates the scene for `compiled` with the parameter buffer `params` (from
-    /// `compiled.layout.fill`) and generates the whole volume and mesh.
+    /// `compiled.layout.fill`) and generates the whole volume and mesh. The config is checked
+    /// against the adapter's limits and memory budget before anything is allocated, and what
+    /// the driver still refuses is an error, not a panic.
     pub fn new(
         ctx: &GpuContext,
         compiled: &CompiledGraph,
@@ -110,22 +82,46 @@ impl Scene {
         cfg: SceneConfig,
         params: &[[f32; 4]],
     ) -> Result<Self, GpuError> {
-        let stride = std::mem::size_of::<Vertex>() as u64;
-        let limits = ctx.device.limits();
-        let max_buf = limits
-            .max_buffer_size
-            .min(limits.max_storage_buffer_binding_size);
-        // The default shrinks to what the adapter can bind; an explicit capacity is honoured or
-        // refused.
-        let wanted = cfg
-            .vertex_capacity
-            .unwrap_or_else(|| cfg.default_capacity().min(max_buf / stride));
-        check_limits(ctx, &cfg, wanted * stride)?;
-        let [dx, dy, dz] = cfg.dims;
-        let window = Window::centred(dy, cfg.chunk_rows);
+        let budget = MemoryBudget::for_adapter(&ctx.info)?;
+        let footprint = cfg.check_adapter(&ctx.device.limits(), &budget)?;
+        let [x, y, z] = cfg.dims;
+        let what = format!(
+            "the scene's {x}x{y}x{z} volumes and mesh ({} MiB)",
+            footprint.total_bytes() >> 20
+        );
+        let mut scene = allocating(ctx, &what, || {
+            Self::allocate(ctx, compiled, lib, cfg, &footprint)
+        })?;
+        allocating(ctx, "the first rebuild", || {
+            scene.write_params(ctx, params);
+            scene.rebuild(ctx);
+            Ok(())
+        })?;
+        if log::log_enabled!(log::Level::Debug) {
+            // Only when debugging: wait, so a stalled stage shows up here.
+            ctx.wait();
+            log::debug!("first rebuild done");
+        }
+        Ok(scene)
+    }
+
+    /// Every texture, buffer and bind group of a scene whose `footprint` was checked.
+    fn allocate(
+        ctx: &GpuContext,
+        compiled: &CompiledGraph,
+        lib: &ShaderLibrary,
+        cfg: SceneConfig,
+        footprint: &Footprint,
+    ) -> Result<Self, GpuError> {
+        let window = Window::centred(cfg.dims[1], cfg.chunk_rows);
         let slots = window.slots;
-        let slot_capacity =
-            u32::try_from((wanted / u64::from(slots)).max(3)).unwrap_or(u32::MAX / 2);
+        debug_assert_eq!(slots, footprint.slots);
+        let slot_capacity = u32::try_from(footprint.slot_capacity).map_err(|_| {
+            GpuError::Limits(format!(
+                "{} vertices per mesh chunk exceed 32 bits",
+                footprint.slot_capacity
+            ))
+        })?;
         let d = &ctx.device;
         let layouts = Layouts::new(ctx);
         let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
@@ -153,8 +149,7 @@ impl Scene {
             min_filter: filter,
             ..Default::default()
         });
-        // Density, the lighting ranges, one per chunk, finalize.
-        let ring_slots = 1 + LIGHTING_RANGES as u32 + slots + 1;
+        let ring_slots = footprint.ring_slots;
         let config_ring = buffer(
             ctx,
             "volume configs",
@@ -175,11 +170,10 @@ impl Scene {
             usage: wgpu::BufferUsages::STORAGE,
         });
         let readable = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
-        let vertex_bytes = u64::from(slots) * u64::from(slot_capacity) * stride;
         let vertex_buf = buffer(
             ctx,
             "mesh vertices",
-            vertex_bytes,
+            footprint.vertex_bytes,
             readable | wgpu::BufferUsages::VERTEX,
         );
         let counters_buf = buffer(
@@ -256,14 +250,13 @@ impl Scene {
             &[frame_buf.as_entire_binding()],
         );
         let (params_buf, params_bg) = params_buffer(ctx, &layouts, compiled.layout.slot_count);
-        let voxel_size = 2.0 / (dx - 1) as f32;
+        let voxel_size = cfg.cell_size();
         let wet_dims = wetness_dims(cfg.dims);
-        let wet_bytes = wet_dims.iter().map(|d| u64::from(*d)).product::<u64>() * 4;
         // Created zeroed: dry rock until a water stage splats into it.
         let wet_buf = buffer(
             ctx,
             "wetness",
-            wet_bytes,
+            footprint.wetness_bytes,
             readable | wgpu::BufferUsages::COPY_DST,
         );
         let wet_uniform = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -282,19 +275,29 @@ impl Scene {
         );
         // One pair per stage: density, lighting, mesher.
         let timestamps = Timestamps::new(ctx, "stage timestamps", 3);
-        let texels = u64::from(dx) * u64::from(dy) * u64::from(dz);
-        let memory_bytes = texels * 8
-            + occlusion_dims
-                .iter()
-                .map(|d| u64::from(*d))
-                .product::<u64>()
-                * 4
-            + vertex_bytes
-            + table.len() as u64 * 4
-            + CONFIG_STRIDE * u64::from(ring_slots)
-            + wet_bytes
+        // What was allocated, counted from the resources themselves (the parameter buffer
+        // aside, as in `Footprint`).
+        let memory_bytes = [&density_tex, &occlusion_tex, &lighting_tex]
+            .into_iter()
+            .map(texture_bytes)
+            .chain(
+                [
+                    &config_ring,
+                    &rays_buf,
+                    &table_buf,
+                    &vertex_buf,
+                    &counters_buf,
+                    &draw_args_buf,
+                    &frame_buf,
+                    &wet_buf,
+                    &wet_uniform,
+                ]
+                .into_iter()
+                .map(wgpu::Buffer::size),
+            )
+            .sum::<u64>()
             + rock_textures.memory_bytes();
-        let mut scene = Scene {
+        let scene = Scene {
             voxel_size,
             window,
             slot_capacity,
@@ -330,13 +333,6 @@ impl Scene {
             time_s: 0.0,
             cfg,
         };
-        scene.write_params(ctx, params);
-        scene.rebuild(ctx);
-        if log::log_enabled!(log::Level::Debug) {
-            // Only when debugging: wait, so a stalled stage shows up here.
-            ctx.wait();
-            log::debug!("first rebuild done");
-        }
         Ok(scene)
     }
 }

@@ -8,16 +8,29 @@
 //! plus the rows whose occlusion rays reach them, and re-meshes the chunks those rows touch.
 //! The CPU only writes a few uniforms.
 //!
-//! By job: this file holds the config types and the scene's state; `build` allocates it,
-//! `work` is the window's arithmetic (pure, unit-tested), `encode` records and times the volume
-//! stages, `read` copies results back, and `render` draws the rock and its layers.
+//! World box and resolution are apart: a [`VolumeBox`] is the world a volume covers (the
+//! graph's: X spans [-1, 1] at the graph's dims, cells are cubes, Y is `dims.y - 1` of them),
+//! and `SceneConfig::dims` is how finely it is sampled; a draft samples the graph's box more
+//! coarsely ([`SceneConfig::with_resolution`]). The cell size, the bounds (which the water's
+//! and the swarm's box checks and the camera's framing read) all come from the two.
+//!
+//! By job: this file holds the config types and the scene's state; `limits` says what a
+//! config costs and whether an adapter holds it (before anything is allocated), `build`
+//! allocates it, `work` is the window's arithmetic (pure, unit-tested), `encode` records and
+//! times the volume stages, `read` copies results back, and `render` draws the rock and its
+//! layers.
 
 mod build;
 mod encode;
+mod limits;
 mod read;
 mod render;
 mod work;
 
+pub use limits::{
+    allocating, Footprint, MemoryBudget, BUDGET_ENV, DEFAULT_BUDGET_BYTES, MAX_AXIS_ANY_ADAPTER,
+    VERTEX_BYTES,
+};
 pub use render::{Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
@@ -41,11 +54,54 @@ pub enum Quality {
     High,
 }
 
+/// The world box a volume covers, apart from how finely it is sampled. X starts at -1 and Z
+/// at -1 (the shaders' origin), Y is centred on 0 (the roaming window starts there); cells are
+/// cubes at every resolution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VolumeBox {
+    /// World size along X, Y, Z, from the first texel to the last.
+    pub size: [f32; 3],
+}
+
+impl VolumeBox {
+    /// The box of a volume sampled at its own resolution `dims`: X spans [-1, 1] (2 units over
+    /// `dims.x - 1` cells), and Y and Z span `dims - 1` cells of that size. The graph's box is
+    /// `VolumeBox::of_dims(graph.settings.dims)`; the seed's 96 x 256 x 96 gives 2 x 5.33 x 2.
+    pub fn of_dims(dims: [u32; 3]) -> Self {
+        let cells = dims.map(|d| d.saturating_sub(1).max(1) as f32);
+        let cell = 2.0 / cells[0];
+        VolumeBox {
+            size: [2.0, cells[1] * cell, cells[2] * cell],
+        }
+    }
+
+    /// World size of one (cubic) cell when `dims` samples cover the box: X's size over its
+    /// cells.
+    pub fn cell_size(&self, dims: [u32; 3]) -> f32 {
+        self.size[0] / dims[0].saturating_sub(1).max(1) as f32
+    }
+
+    /// Samples that cover the box with `cells_x` cubic cells along X: Y and Z get as many cells
+    /// of that size as come nearest their own size (within half a cell).
+    pub fn dims_at(&self, cells_x: u32) -> [u32; 3] {
+        let cells_x = cells_x.max(1);
+        let cell = self.size[0] / cells_x as f32;
+        let cells = |size: f32| ((size / cell).round() as u32).max(1);
+        [
+            cells_x.saturating_add(1),
+            cells(self.size[1]).saturating_add(1),
+            cells(self.size[2]).saturating_add(1),
+        ]
+    }
+}
+
 /// Sizes and counts of a scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneConfig {
-    /// Density samples along X, Y, Z (cell corners).
+    /// Density samples along X, Y, Z (cell corners): the volume's resolution.
     pub dims: [u32; 3],
+    /// The world box the samples cover (the graph's, also for a draft of lower resolution).
+    pub world: VolumeBox,
     /// Occlusion rays per texel (the seed: 32).
     pub rays: u32,
     /// Samples per ray (the seed: 16).
@@ -59,10 +115,12 @@ pub struct SceneConfig {
 }
 
 impl SceneConfig {
-    /// The seed's lighting numbers at these dims.
+    /// The seed's lighting numbers at these dims, over their own box
+    /// ([`VolumeBox::of_dims`]).
     pub fn new(dims: [u32; 3]) -> Self {
         SceneConfig {
             dims,
+            world: VolumeBox::of_dims(dims),
             rays: 32,
             samples: 16,
             ray_fraction: 0.2,
@@ -71,11 +129,58 @@ impl SceneConfig {
         }
     }
 
+    /// The same world box sampled more coarsely: every axis's cells scaled by one factor (so
+    /// cells stay cubes) until the volume holds about `max_samples` samples; never finer than
+    /// `self.dims`. The seed's 96 x 256 x 96 within 64 x 171 x 64 samples gives 64 x 170 x 64.
+    pub fn with_resolution(self, max_samples: u64) -> Self {
+        let samples: f64 = self.dims.iter().map(|d| f64::from(*d)).product();
+        let factor = (max_samples as f64 / samples).cbrt().min(1.0);
+        let cells_x = (f64::from(self.dims[0].saturating_sub(1)) * factor).round() as u32;
+        SceneConfig {
+            dims: self.world.dims_at(cells_x),
+            ..self
+        }
+    }
+
+    /// The world box the samples cover.
+    pub fn world_box(&self) -> VolumeBox {
+        self.world
+    }
+
+    /// World size of one cell.
+    pub fn cell_size(&self) -> f32 {
+        self.world.cell_size(self.dims)
+    }
+
+    /// The world box a fresh scene of this config covers (its window centred on y = 0), as
+    /// [`Scene::bounds`] gives it.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.bounds_from(work::centred_first(self.dims[1]))
+    }
+
+    /// The world box of the window that starts at world slice `first`.
+    fn bounds_from(&self, first: i32) -> (Vec3, Vec3) {
+        let [dx, dy, dz] = self.dims.map(|d| i64::from(d) - 1);
+        let v = self.cell_size();
+        let lo = Vec3::new(-1.0, first as f32 * v, -1.0);
+        let hi = Vec3::new(
+            -1.0 + dx as f32 * v,
+            (i64::from(first) + dy) as f32 * v,
+            -1.0 + dz as f32 * v,
+        );
+        (lo, hi)
+    }
+
     /// The default capacity: 96 vertices per texel of the three box faces (a rock's surface is
     /// a few times its box's area; marching cubes emits about 2 triangles per surface cell).
+    /// Saturates rather than overflows for absurd dims (which the limits refuse anyway).
     pub fn default_capacity(&self) -> u64 {
         let [x, y, z] = self.dims.map(u64::from);
-        96 * (x * y + y * z + z * x)
+        let faces = x
+            .saturating_mul(y)
+            .saturating_add(y.saturating_mul(z))
+            .saturating_add(z.saturating_mul(x));
+        faces.saturating_mul(96)
     }
 }
 
@@ -208,15 +313,7 @@ impl Scene {
 
     /// World-space box the volume covers now.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        let [dx, dy, dz] = self.cfg.dims;
-        let v = self.voxel_size;
-        let lo = Vec3::new(-1.0, self.window.first as f32 * v, -1.0);
-        let hi = Vec3::new(
-            -1.0 + (dx - 1) as f32 * v,
-            (self.window.first + dy as i32 - 1) as f32 * v,
-            -1.0 + (dz - 1) as f32 * v,
-        );
-        (lo, hi)
+        self.cfg.bounds_from(self.window.first)
     }
 
     /// A camera that frames the volume.

@@ -1,6 +1,7 @@
 //! Copies of the scene's results back to the CPU: the mesh's counts and vertices, the density
 //! volume and the lighting volume, rows put back in world order.
 
+use super::limits::allocating;
 use super::{MeshStats, Scene};
 use crate::gpu::readback::{read_buffer, read_texture};
 use crate::gpu::{GpuContext, GpuError};
@@ -56,7 +57,9 @@ impl Scene {
 
     /// The density volume read back, rows in world order from the window's first slice.
     pub fn read_density(&self, ctx: &GpuContext) -> Result<Volume, GpuError> {
-        let raw = read_texture(ctx, &self.density_tex, 4, "density volume")?;
+        let raw = allocating(ctx, "reading the density volume back", || {
+            read_texture(ctx, &self.density_tex, 4, "density volume")
+        })?;
         let ring: Vec<f32> = bytemuck::pod_collect_to_vec(&raw);
         let [dx, dy, dz] = self.cfg.dims.map(|v| v as usize);
         let mut data = vec![0.0f32; dx * dy * dz];
@@ -79,7 +82,9 @@ impl Scene {
 
     /// The lighting volume read back (RGBA8: normal * 0.5 + 0.5, occlusion), world row order.
     pub fn read_lighting(&self, ctx: &GpuContext) -> Result<Vec<[u8; 4]>, GpuError> {
-        let raw = read_texture(ctx, &self.lighting_tex, 4, "lighting volume")?;
+        let raw = allocating(ctx, "reading the lighting volume back", || {
+            read_texture(ctx, &self.lighting_tex, 4, "lighting volume")
+        })?;
         let ring: Vec<[u8; 4]> = bytemuck::pod_collect_to_vec(&raw);
         let [dx, dy, dz] = self.cfg.dims.map(|v| v as usize);
         let mut out = vec![[0u8; 4]; dx * dy * dz];

@@ -1,6 +1,7 @@
 //! Drawing a [`Scene`]: the frame uniforms, the sky and rock pass with the [`Layer`]s drawn
 //! into it, and an offscreen [`RenderTarget`] read back as a picture.
 
+use super::limits::allocating;
 use super::Scene;
 use crate::gpu::readback::read_texture;
 use crate::gpu::stages::{FrameUniform, COLOR_FORMAT, DEPTH_FORMAT};
@@ -141,15 +142,27 @@ pub struct RenderTarget {
 }
 
 impl RenderTarget {
-    /// A target of `size` (clamped to the adapter's 2D limit).
+    /// A target of `size`; a size beyond the adapter's 2D limit (or of 0 pixels) is refused.
     pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
-        let max = ctx.device.limits().max_texture_dimension_2d;
+        Self::check_size(&ctx.device.limits(), size)?;
+        let what = format!("a {}x{} picture", size[0], size[1]);
+        allocating(ctx, &what, || Ok(Self::allocate(ctx, size)))
+    }
+
+    /// Whether an adapter with `limits` renders pictures of `size` (call it before any GPU
+    /// work).
+    pub fn check_size(limits: &wgpu::Limits, size: [u32; 2]) -> Result<(), GpuError> {
+        let max = limits.max_texture_dimension_2d;
         if size.iter().any(|s| *s == 0 || *s > max) {
             return Err(GpuError::Limits(format!(
                 "image size {}x{} must be between 1 and {max} per side on this adapter",
                 size[0], size[1]
             )));
         }
+        Ok(())
+    }
+
+    fn allocate(ctx: &GpuContext, size: [u32; 2]) -> Self {
         let extent = wgpu::Extent3d {
             width: size[0],
             height: size[1],
@@ -179,12 +192,12 @@ impl RenderTarget {
             wgpu::TextureUsages::RENDER_ATTACHMENT,
             "depth target",
         );
-        Ok(RenderTarget {
+        RenderTarget {
             color_view: color.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
             color,
             size,
-        })
+        }
     }
 
     /// Renders `scene` and reads the picture back.
@@ -216,7 +229,9 @@ impl RenderTarget {
             layers,
         );
         ctx.queue.submit([enc.finish()]);
-        let raw = read_texture(ctx, &self.color, 4, "image")?;
+        let raw = allocating(ctx, "reading the picture back", || {
+            read_texture(ctx, &self.color, 4, "image")
+        })?;
         image::RgbaImage::from_raw(self.size[0], self.size[1], raw).ok_or_else(|| {
             GpuError::Readback {
                 what: "image".into(),

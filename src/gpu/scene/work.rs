@@ -18,6 +18,11 @@ pub struct Work {
     pub dry: Option<Range<i32>>,
 }
 
+/// The lowest world slice of a window of `slices` rows centred on world slice 0.
+pub(super) fn centred_first(slices: u32) -> i32 {
+    -((i64::from(slices) - 1) / 2).clamp(0, i64::from(i32::MAX)) as i32
+}
+
 /// The world slices a volume of `slices` texel rows holds, and how its mesh is chunked.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) struct Window {
@@ -36,7 +41,7 @@ impl Window {
     /// The window centred on world slice 0, with enough slots for every chunk it can touch.
     pub fn centred(slices: u32, chunk_rows: u32) -> Self {
         Window {
-            first: -((slices as i32 - 1) / 2),
+            first: centred_first(slices),
             slices,
             chunk_rows,
             // One more than the cell rows need: a window that does not start on a chunk
