@@ -175,10 +175,10 @@ fn moving_a_waterfall_along_rays_is_one_undo_step() {
 
 #[test]
 fn dragging_a_waterfall_marker_moves_it_and_delete_over_it_removes_it() {
-    let mut h = gpu_harness(
-        state_with("gpu-drag", small_graph()),
-        egui::vec2(900.0, 600.0),
-    );
+    // A cube of a box, which the sphere fills in the picture (the preview frames the box).
+    let mut g = small_graph();
+    g.settings.dims = [64, 64, 64];
+    let mut h = gpu_harness(state_with("gpu-drag", g), egui::vec2(900.0, 600.0));
     settle(&mut h);
     // A waterfall on top of the sphere, with its own rate and spread.
     h.state_mut()
