@@ -31,6 +31,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
         reset_water: false,
     };
     let swarm = g.swarm_or_default();
+    let draft = live_scene::draft_config(g.settings.dims);
     let update = |live: &mut LiveScene, params: &[[f32; 4]], params_revision: u64| {
         let graph = GraphInputs {
             compiled: &compiled,
@@ -38,7 +39,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
             shaders: &lib,
             params,
             params_revision,
-            config: live_scene::draft_config(),
+            config: draft.clone(),
         };
         let layers = LayerInputs {
             shaders: &lib,
@@ -55,7 +56,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
     let params = compiled.layout.fill(&g, &reg, 0.0);
     let out = update(&mut live, &params, 1);
     assert!(out.new_scene);
-    assert_eq!(live.config().map(|c| c.dims), Some([64, 64, 64]));
+    assert_eq!(live.config().map(|c| c.dims), Some([64, 170, 64]));
     assert!(live.stats.triangles > 1000, "{:?}", live.stats);
     assert_eq!(live.stats.renders, 1, "a picture was rendered");
     assert_eq!(live.target().map(|t| t.size), Some(size_px));
@@ -146,13 +147,19 @@ fn a_lost_device_is_reported_and_the_scene_comes_back_on_a_new_one() {
     let rock = Rock::default_graph();
     let unchanged = rock.graph.clone();
     let mut live = LiveScene::new(GpuContext::headless().expect("a headless adapter (lavapipe)"));
-    let out = rock.update(&mut live, live_scene::draft_config());
+    let out = rock.update(
+        &mut live,
+        live_scene::draft_config(cascades::graph::DEFAULT_DIMS),
+    );
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     assert!(live.stats.triangles > 1000, "{:?}", live.stats);
 
     // The device goes away mid-session (as after a driver reset).
     live.ctx().device.destroy();
-    let out = rock.update(&mut live, live_scene::draft_config());
+    let out = rock.update(
+        &mut live,
+        live_scene::draft_config(cascades::graph::DEFAULT_DIMS),
+    );
     let note = out.device_lost.clone().expect("the loss is reported");
     assert!(
         note.starts_with("GPU device lost: ") && note.ends_with("recreating the preview…"),
@@ -171,7 +178,10 @@ fn a_lost_device_is_reported_and_the_scene_comes_back_on_a_new_one() {
 
     // The next update makes a new device and the scene again, from the same inputs.
     let rebuilds = live.stats.rebuilds;
-    let out = rock.update(&mut live, live_scene::draft_config());
+    let out = rock.update(
+        &mut live,
+        live_scene::draft_config(cascades::graph::DEFAULT_DIMS),
+    );
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     assert!(out.new_scene && out.device_lost.is_none());
     assert!(!live.device_lost() && !live.busy());
@@ -189,7 +199,10 @@ fn a_lost_device_is_reported_and_the_scene_comes_back_on_a_new_one() {
     assert_eq!(rock.graph, unchanged, "the graph is the caller's");
 
     // Nothing left over: the next update is quiet.
-    let out = rock.update(&mut live, live_scene::draft_config());
+    let out = rock.update(
+        &mut live,
+        live_scene::draft_config(cascades::graph::DEFAULT_DIMS),
+    );
     assert!(out.errors.is_empty() && out.device_lost.is_none() && !out.new_scene);
 }
 
@@ -211,7 +224,10 @@ fn a_volume_too_large_for_the_adapter_is_a_message_and_is_not_retried_every_fram
     let out = rock.update(&mut live, absurd);
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     // A volume that fits works on the same device.
-    let out = rock.update(&mut live, live_scene::draft_config());
+    let out = rock.update(
+        &mut live,
+        live_scene::draft_config(cascades::graph::DEFAULT_DIMS),
+    );
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     assert!(out.new_scene && live.stats.triangles > 1000);
 }
