@@ -459,13 +459,12 @@ impl EditorApp {
                 .add(egui::Button::new("Frame all").shortcut_text("F"))
                 .clicked()
             {
-                self.view.request_frame_all();
+                self.view.request_fit_all();
             }
             if ui.button("Arrange nodes").clicked() {
-                if let Err(e) = self.state.arrange() {
+                if let Err(e) = self.view.arrange(&mut self.state) {
                     self.state.report(e);
                 }
-                self.view.request_frame_all();
             }
             let previewing = self.state.preview.is_some();
             if ui

@@ -7,21 +7,38 @@
 
 use super::state::EditorState;
 use super::widgets::{param_editor, port_color};
-use crate::graph::{NodeId, PortRef};
+use crate::graph::{EditError, NodeId, PortRef};
 use crate::nodes::{NodeDef, ParamDef, PortType};
 use eframe::egui::{self, Color32, Pos2, Vec2};
 use egui_graph_edit as ge;
 use std::borrow::Cow;
-use std::collections::{HashMap, HashSet};
+use std::collections::{BTreeMap, HashMap, HashSet};
 use std::sync::Arc;
 
 type WidgetNodeId = ge::NodeId;
 
-/// A socket's type. The widget only connects sockets whose types compare equal; this type
-/// compares equal to every other so that the widget offers every connection and the editor
-/// decides, refusing a wrong one with a reason the user can read.
-#[derive(Clone, Copy, Debug)]
-pub struct SocketType(PortType);
+/// A socket: its type and which port it is. The widget only connects sockets whose types
+/// compare equal; this type compares equal to every other so that the widget offers every
+/// connection and the editor decides, refusing a wrong one with a reason the user can read.
+/// The port's identity lets a socket turn red while a wire that it would refuse is dragged.
+#[derive(Clone, Debug)]
+pub struct SocketType {
+    ty: PortType,
+    key: PortKey,
+}
+
+/// A widget port: its node, whether it is an output, its name.
+type PortKey = (WidgetNodeId, bool, Arc<str>);
+
+/// The colour of a socket that would refuse the wire being dragged.
+const REFUSED_SOCKET: Color32 = Color32::from_rgb(150, 30, 30);
+
+/// The widget's margin around a node's contents at zoom 1 (`egui_graph_edit`'s node margin):
+/// sockets sit this far outside the rows.
+const NODE_MARGIN: Vec2 = Vec2::new(15.0, 5.0);
+
+/// The zoom at which node text is the UI's own size (the widget scales the style by its zoom).
+const READABLE_ZOOM: f32 = 1.0;
 
 impl PartialEq for SocketType {
     fn eq(&self, _other: &Self) -> bool {
@@ -32,12 +49,16 @@ impl PartialEq for SocketType {
 impl Eq for SocketType {}
 
 impl ge::DataTypeTrait<ViewCtx> for SocketType {
-    fn data_type_color(&self, _ctx: &mut ViewCtx) -> Color32 {
-        port_color(self.0)
+    fn data_type_color(&self, ctx: &mut ViewCtx) -> Color32 {
+        if ctx.refused.contains_key(&self.key) {
+            REFUSED_SOCKET
+        } else {
+            port_color(self.ty)
+        }
     }
 
     fn name(&self) -> Cow<'_, str> {
-        Cow::Borrowed(self.0.name())
+        Cow::Borrowed(self.ty.name())
     }
 }
 
@@ -75,12 +96,28 @@ pub enum ViewResponse {
 
 impl ge::UserResponseTrait for ViewResponse {}
 
-/// Per-frame facts the node widgets draw from.
+/// Per-frame facts the node widgets draw from, and what they measured while drawing.
 #[derive(Debug, Default)]
 pub struct ViewCtx {
     error_node: Option<NodeId>,
     error_message: String,
     preview_node: Option<NodeId>,
+    /// The widget's zoom this frame.
+    zoom: f32,
+    /// While a wire is dragged: the sockets it cannot go to, with the reason.
+    refused: HashMap<PortKey, String>,
+    /// Where each drawn socket answers the pointer (its row and the socket), in screen points.
+    sockets: Vec<(PortKey, egui::Rect)>,
+    /// Each node's painted rectangle as last drawn, in screen points.
+    node_rects: HashMap<WidgetNodeId, egui::Rect>,
+}
+
+impl ViewCtx {
+    /// Notes a socket drawn at `socket` beside the row whose label is `label`.
+    fn add_socket(&mut self, key: PortKey, socket: Pos2, label: egui::Rect) {
+        let reach = egui::Rect::from_center_size(socket, Vec2::splat(24.0 * self.zoom));
+        self.sockets.push((key, reach.union(label)));
+    }
 }
 
 /// A widget node's data: the model node it shows and its definition.
@@ -143,7 +180,7 @@ impl ge::NodeDataTrait for NodeView {
     fn bottom_ui(
         &self,
         ui: &mut egui::Ui,
-        _node_id: WidgetNodeId,
+        node_id: WidgetNodeId,
         _graph: &ge::Graph<Self, SocketType, SocketValue>,
         ctx: &mut ViewCtx,
     ) -> Vec<ge::NodeResponse<ViewResponse, Self>> {
@@ -155,6 +192,31 @@ impl ge::NodeDataTrait for NodeView {
             ui.colored_label(Color32::from_rgb(255, 120, 120), short)
                 .on_hover_text(&ctx.error_message);
         }
+        // The widget paints the node's rounded bottom half a title bar below its contents.
+        let margin = NODE_MARGIN * ctx.zoom;
+        let mut painted = ui.min_rect().expand2(margin);
+        painted.max.y += 0.5 * ui.spacing().interact_size.y + 2.0 * margin.y;
+        ctx.node_rects.insert(node_id, painted);
+        Vec::new()
+    }
+
+    fn output_ui(
+        &self,
+        ui: &mut egui::Ui,
+        node_id: WidgetNodeId,
+        _graph: &ge::Graph<Self, SocketType, SocketValue>,
+        ctx: &mut ViewCtx,
+        param_name: &str,
+    ) -> Vec<ge::NodeResponse<ViewResponse, Self>> {
+        let doc = self
+            .def
+            .as_ref()
+            .and_then(|d| d.output(param_name))
+            .map(|o| format!("{} ({})", o.name, o.ty))
+            .unwrap_or_default();
+        let label = ui.label(param_name).on_hover_text(doc).rect;
+        let socket = egui::pos2(label.right() + NODE_MARGIN.x * ctx.zoom, label.center().y);
+        ctx.add_socket((node_id, true, param_name.into()), socket, label);
         Vec::new()
     }
 
@@ -208,12 +270,24 @@ impl ge::WidgetValueTrait for SocketValue {
     type UserState = ViewCtx;
     type NodeData = NodeView;
 
+    fn value_widget_connected(
+        &mut self,
+        param_name: &str,
+        node_id: WidgetNodeId,
+        ui: &mut egui::Ui,
+        ctx: &mut ViewCtx,
+        node: &NodeView,
+    ) -> Vec<ViewResponse> {
+        // The same row as unconnected: the label, its doc and where its socket answers.
+        self.value_widget(param_name, node_id, ui, ctx, node)
+    }
+
     fn value_widget(
         &mut self,
         param_name: &str,
-        _node_id: WidgetNodeId,
+        node_id: WidgetNodeId,
         ui: &mut egui::Ui,
-        _ctx: &mut ViewCtx,
+        ctx: &mut ViewCtx,
         node: &NodeView,
     ) -> Vec<ViewResponse> {
         match self {
@@ -224,11 +298,19 @@ impl ge::WidgetValueTrait for SocketValue {
                     .and_then(|d| d.input(param_name))
                     .map(|i| format!("{} ({}): {}", i.name, i.ty, i.doc))
                     .unwrap_or_default();
-                ui.label(param_name).on_hover_text(doc);
+                let label = ui.label(param_name).on_hover_text(doc).rect;
+                let socket = egui::pos2(
+                    ui.max_rect().left() - NODE_MARGIN.x * ctx.zoom,
+                    label.center().y,
+                );
+                ctx.add_socket((node_id, false, param_name.into()), socket, label);
                 Vec::new()
             }
             SocketValue::Param { def, value } => {
                 ui.label(param_name).on_hover_text(&def.doc);
+                // Values in the strong text colour: the widgets' default grey is hard to read
+                // on the node body.
+                ui.visuals_mut().override_text_color = Some(ui.visuals().strong_text_color());
                 if param_editor(ui, def, value) {
                     vec![ViewResponse::SetParam {
                         node: node.id,
@@ -288,11 +370,15 @@ fn build_ports(
     node_id: WidgetNodeId,
     def: &NodeDef,
 ) {
+    let socket = |ty: PortType, output: bool, name: &str| SocketType {
+        ty,
+        key: (node_id, output, name.into()),
+    };
     for i in &def.inputs {
         graph.add_input_param(
             node_id,
             i.name.clone(),
-            SocketType(i.ty),
+            socket(i.ty, false, &i.name),
             SocketValue::Port,
             ge::InputParamKind::ConnectionOnly,
             true,
@@ -302,7 +388,7 @@ fn build_ports(
         graph.add_input_param(
             node_id,
             p.name.clone(),
-            SocketType(PortType::Scalar),
+            socket(PortType::Scalar, false, &p.name),
             SocketValue::Param {
                 def: Box::new(p.clone()),
                 value: p.default.components().to_vec(),
@@ -312,7 +398,7 @@ fn build_ports(
         );
     }
     for o in &def.outputs {
-        graph.add_output_param(node_id, o.name.clone(), SocketType(o.ty));
+        graph.add_output_param(node_id, o.name.clone(), socket(o.ty, true, &o.name));
     }
 }
 
@@ -343,7 +429,10 @@ pub struct GraphView {
     /// The selection a drag started on, so the whole selection moves (the widget clears its
     /// selection on every press).
     drag_group: Option<Vec<WidgetNodeId>>,
+    /// Frame the graph for reading (a freshly opened or arranged graph) on the next frame.
     frame_all: bool,
+    /// Fit every node into the view, whatever the zoom (`F`), on the next frame.
+    fit_all: bool,
     last_rect: egui::Rect,
 }
 
@@ -362,15 +451,84 @@ impl Default for GraphView {
             moved: HashSet::new(),
             drag_group: None,
             frame_all: false,
+            fit_all: false,
             last_rect: egui::Rect::NOTHING,
         }
     }
 }
 
 impl GraphView {
-    /// Asks for "frame all" (fit every node in view) on the next frame.
+    /// Asks for the view of a freshly opened or arranged graph on the next frame: every node
+    /// if they all fit at a readable zoom (node text at the UI's own size), else the output
+    /// nodes and what feeds them at that zoom.
     pub fn request_frame_all(&mut self) {
         self.frame_all = true;
+    }
+
+    /// Asks for every node in view on the next frame, zooming out as far as that takes (`F`).
+    pub fn request_fit_all(&mut self) {
+        self.fit_all = true;
+    }
+
+    /// Each node's rectangle as last drawn, in graph units (ports and param rows included).
+    pub fn node_rects(&self) -> Vec<(NodeId, egui::Rect)> {
+        let zoom = self.widget.pan_zoom.zoom;
+        let mut out: Vec<(NodeId, egui::Rect)> = self
+            .ctx
+            .node_rects
+            .iter()
+            .filter_map(|(wid, r)| {
+                let id = self.to_model.get(wid)?;
+                let min = Pos2::from(self.model_pos(r.min));
+                Some((*id, egui::Rect::from_min_size(min, r.size() / zoom)))
+            })
+            .collect();
+        out.sort_by_key(|(id, _)| *id);
+        out
+    }
+
+    /// The graph position drawn at screen point `screen` (the inverse of [`Self::screen_pos`]).
+    pub fn model_pos(&self, screen: Pos2) -> [f32; 2] {
+        let w = screen - self.last_rect.min - self.widget.pan_zoom.pan;
+        let m = (w - self.offset) / self.widget.pan_zoom.zoom;
+        [m.x, m.y]
+    }
+
+    /// Lays the graph out in columns, outputs on the right and each node left of what it
+    /// feeds, spaced by the nodes' drawn sizes so that none overlaps another (one undo step),
+    /// then frames it for reading.
+    pub fn arrange(&mut self, st: &mut EditorState) -> Result<(), EditError> {
+        let sizes = self.model_sizes(st);
+        let moves = layered_layout(st, &sizes);
+        st.move_nodes(&moves)?;
+        self.sync(st);
+        self.frame_all = true;
+        Ok(())
+    }
+
+    /// Each model node's size in graph units: as drawn, or estimated from its rows when it
+    /// has not been drawn yet.
+    fn model_sizes(&self, st: &EditorState) -> HashMap<NodeId, Vec2> {
+        let zoom = self.widget.pan_zoom.zoom;
+        st.graph
+            .nodes
+            .iter()
+            .map(|(id, n)| {
+                let drawn = self
+                    .to_widget
+                    .get(id)
+                    .and_then(|w| self.ctx.node_rects.get(w))
+                    .map(|r| r.size() / zoom);
+                let size = drawn.unwrap_or_else(|| {
+                    let rows = st
+                        .registry
+                        .get(&n.kind)
+                        .map_or(1, |d| d.inputs.len() + d.params.len() + d.outputs.len());
+                    Vec2::new(200.0, 50.0 + rows as f32 * 24.0)
+                });
+                (*id, size)
+            })
+            .collect()
     }
 
     /// The widget's zoom factor (1 = graph units are points).
@@ -411,6 +569,7 @@ impl GraphView {
         self.widget.node_orientations.remove(wid);
         self.widget.node_order.retain(|n| *n != wid);
         self.widget.selected_nodes.retain(|n| *n != wid);
+        self.ctx.node_rects.remove(&wid);
         if let Some(id) = self.to_model.remove(&wid) {
             self.to_widget.remove(&id);
         }
@@ -529,36 +688,138 @@ impl GraphView {
         self.synced_revision = Some(st.revision);
     }
 
-    /// Fits every node into the view.
-    fn frame_all_now(&mut self, ui: &egui::Ui, st: &EditorState) {
+    /// Frames the graph: with `fit`, every node at whatever zoom that takes; else at a
+    /// readable zoom, every node if they fit, else the output nodes and what feeds them.
+    fn frame_now(&mut self, ui: &egui::Ui, st: &EditorState, fit: bool) {
         let rect = ui.max_rect();
-        let mut min = Vec2::splat(f32::MAX);
-        let mut max = Vec2::splat(f32::MIN);
-        for (id, wid) in &self.to_widget {
-            let Some(wpos) = self.widget.node_positions.get(*wid) else {
-                continue;
-            };
-            let m = Vec2::from(self.to_model_pos(*wpos));
-            let rows = st
+        let sizes = self.model_sizes(st);
+        let bounds = |ids: &mut dyn Iterator<Item = NodeId>| {
+            ids.filter_map(|id| {
+                let pos = st.graph.nodes.get(&id)?.pos.or_else(|| {
+                    let w = self.to_widget.get(&id)?;
+                    Some(self.to_model_pos(*self.widget.node_positions.get(*w)?))
+                })?;
+                let min = Pos2::from(pos);
+                Some(egui::Rect::from_min_size(min, sizes.get(&id).copied()?))
+            })
+            .reduce(|a, b| a.union(b))
+        };
+        let Some(all) = bounds(&mut st.graph.nodes.keys().copied()) else {
+            return;
+        };
+        let room = (rect.size() - Vec2::splat(40.0)).max(Vec2::splat(1.0));
+        let fits =
+            |r: egui::Rect, zoom: f32| r.width() * zoom <= room.x && r.height() * zoom <= room.y;
+        let fit_zoom = (room.x / all.width().max(1.0)).min(room.y / all.height().max(1.0));
+        let (target, focus) = if fit {
+            (fit_zoom.clamp(0.2, 1.0), all)
+        } else if fits(all, READABLE_ZOOM) {
+            (READABLE_ZOOM, all)
+        } else {
+            // The outputs and the nodes that feed them directly: what the graph makes.
+            let outputs: HashSet<NodeId> = st
                 .graph
                 .nodes
-                .get(id)
-                .and_then(|n| st.registry.get(&n.kind))
-                .map_or(1, |d| d.inputs.len() + d.params.len() + d.outputs.len());
-            min = min.min(m);
-            max = max.max(m + Vec2::new(200.0, 40.0 + rows as f32 * 24.0));
-        }
-        if min.x > max.x {
-            return;
-        }
-        let size = (max - min).max(Vec2::splat(1.0));
-        let fit = ((rect.width() - 40.0) / size.x).min((rect.height() - 40.0) / size.y);
-        let target = fit.clamp(0.2, 1.0);
+                .iter()
+                .filter(|(_, n)| {
+                    st.registry
+                        .get(&n.kind)
+                        .is_some_and(|d| d.role != crate::nodes::NodeRole::Function)
+                })
+                .map(|(id, _)| *id)
+                .collect();
+            let feeders = st
+                .graph
+                .edges
+                .iter()
+                .filter(|e| outputs.contains(&e.to.node))
+                .map(|e| e.from.node);
+            let mut ids = outputs.iter().copied().chain(feeders);
+            (READABLE_ZOOM, bounds(&mut ids).unwrap_or(all))
+        };
         let z0 = self.widget.pan_zoom.zoom;
         self.widget.zoom(ui, target / z0);
         self.track_zoom(z0);
-        let center = (min + max) * 0.5 * self.widget.pan_zoom.zoom + self.offset;
-        self.widget.pan_zoom.pan = rect.size() * 0.5 - center;
+        let zoom = self.widget.pan_zoom.zoom;
+        // Centred where it fits; else its right edge (the outputs) and its top in view.
+        let mut at = rect.center();
+        let mut anchor = focus.center();
+        if focus.width() * zoom > room.x {
+            anchor.x = focus.right();
+            at.x = rect.right() - 20.0;
+        } else {
+            at.x = rect.center().x;
+        }
+        if focus.height() * zoom > room.y {
+            anchor.y = focus.top();
+            at.y = rect.top() + 20.0;
+        } else {
+            at.y = rect.center().y;
+        }
+        let now = self.screen_pos_in(rect, [anchor.x, anchor.y]);
+        self.widget.pan_zoom.pan += at.to_vec2() - now.to_vec2();
+    }
+
+    /// [`Self::screen_pos`] for a view whose rectangle is `rect`.
+    fn screen_pos_in(&self, rect: egui::Rect, model: [f32; 2]) -> Pos2 {
+        let w = Vec2::from(model) * self.widget.pan_zoom.zoom + self.offset;
+        rect.min + self.widget.pan_zoom.pan + w
+    }
+
+    /// Zooms by `factor` keeping the graph point under `pointer` where it is.
+    fn zoom_about(&mut self, ui: &egui::Ui, factor: f32, pointer: Pos2) {
+        let anchor = self.model_pos(pointer);
+        let z0 = self.widget.pan_zoom.zoom;
+        self.widget.zoom(ui, factor);
+        self.track_zoom(z0);
+        let now = self.screen_pos(anchor);
+        self.widget.pan_zoom.pan += pointer - now;
+    }
+
+    /// While a wire is dragged: every socket at its other end that would refuse it, and why.
+    fn refused_sockets(&self, st: &EditorState) -> HashMap<PortKey, String> {
+        let mut out = HashMap::new();
+        let Some((_, origin)) = self.widget.connection_in_progress else {
+            return out;
+        };
+        let g = &self.widget.graph;
+        match origin {
+            ge::AnyParameterId::Output(o) => {
+                let Some(from) = self.output_ref(o) else {
+                    return out;
+                };
+                for (wid, node) in g.nodes.iter() {
+                    for (name, input) in &node.inputs {
+                        let is_port = g
+                            .inputs
+                            .get(*input)
+                            .is_some_and(|i| matches!(i.value, SocketValue::Port));
+                        let Some(to) = self.input_ref(*input).filter(|_| is_port) else {
+                            continue;
+                        };
+                        if let Some(why) = st.connection_problem(&from, &to) {
+                            out.insert((wid, false, name.as_str().into()), why);
+                        }
+                    }
+                }
+            }
+            ge::AnyParameterId::Input(i) => {
+                let Some(to) = self.input_ref(i) else {
+                    return out;
+                };
+                for (wid, node) in g.nodes.iter() {
+                    for (name, output) in &node.outputs {
+                        let Some(from) = self.output_ref(*output) else {
+                            continue;
+                        };
+                        if let Some(why) = st.connection_problem(&from, &to) {
+                            out.insert((wid, true, name.as_str().into()), why);
+                        }
+                    }
+                }
+            }
+        }
+        out
     }
 
     /// Updates the model-to-widget transform after the widget zoomed from `z0`.
@@ -592,11 +853,33 @@ impl GraphView {
         let keys_free = !ui.ctx().egui_wants_keyboard_input();
         let hovered = ui.rect_contains_pointer(self.last_rect);
         if keys_free && ui.input(|i| i.key_pressed(egui::Key::F) && i.modifiers.is_none()) {
-            self.frame_all = true;
+            self.fit_all = true;
         }
-        if self.frame_all && !self.to_widget.is_empty() && self.last_rect.width() > 50.0 {
-            self.frame_all_now(ui, st);
-            self.frame_all = false;
+        if (self.frame_all || self.fit_all)
+            && !self.to_widget.is_empty()
+            && self.last_rect.width() > 50.0
+        {
+            // Frame by the nodes' drawn sizes: wait a frame for nodes not drawn yet.
+            let measured = self
+                .to_model
+                .keys()
+                .all(|w| self.ctx.node_rects.contains_key(w));
+            if measured {
+                self.frame_now(ui, st, self.fit_all);
+                self.frame_all = false;
+                self.fit_all = false;
+            } else {
+                ui.ctx().request_repaint();
+            }
+        }
+        // The wheel zooms about the pointer (the widget would zoom about the view's centre).
+        if hovered && self.widget.node_finder.is_none() {
+            let wheel = ui.input(|i| i.smooth_scroll_delta.y);
+            let pointer = ui.input(|i| i.pointer.hover_pos());
+            if let (true, Some(p)) = (wheel != 0.0, pointer) {
+                ui.ctx().input_mut(|i| i.smooth_scroll_delta = Vec2::ZERO);
+                self.zoom_about(ui, (wheel * 0.002).exp(), p);
+            }
         }
         if keys_free
             && (hovered || !st.selection.is_empty())
@@ -614,6 +897,11 @@ impl GraphView {
                 (self.widget.selected_nodes.len() > 1).then(|| self.widget.selected_nodes.clone());
         }
         let selected_at_draw = self.widget.selected_nodes.clone();
+        self.ctx.zoom = self.widget.pan_zoom.zoom;
+        self.ctx.sockets.clear();
+        self.ctx.refused = self.refused_sockets(st);
+        // The widget paints wires after the nodes, over them; they move to this slot.
+        let wires_slot = ui.painter().add(egui::Shape::Noop);
         let z0 = self.widget.pan_zoom.zoom;
         let response = self.widget.draw_graph_editor(
             ui,
@@ -622,6 +910,19 @@ impl GraphView {
             Vec::new(),
         );
         self.track_zoom(z0);
+        wires_beneath_nodes(ui, wires_slot);
+        self.explain_refusal(ui, st);
+        // A press and its release in one frame (a quick click, or a slow frame): the widget
+        // selects the node, then clears the selection for the press; keep the click's.
+        if ui.input(|i| i.pointer.any_pressed()) {
+            let clicked = response.node_responses.iter().rev().find_map(|r| match r {
+                ge::NodeResponse::SelectNode(n) => Some(*n),
+                _ => None,
+            });
+            if let Some(n) = clicked {
+                self.widget.selected_nodes = vec![n];
+            }
+        }
 
         let mut resync = false;
         let mut deleted: Vec<NodeId> = Vec::new();
@@ -763,6 +1064,26 @@ impl GraphView {
         }
     }
 
+    /// While a wire is dragged over a socket that would refuse it, says why on the status line
+    /// before the drop.
+    fn explain_refusal(&self, ui: &egui::Ui, st: &mut EditorState) {
+        if self.widget.connection_in_progress.is_none() || self.ctx.refused.is_empty() {
+            return;
+        }
+        let Some(p) = ui.input(|i| i.pointer.hover_pos()) else {
+            return;
+        };
+        let why = self
+            .ctx
+            .sockets
+            .iter()
+            .filter(|(_, reach)| reach.contains(p))
+            .find_map(|(key, _)| self.ctx.refused.get(key));
+        if let Some(why) = why {
+            st.notify(why.clone());
+        }
+    }
+
     fn output_ref(&self, output: ge::OutputId) -> Option<PortRef> {
         let o = self.widget.graph.outputs.get(output)?;
         let node = self.widget.graph.nodes.get(o.node)?;
@@ -776,6 +1097,122 @@ impl GraphView {
         let name = node.inputs.iter().find(|(_, id)| *id == input)?.0.clone();
         Some(PortRef::new(*self.to_model.get(&i.node)?, name))
     }
+}
+
+/// Moves the wires the widget painted after `slot` (cubic Béziers: nodes have none) into
+/// `slot`, painted before the nodes, so that wires run beneath them as in Blender.
+fn wires_beneath_nodes(ui: &egui::Ui, slot: egui::layers::ShapeIdx) {
+    let layer = ui.layer_id();
+    let clip = ui.clip_rect();
+    ui.ctx().graphics_mut(|g| {
+        let list = g.entry(layer);
+        let mut wires = Vec::new();
+        for i in slot.0 + 1..list.next_idx().0 {
+            list.mutate_shape(egui::layers::ShapeIdx(i), |c| {
+                if matches!(c.shape, egui::Shape::CubicBezier(_)) {
+                    wires.push(std::mem::replace(&mut c.shape, egui::Shape::Noop));
+                }
+            });
+        }
+        list.set(slot, clip, egui::Shape::Vec(wires));
+    });
+}
+
+/// Node positions for [`GraphView::arrange`]: a column per distance from the outputs (the
+/// longest path to a node that feeds nothing), outputs on the right; in each column, nodes
+/// sit level with the inputs they feed, pushed down so that none overlaps the one above.
+fn layered_layout(st: &EditorState, sizes: &HashMap<NodeId, Vec2>) -> Vec<(NodeId, [f32; 2])> {
+    const GAP_X: f32 = 60.0;
+    const GAP_Y: f32 = 30.0;
+    /// Roughly a node row's height: an input lower on its node is fed from lower down.
+    const ROW: f32 = 22.0;
+    let g = &st.graph;
+    let mut column: BTreeMap<NodeId, usize> = g.nodes.keys().map(|id| (*id, 0)).collect();
+    // Bounded passes: a cycle (refused on connect, possible in a file) cannot loop forever.
+    for _ in 0..g.nodes.len() {
+        let mut changed = false;
+        for e in &g.edges {
+            let c = column.get(&e.to.node).copied().unwrap_or(0) + 1;
+            if let Some(from) = column.get_mut(&e.from.node) {
+                if *from < c {
+                    *from = c;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut columns: BTreeMap<usize, Vec<NodeId>> = BTreeMap::new();
+    for (id, c) in &column {
+        columns.entry(*c).or_default().push(*id);
+    }
+    let size = |id: &NodeId| sizes.get(id).copied().unwrap_or(Vec2::new(200.0, 100.0));
+    let old_y = |id: &NodeId| g.nodes.get(id).and_then(|n| n.pos).map_or(0.0, |p| p[1]);
+    let mut placed: HashMap<NodeId, [f32; 2]> = HashMap::new();
+    let mut left = 0.0f32;
+    for (c, ids) in &columns {
+        let width = ids.iter().map(|id| size(id).x).fold(0.0, f32::max);
+        if *c > 0 {
+            left -= GAP_X + width;
+        }
+        // Level with the inputs this node feeds (their mean), else where it was.
+        let mut wanted: Vec<(f32, f32, NodeId)> = ids
+            .iter()
+            .map(|id| {
+                let targets: Vec<f32> = g
+                    .edges
+                    .iter()
+                    .filter(|e| e.from.node == *id)
+                    .filter_map(|e| {
+                        let to = placed.get(&e.to.node)?;
+                        let row = g
+                            .nodes
+                            .get(&e.to.node)
+                            .and_then(|n| st.registry.get(&n.kind))
+                            .and_then(|d| d.inputs.iter().position(|i| i.name == e.to.port))
+                            .unwrap_or(0);
+                        Some(to[1] + row as f32 * ROW)
+                    })
+                    .collect();
+                let y = if targets.is_empty() {
+                    f32::MAX
+                } else {
+                    targets.iter().sum::<f32>() / targets.len() as f32
+                };
+                (y, old_y(id), *id)
+            })
+            .collect();
+        wanted.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(a.1.total_cmp(&b.1))
+                .then(a.2.cmp(&b.2))
+        });
+        let mut next_free = f32::MIN;
+        for (y, _, id) in wanted {
+            let y = if y == f32::MAX {
+                if next_free == f32::MIN {
+                    0.0
+                } else {
+                    next_free
+                }
+            } else {
+                y.max(next_free)
+            };
+            placed.insert(id, [left, y]);
+            next_free = y + size(&id).y + GAP_Y;
+        }
+    }
+    // Graph coordinates from the origin: the leftmost column at x = 0, the top node at y = 0.
+    let min_x = placed.values().map(|p| p[0]).fold(f32::MAX, f32::min);
+    let min_y = placed.values().map(|p| p[1]).fold(f32::MAX, f32::min);
+    let mut moves: Vec<(NodeId, [f32; 2])> = placed
+        .into_iter()
+        .map(|(id, p)| (id, [(p[0] - min_x).round(), (p[1] - min_y).round()]))
+        .collect();
+    moves.sort_by_key(|(id, _)| *id);
+    moves
 }
 
 /// Previews `node`'s first output, or goes back to the Density Output if it is previewed.

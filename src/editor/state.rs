@@ -427,8 +427,8 @@ impl EditorState {
         }
         if graph::upstream(g, [from.node]).contains(&to.node) {
             return Some(format!(
-                "cannot connect '{}' to '{}': it would make a cycle",
-                sdef.title, ddef.title
+                "cannot connect '{}' {}.{} to '{}' {}.{}: it would make a cycle",
+                sdef.title, from.node, out.name, ddef.title, to.node, inp.name
             ));
         }
         None
