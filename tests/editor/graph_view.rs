@@ -543,12 +543,13 @@ fn a_dragged_wire_marks_refused_sockets_and_says_why_before_the_drop() {
     assert_eq!(h.state().state.graph.edges, g.edges);
 }
 
-/// A click whose press and release arrive in the same frame.
+/// A click whose press and release arrive in the same frame (`Harness::event` would give
+/// each event a frame of its own).
 fn quick_click(h: &mut Harness<'_, EditorApp>, at: egui::Pos2) {
     h.hover_at(at);
     h.step();
     for pressed in [true, false] {
-        h.event(egui::Event::PointerButton {
+        h.input_mut().events.push(egui::Event::PointerButton {
             pos: at,
             button: egui::PointerButton::Primary,
             pressed,
