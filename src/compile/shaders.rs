@@ -22,6 +22,14 @@ const EMBEDDED: &[(&str, &str)] = embedded![
     "shared/rock",
     "shared/rock_sampled",
     "shared/volume",
+    "shared/density_out",
+    "shared/density_out_buffer",
+    "shared/occlusion_out",
+    "shared/occlusion_out_buffer",
+    "shared/lighting_out",
+    "shared/lighting_out_buffer",
+    "shared/density_sample",
+    "shared/density_sample_loads",
     "shared/frame",
     "shared/water",
     "shared/wetness",
@@ -72,12 +80,12 @@ pub enum ShaderError {
         name: String,
     },
     /// Reading from disk failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: {cause}")]
     Io {
         /// The path.
         path: String,
-        /// The cause.
-        source: std::io::Error,
+        /// The cause (part of the message, not a separate source, so it is said once).
+        cause: std::io::Error,
     },
 }
 
@@ -98,7 +106,7 @@ impl ShaderLibrary {
         let mut stack = vec![dir.to_owned()];
         let io = |p: &Path| {
             let path = p.display().to_string();
-            move |source| ShaderError::Io { path, source }
+            move |cause| ShaderError::Io { path, cause }
         };
         while let Some(d) = stack.pop() {
             for entry in std::fs::read_dir(&d).map_err(io(&d))? {

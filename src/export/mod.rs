@@ -1,7 +1,7 @@
 //! Files made from a graph: its shaders for other engines ([`export_shaders`], a folder written
 //! all or nothing), meshes (glTF binary, OBJ, PLY), density volumes (NumPy `.npy`, VTK `.vti`)
 //! and PNG pictures. Every file is encoded in memory first and written atomically, so a failure
-//! leaves nothing behind. No GPU here: `crate::bake` runs the GPU and hands the results over.
+//! leaves nothing behind. No GPU here: the `bake` module runs the GPU and hands the results over.
 
 mod folder;
 
@@ -24,12 +24,13 @@ pub enum ExportError {
         expected: &'static str,
     },
     /// Writing failed.
-    #[error("cannot write {path}: {source}")]
+    // The cause is part of the message, not a chained source, so it is printed once.
+    #[error("cannot write {path}: {cause}")]
     Io {
         /// The path.
         path: String,
         /// The cause.
-        source: std::io::Error,
+        cause: std::io::Error,
     },
     /// Encoding failed.
     #[error("{0}")]
@@ -116,14 +117,14 @@ pub fn check_png(path: &Path) -> Result<(), ExportError> {
 }
 
 pub(super) fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> ExportError + '_ {
-    move |source| ExportError::Io {
+    move |cause| ExportError::Io {
         path: path.display().to_string(),
-        source,
+        cause,
     }
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    crate::write_atomic(path, bytes).map_err(io_error(path))
+    crate::files::write_atomic(path, bytes).map_err(io_error(path))
 }
 
 /// An indexed mesh: triangle-soup vertices welded where they are bit-for-bit equal (the mesher
@@ -160,6 +161,8 @@ impl IndexedMesh {
 
 /// Writes a mesh in the format its extension names; `generator` goes into the file's header.
 pub fn write_mesh(path: &Path, mesh: &IndexedMesh, generator: &str) -> Result<(), ExportError> {
+    // The header is one comment line whatever the graph's name or path holds.
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match MeshFormat::from_path(path)? {
         MeshFormat::Glb => glb(mesh, generator)?,
         MeshFormat::Obj => obj(mesh, generator).into_bytes(),
@@ -307,6 +310,7 @@ fn glb(mesh: &IndexedMesh, generator: &str) -> Result<Vec<u8>, ExportError> {
 
 /// Writes a volume in the format its extension names.
 pub fn write_volume(path: &Path, vol: &Volume, generator: &str) -> Result<(), ExportError> {
+    let generator = &crate::compile::comment_text(generator);
     let bytes = match VolumeFormat::from_path(path)? {
         VolumeFormat::Npy => npy(vol),
         VolumeFormat::Vti => vti(vol, generator).into_bytes(),
@@ -369,6 +373,21 @@ pub fn write_png(path: &Path, img: &image::RgbaImage) -> Result<(), ExportError>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_write_error_says_its_cause_once() {
+        let path = std::env::temp_dir().join("cascades-no-such-folder/x.obj");
+        let err = write(&path, b"x").unwrap_err();
+        // What `{:#}` prints: the message and each source in turn.
+        let mut text = err.to_string();
+        let mut source = std::error::Error::source(&err);
+        while let Some(s) = source {
+            text += &format!(": {s}");
+            source = s.source();
+        }
+        assert_eq!(text.matches("os error").count(), 1, "{text}");
+        assert!(text.contains("x.obj"), "{text}");
+    }
 
     #[test]
     fn npy_header_is_aligned() {

@@ -2,8 +2,9 @@
 //! with the Rust mirrors of their uniforms. Explicit bind group layouts: the density sampler is
 //! filtering only where the adapter can filter r32float.
 
-use super::{bind, GpuContext, GpuError, Quality};
-use crate::compile::{shaders::ShaderLibrary, CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
+use super::{bind, volume_staging, GpuContext, GpuError, Quality};
+use crate::compile::shaders::{ShaderError, ShaderLibrary};
+use crate::compile::{CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
 
 /// Mirror of `VolumeConfig` in shaders/shared/volume.wgsl.
 #[repr(C)]
@@ -76,11 +77,23 @@ pub(super) fn stage_texture(
         sample_count: 1,
         dimension,
         format,
+        // COPY_DST: filled from a staging buffer where 3D storage textures fall short.
         usage: wgpu::TextureUsages::STORAGE_BINDING
             | wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST,
         view_formats: &[],
     })
+}
+
+/// Where a volume stage writes: a 3D storage texture, or its staging buffer where the device
+/// needs one (see [`super::volume_staging`]).
+fn volume_out(ctx: &GpuContext, format: wgpu::TextureFormat) -> bind::Slot {
+    if volume_staging::needed(ctx) {
+        bind::storage(false, wgpu::ShaderStages::COMPUTE)
+    } else {
+        bind::write_only(format, wgpu::TextureViewDimension::D3)
+    }
 }
 
 /// The layouts every pipeline is built against (made once per device).
@@ -101,7 +114,7 @@ pub struct Layouts {
 impl Layouts {
     /// Builds every layout on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> Self {
-        use bind::{storage, uniform, uniform_dynamic, volume, write_only};
+        use bind::{storage, uniform, uniform_dynamic, volume};
         // Every group of every stage numbers its bindings from 0.
         const _: () = assert!(PARAMS_BINDING == 0);
         let all = wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::VERTEX_FRAGMENT;
@@ -120,7 +133,7 @@ impl Layouts {
             params: layout("graph params", &[uniform(all)]),
             density: layout(
                 "density",
-                &[uniform_dynamic(compute), write_only(DENSITY_FORMAT, d3)],
+                &[uniform_dynamic(compute), volume_out(ctx, DENSITY_FORMAT)],
             ),
             occlusion: layout(
                 "occlusion",
@@ -129,7 +142,7 @@ impl Layouts {
                     bind::texture(d3, ctx.float32_filterable, compute),
                     bind::sampler(density_sampler, compute),
                     uniform(compute),
-                    write_only(OCCLUSION_FORMAT, d3),
+                    volume_out(ctx, OCCLUSION_FORMAT),
                 ],
             ),
             lighting: layout(
@@ -138,7 +151,7 @@ impl Layouts {
                     uniform_dynamic(compute),
                     volume(compute),
                     volume(compute),
-                    write_only(LIGHTING_FORMAT, d3),
+                    volume_out(ctx, LIGHTING_FORMAT),
                 ],
             ),
             mesher: layout(
@@ -260,10 +273,40 @@ fn rock_pipeline(
     )
 }
 
+/// The `//#import` substitutes (import, library file) of the volume stages on this device:
+/// buffer outputs where 3D storage textures fall short (see [`super::volume_staging`]), and
+/// texel-load interpolation where r32float cannot be filtered.
+fn volume_substitutes(ctx: &GpuContext) -> Vec<(&'static str, &'static str)> {
+    let mut subs = volume_staging::substitutes(ctx).to_vec();
+    if !ctx.float32_filterable {
+        subs.push(("shared/density_sample", "shared/density_sample_loads"));
+    }
+    subs
+}
+
+/// [`volume_substitutes`] with the files' text, as `resolve` takes them.
+fn volume_imports<'a>(
+    ctx: &GpuContext,
+    lib: &'a ShaderLibrary,
+) -> Result<Vec<(&'static str, &'a str)>, GpuError> {
+    volume_substitutes(ctx)
+        .into_iter()
+        .map(|(import, file)| {
+            let text = lib.get(file).ok_or_else(|| ShaderError::UnknownImport {
+                file: "(volume stages)".into(),
+                line: 0,
+                name: file.into(),
+            })?;
+            Ok((import, text))
+        })
+        .collect()
+}
+
 impl FixedPipelines {
     pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
-        let occlusion = lib.resolve("occlusion", &[])?;
-        let lighting = lib.resolve("lighting", &[])?;
+        let outputs = volume_imports(ctx, lib)?;
+        let occlusion = lib.resolve("occlusion", &outputs)?;
+        let lighting = lib.resolve("lighting", &outputs)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
@@ -306,7 +349,7 @@ impl GraphPipelines {
         compiled: &CompiledGraph,
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
-        let density = compiled.stage(lib, "density")?;
+        let density = compiled.stage_with(lib, "density", &volume_substitutes(ctx))?;
         let rock_source =
             compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         Ok(GraphPipelines {

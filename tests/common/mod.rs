@@ -1,5 +1,8 @@
 //! Helpers shared by the integration tests.
-#![allow(dead_code)]
+#![allow(
+    dead_code,
+    reason = "each test binary uses its own part of the shared helpers; `expect` would fail in the ones that use them all"
+)]
 
 use cascades::compile::shaders::ShaderLibrary;
 use cascades::nodes::NodeRegistry;

@@ -13,6 +13,7 @@ use crate::gpu::stages::{
     OCCLUSION_FORMAT,
 };
 use crate::gpu::timestamps::Timestamps;
+use crate::gpu::volume_staging::{Staged, VolumeStaging};
 use crate::gpu::{GpuContext, GpuError};
 use crate::volume::mc::{self, Vertex};
 use wgpu::util::DeviceExt;
@@ -139,6 +140,12 @@ impl Scene {
         let density_view = density_tex.create_view(&Default::default());
         let lighting_view = lighting_tex.create_view(&Default::default());
         let occlusion_view = occlusion_tex.create_view(&Default::default());
+        let staging = VolumeStaging::new(ctx, cfg.dims, occlusion_dims);
+        // What a volume stage writes: its texture, or its staging buffer.
+        let output = |texture, staged: fn(&VolumeStaging) -> &Staged| match &staging {
+            Some(s) => staged(s).binding(),
+            None => view(texture),
+        };
         let filter = if ctx.float32_filterable {
             wgpu::FilterMode::Linear
         } else {
@@ -204,7 +211,7 @@ impl Scene {
             ctx,
             "density",
             &layouts.density,
-            &[ring.clone(), view(&density_view)],
+            &[ring.clone(), output(&density_view, |s| &s.density)],
         );
         let occlusion_bg = bind::group(
             ctx,
@@ -215,7 +222,7 @@ impl Scene {
                 view(&density_view),
                 bind::sampler_resource(&sampler),
                 rays_buf.as_entire_binding(),
-                view(&occlusion_view),
+                output(&occlusion_view, |s| &s.occlusion),
             ],
         );
         let lighting_bg = bind::group(
@@ -226,7 +233,7 @@ impl Scene {
                 ring.clone(),
                 view(&density_view),
                 view(&occlusion_view),
-                view(&lighting_view),
+                output(&lighting_view, |s| &s.lighting),
             ],
         );
         let mesher_bg = bind::group(
@@ -293,7 +300,8 @@ impl Scene {
             + table.len() as u64 * 4
             + CONFIG_STRIDE * u64::from(ring_slots)
             + wet_bytes
-            + rock_textures.memory_bytes();
+            + rock_textures.memory_bytes()
+            + staging.as_ref().map_or(0, VolumeStaging::bytes);
         let mut scene = Scene {
             voxel_size,
             window,
@@ -306,7 +314,8 @@ impl Scene {
             params_bg,
             density_tex,
             lighting_tex,
-            _occlusion_tex: occlusion_tex,
+            occlusion_tex,
+            staging,
             density_view,
             lighting_view,
             config_ring,

@@ -99,6 +99,9 @@ impl Scene {
                 dz.div_ceil(4),
             );
         }
+        if let (Some(s), Some(_)) = (&self.staging, &work.density) {
+            s.density.copy_to(enc, &self.density_tex);
+        }
         if !work.lighting.is_empty() {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("lighting"),
@@ -118,6 +121,15 @@ impl Scene {
                     lz.div_ceil(4),
                 );
             }
+            if let Some(s) = &self.staging {
+                // The lighting pass reads the lattice from its texture: copy it in between.
+                drop(pass);
+                s.occlusion.copy_to(enc, &self.occlusion_tex);
+                pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("lighting"),
+                    timestamp_writes: None,
+                });
+            }
             pass.set_pipeline(&self.fixed.lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
@@ -126,6 +138,10 @@ impl Scene {
                     ((r.end - r.start) as u32).div_ceil(4),
                     dz.div_ceil(4),
                 );
+            }
+            drop(pass);
+            if let Some(s) = &self.staging {
+                s.lighting.copy_to(enc, &self.lighting_tex);
             }
         }
         for chunk in &work.chunks {

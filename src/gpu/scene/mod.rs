@@ -24,13 +24,14 @@ pub use work::{wetness_dims, Work};
 use super::rock_textures::RockTextures;
 use super::stages::{FixedPipelines, GraphPipelines, Layouts};
 use super::timestamps::Timestamps;
+use super::volume_staging::VolumeStaging;
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use glam::Vec3;
 use work::Window;
 
 /// Rendering quality of the rock.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Quality {
     /// Material and lighting only.
     Low,
@@ -126,8 +127,9 @@ pub struct Scene {
     params_bg: wgpu::BindGroup,
     density_tex: wgpu::Texture,
     lighting_tex: wgpu::Texture,
-    /// Kept alive for its view in the occlusion and lighting bind groups.
-    _occlusion_tex: wgpu::Texture,
+    occlusion_tex: wgpu::Texture,
+    /// Where the volume stages write instead of the textures, on devices that need it.
+    staging: Option<VolumeStaging>,
     density_view: wgpu::TextureView,
     lighting_view: wgpu::TextureView,
     config_ring: wgpu::Buffer,
