@@ -7,7 +7,7 @@ use cascades::bench::{self, Line, Sink};
 use cascades::compile::{self, export::Target};
 use cascades::export;
 use cascades::gpu::{GpuContext, Quality};
-use cascades::graph::{self, Graph};
+use cascades::graph::Graph;
 use cascades::Library;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::io::Write as _;
@@ -290,7 +290,7 @@ fn check(paths: &[PathBuf]) -> Result<ExitCode> {
     let lib = Library::load()?;
     let mut failed = 0;
     for path in paths {
-        let result = graph::load(path)
+        let result = cascades::load_graph(path)
             .map_err(anyhow::Error::from)
             .and_then(|g| Ok((compile::compile(&g, &lib.nodes, &lib.shaders)?, g)));
         match result {
@@ -360,7 +360,7 @@ fn list_nodes(json: bool) -> Result<ExitCode> {
 
 fn export(path: &Path, targets: &[TargetArg], out: &Path) -> Result<ExitCode> {
     let lib = Library::load()?;
-    let g = graph::load(path)?;
+    let g = cascades::load_graph(path)?;
     let stem = path
         .file_stem()
         .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
@@ -382,7 +382,7 @@ fn gpu() -> Result<GpuContext> {
 
 /// A graph loaded with `--dims` applied and compiled for a scene.
 fn prepare(lib: &Library, path: &Path, args: &VolumeArgs) -> Result<(Graph, Bake)> {
-    let mut graph = graph::load(path)?;
+    let mut graph = cascades::load_graph(path)?;
     if let Some(d) = args.dims {
         graph.settings.dims = d;
     }

@@ -466,6 +466,50 @@ pub enum NodeLoadError {
     },
 }
 
+/// What [`NodeRegistry::overlay_dir`] did besides adding node types.
+#[derive(Debug, Default)]
+pub struct Overlay {
+    /// Node types that replaced one already present.
+    pub overridden: Vec<Override>,
+    /// Files that did not load; the others did.
+    pub problems: Vec<NodeLoadError>,
+}
+
+/// A user node type that replaced one with its id.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Override {
+    /// The id.
+    pub id: String,
+    /// The replacing file.
+    pub path: PathBuf,
+    /// The file of the replaced definition (`nodes/...` for the shipped library).
+    pub replaced: PathBuf,
+}
+
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> NodeLoadError {
+    let path = path.to_owned();
+    move |cause| NodeLoadError::Io { path, cause }
+}
+
+/// The `*.ron` files in the category folders of `dir`, sorted.
+fn node_files(dir: &Path) -> Result<Vec<PathBuf>, NodeLoadError> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).map_err(io_error(dir))? {
+        let category = entry.map_err(io_error(dir))?.path();
+        if !category.is_dir() {
+            continue;
+        }
+        for file in std::fs::read_dir(&category).map_err(io_error(&category))? {
+            let path = file.map_err(io_error(&category))?.path();
+            if path.extension().is_some_and(|e| e == "ron") {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    Ok(files)
+}
+
 /// All node types known to the program, by id (sorted, so iteration is deterministic).
 #[derive(Debug, Clone, Default)]
 pub struct NodeRegistry {
@@ -512,30 +556,90 @@ impl NodeRegistry {
     ///
     /// Stops at the first broken file so the caller can keep the last good registry.
     pub fn load_dir(dir: &Path) -> Result<Self, NodeLoadError> {
-        let mut files = Vec::new();
-        let io = |path: &Path| {
-            let path = path.to_owned();
-            move |cause| NodeLoadError::Io { path, cause }
-        };
-        for entry in std::fs::read_dir(dir).map_err(io(dir))? {
-            let category = entry.map_err(io(dir))?.path();
-            if !category.is_dir() {
-                continue;
-            }
-            for file in std::fs::read_dir(&category).map_err(io(&category))? {
-                let path = file.map_err(io(&category))?.path();
-                if path.extension().is_some_and(|e| e == "ron") {
-                    files.push(path);
-                }
-            }
-        }
-        files.sort();
         let mut reg = NodeRegistry::default();
-        for path in files {
-            let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+        for path in node_files(dir)? {
+            let text = std::fs::read_to_string(&path).map_err(io_error(&path))?;
             reg.insert(Self::parse_def(&path, &text)?)?;
         }
         Ok(reg)
+    }
+
+    /// Loads every `<category>/<id>.ron` of a library built into the program (see
+    /// [`crate::shipped_nodes`]), as strictly as [`NodeRegistry::load_dir`]. Messages name the
+    /// files `nodes/<category>/<id>.ron`.
+    pub fn load_embedded(dir: &include_dir::Dir<'_>) -> Result<Self, NodeLoadError> {
+        let mut files: Vec<(PathBuf, &str)> = Vec::new();
+        for category in dir.dirs() {
+            for file in category.files() {
+                if file.path().extension().is_some_and(|e| e == "ron") {
+                    let path = Path::new("nodes").join(file.path());
+                    let text = file.contents_utf8().ok_or_else(|| NodeLoadError::Io {
+                        path: path.clone(),
+                        cause: std::io::Error::new(
+                            std::io::ErrorKind::InvalidData,
+                            "the file is not UTF-8",
+                        ),
+                    })?;
+                    files.push((path, text));
+                }
+            }
+        }
+        files.sort_by(|a, b| a.0.cmp(&b.0));
+        let mut reg = NodeRegistry::default();
+        for (path, text) in files {
+            reg.insert(Self::parse_def(&path, text)?)?;
+        }
+        Ok(reg)
+    }
+
+    /// Adds the node types of a user folder (laid out like `nodes/`) over this registry. A type
+    /// with the id of one already present replaces it (and is listed in
+    /// [`Overlay::overridden`]); a file that does not load is listed in [`Overlay::problems`]
+    /// (with `file:line:col` where it did not parse) and the rest still load. Two files of the
+    /// folder with one id are a problem: the first one stays. A missing folder adds nothing.
+    pub fn overlay_dir(&mut self, dir: &Path) -> Overlay {
+        let mut overlay = Overlay::default();
+        if !dir.is_dir() {
+            return overlay;
+        }
+        let files = match node_files(dir) {
+            Ok(files) => files,
+            Err(e) => {
+                overlay.problems.push(e);
+                return overlay;
+            }
+        };
+        let mut seen: BTreeMap<String, PathBuf> = BTreeMap::new();
+        for path in files {
+            let def = match std::fs::read_to_string(&path)
+                .map_err(io_error(&path))
+                .and_then(|text| Self::parse_def(&path, &text))
+            {
+                Ok(def) => def,
+                Err(e) => {
+                    overlay.problems.push(e);
+                    continue;
+                }
+            };
+            if let Some(other) = seen.get(&def.id) {
+                overlay.problems.push(NodeLoadError::Duplicate {
+                    path: path.clone(),
+                    id: def.id.clone(),
+                    other: other.clone(),
+                });
+                continue;
+            }
+            seen.insert(def.id.clone(), path.clone());
+            if let Some(old) = self.defs.get(&def.id) {
+                overlay.overridden.push(Override {
+                    id: def.id.clone(),
+                    path,
+                    replaced: old.source.clone(),
+                });
+            }
+            self.defs.insert(def.id.clone(), def);
+        }
+        overlay
     }
 
     /// Adds a definition; an id already present is an error.

@@ -11,28 +11,20 @@ use std::time::Instant;
 const GENERATED_NODES: usize = 200;
 
 /// The graphs the compile and editor benches measure, with the names their lines carry: the
-/// files given (none: every `.ron` in `graphs/`), then a generated 200-node graph.
+/// files given (none: every shipped preset, see [`crate::preset_names`]), then a generated 200-node graph.
 pub fn graphs(lib: &Library, given: &[PathBuf]) -> Result<Vec<(String, Graph)>, BenchError> {
-    let paths = if given.is_empty() {
-        let dir = crate::data_dir().join("graphs");
-        let io = |cause| BenchError::Io {
-            path: dir.display().to_string(),
-            cause,
-        };
-        let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-            .map_err(io)?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "ron"))
-            .collect();
-        paths.sort();
-        paths
+    let args: Vec<PathBuf> = if given.is_empty() {
+        crate::preset_names()
+            .iter()
+            .map(|n| crate::preset_arg(n))
+            .collect()
     } else {
         given.to_vec()
     };
-    let mut graphs = Vec::with_capacity(paths.len() + 1);
-    for path in paths {
-        let g = crate::graph::load(&path)?;
-        graphs.push((path.display().to_string(), g));
+    let mut graphs = Vec::with_capacity(args.len() + 1);
+    for arg in args {
+        let g = crate::load_graph(&arg)?;
+        graphs.push((crate::graph_source(&arg).to_string(), g));
     }
     graphs.push((
         format!("generated-{GENERATED_NODES}"),

@@ -26,6 +26,9 @@ pub enum BenchError {
     /// A graph file did not load.
     #[error(transparent)]
     Load(#[from] crate::graph::LoadError),
+    /// A graph argument (file or `@preset`) did not load.
+    #[error(transparent)]
+    Source(#[from] crate::GraphSourceError),
     /// A graph did not compile.
     #[error(transparent)]
     Compile(#[from] crate::compile::CompileError),

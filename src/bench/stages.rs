@@ -35,7 +35,7 @@ pub fn gpu(
     sink: &mut dyn Sink,
 ) -> Result<(), BenchError> {
     let paths = if opts.graphs.is_empty() {
-        vec![crate::data_dir().join("graphs/cascades.ron")]
+        vec![crate::preset_arg(crate::editor::DEFAULT_PRESET)]
     } else {
         opts.graphs.clone()
     };
@@ -46,7 +46,7 @@ pub fn gpu(
     };
     let adapter = ctx.adapter_name();
     for path in &paths {
-        let mut g = crate::graph::load(path)?;
+        let mut g = crate::load_graph(path)?;
         for &dims in &dims_list {
             g.settings.dims = dims;
             let compiled = crate::compile::compile(&g, &lib.nodes, &lib.shaders)?;

@@ -103,10 +103,17 @@ pub fn export(
             message,
         };
         let body = compiled
-            .stage(lib, stage)
+            .stage_mapped(lib, stage, &[])
             .map_err(|e| err("wgsl", e.to_string()))?;
-        let wgsl = format!("// {head}\n{body}");
-        let (naga, info) = naga_check(&wgsl).map_err(|(_, m)| err("wgsl", m))?;
+        let first = format!("// {head}\n");
+        let wgsl = format!("{first}{}", body.text);
+        let (naga, info) = naga_check(&wgsl).map_err(|(offset, m)| {
+            // Named by the shader file and line it came from, past the header line.
+            let at = offset
+                .and_then(|o| o.checked_sub(first.len()))
+                .and_then(|o| body.locate_offset(o));
+            err("wgsl", at.map_or(m.clone(), |at| format!("{at}: {m}")))
+        })?;
         modules.push(Module {
             name,
             wgsl,

@@ -150,6 +150,17 @@ impl CompiledGraph {
         stage: &str,
         substitutes: &[(&str, &str)],
     ) -> Result<String, ShaderError> {
+        self.stage_mapped(lib, stage, substitutes).map(|r| r.text)
+    }
+
+    /// Like [`CompiledGraph::stage_with`], with the map from lines of the text back to the
+    /// shader files (see [`shaders::SourceMap`]).
+    pub fn stage_mapped(
+        &self,
+        lib: &ShaderLibrary,
+        stage: &str,
+        substitutes: &[(&str, &str)],
+    ) -> Result<shaders::Resolved, ShaderError> {
         let module = self.module_text();
         let mut extra = vec![(GRAPH_IMPORT, module.as_str())];
         for (import, file) in substitutes {
@@ -160,7 +171,7 @@ impl CompiledGraph {
             })?;
             extra.push((*import, text));
         }
-        lib.resolve(stage, &extra)
+        lib.resolve_mapped(stage, &extra)
     }
 
     /// The node responsible for a byte offset of `library`, if any.

@@ -88,10 +88,7 @@ impl EditorApp {
     /// Starts watching `nodes/` and `shaders/` (repaints `ctx` on a change).
     pub fn watch_libraries(&mut self, ctx: &egui::Context) {
         let ctx = ctx.clone();
-        let dirs = [
-            self.state.config.nodes_dir.as_path(),
-            self.state.config.shaders_dir.as_path(),
-        ];
+        let dirs = self.state.config.watched_dirs();
         match HotReload::new(&dirs, move || ctx.request_repaint()) {
             Ok(h) => self.hot_reload = Some(h),
             Err(e) => self.state.report(EditorError::HotReload(e)),
@@ -315,7 +312,7 @@ impl EditorApp {
             .as_ref()
             .and_then(|p| p.parent())
             .map(|p| p.to_owned())
-            .unwrap_or_else(|| crate::data_dir().join("graphs"))
+            .unwrap_or_else(super::default_graph_dir)
     }
 
     fn save(&mut self, ctx: &egui::Context, then: Option<Pending>) {
@@ -335,7 +332,7 @@ impl EditorApp {
         let tx = self.dialog_tx.clone();
         let ctx = ctx.clone();
         let dir = self.start_dir();
-        let name = format!("{}.ron", self.state.file_label().trim_end_matches(".ron"));
+        let name = format!("{}.ron", self.state.file_stem());
         std::thread::spawn(move || {
             let picked = rfd::FileDialog::new()
                 .set_title("Save graph as")
@@ -370,7 +367,7 @@ impl EditorApp {
         let tx = self.dialog_tx.clone();
         let ctx = ctx.clone();
         let dir = self.start_dir();
-        let stem = self.state.file_label().trim_end_matches(".ron").to_owned();
+        let stem = self.state.file_stem();
         std::thread::spawn(move || {
             let exts = kind.extensions();
             let picked = rfd::FileDialog::new()

@@ -61,9 +61,24 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
 ];
 
-/// The graph opened when none is named: `graphs/cascades.ron` in the data dir.
-pub fn default_graph() -> PathBuf {
-    crate::data_dir().join("graphs").join("cascades.ron")
+/// The name of the preset opened when no graph is named.
+pub const DEFAULT_PRESET: &str = "cascades";
+
+/// The graph opened when none is named: `graphs/cascades.ron` of the source tree when running
+/// in one, else the shipped preset `@cascades`.
+pub fn default_graph() -> crate::GraphSource {
+    crate::graph_source(&crate::preset_arg(DEFAULT_PRESET))
+}
+
+/// Where file dialogs start when the document has no file: the source tree's `graphs/`, else
+/// the current directory (a folder that exists, so a dialog never proposes a missing one).
+pub fn default_graph_dir() -> PathBuf {
+    crate::source_tree()
+        .map(|t| t.join("graphs"))
+        .filter(|d| d.is_dir())
+        .and_then(|d| std::path::absolute(d).ok())
+        .or_else(|| std::env::current_dir().ok())
+        .unwrap_or_default()
 }
 
 /// `setup` with a device request fit for the GPU scene: the optional features it uses (linear
@@ -223,11 +238,20 @@ pub fn headless_render_state() -> Result<egui_wgpu::RenderState, String> {
     .map_err(|e| e.to_string())
 }
 
-/// Opens the editor window on `path` (default [`default_graph`]) and runs until it closes.
+/// Opens the editor window on `path` (a file or `@preset`, see [`crate::graph_source`];
+/// default [`default_graph`]) and runs until it closes.
 pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
-    let path = path.unwrap_or_else(default_graph);
+    let source = path.map_or_else(default_graph, |p| crate::graph_source(&p));
     let config = EditorConfig::from_env();
-    let state = EditorState::open_startup(config, Some(&path))?;
+    let state = match source {
+        crate::GraphSource::File(path) => EditorState::open_startup(config, Some(&path))?,
+        crate::GraphSource::Preset(name) => {
+            let graph = crate::load_graph(&crate::preset_arg(&name))?;
+            let mut state = EditorState::open_startup(config, None)?;
+            state.set_preset(&name, graph);
+            state
+        }
+    };
     let title = format!("Cascades Studio - {}", state.file_label());
     let mut options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()

@@ -68,21 +68,35 @@ pub struct Stats {
 pub struct EditorConfig {
     /// Folder for `recent.txt` and the recovery file.
     pub state_dir: PathBuf,
-    /// Folder of the node library (watched for hot reload).
+    /// Folder of the node library, loaded strictly (watched for hot reload); an empty path
+    /// means the library built into the program.
     pub nodes_dir: PathBuf,
-    /// Folder of the shader library (watched for hot reload).
+    /// Folder of the shader library (watched for hot reload); the built-in copy when it is
+    /// not a folder.
     pub shaders_dir: PathBuf,
+    /// The user's node folders, loaded over the library (watched for hot reload).
+    pub user_nodes_dirs: Vec<PathBuf>,
 }
 
 impl EditorConfig {
-    /// The defaults: the data dir's `nodes/` and `shaders/`, and the user's state folder.
+    /// The defaults: the source tree's `nodes/` and `shaders/` when running in one (else the
+    /// built-in copies), the user's node folders, and the user's state folder.
     pub fn from_env() -> Self {
-        let data = crate::data_dir();
+        let sources = crate::LibrarySources::from_env();
         EditorConfig {
             state_dir: super::files::default_state_dir(),
-            nodes_dir: data.join("nodes"),
-            shaders_dir: data.join("shaders"),
+            nodes_dir: sources.nodes_dir.unwrap_or_default(),
+            shaders_dir: sources.shaders_dir.unwrap_or_default(),
+            user_nodes_dirs: sources.user_nodes_dirs,
         }
+    }
+
+    /// The folders hot reload watches.
+    pub fn watched_dirs(&self) -> Vec<&Path> {
+        let mut dirs = vec![self.nodes_dir.as_path(), self.shaders_dir.as_path()];
+        dirs.extend(self.user_nodes_dirs.iter().map(PathBuf::as_path));
+        dirs.retain(|d| !d.as_os_str().is_empty());
+        dirs
     }
 }
 
@@ -119,6 +133,8 @@ pub struct EditorState {
     pub preview: Option<PortRef>,
     /// The file the graph was loaded from or saved to.
     pub path: Option<PathBuf>,
+    /// The shipped preset the document was opened from, while it has no file of its own.
+    pub preset: Option<String>,
     /// Unsaved changes.
     pub dirty: bool,
     /// The last error to show in the status bar (load, save, reload, export, preview); set
@@ -161,6 +177,7 @@ impl EditorState {
             selection: Vec::new(),
             preview: None,
             path: None,
+            preset: None,
             dirty: false,
             last_error: None,
             notice: None,
@@ -181,8 +198,14 @@ impl EditorState {
     /// Loads the libraries from `config` and opens `path` (a missing or broken file leaves an
     /// empty graph and the error in `last_error`).
     pub fn open_startup(config: EditorConfig, path: Option<&Path>) -> Result<Self, EditorError> {
-        let (registry, shaders) = load_libraries(&config)?;
+        let (registry, shaders, problems) = load_libraries(&config)?;
         let mut s = EditorState::new(registry, shaders, config);
+        if let Some(first) = problems.first() {
+            s.notify(format!(
+                "{} user node file(s) skipped: {first}",
+                problems.len()
+            ));
+        }
         if let Some(p) = path {
             if let Err(e) = s.open(p) {
                 s.report(e);
@@ -213,6 +236,7 @@ impl EditorState {
     pub fn set_document(&mut self, graph: Graph, path: Option<PathBuf>) {
         self.graph = graph;
         self.path = path;
+        self.preset = None;
         self.dirty = false;
         self.undo.clear();
         self.redo.clear();
@@ -230,12 +254,32 @@ impl EditorState {
 
     /// The file name shown in the title bar.
     pub fn file_label(&self) -> String {
-        match &self.path {
-            Some(p) => p
+        match (&self.path, &self.preset) {
+            (Some(p), _) => p
                 .file_name()
                 .map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into()),
-            None => "untitled".into(),
+            (None, Some(name)) => format!("{name}.ron (shipped preset)"),
+            (None, None) => "untitled".into(),
         }
+    }
+
+    /// The document's file name without `.ron` (the preset's name, or `untitled`): what save
+    /// and export dialogs propose.
+    pub fn file_stem(&self) -> String {
+        match (&self.path, &self.preset) {
+            (Some(p), _) => p
+                .file_stem()
+                .map_or_else(|| "untitled".into(), |n| n.to_string_lossy().into()),
+            (None, Some(name)) => name.clone(),
+            (None, None) => "untitled".into(),
+        }
+    }
+
+    /// Opens a shipped preset (see [`crate::load_graph`]): the document has no file, so Save
+    /// asks where to write it.
+    pub fn set_preset(&mut self, name: &str, graph: Graph) {
+        self.set_document(graph, None);
+        self.preset = Some(name.to_owned());
     }
 
     /// Sets a short notice for the status bar.
@@ -753,14 +797,21 @@ impl EditorState {
     /// shows its error; a good reload recompiles the graph.
     pub fn reload_library(&mut self) {
         match load_libraries(&self.config) {
-            Ok((reg, lib)) => {
+            Ok((reg, lib, problems)) => {
                 self.registry = reg;
                 self.shaders = lib;
                 self.registry_revision += 1;
                 self.revision += 1;
                 self.library_error = None;
                 self.recompile();
-                self.notify("reloaded nodes/ and shaders/");
+                match problems.first() {
+                    // The rest of the user's files loaded; the first bad one is named.
+                    Some(first) => self.notify(format!(
+                        "reloaded; {} user node file(s) skipped: {first}",
+                        problems.len()
+                    )),
+                    None => self.notify("reloaded nodes/ and shaders/"),
+                }
             }
             Err(e) => {
                 self.library_error = Some(e.to_string());
@@ -864,14 +915,17 @@ impl EditorState {
     }
 }
 
-/// The node and shader libraries `config` names (the embedded shaders when its folder is
-/// missing).
-fn load_libraries(config: &EditorConfig) -> Result<(NodeRegistry, ShaderLibrary), EditorError> {
-    let registry = NodeRegistry::load_dir(&config.nodes_dir)?;
-    let shaders = if config.shaders_dir.is_dir() {
-        ShaderLibrary::load_dir(&config.shaders_dir)?
-    } else {
-        ShaderLibrary::embedded()
+/// The node and shader libraries `config` names (the built-in copies where it names none),
+/// with the user's node types over them, and the user files that did not load (the rest did).
+fn load_libraries(
+    config: &EditorConfig,
+) -> Result<(NodeRegistry, ShaderLibrary, Vec<String>), EditorError> {
+    let sources = crate::LibrarySources {
+        nodes_dir: Some(config.nodes_dir.clone()).filter(|d| !d.as_os_str().is_empty()),
+        shaders_dir: Some(config.shaders_dir.clone()).filter(|d| d.is_dir()),
+        user_nodes_dirs: config.user_nodes_dirs.clone(),
     };
-    Ok((registry, shaders))
+    let nodes = crate::load_nodes(&sources)?;
+    let shaders = crate::load_shaders_from(sources.shaders_dir.as_deref())?;
+    Ok((nodes.registry, shaders, nodes.problems))
 }

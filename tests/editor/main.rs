@@ -50,6 +50,7 @@ fn config(name: &str, nodes_dir: Option<PathBuf>) -> EditorConfig {
         state_dir: temp_dir(&format!("state-{name}")),
         nodes_dir: nodes_dir.unwrap_or_else(|| root().join("nodes")),
         shaders_dir: root().join("shaders"),
+        user_nodes_dirs: Vec::new(),
     }
 }
 
