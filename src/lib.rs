@@ -89,8 +89,9 @@ pub fn user_node_dirs() -> Vec<PathBuf> {
     dirs
 }
 
-/// The folder whose `graphs/` file dialogs start in: the source tree when running in one, else
-/// `$CASCADES_HOME`, else [`user_data_dir`], else the current directory.
+/// The folder of the on-disk data: the source tree when running in one, else `$CASCADES_HOME`,
+/// else [`user_data_dir`], else the current directory. The libraries themselves come from
+/// [`LibrarySources::from_env`].
 pub fn data_dir() -> PathBuf {
     source_tree()
         .or_else(|| std::env::var_os("CASCADES_HOME").map(PathBuf::from))

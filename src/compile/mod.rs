@@ -504,7 +504,8 @@ pub fn compile_with(
         let _ = writeln!(header, "//#import {i}");
     }
     let mut done = BTreeSet::new();
-    let helpers = lib.resolve_text(GRAPH_IMPORT, &header, &mut done)?;
+    let resolved = lib.resolve_text_mapped(GRAPH_IMPORT, &header, &mut done)?;
+    let helpers = resolved.text.as_str();
     let library = format!("{helpers}{}", w.code);
     let compiled = CompiledGraph {
         name: name.to_owned(),
@@ -522,6 +523,14 @@ pub fn compile_with(
         let node = offset
             .and_then(|o| compiled.node_at(graph, o))
             .map(|id| (id, graph.title(reg, id).to_owned()));
+        // Not a node's code: a helper file, named by its own line.
+        let message = match offset
+            .filter(|_| node.is_none())
+            .and_then(|o| resolved.locate_offset(o))
+        {
+            Some(at) => format!("{at}: {message}"),
+            None => message,
+        };
         return Err(CompileError::Wgsl { node, message });
     }
     Ok(compiled)

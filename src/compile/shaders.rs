@@ -164,10 +164,20 @@ impl ShaderLibrary {
         text: &str,
         done: &mut BTreeSet<String>,
     ) -> Result<String, ShaderError> {
+        self.resolve_text_mapped(label, text, done).map(|r| r.text)
+    }
+
+    /// [`ShaderLibrary::resolve_text`], with the map from output lines back to the files.
+    pub fn resolve_text_mapped(
+        &self,
+        label: &str,
+        text: &str,
+        done: &mut BTreeSet<String>,
+    ) -> Result<Resolved, ShaderError> {
         let mut out = Resolved::default();
         let mut stack = vec![label.to_owned()];
         self.expand(label, text, &[], done, &mut stack, &mut out)?;
-        Ok(out.text)
+        Ok(out)
     }
 
     /// Resolves the stage `name` and validates it with naga; an error names the original file
