@@ -123,6 +123,18 @@ pub fn graph_source(arg: &Path) -> GraphSource {
     }
 }
 
+impl GraphSource {
+    /// The name exported files are given: the file stem, or the preset's name.
+    pub fn stem(&self) -> String {
+        match self {
+            GraphSource::File(p) => p
+                .file_stem()
+                .map_or_else(|| "graph".into(), |s| s.to_string_lossy().into_owned()),
+            GraphSource::Preset(name) => name.clone(),
+        }
+    }
+}
+
 impl std::fmt::Display for GraphSource {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {

@@ -361,9 +361,7 @@ fn list_nodes(json: bool) -> Result<ExitCode> {
 fn export(path: &Path, targets: &[TargetArg], out: &Path) -> Result<ExitCode> {
     let lib = Library::load()?;
     let g = cascades::load_graph(path)?;
-    let stem = path
-        .file_stem()
-        .map_or("graph".into(), |s| s.to_string_lossy().into_owned());
+    let stem = cascades::graph_source(path).stem();
     let targets = TargetArg::targets(targets);
     let source = path.display().to_string();
     let written =

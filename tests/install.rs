@@ -88,6 +88,11 @@ fn an_installed_binary_checks_every_shipped_preset_by_name() {
     );
     assert!(out.contains("ok    @cascades: "), "{out}");
 
+    let o = inst.run(&["export", "@caves", "--target", "wgsl", "--out", "out"]);
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}{err}");
+    assert!(inst.work.join("out/caves.density.wgsl").is_file(), "{out}");
+
     let o = inst.run(&["check", "@nope"]);
     let (out, err) = text(&o);
     assert!(!o.status.success());
@@ -271,6 +276,14 @@ fn a_preset_argument_names_the_source_tree_file_here_and_the_built_in_copy_elsew
     let g = cascades::load_graph(Path::new("@caves")).unwrap();
     assert!(!g.nodes.is_empty());
     assert!(cascades::preset_names().iter().any(|n| n == "cascades"));
+    assert_eq!(
+        cascades::GraphSource::Preset("caves".into()).stem(),
+        "caves"
+    );
+    assert_eq!(
+        cascades::GraphSource::Preset("caves".into()).to_string(),
+        "@caves"
+    );
 }
 
 #[test]

@@ -1,4 +1,5 @@
-//! Hot reload: watches `nodes/` and `shaders/` and tells the app when a file there changed.
+//! Hot reload: watches the library folders (the source tree's `nodes/` and `shaders/`, the
+//! user's node folders: `EditorConfig::watched_dirs`) and tells the app when a file there changed.
 //! Events are debounced (editors write files in several steps) and only `.ron` / `.wgsl`
 //! files count.
 
