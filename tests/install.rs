@@ -13,6 +13,7 @@ use std::process::{Command, Output};
 /// An installed copy: the binary in a folder of its own, an empty working folder, and a home
 /// folder for the user's data.
 struct Installed {
+    base: PathBuf,
     bin: PathBuf,
     work: PathBuf,
     home: PathBuf,
@@ -28,8 +29,16 @@ impl Installed {
             std::fs::create_dir_all(d).unwrap();
         }
         let bin = bin_dir.join("cascades");
-        std::fs::copy(env!("CARGO_BIN_EXE_cascades"), &bin).unwrap();
-        Installed { bin, work, home }
+        // A hard link where the file system allows (a debug binary is hundreds of MB).
+        if std::fs::hard_link(env!("CARGO_BIN_EXE_cascades"), &bin).is_err() {
+            std::fs::copy(env!("CARGO_BIN_EXE_cascades"), &bin).unwrap();
+        }
+        Installed {
+            base,
+            bin,
+            work,
+            home,
+        }
     }
 
     /// The user's node folder (`$XDG_DATA_HOME/cascades-studio/nodes`).
@@ -47,6 +56,12 @@ impl Installed {
             .env_remove("RUST_LOG")
             .output()
             .expect("cascades runs")
+    }
+}
+
+impl Drop for Installed {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.base);
     }
 }
 
