@@ -150,6 +150,17 @@ impl CompiledGraph {
         stage: &str,
         substitutes: &[(&str, &str)],
     ) -> Result<String, ShaderError> {
+        self.stage_mapped(lib, stage, substitutes).map(|r| r.text)
+    }
+
+    /// Like [`CompiledGraph::stage_with`], with the map from lines of the text back to the
+    /// shader files (see [`shaders::SourceMap`]).
+    pub fn stage_mapped(
+        &self,
+        lib: &ShaderLibrary,
+        stage: &str,
+        substitutes: &[(&str, &str)],
+    ) -> Result<shaders::Resolved, ShaderError> {
         let module = self.module_text();
         let mut extra = vec![(GRAPH_IMPORT, module.as_str())];
         for (import, file) in substitutes {
@@ -160,7 +171,7 @@ impl CompiledGraph {
             })?;
             extra.push((*import, text));
         }
-        lib.resolve(stage, &extra)
+        lib.resolve_mapped(stage, &extra)
     }
 
     /// The node responsible for a byte offset of `library`, if any.
@@ -493,7 +504,8 @@ pub fn compile_with(
         let _ = writeln!(header, "//#import {i}");
     }
     let mut done = BTreeSet::new();
-    let helpers = lib.resolve_text(GRAPH_IMPORT, &header, &mut done)?;
+    let resolved = lib.resolve_text_mapped(GRAPH_IMPORT, &header, &mut done)?;
+    let helpers = resolved.text.as_str();
     let library = format!("{helpers}{}", w.code);
     let compiled = CompiledGraph {
         name: name.to_owned(),
@@ -511,6 +523,14 @@ pub fn compile_with(
         let node = offset
             .and_then(|o| compiled.node_at(graph, o))
             .map(|id| (id, graph.title(reg, id).to_owned()));
+        // Not a node's code: a helper file, named by its own line.
+        let message = match offset
+            .filter(|_| node.is_none())
+            .and_then(|o| resolved.locate_offset(o))
+        {
+            Some(at) => format!("{at}: {message}"),
+            None => message,
+        };
         return Err(CompileError::Wgsl { node, message });
     }
     Ok(compiled)
