@@ -216,6 +216,7 @@ pub fn bake_to_file(
         BakeKind::Mesh => {
             let stats = scene.mesh_stats(ctx)?;
             let mesh = IndexedMesh::weld(&scene.read_mesh(ctx)?);
+            ctx.healthy()?;
             write_mesh(path, &mesh, &generator)?;
             Ok(Baked::Mesh {
                 triangles: mesh.triangles(),
@@ -225,6 +226,7 @@ pub fn bake_to_file(
         }
         BakeKind::Volume => {
             let vol = scene.read_density(ctx)?;
+            ctx.healthy()?;
             write_volume(path, &vol, &generator)?;
             Ok(Baked::Volume { dims: vol.dims })
         }
@@ -326,6 +328,7 @@ pub fn render_to_png(
     let img = target.render_image_layers(ctx, &scene, &camera, &layers)?;
     let mesh = scene.mesh_stats(ctx)?;
     notes.extend(overflow_note(&mesh));
+    ctx.healthy()?;
     write_png(path, &img)?;
     let particles = match &water {
         Some(w) => w.stats(ctx)?.particles,

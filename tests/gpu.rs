@@ -624,3 +624,21 @@ fn refused_allocations_are_errors_not_panics() {
     let s = scene_at(&basis_graph([8, 8, 8]), SceneConfig::new([8, 8, 8]));
     assert!(s.mesh_stats(ctx()).is_ok());
 }
+
+#[test]
+fn headless_work_sees_a_failing_device_before_it_writes() {
+    let ctx = cascades::gpu::GpuContext::headless().unwrap();
+    assert!(ctx.healthy().is_ok());
+    // An error outside any scope is recorded (not a panic) and reported once.
+    let _ = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("too big"),
+        size: u64::MAX / 4,
+        usage: wgpu::BufferUsages::STORAGE,
+        mapped_at_creation: false,
+    });
+    assert!(ctx.healthy().is_err());
+    assert!(ctx.healthy().is_ok());
+    ctx.device.destroy();
+    let e = ctx.healthy().unwrap_err();
+    assert!(e.to_string().to_lowercase().contains("lost"), "{e}");
+}

@@ -289,6 +289,20 @@ impl GpuContext {
             .collect()
     }
 
+    /// `Ok` when the device is alive and recorded no uncaptured error since the last call;
+    /// else the loss, or the first error recorded. Headless work calls it before it writes
+    /// what the GPU made, so a result computed on a failing device is never written.
+    pub fn healthy(&self) -> Result<(), GpuError> {
+        self.poll();
+        if let Some(reason) = self.lost() {
+            return Err(GpuError::Lost(reason));
+        }
+        match self.take_errors().into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+
     /// Uncaptured errors the device reported since it was made.
     pub fn error_count(&self) -> u64 {
         self.health.error_count.load(Ordering::Relaxed)
