@@ -77,6 +77,15 @@ enum Command {
     },
     /// Measure stages and print one JSON object per line.
     Bench(BenchArgs),
+    /// Rewrite graph files in the canonical form (comments are dropped, with a warning).
+    Fmt {
+        /// Name the files that are not canonical and exit 1; change nothing.
+        #[arg(long)]
+        check: bool,
+        /// Graph files (RON).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
 }
 
 #[derive(Args)]
@@ -276,6 +285,9 @@ fn main() -> ExitCode {
         Command::Mesh { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Mesh),
         Command::Volume { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Volume),
         Command::Bench(args) => run_bench(&args),
+        Command::Fmt { check, files } => graph::fmt::main(&files, check)
+            .map(ExitCode::from)
+            .map_err(anyhow::Error::from),
     };
     match result {
         Ok(code) => code,

@@ -4,7 +4,8 @@
 mod common;
 
 use cascades::compile;
-use cascades::graph::{self, Graph};
+use cascades::graph::{self, Graph, NodeId};
+use cascades::nodes::ParamValue;
 use common::*;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -92,17 +93,27 @@ fn as_version_1(g: &Graph) -> String {
         if node.params.is_empty() {
             continue;
         }
-        let map = format!("params: {}", ron::to_string(&node.params).unwrap());
+        // `to_ron` writes params alphabetically, spaced as a person writes them.
+        let value = |v: &ParamValue| match v {
+            ParamValue::Scalar(x) => ron::to_string(x).unwrap(),
+            ParamValue::Vector(xs) => format!(
+                "[{}]",
+                xs.iter()
+                    .map(|x| ron::to_string(x).unwrap())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
+        let entries: Vec<String> = node
+            .params
+            .iter()
+            .map(|(k, v)| format!("{}: {}", ron::to_string(k).unwrap(), value(v)))
+            .collect();
+        let map = format!("params: {{{}}}", entries.join(", "));
         let pairs: Vec<String> = node
             .params
             .iter()
-            .map(|(k, v)| {
-                format!(
-                    "({}, {})",
-                    ron::to_string(k).unwrap(),
-                    ron::to_string(v).unwrap()
-                )
-            })
+            .map(|(k, v)| format!("({}, {})", ron::to_string(k).unwrap(), value(v)))
             .collect();
         let list = format!("params: [{}]", pairs.join(", "));
         assert!(text.contains(&map), "{map}");
@@ -517,4 +528,208 @@ fn hostile_graph_names_and_paths_stay_inside_one_comment_line() {
         );
     }
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+// ------------------------------------------------------------------ the canonical form
+
+/// The lines of `a` and `b` that differ (both must have as many lines).
+fn changed_lines(a: &str, b: &str) -> Vec<(String, String)> {
+    assert_eq!(a.lines().count(), b.lines().count(), "{a}\n---\n{b}");
+    a.lines()
+        .zip(b.lines())
+        .filter(|(x, y)| x != y)
+        .map(|(x, y)| (x.to_owned(), y.to_owned()))
+        .collect()
+}
+
+#[test]
+fn every_preset_is_stored_in_the_canonical_form() {
+    let reg = registry();
+    for path in presets() {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let g = graph::load(&path).unwrap();
+        let written = graph::to_ron_with(&g, &reg);
+        assert!(
+            written == text,
+            "{} is not canonical (run `cascades fmt {}`):\n{}",
+            path.display(),
+            path.display(),
+            changed_lines(&text, &written)
+                .iter()
+                .map(|(a, b)| format!("- {a}\n+ {b}"))
+                .collect::<Vec<_>>()
+                .join("\n")
+        );
+        // Through the file, as the editor saves.
+        let dir = temp_dir("canonical-save");
+        let copy = dir.join(path.file_name().unwrap());
+        graph::save_with(&g, &reg, &copy).unwrap();
+        assert_eq!(std::fs::read_to_string(&copy).unwrap(), text);
+    }
+}
+
+#[test]
+fn one_param_edit_changes_exactly_one_line_of_every_preset() {
+    let reg = registry();
+    for path in presets() {
+        let g = graph::load(&path).unwrap();
+        let before = graph::to_ron_with(&g, &reg);
+        let mut edits = 0;
+        for node in g.nodes.values() {
+            let Some(def) = reg.get(&node.kind) else {
+                continue;
+            };
+            for p in &def.params {
+                let mut edited = g.clone();
+                let n = edited.nodes.get_mut(&node.id).unwrap();
+                let old = n.param(def, &p.name).unwrap().clone();
+                let new = ParamValue::from_components(
+                    &old.components()
+                        .iter()
+                        .map(|c| c + 0.25)
+                        .collect::<Vec<_>>(),
+                );
+                n.params.insert(p.name.clone(), new);
+                let after = graph::to_ron_with(&edited, &reg);
+                let changed = changed_lines(&before, &after);
+                assert_eq!(
+                    changed.len(),
+                    1,
+                    "{} {}: {changed:?}",
+                    path.display(),
+                    p.name
+                );
+                assert!(changed[0].0.contains(&format!("(id: {}, ", node.id.0)));
+                edits += 1;
+            }
+        }
+        assert!(edits > 0, "{} has no params to edit", path.display());
+    }
+}
+
+#[test]
+fn the_canonical_form_is_what_the_readme_shows() {
+    let reg = registry();
+    let text = r#"(version: 2, name: "Sphere", settings: (dims: (64, 64, 64), seed: 1),
+        nodes: [(id: 1, type: "density_output"), (id: 0, pos: (0.4, -0.3), type: "sphere", params: {"radius": 0.8})],
+        edges: [(0, "d", 1, "density")])"#;
+    let g = graph::parse(text, Path::new("readme.ron")).unwrap();
+    assert_eq!(
+        graph::to_ron_with(&g, &reg),
+        r#"(
+    version: 2,
+    name: "Sphere",
+    settings: (dims: (64, 64, 64), seed: 1),
+    nodes: [
+        (id: 0, type: "sphere", params: {"radius": 0.8}, pos: (0.0, 0.0)),
+        (id: 1, type: "density_output"),
+    ],
+    edges: [
+        (0, "d", 1, "density"),
+    ],
+)
+"#
+    );
+}
+
+#[test]
+fn params_follow_the_declared_order_and_positions_round_to_pixels() {
+    let reg = registry();
+    let def = reg.get("noise_octave").unwrap();
+    let declared: Vec<&str> = def.params.iter().map(|p| p.name.as_str()).collect();
+    let mut g = Graph::new("order");
+    let id = g.add("noise_octave");
+    let n = g.nodes.get_mut(&id).unwrap();
+    for (i, p) in def.params.iter().enumerate() {
+        let value = ParamValue::from_components(&vec![i as f32; p.default.components().len()]);
+        n.params.insert(p.name.clone(), value);
+    }
+    n.params
+        .insert("zz_unknown".into(), ParamValue::Scalar(1.0));
+    n.params
+        .insert("aa_unknown".into(), ParamValue::Scalar(2.0));
+    n.pos = Some([12.6, -7.4]);
+    let text = graph::to_ron_with(&g, &reg);
+    let line = text.lines().find(|l| l.contains("noise_octave")).unwrap();
+    let at = |name: &str| line.find(&format!("\"{name}\":")).unwrap();
+    let mut order: Vec<&str> = declared.clone();
+    order.extend(["aa_unknown", "zz_unknown"]);
+    assert!(
+        order.windows(2).all(|w| at(w[0]) < at(w[1])),
+        "{order:?} in {line}"
+    );
+    assert!(line.ends_with("pos: (13.0, -7.0)),"), "{line}");
+    assert_eq!(graph::rounded_pos([-0.4, 0.49]), [0.0, 0.0]);
+    assert!(!graph::to_ron_with(&g, &reg).contains("-0.0"));
+    // Written, loaded and written again: the same bytes.
+    let again = graph::parse(&text, Path::new("o.ron")).unwrap();
+    assert_eq!(graph::to_ron_with(&again, &reg), text);
+    assert_eq!(again.nodes[&NodeId(0)].pos, Some([13.0, -7.0]));
+}
+
+#[test]
+fn fmt_rewrites_files_and_check_names_those_that_differ() {
+    let dir = temp_dir("fmt-cli");
+    let canonical = std::fs::read_to_string(root().join("graphs/caves.ron")).unwrap();
+    let good = dir.join("good.ron");
+    let messy = dir.join("messy.ron");
+    let commented = dir.join("commented.ron");
+    std::fs::write(&good, &canonical).unwrap();
+    let squashed: String = canonical
+        .lines()
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .join(" ");
+    std::fs::write(&messy, &squashed).unwrap();
+    std::fs::write(
+        &commented,
+        canonical.replacen("    nodes: [", "    // the rock\n    nodes: [", 1),
+    )
+    .unwrap();
+    let s = |p: &Path| p.to_str().unwrap().to_owned();
+
+    let out = cascades(&["fmt", "--check", &s(&good)]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert!(out.stdout.is_empty(), "{out:?}");
+
+    let out = cascades(&["fmt", "--check", &s(&good), &s(&messy), &s(&commented)]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("messy.ron") && stdout.contains("commented.ron"),
+        "{stdout}"
+    );
+    assert!(!stdout.contains("good.ron"), "{stdout}");
+    assert_eq!(
+        std::fs::read_to_string(&messy).unwrap(),
+        squashed,
+        "--check changes nothing"
+    );
+
+    let out = cascades(&["fmt", &s(&good), &s(&messy), &s(&commented)]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("commented.ron") && stderr.contains("comments"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("messy.ron"), "{stderr}");
+    for p in [&good, &messy, &commented] {
+        assert_eq!(
+            std::fs::read_to_string(p).unwrap(),
+            canonical,
+            "{}",
+            p.display()
+        );
+    }
+    let out = cascades(&["fmt", "--check", &s(&good), &s(&messy), &s(&commented)]);
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+
+    // Not a graph: an error naming the file, exit 1, the file untouched.
+    let junk = dir.join("junk.ron");
+    std::fs::write(&junk, "not a graph").unwrap();
+    let out = cascades(&["fmt", &s(&junk)]);
+    assert_eq!(out.status.code(), Some(1), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("junk.ron"));
+    assert_eq!(std::fs::read_to_string(&junk).unwrap(), "not a graph");
 }

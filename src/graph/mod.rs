@@ -4,6 +4,7 @@
 
 mod edit;
 mod file;
+pub mod fmt;
 pub mod generate;
 mod scan;
 mod swarm;
@@ -11,8 +12,9 @@ mod validate;
 
 pub use edit::{Command, EditError};
 pub use file::{
-    load, load_with_limits, parse, parse_with_limits, save, to_ron, Limits, LoadError, SaveError,
-    FORMAT_VERSION, MAX_FILE_BYTES, MAX_NODES, MAX_STRING_BYTES,
+    fragment_to_ron, load, load_with_limits, parse, parse_with_limits, rounded_pos, save,
+    save_with, to_ron, to_ron_with, Limits, LoadError, SaveError, FORMAT_VERSION, MAX_FILE_BYTES,
+    MAX_NODES, MAX_STRING_BYTES,
 };
 pub use swarm::{Attractor, Swarm, Wave, ATTRACTORS, MAX_DRAGONFLIES, MAX_WAVES};
 pub use validate::{live_nodes, upstream, validate, Diagnostic, DiagnosticBody, Severity};
@@ -20,15 +22,14 @@ pub use validate::{live_nodes, upstream, validate, Diagnostic, DiagnosticBody, S
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::fmt;
 
 /// Stable id of a node within its graph. Never reused after a removal within a session.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct NodeId(pub u32);
 
-impl fmt::Display for NodeId {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl std::fmt::Display for NodeId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "#{}", self.0)
     }
 }
