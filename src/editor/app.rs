@@ -18,6 +18,9 @@ use std::time::{Duration, Instant};
 /// How often unsaved work is written to the recovery file.
 pub const AUTOSAVE_INTERVAL: Duration = Duration::from_secs(30);
 
+/// How far (model units, right and down) Duplicate puts the copies from the originals.
+pub const DUPLICATE_OFFSET: [f32; 2] = [40.0, 40.0];
+
 /// Something that waits for the unsaved-changes question.
 #[derive(Debug, Clone, PartialEq)]
 enum Pending {
@@ -32,6 +35,8 @@ enum Modal {
     Unsaved(Pending),
     Restore,
     Shortcuts,
+    /// Saving would overwrite a shipped preset; then what the save was for.
+    SavePreset(Option<Pending>),
 }
 
 /// Work a modal button schedules for after the modal is drawn.
@@ -60,6 +65,8 @@ pub struct EditorApp {
     modal: Option<Modal>,
     allow_close: bool,
     title: String,
+    /// The shipped preset the user chose to overwrite (asked once per file).
+    preset_overwrite_ok: Option<PathBuf>,
     /// Time spent in the last frame's UI code, in milliseconds.
     pub frame_ms: f64,
 }
@@ -81,6 +88,7 @@ impl EditorApp {
             modal,
             allow_close: false,
             title: String::new(),
+            preset_overwrite_ok: None,
             frame_ms: 0.0,
         }
     }
@@ -106,6 +114,11 @@ impl EditorApp {
     /// Whether the unsaved-changes question is showing.
     pub fn asks_unsaved(&self) -> bool {
         matches!(self.modal, Some(Modal::Unsaved(_)))
+    }
+
+    /// Whether the "save over a shipped preset?" question is showing.
+    pub fn asks_save_preset(&self) -> bool {
+        matches!(self.modal, Some(Modal::SavePreset(_)))
     }
 
     /// One frame of the whole window.
@@ -261,6 +274,51 @@ impl EditorApp {
             } else if pressed(M::COMMAND, Key::Z) {
                 self.state.undo();
             }
+            self.clipboard_shortcuts(ctx);
+            if pressed(M::COMMAND, Key::D) || pressed(M::SHIFT, Key::D) {
+                self.duplicate();
+            }
+        }
+    }
+
+    /// Ctrl+C / Ctrl+X / Ctrl+V: egui-winit turns them into these events and fills `Paste`
+    /// from the system clipboard; `copy_text` writes it.
+    fn clipboard_shortcuts(&mut self, ctx: &egui::Context) {
+        let events = ctx.input(|i| i.events.clone());
+        for event in events {
+            match event {
+                egui::Event::Copy => {
+                    if let Some(text) = self.state.copy_selection() {
+                        ctx.copy_text(text);
+                    }
+                }
+                egui::Event::Cut => match self.state.cut_selection() {
+                    Ok(Some(text)) => ctx.copy_text(text),
+                    Ok(None) => {}
+                    Err(e) => self.state.report(e),
+                },
+                egui::Event::Paste(text) => {
+                    let at = self.paste_pos(ctx);
+                    self.state.paste(&text, at);
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Where pasted nodes land: the pointer when it is over the graph, else the view's centre.
+    fn paste_pos(&self, ctx: &egui::Context) -> [f32; 2] {
+        let rect = self.view.rect();
+        match ctx.pointer_latest_pos() {
+            Some(p) if rect.contains(p) => self.view.model_pos(p),
+            _ => self.view.model_pos(rect.center()),
+        }
+    }
+
+    /// Ctrl+D / Shift+D: the copies land down and to the right of the originals, selected.
+    fn duplicate(&mut self) {
+        if let Err(e) = self.state.duplicate_selection(DUPLICATE_OFFSET) {
+            self.state.report(e);
         }
     }
 
@@ -319,6 +377,10 @@ impl EditorApp {
     }
 
     fn save(&mut self, ctx: &egui::Context, then: Option<Pending>) {
+        if self.state.is_shipped_preset() && self.preset_overwrite_ok != self.state.path {
+            self.modal = Some(Modal::SavePreset(then));
+            return;
+        }
         match self.state.save() {
             Ok(true) => {
                 if let Some(then) = then {
@@ -443,6 +505,25 @@ impl EditorApp {
                 self.state.redo();
             }
             ui.separator();
+            let any = !self.state.selection.is_empty();
+            let cut = egui::Button::new("Cut").shortcut_text("Ctrl+X");
+            if ui.add_enabled(any, cut).clicked() {
+                match self.state.cut_selection() {
+                    Ok(Some(text)) => ctx.copy_text(text),
+                    Ok(None) => {}
+                    Err(e) => self.state.report(e),
+                }
+            }
+            let copy = egui::Button::new("Copy").shortcut_text("Ctrl+C");
+            if ui.add_enabled(any, copy).clicked() {
+                if let Some(text) = self.state.copy_selection() {
+                    ctx.copy_text(text);
+                }
+            }
+            let dup = egui::Button::new("Duplicate").shortcut_text("Ctrl+D / Shift+D");
+            if ui.add_enabled(any, dup).clicked() {
+                self.duplicate();
+            }
             let del = egui::Button::new("Delete selected").shortcut_text("Del");
             if ui
                 .add_enabled(!self.state.selection.is_empty(), del)
@@ -615,6 +696,32 @@ impl EditorApp {
                     }
                 });
             }
+            Modal::SavePreset(p) => {
+                ui.heading("Save over a shipped preset?");
+                ui.label(format!(
+                    "\"{}\" is a preset shipped with the program (in graphs/). Save your \
+                     changes to a file of your own, or overwrite the preset?",
+                    self.state.file_label()
+                ));
+                ui.horizontal(|ui| {
+                    let p = p.clone();
+                    let ctx = ctx.clone();
+                    if ui.button("Save As…").clicked() {
+                        then = Some(Box::new(move |app: &mut EditorApp| {
+                            app.save_as_dialog(&ctx, p)
+                        }));
+                        close = true;
+                    } else if ui.button("Overwrite").clicked() {
+                        then = Some(Box::new(move |app: &mut EditorApp| {
+                            app.preset_overwrite_ok = app.state.path.clone();
+                            app.save(&ctx, p);
+                        }));
+                        close = true;
+                    } else if ui.button("Cancel").clicked() {
+                        close = true;
+                    }
+                });
+            }
             Modal::Shortcuts => {
                 ui.heading("Keyboard shortcuts");
                 egui::Grid::new("keys").show(ui, |ui| {
@@ -654,7 +761,7 @@ impl EditorApp {
     fn update_title(&mut self, ctx: &egui::Context) {
         let title = format!(
             "Cascades Studio - {}{}",
-            self.state.file_label(),
+            self.state.title_label(),
             if self.state.dirty { " *" } else { "" }
         );
         if title != self.title {

@@ -394,6 +394,12 @@ impl GraphView {
         self.last_rect.min + self.widget.pan_zoom.pan + w
     }
 
+    /// The model position drawn at screen point `screen` (the inverse of
+    /// [`GraphView::screen_pos`]; where a paste lands).
+    pub fn model_pos(&self, screen: Pos2) -> [f32; 2] {
+        self.to_model_pos(screen - self.last_rect.min.to_vec2() - self.widget.pan_zoom.pan)
+    }
+
     fn to_model_pos(&self, p: Pos2) -> [f32; 2] {
         let m = (p.to_vec2() - self.offset) / self.widget.pan_zoom.zoom;
         [m.x, m.y]

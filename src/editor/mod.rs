@@ -16,7 +16,7 @@ pub mod preview;
 mod state;
 pub mod widgets;
 
-pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL};
+pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL, DUPLICATE_OFFSET};
 pub use error::EditorError;
 pub use hot_reload::HotReload;
 pub use state::{EditorConfig, EditorState, NodeError, Stats};
@@ -37,6 +37,18 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("Middle-drag / wheel", "pan / zoom the graph"),
     ("F", "frame all nodes"),
     ("Del / Backspace", "delete the selected nodes"),
+    (
+        "Ctrl+C / Ctrl+X",
+        "copy / cut the selected nodes (as graph text, system clipboard)",
+    ),
+    (
+        "Ctrl+V",
+        "paste nodes at the pointer (from this or another window, or a text editor)",
+    ),
+    (
+        "Ctrl+D / Shift+D",
+        "duplicate the selected nodes (copies appear down-right, selected)",
+    ),
     ("Ctrl+Z", "undo"),
     ("Ctrl+Shift+Z / Ctrl+Y", "redo"),
     ("Ctrl+S / Ctrl+Shift+S", "save / save as"),

@@ -238,6 +238,59 @@ impl EditorState {
         }
     }
 
+    /// What the title bar names the document by: the file name, and where that is not enough
+    /// to tell which file it is, its folder: a shipped preset says so (`cascades.ron —
+    /// graphs/ (shipped preset)`); a name shared with another recent file gets as many parent
+    /// folders as tell them apart (`graph.ron — a/`).
+    pub fn title_label(&self) -> String {
+        let name = self.file_label();
+        let Some(path) = &self.path else {
+            return name;
+        };
+        if self.is_shipped_preset() {
+            return format!("{name} — graphs/ (shipped preset)");
+        }
+        let full = std::fs::canonicalize(path).unwrap_or_else(|_| path.clone());
+        let twins: Vec<&PathBuf> = self
+            .recent
+            .paths
+            .iter()
+            .filter(|p| **p != full && p.file_name() == full.file_name())
+            .collect();
+        if twins.is_empty() {
+            return name;
+        }
+        let parents: Vec<_> = full.parent().map_or_else(Vec::new, |p| p.iter().collect());
+        for depth in 1..=parents.len() {
+            let tail = |p: &Path| -> Vec<std::ffi::OsString> {
+                let dirs: Vec<_> = p.parent().map_or_else(Vec::new, |d| d.iter().collect());
+                dirs[dirs.len().saturating_sub(depth)..]
+                    .iter()
+                    .map(|c| c.to_os_string())
+                    .collect()
+            };
+            let mine = tail(&full);
+            if twins.iter().all(|t| tail(t) != mine) {
+                let folder: PathBuf = mine.iter().collect();
+                return format!("{name} — {}/", folder.display());
+            }
+        }
+        format!("{name} — {}", full.display())
+    }
+
+    /// Whether the current file is one of the presets shipped in the program's `graphs/`
+    /// folder (saving over one asks first).
+    pub fn is_shipped_preset(&self) -> bool {
+        let Some(path) = &self.path else {
+            return false;
+        };
+        let dir = crate::data_dir().join("graphs");
+        match (std::fs::canonicalize(path), std::fs::canonicalize(dir)) {
+            (Ok(p), Ok(d)) => p.starts_with(d),
+            _ => false,
+        }
+    }
+
     /// Sets a short notice for the status bar.
     pub fn notify(&mut self, text: impl Into<String>) {
         self.notice = Some((text.into(), Instant::now()));
@@ -401,6 +454,114 @@ impl EditorState {
             return Ok(());
         }
         self.apply(Command::Batch(cmds))
+    }
+
+    /// The selected nodes and the edges between them as clipboard text (a graph fragment in
+    /// file syntax); `None` when nothing is selected.
+    pub fn copy_selection(&self) -> Option<String> {
+        if self.selection.is_empty() {
+            return None;
+        }
+        Some(graph::fragment_to_ron(
+            &self.graph,
+            &self.selection,
+            &self.registry,
+        ))
+    }
+
+    /// Copies the selection (see [`EditorState::copy_selection`]) and removes it, one undo step.
+    pub fn cut_selection(&mut self) -> Result<Option<String>, EditError> {
+        let text = self.copy_selection();
+        if text.is_some() {
+            let sel = self.selection.clone();
+            self.remove_nodes(&sel)?;
+        }
+        Ok(text)
+    }
+
+    /// Pastes clipboard `text` (a graph fragment, or a whole graph file) as new nodes with fresh
+    /// ids and the fragment's edges, the top-left of their bounding box at `at` (model units),
+    /// as one undo step; the new nodes become the selection. Text that is not a fragment
+    /// changes nothing: the reason is a notice in the status line, and the result is empty.
+    pub fn paste(&mut self, text: &str, at: [f32; 2]) -> Vec<NodeId> {
+        let fragment = match graph::parse(text, Path::new("clipboard")) {
+            Ok(f) if !f.nodes.is_empty() => f,
+            Ok(_) => {
+                self.notify("nothing to paste: the clipboard holds no nodes");
+                return Vec::new();
+            }
+            Err(e) => {
+                let why = e.to_string();
+                let why = why.lines().next().unwrap_or_default();
+                self.notify(format!(
+                    "nothing to paste: the clipboard does not hold nodes ({why})"
+                ));
+                return Vec::new();
+            }
+        };
+        match self.insert_fragment(&fragment, at) {
+            Ok(ids) => ids,
+            Err(e) => {
+                self.report(e);
+                Vec::new()
+            }
+        }
+    }
+
+    /// Copies the selection and its internal edges `offset` (model units) away as one undo
+    /// step and selects the copies; returns their ids (empty when nothing is selected).
+    pub fn duplicate_selection(&mut self, offset: [f32; 2]) -> Result<Vec<NodeId>, EditError> {
+        let ids: std::collections::BTreeSet<NodeId> = self.selection.iter().copied().collect();
+        if ids.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut fragment = Graph::new("");
+        for id in &ids {
+            if let Some(n) = self.graph.nodes.get(id) {
+                fragment.nodes.insert(*id, n.clone());
+            }
+        }
+        fragment.edges = self
+            .graph
+            .edges
+            .iter()
+            .filter(|e| ids.contains(&e.from.node) && ids.contains(&e.to.node))
+            .cloned()
+            .collect();
+        let [x, y] = fragment_origin(&fragment);
+        self.insert_fragment(&fragment, [x + offset[0], y + offset[1]])
+    }
+
+    /// Adds `fragment`'s nodes under fresh ids (its bounding box's top-left moved to `at`) and
+    /// its edges, as one undo step, and selects them.
+    fn insert_fragment(
+        &mut self,
+        fragment: &Graph,
+        at: [f32; 2],
+    ) -> Result<Vec<NodeId>, EditError> {
+        let [x0, y0] = fragment_origin(fragment);
+        let mut fresh = std::collections::BTreeMap::new();
+        let mut cmds = Vec::new();
+        for (old, n) in &fragment.nodes {
+            let id = self.graph.next_id();
+            fresh.insert(*old, id);
+            let [x, y] = n.pos.unwrap_or([x0, y0]);
+            let mut node = n.clone();
+            node.id = id;
+            node.pos = Some([at[0] + x - x0, at[1] + y - y0]);
+            cmds.push(Command::AddNode(node));
+        }
+        for e in &fragment.edges {
+            if let (Some(from), Some(to)) = (fresh.get(&e.from.node), fresh.get(&e.to.node)) {
+                cmds.push(Command::Connect(Edge {
+                    from: PortRef::new(*from, e.from.port.clone()),
+                    to: PortRef::new(*to, e.to.port.clone()),
+                }));
+            }
+        }
+        self.apply(Command::Batch(cmds))?;
+        self.selection = fresh.values().copied().collect();
+        Ok(self.selection.clone())
     }
 
     /// Why `from` (an output) cannot feed `to` (an input), if it cannot.
@@ -798,7 +959,7 @@ impl EditorState {
     /// Saves to `path` (atomically) and makes it the current file. On failure the old file and
     /// the dirty flag stay as they were.
     pub fn save_as(&mut self, path: &Path) -> Result<(), EditorError> {
-        graph::save(&self.graph, path)?;
+        graph::save_with(&self.graph, &self.registry, path)?;
         self.path = Some(path.to_owned());
         self.dirty = false;
         self.recent.add(path);
@@ -874,4 +1035,18 @@ fn load_libraries(config: &EditorConfig) -> Result<(NodeRegistry, ShaderLibrary)
         ShaderLibrary::embedded()
     };
     Ok((registry, shaders))
+}
+
+/// The top-left of a fragment's bounding box (nodes without a position count as the origin).
+fn fragment_origin(fragment: &Graph) -> [f32; 2] {
+    let mut min = [f32::INFINITY; 2];
+    for n in fragment.nodes.values() {
+        let [x, y] = n.pos.unwrap_or([0.0, 0.0]);
+        min = [min[0].min(x), min[1].min(y)];
+    }
+    if min[0].is_finite() {
+        min
+    } else {
+        [0.0, 0.0]
+    }
 }

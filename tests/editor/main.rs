@@ -7,6 +7,7 @@
 #[path = "../common/mod.rs"]
 mod common;
 
+mod clipboard;
 mod edits;
 mod files;
 mod graph_view;
