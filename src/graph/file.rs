@@ -14,7 +14,9 @@
 //!         (id: 1, type: "density_output"),
 //!     ],
 //!     // from node, from output, to node, to input
-//!     edges: [(0, "d", 1, "density")],
+//!     edges: [
+//!         (0, "d", 1, "density"),
+//!     ],
 //!     // optional; rate in particles per second, spread in world units
 //!     waterfalls: [(position: (0.0, 2.0, 0.0), rate: 1500.0, spread: 0.04)],
 //! )
