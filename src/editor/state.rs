@@ -540,6 +540,8 @@ impl EditorState {
         at: [f32; 2],
     ) -> Result<Vec<NodeId>, EditError> {
         let [x0, y0] = fragment_origin(fragment);
+        // Whole pixels, as the file stores them: what is pasted is what a save keeps.
+        let at = graph::rounded_pos(at);
         let mut fresh = std::collections::BTreeMap::new();
         let mut cmds = Vec::new();
         for (old, n) in &fragment.nodes {

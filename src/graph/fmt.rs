@@ -78,19 +78,26 @@ pub fn has_comments(text: &str) -> bool {
 }
 
 /// Formats one file: compares it with its canonical text and, unless `check_only`, rewrites it
-/// atomically when they differ.
+/// atomically when they differ. `before_write` sees the report just before the file is
+/// rewritten (where a warning about dropped comments belongs).
 pub fn format_file(
     path: &Path,
     reg: &NodeRegistry,
     check_only: bool,
+    before_write: &mut dyn FnMut(&FileReport),
 ) -> Result<FileReport, FmtError> {
     let text = std::fs::read_to_string(path).map_err(|cause| LoadError::Io {
         path: path.to_owned(),
         cause,
     })?;
     let canonical = canonical(&text, path, reg)?;
-    let differs = canonical != text;
-    if differs && !check_only {
+    let report = FileReport {
+        path: path.to_owned(),
+        differs: canonical != text,
+        has_comments: has_comments(&text),
+    };
+    if report.differs && !check_only {
+        before_write(&report);
         crate::files::write_atomic(path, canonical.as_bytes()).map_err(|cause| {
             FmtError::Write {
                 path: path.to_owned(),
@@ -98,11 +105,7 @@ pub fn format_file(
             }
         })?;
     }
-    Ok(FileReport {
-        path: path.to_owned(),
-        differs,
-        has_comments: has_comments(&text),
-    })
+    Ok(report)
 }
 
 /// `cascades fmt [--check] FILE...`: formats each file, writing what it finds to `out` (with
@@ -119,20 +122,16 @@ pub fn run(
     let mut status = 0;
     for path in paths {
         // Messages are best effort: a closed pipe must not change the exit status.
-        let text = std::fs::read_to_string(path).ok();
-        if !check_only {
-            if let Some(t) = &text {
-                let would_change = canonical(t, path, reg).is_ok_and(|c| c != *t);
-                if would_change && has_comments(t) {
-                    let _ = writeln!(
-                        err,
-                        "warning: {}: comments are dropped (graph files keep no comments)",
-                        path.display()
-                    );
-                }
+        let mut warn = |r: &FileReport| {
+            if r.has_comments {
+                let _ = writeln!(
+                    err,
+                    "warning: {}: comments are dropped (graph files keep no comments)",
+                    r.path.display()
+                );
             }
-        }
-        match format_file(path, reg, check_only) {
+        };
+        match format_file(path, reg, check_only, &mut warn) {
             Ok(r) if r.differs && check_only => {
                 status = 1;
                 let comments = if r.has_comments {

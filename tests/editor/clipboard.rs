@@ -73,6 +73,12 @@ fn copy_then_paste_adds_new_nodes_with_their_edges_at_the_pointer() {
     let po = st.graph.nodes[&o].pos.unwrap();
     assert_eq!([po[0] - ps[0], po[1] - ps[1]], [380.0, 80.0]);
     assert_eq!(st.undo_len(), undo_before + 1, "one undo step");
+    // The pasted nodes and edge survive a save and a load.
+    let file = temp_dir("clip-saved").join("pasted.ron");
+    let saved = st.graph.clone();
+    h.state_mut().state.save_as(&file).unwrap();
+    let loaded = graph::load(&file).unwrap();
+    assert_eq!((loaded.nodes, loaded.edges), (saved.nodes, saved.edges));
     assert!(h.state_mut().state.undo());
     assert_eq!(h.state().state.graph.nodes, g.nodes);
     assert_eq!(h.state().state.graph.edges, g.edges);
