@@ -224,3 +224,18 @@ fn saving_over_a_shipped_preset_asks_first() {
     assert!(h.state().state.dirty);
     assert_eq!(std::fs::read(&preset).unwrap(), before);
 }
+
+#[test]
+fn help_lists_the_clipboard_and_duplicate_keys() {
+    let mut h = harness(state_with("clip-help", small_graph()));
+    h.get_by_label("Help").click();
+    h.run();
+    h.get_by_label("Keyboard shortcuts").click();
+    h.run();
+    for key in ["Ctrl+C / Ctrl+X", "Ctrl+V", "Ctrl+D / Shift+D"] {
+        assert!(
+            h.query_by_label(key).is_some(),
+            "{key} in Help > Keyboard shortcuts"
+        );
+    }
+}
