@@ -39,12 +39,14 @@ pub fn editor_frames(
             nodes: g.nodes.len(),
             preview_dims: app.preview.scene_dims(),
             triangles: app.preview.stats.triangles,
-            idle_ms: round3(t.idle_ms),
-            orbit_ms: round3(t.orbit_ms),
-            param_frame_ms: round3(t.param_frame_ms),
-            param_to_mesh_ms: round3(t.param_to_mesh_ms),
-            topology_frame_ms: round3(t.topology_frame_ms),
-            topology_to_mesh_ms: round3(t.topology_to_mesh_ms),
+            frames: editor::FrameTimes {
+                idle_ms: round3(t.idle_ms),
+                orbit_ms: round3(t.orbit_ms),
+                param_frame_ms: round3(t.param_frame_ms),
+                param_to_mesh_ms: round3(t.param_to_mesh_ms),
+                topology_frame_ms: round3(t.topology_frame_ms),
+                topology_to_mesh_ms: round3(t.topology_to_mesh_ms),
+            },
         }));
     }
     Ok(())

@@ -257,18 +257,9 @@ pub struct EditorFrameLine {
     pub preview_dims: Option<[u32; 3]>,
     /// Triangles in the preview.
     pub triangles: u64,
-    /// Nothing changes.
-    pub idle_ms: f64,
-    /// The camera orbits.
-    pub orbit_ms: f64,
-    /// The longest frame after a param edit until the new mesh is drawn.
-    pub param_frame_ms: f64,
-    /// From a param edit until the new mesh is drawn.
-    pub param_to_mesh_ms: f64,
-    /// The longest frame after a topology change until the new mesh is drawn.
-    pub topology_frame_ms: f64,
-    /// From a topology change until the new mesh is drawn.
-    pub topology_to_mesh_ms: f64,
+    /// The frame times, each rounded to the microsecond.
+    #[serde(flatten)]
+    pub frames: crate::editor::FrameTimes,
 }
 
 /// What `cascades bench` measures.

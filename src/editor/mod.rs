@@ -115,8 +115,9 @@ pub fn with_scene_device(setup: egui_wgpu::WgpuSetup) -> egui_wgpu::WgpuSetup {
     }
 }
 
-/// Frame times of the whole window, in milliseconds (see [`measure_frames`]); medians.
-#[derive(Debug, Clone, Copy, Default)]
+/// Frame times of the whole window, in milliseconds (see [`measure_frames`]); medians. Each
+/// field is a field of `cascades bench --editor`'s JSON line.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct FrameTimes {
     /// Nothing changes: UI and tessellation only.
     pub idle_ms: f64,

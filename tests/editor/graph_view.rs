@@ -446,34 +446,6 @@ fn param_values_are_strong_text_on_the_node_body() {
     }
 }
 
-/// Presses at `a` and drags to `b`, holding the button there for a few frames.
-fn drag_and_hold(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
-    h.hover_at(a);
-    h.step();
-    h.drag_at(a);
-    h.step();
-    h.hover_at(a + egui::vec2(8.0, 0.0));
-    h.step();
-    h.hover_at(a.lerp(b, 0.5));
-    h.step();
-    for _ in 0..3 {
-        h.hover_at(b);
-        h.step();
-    }
-}
-
-fn release(h: &mut Harness<'_, EditorApp>, at: egui::Pos2) {
-    h.event(egui::Event::PointerButton {
-        pos: at,
-        button: egui::PointerButton::Primary,
-        pressed: false,
-        modifiers: egui::Modifiers::NONE,
-    });
-    h.step();
-    h.remove_cursor();
-    h.run();
-}
-
 #[test]
 fn a_dragged_wire_marks_refused_sockets_and_says_why_before_the_drop() {
     let mut g = small_graph();
@@ -484,7 +456,7 @@ fn a_dragged_wire_marks_refused_sockets_and_says_why_before_the_drop() {
     let to = socket(&h, OUTPUT, "density", false);
     // Over the input's row, short of its socket (which the widget lights white when near).
     let row = label_in_node(&h, OUTPUT, "density").center();
-    drag_and_hold(&mut h, from, row);
+    press_and_move(&mut h, from, row, 3);
     let notice = h.state().state.current_notice().map(str::to_owned);
     let notice = notice.expect("the status line says why before the drop");
     assert!(notice.contains("types differ"), "{notice}");
@@ -528,7 +500,7 @@ fn a_dragged_wire_marks_refused_sockets_and_says_why_before_the_drop() {
     let mut h = harness(st);
     let from = socket(&h, b, "sum", true);
     let to = socket(&h, a, "a", false);
-    drag_and_hold(&mut h, from, to);
+    press_and_move(&mut h, from, to, 3);
     let notice = h
         .state()
         .state

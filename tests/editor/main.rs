@@ -130,8 +130,14 @@ fn click(h: &mut Harness<'_, EditorApp>, at: egui::Pos2) {
     }
 }
 
-/// Drags the primary button from `a` to `b` the way a hand does: press, move, move, release.
-fn drag(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
+/// Presses the primary button at `a` and moves to `b` the way a hand does, staying over `b`
+/// for `frames_at_b` frames with the button still down.
+fn press_and_move(
+    h: &mut Harness<'_, EditorApp>,
+    a: egui::Pos2,
+    b: egui::Pos2,
+    frames_at_b: usize,
+) {
     h.hover_at(a);
     h.step();
     h.drag_at(a);
@@ -140,10 +146,16 @@ fn drag(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
     h.step();
     h.hover_at(a.lerp(b, 0.5));
     h.step();
-    h.hover_at(b);
-    h.step();
+    for _ in 0..frames_at_b {
+        h.hover_at(b);
+        h.step();
+    }
+}
+
+/// Releases the primary button at `at` and lets the app settle.
+fn release(h: &mut Harness<'_, EditorApp>, at: egui::Pos2) {
     h.event(egui::Event::PointerButton {
-        pos: b,
+        pos: at,
         button: egui::PointerButton::Primary,
         pressed: false,
         modifiers: egui::Modifiers::NONE,
@@ -151,6 +163,12 @@ fn drag(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
     h.step();
     h.remove_cursor();
     h.run();
+}
+
+/// Drags the primary button from `a` to `b` the way a hand does: press, move, move, release.
+fn drag(h: &mut Harness<'_, EditorApp>, a: egui::Pos2, b: egui::Pos2) {
+    press_and_move(h, a, b, 1);
+    release(h, b);
 }
 
 /// A harness whose renderer and editor preview share one wgpu device on the software adapter
