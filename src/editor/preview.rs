@@ -1,6 +1,6 @@
 //! The preview panel: the [`LiveScene`]'s picture drawn as an egui texture, the panel's header
 //! (volume, Play / Pause, Reset water, Swarm, Add waterfall) and an orbit camera (drag to
-//! orbit, right/middle-drag to pan, wheel to zoom, Shift+wheel to travel along Y, where the
+//! orbit, right/middle-drag to pan, wheel to zoom, Shift+wheel or Page Up / Page Down to travel along Y, where the
 //! rock roams; double-click to reframe). The waterfalls' markers are [`markers`]'s, the
 //! Export menu's GPU jobs [`export_jobs`]'s.
 //!
@@ -35,6 +35,11 @@ use crate::gpu::water::WaterStats;
 use crate::gpu::{Camera, GpuContext, Quality, SceneConfig};
 use eframe::egui;
 use eframe::egui_wgpu;
+
+/// World units the camera travels along Y per point of Shift+wheel scroll.
+const TRAVEL_PER_POINT: f32 = 0.004;
+/// World units the camera travels along Y per Page Up / Page Down.
+const TRAVEL_PER_PAGE: f32 = 0.5;
 
 /// Preview volume sizes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -258,13 +263,24 @@ impl Preview {
             self.camera.pan(-d.x * 0.002, d.y * 0.002);
         }
         if response.hovered() {
-            let (scroll, shift) = ui.input(|i| (i.smooth_scroll_delta.y, i.modifiers.shift));
-            if scroll != 0.0 {
-                if shift {
-                    self.camera.target.y += scroll * 0.004;
-                } else {
-                    self.camera.zoom((-scroll * 0.002).exp());
-                }
+            let (delta, shift, page_up, page_down) = ui.input(|i| {
+                (
+                    i.smooth_scroll_delta,
+                    i.modifiers.shift,
+                    i.key_pressed(egui::Key::PageUp),
+                    i.key_pressed(egui::Key::PageDown),
+                )
+            });
+            if shift {
+                // Shift+wheel arrives as horizontal scroll on most platforms: take either axis.
+                let travel = delta.y + delta.x;
+                self.camera.target.y += travel * TRAVEL_PER_POINT;
+            } else if delta.y != 0.0 {
+                self.camera.zoom((-delta.y * 0.002).exp());
+            }
+            if page_up != page_down && !ui.ctx().egui_wants_keyboard_input() {
+                let sign = if page_up { 1.0 } else { -1.0 };
+                self.camera.target.y += sign * TRAVEL_PER_PAGE;
             }
         }
         if response.double_clicked() {

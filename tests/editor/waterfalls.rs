@@ -138,6 +138,46 @@ fn a_click_on_the_rock_in_add_waterfall_mode_adds_one() {
     // The sphere (radius 0.8) is what the middle of the picture shows: the source sits on it.
     assert!((p.length() - 0.8).abs() < 0.25, "{p}");
     assert_eq!(app.state.undo_len(), 1);
+    // One waterfall per press of the button: the mode ends with the click...
+    assert!(
+        !app.preview.placing,
+        "Add waterfall places one and returns to normal"
+    );
+    click_centre(&mut h);
+    assert_eq!(
+        h.state().state.graph.waterfalls.len(),
+        1,
+        "a later click orbits"
+    );
+    // ... unless Shift is held, which keeps placing (away from the first one's marker, which a
+    // press would grab).
+    h.state_mut().preview.placing = true;
+    let beside = rect.center() + egui::vec2(-14.0, 10.0);
+    h.hover_at(beside);
+    h.step();
+    for pressed in [true, false] {
+        h.event_modifiers(
+            egui::Event::PointerButton {
+                pos: beside,
+                button: egui::PointerButton::Primary,
+                pressed,
+                modifiers: egui::Modifiers::SHIFT,
+            },
+            egui::Modifiers::SHIFT,
+        );
+    }
+    h.run();
+    settle(&mut h);
+    h.step();
+    let app = h.state();
+    assert_eq!(
+        app.state.graph.waterfalls.len(),
+        2,
+        "{:?} {:?}",
+        app.state.current_notice(),
+        app.state.last_error
+    );
+    assert!(h.state().preview.placing, "Shift+click keeps placing");
 }
 
 #[test]
@@ -240,4 +280,44 @@ fn dragging_a_waterfall_marker_moves_it_and_delete_over_it_removes_it() {
     assert_eq!(st.undo_len(), steps + 2);
     h.state_mut().state.undo();
     assert_eq!(h.state().state.graph.waterfalls, vec![after]);
+}
+
+#[test]
+fn shift_wheel_and_page_keys_travel_along_y_over_the_preview() {
+    let mut h = gpu_harness(
+        state_with("gpu-travel", small_graph()),
+        egui::vec2(900.0, 600.0),
+    );
+    settle(&mut h);
+    let centre = h.state().preview.picture_rect().center();
+    h.hover_at(centre);
+    h.run();
+    let y0 = h.state().preview.camera.target.y;
+    let zoom0 = h.state().preview.camera.distance;
+    // Shift+wheel arrives as horizontal scroll (as winit delivers it on X11 and elsewhere).
+    h.event_modifiers(
+        egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Point,
+            delta: egui::vec2(120.0, 0.0),
+            phase: egui::TouchPhase::Move,
+            modifiers: egui::Modifiers::SHIFT,
+        },
+        egui::Modifiers::SHIFT,
+    );
+    h.run();
+    let y1 = h.state().preview.camera.target.y;
+    assert!(y1 > y0 + 0.1, "Shift+wheel travels up: {y0} -> {y1}");
+    assert_eq!(
+        h.state().preview.camera.distance,
+        zoom0,
+        "and does not zoom"
+    );
+    h.key_press(egui::Key::PageDown);
+    h.run();
+    let y2 = h.state().preview.camera.target.y;
+    assert!(y2 < y1 - 0.25, "Page Down travels down: {y1} -> {y2}");
+    h.key_press(egui::Key::PageUp);
+    h.run();
+    let y3 = h.state().preview.camera.target.y;
+    assert!((y3 - y1).abs() < 1e-4, "Page Up travels back: {y2} -> {y3}");
 }

@@ -63,6 +63,10 @@ impl Preview {
             if let Some(p) = response.interact_pointer_pos() {
                 let ray = self.ray_at(self.picture, p);
                 self.markers.clicks.push(ray);
+                // One waterfall per press of the button; Shift+click keeps placing.
+                if !ui.input(|i| i.modifiers.shift) {
+                    self.placing = false;
+                }
             }
         }
     }
