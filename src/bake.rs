@@ -4,16 +4,14 @@
 //! ([`render_to_png`]). `gpu` computes, `export` encodes; this module joins the two. What can
 //! be checked without the GPU (the output's extension and folder, [`check_output`]) is checked
 //! before any GPU work; every allocation runs inside the GPU's error scopes
-//! ([`crate::gpu::allocating`]), so a refusal is a [`BakeError`], never a panic.
+//! ([`crate::gpu::GpuContext::guarded`]), so a refusal is a [`BakeError`], never a panic.
 
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::export::{check_png, write_mesh, write_png, write_volume, ExportError, IndexedMesh};
 use crate::export::{MeshFormat, VolumeFormat};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig};
-use crate::gpu::{
-    allocating, GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, STEP_S,
-};
+use crate::gpu::{GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, STEP_S};
 use crate::graph::Graph;
 use crate::nodes::NodeRegistry;
 use std::path::Path;
@@ -289,7 +287,7 @@ pub fn render_to_png(
     let camera = scene.framing_camera();
     let mut notes = Vec::new();
     let water = if picture.water {
-        let mut w = allocating(ctx, "the water", || {
+        let mut w = ctx.guarded("the water", || {
             Water::new(ctx, &scene, &bake.shaders, WaterConfig::default())
         })?;
         notes.extend(w.set_waterfalls(ctx, &scene, &graph.waterfalls));
@@ -315,7 +313,7 @@ pub fn render_to_png(
     };
     let settings = graph.swarm_or_default();
     let swarm = if picture.swarm && settings.count > 0 {
-        let mut swarm = allocating(ctx, "the dragonfly swarm", || {
+        let mut swarm = ctx.guarded("the dragonfly swarm", || {
             Swarm::new(ctx, &bake.shaders, &scene, &settings)
         })?;
         swarm.run(ctx, &scene, picture.steps, STEP_S);

@@ -601,24 +601,25 @@ fn the_footprint_is_what_the_scene_allocates() {
 #[test]
 fn refused_allocations_are_errors_not_panics() {
     let max = ctx().device.limits().max_texture_dimension_3d;
-    let e = cascades::gpu::allocating(ctx(), "a test volume", || {
-        Ok(ctx().device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("too big"),
-            size: wgpu::Extent3d {
-                width: max + 1,
-                height: 2,
-                depth_or_array_layers: 2,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D3,
-            format: wgpu::TextureFormat::R32Float,
-            usage: wgpu::TextureUsages::STORAGE_BINDING,
-            view_formats: &[],
-        }))
-    })
-    .expect_err("must fail")
-    .to_string();
+    let e = ctx()
+        .guarded("a test volume", || {
+            Ok(ctx().device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("too big"),
+                size: wgpu::Extent3d {
+                    width: max + 1,
+                    height: 2,
+                    depth_or_array_layers: 2,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::R32Float,
+                usage: wgpu::TextureUsages::STORAGE_BINDING,
+                view_formats: &[],
+            }))
+        })
+        .expect_err("must fail")
+        .to_string();
     assert!(e.contains("a test volume"), "{e}");
     // The device still works after the refusal.
     let s = scene_at(&basis_graph([8, 8, 8]), SceneConfig::new([8, 8, 8]));

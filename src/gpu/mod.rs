@@ -32,8 +32,8 @@ pub mod water;
 
 pub use camera::Camera;
 pub use scene::{
-    allocating, wetness_dims, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget,
-    Scene, SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
+    wetness_dims, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget, Scene,
+    SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
     MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
 pub use stages::poisson_directions;
@@ -78,7 +78,7 @@ pub enum GpuError {
     #[error(transparent)]
     Shader(#[from] crate::compile::shaders::ShaderError),
     /// An allocation failed (a volume, mesh or picture too large for the adapter's memory).
-    #[error("out of GPU memory ({what}): {message}")]
+    #[error("out of GPU memory ({what}): {message}; use smaller dims, a smaller vertex capacity or a smaller image")]
     OutOfMemory {
         /// What was being made.
         what: String,

@@ -1,7 +1,7 @@
 //! Making a [`Scene`]: the adapter checks (`limits`), then every texture, buffer and bind group
 //! of the volume stages and the rock renderer, then the first rebuild, each inside error scopes.
 
-use super::limits::{allocating, Footprint, MemoryBudget};
+use super::limits::{Footprint, MemoryBudget};
 use super::work::{lattice_dims, wetness_dims, Window};
 use super::{Quality, Scene, SceneConfig};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -90,10 +90,10 @@ impl Scene {
             "the scene's {x}x{y}x{z} volumes and mesh ({} MiB)",
             footprint.total_bytes() >> 20
         );
-        let mut scene = allocating(ctx, &what, || {
+        let mut scene = ctx.guarded(&what, || {
             Self::allocate(ctx, compiled, lib, cfg, &footprint)
         })?;
-        allocating(ctx, "the first rebuild", || {
+        ctx.guarded("the first rebuild", || {
             scene.write_params(ctx, params);
             scene.rebuild(ctx);
             Ok(())

@@ -3,16 +3,15 @@
 //! implies (`build` allocates exactly these; a GPU test compares the two), with checked
 //! arithmetic, since dims and capacities come from users. [`SceneConfig::check_adapter`] holds
 //! them against an adapter's limits and a [`MemoryBudget`]; [`SceneConfig::check_unknown_adapter`]
-//! is what `cascades check` can say with no adapter at hand. [`allocating`] runs allocations
-//! inside error scopes, so that whatever the driver still refuses comes back as a [`GpuError`]
-//! instead of reaching wgpu's default handler, which panics.
+//! is what `cascades check` can say with no adapter at hand. Whatever the driver still refuses
+//! is caught by [`crate::gpu::GpuContext::guarded`]'s error scopes.
 
 use super::encode::LIGHTING_RANGES;
 use super::work::{lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS};
-use crate::gpu::{GpuContext, GpuError};
+use crate::gpu::GpuError;
 use crate::volume::mc::{self, Vertex};
 
 /// Bytes of one mesh vertex.
@@ -405,32 +404,6 @@ impl SceneConfig {
         }
         Ok(fp)
     }
-}
-
-/// Runs `f`, which allocates GPU resources (or records work on them), inside out-of-memory
-/// and validation error scopes: an allocation the driver refuses or wgpu rejects comes back as
-/// a [`GpuError::Limits`] naming `what`, not as wgpu's default handler's panic. The scopes are
-/// the calling thread's; an error inside `f` is returned as it is.
-pub fn allocating<T>(
-    ctx: &GpuContext,
-    what: &str,
-    f: impl FnOnce() -> Result<T, GpuError>,
-) -> Result<T, GpuError> {
-    let oom = ctx.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-    let invalid = ctx.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let value = f();
-    // Innermost first: scopes form a stack.
-    let invalid = pollster::block_on(invalid.pop());
-    let oom = pollster::block_on(oom.pop());
-    if let Some(e) = oom {
-        return Err(GpuError::Limits(format!(
-            "out of GPU memory making {what} ({e}); use smaller dims, a smaller vertex capacity or image"
-        )));
-    }
-    if let Some(e) = invalid {
-        return Err(GpuError::Limits(format!("the adapter refused {what}: {e}")));
-    }
-    value
 }
 
 #[cfg(test)]

@@ -28,8 +28,7 @@ mod render;
 mod work;
 
 pub use limits::{
-    allocating, Footprint, MemoryBudget, BUDGET_ENV, DEFAULT_BUDGET_BYTES, MAX_AXIS_ANY_ADAPTER,
-    VERTEX_BYTES,
+    Footprint, MemoryBudget, BUDGET_ENV, DEFAULT_BUDGET_BYTES, MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
 pub use render::{Layer, RenderTarget};
 pub use work::{wetness_dims, Work};

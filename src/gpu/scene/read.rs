@@ -1,7 +1,6 @@
 //! Copies of the scene's results back to the CPU: the mesh's counts and vertices, the density
 //! volume and the lighting volume, rows put back in world order.
 
-use super::limits::allocating;
 use super::{MeshStats, Scene};
 use crate::gpu::readback::{read_buffer, read_texture};
 use crate::gpu::{GpuContext, GpuError};
@@ -57,7 +56,7 @@ impl Scene {
 
     /// The density volume read back, rows in world order from the window's first slice.
     pub fn read_density(&self, ctx: &GpuContext) -> Result<Volume, GpuError> {
-        let raw = allocating(ctx, "reading the density volume back", || {
+        let raw = ctx.guarded("reading the density volume back", || {
             read_texture(ctx, &self.density_tex, 4, "density volume")
         })?;
         let ring: Vec<f32> = bytemuck::pod_collect_to_vec(&raw);
@@ -82,7 +81,7 @@ impl Scene {
 
     /// The lighting volume read back (RGBA8: normal * 0.5 + 0.5, occlusion), world row order.
     pub fn read_lighting(&self, ctx: &GpuContext) -> Result<Vec<[u8; 4]>, GpuError> {
-        let raw = allocating(ctx, "reading the lighting volume back", || {
+        let raw = ctx.guarded("reading the lighting volume back", || {
             read_texture(ctx, &self.lighting_tex, 4, "lighting volume")
         })?;
         let ring: Vec<[u8; 4]> = bytemuck::pod_collect_to_vec(&raw);

@@ -1,7 +1,6 @@
 //! Drawing a [`Scene`]: the frame uniforms, the sky and rock pass with the [`Layer`]s drawn
 //! into it, and an offscreen [`RenderTarget`] read back as a picture.
 
-use super::limits::allocating;
 use super::Scene;
 use crate::gpu::readback::read_texture;
 use crate::gpu::stages::{FrameUniform, COLOR_FORMAT, DEPTH_FORMAT};
@@ -149,7 +148,7 @@ impl RenderTarget {
     pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
         Self::check_size(&ctx.device.limits(), size)?;
         let what = format!("a {}x{} picture", size[0], size[1]);
-        allocating(ctx, &what, || Ok(Self::allocate(ctx, size)))
+        ctx.guarded(&what, || Ok(Self::allocate(ctx, size)))
     }
 
     /// Whether an adapter with `limits` renders pictures of `size` (call it before any GPU
@@ -232,7 +231,7 @@ impl RenderTarget {
             layers,
         );
         ctx.queue.submit([enc.finish()]);
-        let raw = allocating(ctx, "reading the picture back", || {
+        let raw = ctx.guarded("reading the picture back", || {
             read_texture(ctx, &self.color, 4, "image")
         })?;
         image::RgbaImage::from_raw(self.size[0], self.size[1], raw).ok_or_else(|| {
