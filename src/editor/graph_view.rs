@@ -12,7 +12,7 @@ use crate::nodes::{NodeDef, ParamDef, PortType};
 use eframe::egui::{self, Color32, Pos2, Vec2};
 use egui_graph_edit as ge;
 use std::borrow::Cow;
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 type WidgetNodeId = ge::NodeId;
@@ -499,8 +499,7 @@ impl GraphView {
     /// then frames it for reading.
     pub fn arrange(&mut self, st: &mut EditorState) -> Result<(), EditError> {
         let sizes = self.model_sizes(st);
-        let moves = layered_layout(st, &sizes);
-        st.move_nodes(&moves)?;
+        st.arrange_with(&sizes)?;
         self.sync(st);
         self.frame_all = true;
         Ok(())
@@ -508,7 +507,7 @@ impl GraphView {
 
     /// Each model node's size in graph units: as drawn, or estimated from its rows when it
     /// has not been drawn yet.
-    fn model_sizes(&self, st: &EditorState) -> HashMap<NodeId, Vec2> {
+    fn model_sizes(&self, st: &EditorState) -> HashMap<NodeId, [f32; 2]> {
         let zoom = self.widget.pan_zoom.zoom;
         st.graph
             .nodes
@@ -519,13 +518,7 @@ impl GraphView {
                     .get(id)
                     .and_then(|w| self.ctx.node_rects.get(w))
                     .map(|r| r.size() / zoom);
-                let size = drawn.unwrap_or_else(|| {
-                    let rows = st
-                        .registry
-                        .get(&n.kind)
-                        .map_or(1, |d| d.inputs.len() + d.params.len() + d.outputs.len());
-                    Vec2::new(200.0, 50.0 + rows as f32 * 24.0)
-                });
+                let size = drawn.map_or_else(|| st.estimated_node_size(n), |d| [d.x, d.y]);
                 (*id, size)
             })
             .collect()
@@ -700,7 +693,10 @@ impl GraphView {
                     Some(self.to_model_pos(*self.widget.node_positions.get(*w)?))
                 })?;
                 let min = Pos2::from(pos);
-                Some(egui::Rect::from_min_size(min, sizes.get(&id).copied()?))
+                Some(egui::Rect::from_min_size(
+                    min,
+                    sizes.get(&id).copied()?.into(),
+                ))
             })
             .reduce(|a, b| a.union(b))
         };
@@ -1116,103 +1112,6 @@ fn wires_beneath_nodes(ui: &egui::Ui, slot: egui::layers::ShapeIdx) {
         }
         list.set(slot, clip, egui::Shape::Vec(wires));
     });
-}
-
-/// Node positions for [`GraphView::arrange`]: a column per distance from the outputs (the
-/// longest path to a node that feeds nothing), outputs on the right; in each column, nodes
-/// sit level with the inputs they feed, pushed down so that none overlaps the one above.
-fn layered_layout(st: &EditorState, sizes: &HashMap<NodeId, Vec2>) -> Vec<(NodeId, [f32; 2])> {
-    const GAP_X: f32 = 60.0;
-    const GAP_Y: f32 = 30.0;
-    /// Roughly a node row's height: an input lower on its node is fed from lower down.
-    const ROW: f32 = 22.0;
-    let g = &st.graph;
-    let mut column: BTreeMap<NodeId, usize> = g.nodes.keys().map(|id| (*id, 0)).collect();
-    // Bounded passes: a cycle (refused on connect, possible in a file) cannot loop forever.
-    for _ in 0..g.nodes.len() {
-        let mut changed = false;
-        for e in &g.edges {
-            let c = column.get(&e.to.node).copied().unwrap_or(0) + 1;
-            if let Some(from) = column.get_mut(&e.from.node) {
-                if *from < c {
-                    *from = c;
-                    changed = true;
-                }
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    let mut columns: BTreeMap<usize, Vec<NodeId>> = BTreeMap::new();
-    for (id, c) in &column {
-        columns.entry(*c).or_default().push(*id);
-    }
-    let size = |id: &NodeId| sizes.get(id).copied().unwrap_or(Vec2::new(200.0, 100.0));
-    let old_y = |id: &NodeId| g.nodes.get(id).and_then(|n| n.pos).map_or(0.0, |p| p[1]);
-    let mut placed: HashMap<NodeId, [f32; 2]> = HashMap::new();
-    let mut left = 0.0f32;
-    for (c, ids) in &columns {
-        let width = ids.iter().map(|id| size(id).x).fold(0.0, f32::max);
-        if *c > 0 {
-            left -= GAP_X + width;
-        }
-        // Level with the inputs this node feeds (their mean), else where it was.
-        let mut wanted: Vec<(f32, f32, NodeId)> = ids
-            .iter()
-            .map(|id| {
-                let targets: Vec<f32> = g
-                    .edges
-                    .iter()
-                    .filter(|e| e.from.node == *id)
-                    .filter_map(|e| {
-                        let to = placed.get(&e.to.node)?;
-                        let row = g
-                            .nodes
-                            .get(&e.to.node)
-                            .and_then(|n| st.registry.get(&n.kind))
-                            .and_then(|d| d.inputs.iter().position(|i| i.name == e.to.port))
-                            .unwrap_or(0);
-                        Some(to[1] + row as f32 * ROW)
-                    })
-                    .collect();
-                let y = if targets.is_empty() {
-                    f32::MAX
-                } else {
-                    targets.iter().sum::<f32>() / targets.len() as f32
-                };
-                (y, old_y(id), *id)
-            })
-            .collect();
-        wanted.sort_by(|a, b| {
-            a.0.total_cmp(&b.0)
-                .then(a.1.total_cmp(&b.1))
-                .then(a.2.cmp(&b.2))
-        });
-        let mut next_free = f32::MIN;
-        for (y, _, id) in wanted {
-            let y = if y == f32::MAX {
-                if next_free == f32::MIN {
-                    0.0
-                } else {
-                    next_free
-                }
-            } else {
-                y.max(next_free)
-            };
-            placed.insert(id, [left, y]);
-            next_free = y + size(&id).y + GAP_Y;
-        }
-    }
-    // Graph coordinates from the origin: the leftmost column at x = 0, the top node at y = 0.
-    let min_x = placed.values().map(|p| p[0]).fold(f32::MAX, f32::min);
-    let min_y = placed.values().map(|p| p[1]).fold(f32::MAX, f32::min);
-    let mut moves: Vec<(NodeId, [f32; 2])> = placed
-        .into_iter()
-        .map(|(id, p)| (id, [(p[0] - min_x).round(), (p[1] - min_y).round()]))
-        .collect();
-    moves.sort_by_key(|(id, _)| *id);
-    moves
 }
 
 /// Previews `node`'s first output, or goes back to the Density Output if it is previewed.

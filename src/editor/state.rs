@@ -11,6 +11,7 @@ use crate::graph::{
 };
 use crate::nodes::{NodeRegistry, ParamValue};
 use crate::volume::{self, Volume};
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -731,48 +732,32 @@ impl EditorState {
         self.apply(Command::Batch(cmds))
     }
 
-    /// Lays the nodes out in columns by depth (sources left, outputs right), as one undo step.
-    pub fn arrange(&mut self) -> Result<(), EditError> {
-        let g = &self.graph;
-        let mut depth: std::collections::BTreeMap<NodeId, usize> =
-            g.nodes.keys().map(|id| (*id, 0)).collect();
-        // Longest path from a source; a cycle cannot loop forever because passes are bounded.
-        for _ in 0..g.nodes.len() {
-            let mut changed = false;
-            for e in &g.edges {
-                let d = depth.get(&e.from.node).copied().unwrap_or(0) + 1;
-                if let Some(to) = depth.get_mut(&e.to.node) {
-                    if *to < d {
-                        *to = d;
-                        changed = true;
-                    }
-                }
-            }
-            if !changed {
-                break;
-            }
-        }
-        let mut columns: std::collections::BTreeMap<usize, Vec<NodeId>> = Default::default();
-        for (id, d) in &depth {
-            columns.entry(*d).or_default().push(*id);
-        }
-        let mut moves = Vec::new();
-        for (d, mut ids) in columns {
-            // Keep the vertical order the user had.
-            ids.sort_by(|a, b| {
-                let y = |id: &NodeId| g.nodes[id].pos.map_or(0.0, |p| p[1]);
-                y(a).total_cmp(&y(b)).then(a.cmp(b))
-            });
-            let mut y = 0.0;
-            for id in ids {
-                let rows = self.registry.get(&g.nodes[&id].kind).map_or(1, |def| {
-                    def.inputs.len() + def.params.len() + def.outputs.len()
-                });
-                moves.push((id, [d as f32 * 250.0, y]));
-                y += 60.0 + rows as f32 * 22.0;
-            }
-        }
+    /// Lays the graph out in columns, outputs on the right and each node level with what it
+    /// feeds, spaced by `sizes` (graph units; the graph view passes the drawn ones) so that no
+    /// node overlaps another; one undo step.
+    pub fn arrange_with(&mut self, sizes: &HashMap<NodeId, [f32; 2]>) -> Result<(), EditError> {
+        let moves = layered_layout(self, sizes);
         self.move_nodes(&moves)
+    }
+
+    /// [`Self::arrange_with`] at sizes estimated from each node's rows (no window at hand).
+    pub fn arrange(&mut self) -> Result<(), EditError> {
+        let sizes = self
+            .graph
+            .nodes
+            .iter()
+            .map(|(id, n)| (*id, self.estimated_node_size(n)))
+            .collect();
+        self.arrange_with(&sizes)
+    }
+
+    /// A node's size in graph units before it is drawn: a title and one row per port and param.
+    pub fn estimated_node_size(&self, n: &Node) -> [f32; 2] {
+        let rows = self
+            .registry
+            .get(&n.kind)
+            .map_or(1, |d| d.inputs.len() + d.params.len() + d.outputs.len());
+        [200.0, 50.0 + rows as f32 * 24.0]
     }
 
     /// Changes graph settings (dims, seed); successive calls are one undo step until
@@ -1105,4 +1090,101 @@ fn fragment_origin(fragment: &Graph) -> [f32; 2] {
     } else {
         [0.0, 0.0]
     }
+}
+
+/// Node positions for [`EditorState::arrange_with`]: a column per distance from the outputs
+/// (the longest path to a node that feeds nothing), outputs on the right; in each column, nodes
+/// sit level with the inputs they feed, pushed down so that none overlaps the one above.
+fn layered_layout(st: &EditorState, sizes: &HashMap<NodeId, [f32; 2]>) -> Vec<(NodeId, [f32; 2])> {
+    const GAP_X: f32 = 60.0;
+    const GAP_Y: f32 = 30.0;
+    /// Roughly a node row's height: an input lower on its node is fed from lower down.
+    const ROW: f32 = 22.0;
+    let g = &st.graph;
+    let mut column: BTreeMap<NodeId, usize> = g.nodes.keys().map(|id| (*id, 0)).collect();
+    // Bounded passes: a cycle (refused on connect, possible in a file) cannot loop forever.
+    for _ in 0..g.nodes.len() {
+        let mut changed = false;
+        for e in &g.edges {
+            let c = column.get(&e.to.node).copied().unwrap_or(0) + 1;
+            if let Some(from) = column.get_mut(&e.from.node) {
+                if *from < c {
+                    *from = c;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    let mut columns: BTreeMap<usize, Vec<NodeId>> = BTreeMap::new();
+    for (id, c) in &column {
+        columns.entry(*c).or_default().push(*id);
+    }
+    let size = |id: &NodeId| sizes.get(id).copied().unwrap_or([200.0, 100.0]);
+    let old_y = |id: &NodeId| g.nodes.get(id).and_then(|n| n.pos).map_or(0.0, |p| p[1]);
+    let mut placed: HashMap<NodeId, [f32; 2]> = HashMap::new();
+    let mut left = 0.0f32;
+    for (c, ids) in &columns {
+        let width = ids.iter().map(|id| size(id)[0]).fold(0.0, f32::max);
+        if *c > 0 {
+            left -= GAP_X + width;
+        }
+        // Level with the inputs this node feeds (their mean), else where it was.
+        let mut wanted: Vec<(f32, f32, NodeId)> = ids
+            .iter()
+            .map(|id| {
+                let targets: Vec<f32> = g
+                    .edges
+                    .iter()
+                    .filter(|e| e.from.node == *id)
+                    .filter_map(|e| {
+                        let to = placed.get(&e.to.node)?;
+                        let row = g
+                            .nodes
+                            .get(&e.to.node)
+                            .and_then(|n| st.registry.get(&n.kind))
+                            .and_then(|d| d.inputs.iter().position(|i| i.name == e.to.port))
+                            .unwrap_or(0);
+                        Some(to[1] + row as f32 * ROW)
+                    })
+                    .collect();
+                let y = if targets.is_empty() {
+                    f32::MAX
+                } else {
+                    targets.iter().sum::<f32>() / targets.len() as f32
+                };
+                (y, old_y(id), *id)
+            })
+            .collect();
+        wanted.sort_by(|a, b| {
+            a.0.total_cmp(&b.0)
+                .then(a.1.total_cmp(&b.1))
+                .then(a.2.cmp(&b.2))
+        });
+        let mut next_free = f32::MIN;
+        for (y, _, id) in wanted {
+            let y = if y == f32::MAX {
+                if next_free == f32::MIN {
+                    0.0
+                } else {
+                    next_free
+                }
+            } else {
+                y.max(next_free)
+            };
+            placed.insert(id, [left, y]);
+            next_free = y + size(&id)[1] + GAP_Y;
+        }
+    }
+    // Graph coordinates from the origin: the leftmost column at x = 0, the top node at y = 0.
+    let min_x = placed.values().map(|p| p[0]).fold(f32::MAX, f32::min);
+    let min_y = placed.values().map(|p| p[1]).fold(f32::MAX, f32::min);
+    let mut moves: Vec<(NodeId, [f32; 2])> = placed
+        .into_iter()
+        .map(|(id, p)| (id, [(p[0] - min_x).round(), (p[1] - min_y).round()]))
+        .collect();
+    moves.sort_by_key(|(id, _)| *id);
+    moves
 }
