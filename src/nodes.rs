@@ -39,6 +39,15 @@ impl PortType {
         }
     }
 
+    /// The WGSL zero of this type (what a muted node passes when it has no input to pass).
+    pub fn zero_wgsl(self) -> &'static str {
+        match self {
+            PortType::Scalar => "0.0",
+            PortType::Vec2 => "vec2<f32>(0.0)",
+            PortType::Vec3 | PortType::Color => "vec3<f32>(0.0)",
+        }
+    }
+
     /// Lower-case name used in messages and the node finder.
     pub fn name(self) -> &'static str {
         match self {
@@ -279,6 +288,16 @@ pub enum NodeRole {
     DensityOutput,
     /// The material output (at most one per graph); its body returns a `Material`.
     MaterialOutput,
+    /// A reroute: one input passed unchanged to one output of the same type, drawn as a small
+    /// knot on a wire so that long wires can be routed; the compiler emits no call for it.
+    Reroute,
+}
+
+impl NodeRole {
+    /// Whether this is one of the graph's output nodes (Density Output, Material Output).
+    pub fn is_output(self) -> bool {
+        matches!(self, NodeRole::DensityOutput | NodeRole::MaterialOutput)
+    }
 }
 
 /// A node type, as written in `nodes/<category>/<id>.ron`.
@@ -304,6 +323,13 @@ pub struct NodeDef {
     /// Output ports.
     #[serde(default)]
     pub outputs: Vec<OutputDef>,
+    /// Whether the node takes any number of inputs `a`, `b`, `c`, ... (up to
+    /// [`MAX_VARIADIC_INPUTS`]): the definition has exactly the two inputs `a` and `b` of one
+    /// type and an output of that type, its body combines `a` and `b`, and the compiler applies
+    /// it left to right (`f(f(a, b), c)`...) over every connected input. A new empty input
+    /// appears in the editor when the last one is connected.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub variadic: bool,
     /// Shared helper files from `shaders/shared/` the body calls (e.g. `"noise"`).
     #[serde(default)]
     pub imports: Vec<String>,
@@ -326,9 +352,43 @@ impl NodeDef {
         format!("Out_{}", self.id)
     }
 
-    /// Finds an input by name.
+    /// Finds an input by name. For a [`variadic`](Self::variadic) node, the inputs after `b`
+    /// (`c`, `d`, ...) are described by `b`'s definition.
     pub fn input(&self, name: &str) -> Option<&InputDef> {
-        self.inputs.iter().find(|i| i.name == name)
+        self.inputs.iter().find(|i| i.name == name).or_else(|| {
+            let extra = self.variadic
+                && variadic_index(name).is_some_and(|i| (2..MAX_VARIADIC_INPUTS).contains(&i));
+            extra.then(|| self.inputs.last()).flatten()
+        })
+    }
+
+    /// The input a muted node of this type passes to `output`: its first input of the output's
+    /// type (`None`: it passes that type's zero).
+    pub fn bypass_input(&self, output: &OutputDef) -> Option<&InputDef> {
+        self.inputs.iter().find(|i| i.ty == output.ty)
+    }
+
+    /// Where an input comes in the node's list of inputs (for a stable order of edges and
+    /// rows); `None` for a name the node does not have.
+    pub fn input_rank(&self, name: &str) -> Option<usize> {
+        if self.variadic {
+            return variadic_index(name).filter(|i| *i < MAX_VARIADIC_INPUTS);
+        }
+        self.inputs.iter().position(|i| i.name == name)
+    }
+
+    /// The names of the inputs a node of this type shows, given which of its inputs are
+    /// connected: the declared ones; for a variadic node `a`, `b`, ... up to one past the last
+    /// connected input (at least two, at most [`MAX_VARIADIC_INPUTS`]).
+    pub fn input_names(&self, connected: impl Fn(&str) -> bool) -> Vec<String> {
+        if !self.variadic {
+            return self.inputs.iter().map(|i| i.name.clone()).collect();
+        }
+        let last = (0..MAX_VARIADIC_INPUTS)
+            .rev()
+            .find(|i| connected(&variadic_port_name(*i)));
+        let count = last.map_or(2, |l| l + 2).clamp(2, MAX_VARIADIC_INPUTS);
+        (0..count).map(variadic_port_name).collect()
     }
 
     /// Finds an output by name.
@@ -400,7 +460,32 @@ impl NodeDef {
                 ));
             }
         }
+        if self.variadic {
+            let [a, b] = self.inputs.as_slice() else {
+                return Err("a variadic node declares exactly two inputs, 'a' and 'b'".into());
+            };
+            if a.name != "a" || b.name != "b" || a.ty != b.ty {
+                return Err(
+                    "a variadic node declares exactly two inputs, 'a' and 'b', of one type".into(),
+                );
+            }
+            if self.role != NodeRole::Function
+                || self.outputs.len() != 1
+                || self.outputs[0].ty != a.ty
+            {
+                return Err(format!(
+                    "a variadic node has one output of its inputs' type ({})",
+                    a.ty
+                ));
+            }
+        }
         match self.role {
+            NodeRole::Reroute => match (self.inputs.as_slice(), self.outputs.as_slice()) {
+                ([i], [o]) if i.ty == o.ty && self.params.is_empty() => Ok(()),
+                _ => {
+                    Err("a reroute has one input, one output of the same type and no params".into())
+                }
+            },
             NodeRole::Function if self.outputs.is_empty() => {
                 Err("a function node needs at least one output".into())
             }
@@ -410,6 +495,35 @@ impl NodeDef {
             _ => Ok(()),
         }
     }
+}
+
+/// Most inputs a [`variadic`](NodeDef::variadic) node has (`a` to `bl`).
+pub const MAX_VARIADIC_INPUTS: usize = 64;
+
+/// The name of a variadic node's `i`-th input: `a` ... `z`, then `aa`, `ab`, ... (as
+/// spreadsheet columns), so that the first two are the definition's `a` and `b`.
+pub fn variadic_port_name(i: usize) -> String {
+    let mut n = i + 1;
+    let mut out = Vec::new();
+    while n > 0 {
+        n -= 1;
+        out.push(b'a' + (n % 26) as u8);
+        n /= 26;
+    }
+    out.reverse();
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// The index of a variadic input name ([`variadic_port_name`]'s inverse); `None` for any
+/// other name.
+pub fn variadic_index(name: &str) -> Option<usize> {
+    if name.is_empty() || name.len() > 3 || !name.bytes().all(|b| b.is_ascii_lowercase()) {
+        return None;
+    }
+    let n = name
+        .bytes()
+        .fold(0usize, |n, b| n * 26 + usize::from(b - b'a') + 1);
+    Some(n - 1)
 }
 
 /// Names a body may not use for ports: they are taken by the wrapper.

@@ -33,7 +33,7 @@ fn alone(reg: &NodeRegistry, kind: &str) -> Graph {
             let c = g.add("constant");
             g.connect(PortRef::new(c, "value_out"), PortRef::new(d, "density"));
         }
-        NodeRole::Function => {
+        NodeRole::Function | NodeRole::Reroute => {
             let out = &def.outputs[0];
             let d = g.add("density_output");
             match out.ty {

@@ -332,8 +332,8 @@ pub fn compile_with(
         Some(p) => vec![p.node],
         None => density_out.into_iter().collect(),
     };
-    let density_nodes = graph::upstream(graph, density_roots);
-    let material_nodes = graph::upstream(graph, material_out);
+    let density_nodes = graph::live_upstream(graph, reg, density_roots);
+    let material_nodes = graph::live_upstream(graph, reg, material_out);
     let live: BTreeSet<NodeId> = density_nodes.union(&material_nodes).copied().collect();
 
     // Param slots, in topological order of every emitted node.
@@ -358,7 +358,13 @@ pub fn compile_with(
     }
 
     // Node types used, and the shared helpers they import.
-    let kinds: BTreeSet<&str> = live.iter().map(|id| def_of(*id).id.as_str()).collect();
+    // Reroutes emit no call, so no function either.
+    let kinds: BTreeSet<&str> = live
+        .iter()
+        .map(|id| def_of(*id))
+        .filter(|d| d.role != NodeRole::Reroute)
+        .map(|d| d.id.as_str())
+        .collect();
     let mut imports: BTreeSet<String> = BTreeSet::from(["shared/types".to_owned()]);
     for k in &kinds {
         let def = reg.get(k).expect("validated");
@@ -416,10 +422,12 @@ pub fn compile_with(
         let mut last_output_call = None;
         for &id in order.iter().filter(|id| nodes.contains(id)) {
             let def = def_of(id);
-            let mut args = vec!["ctx".to_owned()];
-            for input in &def.inputs {
-                let to = PortRef::new(id, &input.name);
-                let arg = match into.get(&to) {
+            let node = &graph.nodes[&id];
+            // What an input of this node reads: the wire into it, else its default, else (an
+            // open input of a muted node) its type's zero.
+            let arg = |name: &str| -> Option<String> {
+                let input = def.input(name)?;
+                Some(match into.get(&PortRef::new(id, name)) {
                     Some(e) => {
                         let src = def_of(e.from.node);
                         if src.outputs.len() == 1 {
@@ -431,18 +439,59 @@ pub fn compile_with(
                     None => input
                         .default
                         .as_ref()
-                        .map_or_else(|| "0.0".into(), |d| d.wgsl("ctx")),
-                };
-                args.push(arg);
-            }
-            args.extend(def.params.iter().map(|p| slot_expr(id, p)));
-            let call = format!("{}({})", def.fn_name(), args.join(", "));
-            if def.role == NodeRole::Function {
-                w.owned(SpanOwner::Node(id), |c| {
-                    let _ = writeln!(c, "    let {} = {call};", var_name(id));
-                });
+                        .map_or_else(|| input.ty.zero_wgsl().into(), |d| d.wgsl("ctx")),
+                })
+            };
+            let params: Vec<String> = def.params.iter().map(|p| slot_expr(id, p)).collect();
+            let call = |inputs: &[String]| {
+                let mut args = vec!["ctx".to_owned()];
+                args.extend_from_slice(inputs);
+                args.extend_from_slice(&params);
+                format!("{}({})", def.fn_name(), args.join(", "))
+            };
+            let value = if def.role == NodeRole::Reroute {
+                def.inputs
+                    .first()
+                    .and_then(|i| arg(&i.name))
+                    .unwrap_or_else(|| "0.0".into())
+            } else if node.muted && !def.role.is_output() {
+                let passed: Vec<String> = def
+                    .outputs
+                    .iter()
+                    .map(|o| match def.bypass_input(o) {
+                        Some(i) => arg(&i.name).unwrap_or_else(|| o.ty.zero_wgsl().into()),
+                        None => o.ty.zero_wgsl().into(),
+                    })
+                    .collect();
+                if let [one] = passed.as_slice() {
+                    one.clone()
+                } else {
+                    format!("{}({})", def.out_struct_name(), passed.join(", "))
+                }
+            } else if def.variadic {
+                // f(f(a, b), c)...: `a` and `b` as declared, then every connected input after.
+                let mut acc = call(&[arg("a").unwrap_or_default(), arg("b").unwrap_or_default()]);
+                for i in 2..crate::nodes::MAX_VARIADIC_INPUTS {
+                    let name = crate::nodes::variadic_port_name(i);
+                    if into.contains_key(&PortRef::new(id, &name)) {
+                        acc = call(&[acc, arg(&name).unwrap_or_default()]);
+                    }
+                }
+                acc
             } else {
-                last_output_call = Some((id, call));
+                let inputs: Vec<String> = def
+                    .inputs
+                    .iter()
+                    .map(|i| arg(&i.name).unwrap_or_default())
+                    .collect();
+                call(&inputs)
+            };
+            if def.role.is_output() {
+                last_output_call = Some((id, value));
+            } else {
+                w.owned(SpanOwner::Node(id), |c| {
+                    let _ = writeln!(c, "    let {} = {value};", var_name(id));
+                });
             }
         }
         last_output_call
@@ -468,8 +517,8 @@ pub fn compile_with(
                 format!("{}.{}", var_name(port.node), port.port)
             };
             let expr = match (def.role, ty) {
-                (NodeRole::Function, PortType::Scalar) => v,
-                (NodeRole::Function, _) => format!("length({v}) - 0.5"),
+                (NodeRole::Function | NodeRole::Reroute, PortType::Scalar) => v,
+                (NodeRole::Function | NodeRole::Reroute, _) => format!("length({v}) - 0.5"),
                 _ => "0.0".into(),
             };
             let _ = writeln!(w.code, "    return {expr};\n}}\n");
@@ -540,8 +589,10 @@ fn emit_node_fn(c: &mut String, def: &NodeDef) {
     let ret = match def.role {
         NodeRole::DensityOutput => "f32".to_owned(),
         NodeRole::MaterialOutput => "Material".to_owned(),
-        NodeRole::Function if def.outputs.len() == 1 => def.outputs[0].ty.wgsl().to_owned(),
-        NodeRole::Function => {
+        NodeRole::Function | NodeRole::Reroute if def.outputs.len() == 1 => {
+            def.outputs[0].ty.wgsl().to_owned()
+        }
+        NodeRole::Function | NodeRole::Reroute => {
             let _ = writeln!(c, "struct {} {{", def.out_struct_name());
             for o in &def.outputs {
                 let _ = writeln!(c, "    {}: {},", o.name, o.ty.wgsl());

@@ -312,10 +312,12 @@ impl EditorApp {
         }
     }
 
-    /// Ctrl+D / Shift+D: the copies land down and to the right of the originals, selected.
+    /// Ctrl+D / Shift+D: the copies land down and to the right of the originals, selected,
+    /// and follow the pointer until a click places them (Esc leaves them there).
     fn duplicate(&mut self) {
-        if let Err(e) = self.state.duplicate_selection(DUPLICATE_OFFSET) {
-            self.state.report(e);
+        match self.state.duplicate_selection(DUPLICATE_OFFSET) {
+            Ok(ids) => self.view.grab(ids),
+            Err(e) => self.state.report(e),
         }
     }
 
@@ -520,6 +522,14 @@ impl EditorApp {
             let dup = egui::Button::new("Duplicate").shortcut_text("Ctrl+D / Shift+D");
             if ui.add_enabled(any, dup).clicked() {
                 self.duplicate();
+            }
+            let mute = egui::Button::new("Mute / unmute").shortcut_text("M");
+            if ui.add_enabled(any, mute).clicked() {
+                self.state.toggle_mute();
+            }
+            let frame = egui::Button::new("Frame selection").shortcut_text("Ctrl+J");
+            if ui.add_enabled(any, frame).clicked() {
+                self.state.frame_selection("Frame");
             }
             let del = egui::Button::new("Delete selected").shortcut_text("Del");
             if ui

@@ -5,9 +5,10 @@
 //! disconnect, delete, move, edit a param) comes back as an [`EditorState`] call, which may
 //! refuse it (a type mismatch, a cycle) with a reason.
 
+use super::frames::{FrameAction, FrameView};
 use super::state::EditorState;
 use super::widgets::{param_editor, port_color};
-use crate::graph::{EditError, NodeId, PortRef};
+use crate::graph::{self, EditError, NodeId, PortRef};
 use crate::nodes::{NodeDef, ParamDef, PortType};
 use eframe::egui::{self, Color32, Pos2, Vec2};
 use egui_graph_edit as ge;
@@ -102,12 +103,16 @@ pub struct ViewCtx {
     error_node: Option<NodeId>,
     error_message: String,
     preview_node: Option<NodeId>,
+    /// Muted nodes, with what each passes on (for its label).
+    muted: HashMap<NodeId, String>,
     /// The widget's zoom this frame.
     zoom: f32,
     /// While a wire is dragged: the sockets it cannot go to, with the reason.
     refused: HashMap<PortKey, String>,
     /// Where each drawn socket answers the pointer (its row and the socket), in screen points.
     sockets: Vec<(PortKey, egui::Rect)>,
+    /// Where each drawn socket is, in screen points (as estimated from its row).
+    socket_pos: HashMap<PortKey, Pos2>,
     /// Each node's painted rectangle as last drawn, in screen points.
     node_rects: HashMap<WidgetNodeId, egui::Rect>,
 }
@@ -116,6 +121,7 @@ impl ViewCtx {
     /// Notes a socket drawn at `socket` beside the row whose label is `label`.
     fn add_socket(&mut self, key: PortKey, socket: Pos2, label: egui::Rect) {
         let reach = egui::Rect::from_center_size(socket, Vec2::splat(24.0 * self.zoom));
+        self.socket_pos.insert(key.clone(), socket);
         self.sockets.push((key, reach.union(label)));
     }
 }
@@ -130,6 +136,24 @@ pub struct NodeView {
 }
 
 const PLACEHOLDER: NodeId = NodeId(u32::MAX);
+
+/// Whether nodes of this type are reroutes (drawn as a bare knot: no title, no labels).
+fn is_reroute(def: &NodeDef) -> bool {
+    def.role == crate::nodes::NodeRole::Reroute
+}
+
+/// What a muted node passes on, for its label: `a -> out`, or `zero`.
+fn muted_label(def: &NodeDef) -> String {
+    let passed: Vec<String> = def
+        .outputs
+        .iter()
+        .map(|o| match def.bypass_input(o) {
+            Some(i) => format!("{} -> {}", i.name, o.name),
+            None => format!("0 -> {}", o.name),
+        })
+        .collect();
+    passed.join(", ")
+}
 
 /// Title bar colour per category, like Blender's node headers.
 fn category_color(category: &str) -> Color32 {
@@ -159,12 +183,12 @@ impl ge::NodeDataTrait for NodeView {
         ctx: &mut ViewCtx,
     ) -> Vec<ge::NodeResponse<ViewResponse, Self>> {
         let mut out = Vec::new();
-        let Some(def) = &self.def else {
+        let Some(def) = self.def.as_ref().filter(|d| !is_reroute(d)) else {
             return out;
         };
         ui.label(egui::RichText::new("?").weak())
             .on_hover_text(format!("{} ({}): {}", def.title, def.id, def.doc));
-        if !def.outputs.is_empty() && def.role == crate::nodes::NodeRole::Function {
+        if !def.outputs.is_empty() && !def.role.is_output() {
             let on = ctx.preview_node == Some(self.id);
             if ui
                 .selectable_label(on, "👁")
@@ -186,6 +210,10 @@ impl ge::NodeDataTrait for NodeView {
     ) -> Vec<ge::NodeResponse<ViewResponse, Self>> {
         if self.def.is_none() {
             ui.colored_label(Color32::LIGHT_RED, "unknown node type (kept as is)");
+        }
+        if let Some(passes) = ctx.muted.get(&self.id) {
+            ui.colored_label(Color32::from_gray(150), format!("muted: {passes}"))
+                .on_hover_text("M unmutes");
         }
         if ctx.error_node == Some(self.id) {
             let short: String = ctx.error_message.chars().take(60).collect();
@@ -214,7 +242,12 @@ impl ge::NodeDataTrait for NodeView {
             .and_then(|d| d.output(param_name))
             .map(|o| format!("{} ({})", o.name, o.ty))
             .unwrap_or_default();
-        let label = ui.label(param_name).on_hover_text(doc).rect;
+        let text = if self.def.as_deref().is_some_and(is_reroute) {
+            ""
+        } else {
+            param_name
+        };
+        let label = ui.label(text).on_hover_text(doc).rect;
         let socket = egui::pos2(label.right() + NODE_MARGIN.x * ctx.zoom, label.center().y);
         ctx.add_socket((node_id, true, param_name.into()), socket, label);
         Vec::new()
@@ -229,6 +262,9 @@ impl ge::NodeDataTrait for NodeView {
     ) -> Option<Color32> {
         if ctx.error_node == Some(self.id) {
             return Some(Color32::from_rgb(170, 30, 30));
+        }
+        if ctx.muted.contains_key(&self.id) {
+            return Some(Color32::from_gray(48));
         }
         Some(
             self.def
@@ -296,9 +332,14 @@ impl ge::WidgetValueTrait for SocketValue {
                     .def
                     .as_ref()
                     .and_then(|d| d.input(param_name))
-                    .map(|i| format!("{} ({}): {}", i.name, i.ty, i.doc))
+                    .map(|i| format!("{param_name} ({}): {}", i.ty, i.doc))
                     .unwrap_or_default();
-                let label = ui.label(param_name).on_hover_text(doc).rect;
+                let text = if node.def.as_deref().is_some_and(is_reroute) {
+                    ""
+                } else {
+                    param_name
+                };
+                let label = ui.label(text).on_hover_text(doc).rect;
                 let socket = egui::pos2(
                     ui.max_rect().left() - NODE_MARGIN.x * ctx.zoom,
                     label.center().y,
@@ -361,24 +402,30 @@ impl ge::NodeTemplateTrait for Template {
         _ctx: &mut ViewCtx,
         node_id: WidgetNodeId,
     ) {
-        build_ports(graph, node_id, &self.0);
+        build_ports(graph, node_id, &self.0, &self.0.input_names(|_| false));
     }
 }
 
+/// Adds a widget node's rows: the inputs `inputs` (the type's, or a variadic node's current
+/// ones), the params, the outputs.
 fn build_ports(
     graph: &mut ge::Graph<NodeView, SocketType, SocketValue>,
     node_id: WidgetNodeId,
     def: &NodeDef,
+    inputs: &[String],
 ) {
     let socket = |ty: PortType, output: bool, name: &str| SocketType {
         ty,
         key: (node_id, output, name.into()),
     };
-    for i in &def.inputs {
+    for name in inputs {
+        let Some(i) = def.input(name) else {
+            continue;
+        };
         graph.add_input_param(
             node_id,
-            i.name.clone(),
-            socket(i.ty, false, &i.name),
+            name.clone(),
+            socket(i.ty, false, name),
             SocketValue::Port,
             ge::InputParamKind::ConnectionOnly,
             true,
@@ -429,6 +476,13 @@ pub struct GraphView {
     /// The selection a drag started on, so the whole selection moves (the widget clears its
     /// selection on every press).
     drag_group: Option<Vec<WidgetNodeId>>,
+    frames: FrameView,
+    /// The pointer's path while Shift+right-drag draws across wires (screen points): each
+    /// wire it crosses gets a reroute knot when the button is released.
+    reroute_stroke: Option<Vec<Pos2>>,
+    /// Nodes following the pointer until a click places them (a fresh duplicate), and the
+    /// pointer position they last moved with.
+    grab: Option<(Vec<NodeId>, Option<Pos2>)>,
     /// Frame the graph for reading (a freshly opened or arranged graph) on the next frame.
     frame_all: bool,
     /// Fit every node into the view, whatever the zoom (`F`), on the next frame.
@@ -450,6 +504,9 @@ impl Default for GraphView {
             offset: Vec2::new(20.0, 20.0),
             moved: HashSet::new(),
             drag_group: None,
+            frames: FrameView::default(),
+            reroute_stroke: None,
+            grab: None,
             frame_all: false,
             fit_all: false,
             last_rect: egui::Rect::NOTHING,
@@ -463,6 +520,67 @@ impl GraphView {
     /// nodes and what feeds them at that zoom.
     pub fn request_frame_all(&mut self) {
         self.frame_all = true;
+    }
+
+    /// Makes `nodes` follow the pointer until a click places them (one undo step with the edit
+    /// that made them, e.g. a duplicate); Esc or a right-click leaves them where they are.
+    pub fn grab(&mut self, nodes: Vec<NodeId>) {
+        self.grab = (!nodes.is_empty()).then_some((nodes, None));
+    }
+
+    /// Whether nodes are following the pointer (see [`Self::grab`]).
+    pub fn grabbing(&self) -> bool {
+        self.grab.is_some()
+    }
+
+    /// Moves grabbed nodes with the pointer; a click places them, Esc or a right-click leaves
+    /// them where they were put first. Returns whether the grab took this frame's press.
+    fn follow_pointer(&mut self, ui: &egui::Ui, st: &mut EditorState) -> bool {
+        let Some((nodes, last)) = self.grab.as_mut() else {
+            return false;
+        };
+        let (pointer, place, cancel) = ui.input(|i| {
+            (
+                i.pointer.hover_pos(),
+                i.pointer.primary_pressed() || i.key_pressed(egui::Key::Enter),
+                i.key_pressed(egui::Key::Escape) || i.pointer.secondary_pressed(),
+            )
+        });
+        if let (Some(p), Some(l)) = (pointer, *last) {
+            for id in nodes.iter() {
+                if let Some(pos) = self
+                    .to_widget
+                    .get(id)
+                    .and_then(|w| self.widget.node_positions.get_mut(*w))
+                {
+                    *pos += p - l;
+                }
+            }
+        }
+        if pointer.is_some() {
+            *last = pointer;
+        }
+        if !(place || cancel) {
+            ui.ctx().request_repaint();
+            return false;
+        }
+        let nodes = nodes.clone();
+        self.grab = None;
+        if place {
+            let moves: Vec<(NodeId, [f32; 2])> = nodes
+                .iter()
+                .filter_map(|id| {
+                    let p = self.widget.node_positions.get(*self.to_widget.get(id)?)?;
+                    Some((*id, graph::rounded_pos(self.to_model_pos(*p))))
+                })
+                .collect();
+            if let Err(e) = st.move_nodes_with_last(&moves) {
+                st.report(e);
+            }
+        }
+        st.selection = nodes;
+        self.sync(st);
+        place
     }
 
     /// Asks for every node in view on the next frame, zooming out as far as that takes (`F`).
@@ -598,6 +716,23 @@ impl GraphView {
         for wid in gone {
             self.remove_widget_node(wid);
         }
+        // Variadic nodes whose inputs grew or shrank: rebuilt below with their new rows.
+        let regrown: Vec<WidgetNodeId> = self
+            .to_widget
+            .iter()
+            .filter_map(|(id, wid)| {
+                let def = self.defs.get(&st.graph.nodes.get(id)?.kind)?;
+                let shown = self.widget.graph.nodes.get(*wid)?.inputs.iter();
+                let shown: Vec<&str> = shown
+                    .map(|(n, _)| n.as_str())
+                    .filter(|n| def.param(n).is_none())
+                    .collect();
+                (def.variadic && shown != input_names(st, *id, def)).then_some(*wid)
+            })
+            .collect();
+        for wid in regrown {
+            self.remove_widget_node(wid);
+        }
         // Widget nodes the model never had (e.g. a finder node the model refused).
         let orphans: Vec<WidgetNodeId> = self
             .widget
@@ -614,13 +749,16 @@ impl GraphView {
                 continue;
             }
             let def = self.defs.get(&node.kind).cloned();
-            let label = def
-                .as_ref()
-                .map_or_else(|| format!("{} (unknown)", node.kind), |d| d.title.clone());
+            let label = match &def {
+                Some(d) if is_reroute(d) => String::new(),
+                Some(d) => d.title.clone(),
+                None => format!("{} (unknown)", node.kind),
+            };
             let data = NodeView { id: *id, def };
+            let inputs = data.def.as_ref().map(|d| input_names(st, *id, d));
             let wid = self.widget.graph.add_node(label, data.clone(), |g, w| {
-                if let Some(d) = &data.def {
-                    build_ports(g, w, d);
+                if let (Some(d), Some(inputs)) = (&data.def, &inputs) {
+                    build_ports(g, w, d, inputs);
                 }
             });
             // Nodes without a stored position get a grid slot.
@@ -650,7 +788,7 @@ impl GraphView {
                     }
                 }
             }
-            if self.moved.is_empty() {
+            if self.moved.is_empty() && self.grab.is_none() {
                 if let Some(p) = node.pos {
                     let w = (Vec2::from(p) * self.widget.pan_zoom.zoom + self.offset).to_pos2();
                     self.widget.node_positions.insert(*wid, w);
@@ -717,11 +855,7 @@ impl GraphView {
                 .graph
                 .nodes
                 .iter()
-                .filter(|(_, n)| {
-                    st.registry
-                        .get(&n.kind)
-                        .is_some_and(|d| d.role != crate::nodes::NodeRole::Function)
-                })
+                .filter(|(_, n)| st.registry.get(&n.kind).is_some_and(|d| d.role.is_output()))
                 .map(|(id, _)| *id)
                 .collect();
             let feeders = st
@@ -843,6 +977,13 @@ impl GraphView {
             .map(|e| e.message.clone())
             .unwrap_or_default();
         self.ctx.preview_node = st.preview.as_ref().map(|p| p.node);
+        self.ctx.muted = st
+            .graph
+            .nodes
+            .values()
+            .filter(|n| n.muted)
+            .filter_map(|n| Some((n.id, muted_label(self.defs.get(&n.kind)?))))
+            .collect();
 
         ui.set_clip_rect(ui.max_rect());
         self.last_rect = ui.max_rect();
@@ -888,6 +1029,19 @@ impl GraphView {
             self.sync(st);
         }
 
+        let placed = self.follow_pointer(ui, st);
+        if keys_free
+            && (hovered || !st.selection.is_empty())
+            && ui.input(|i| i.key_pressed(egui::Key::M) && i.modifiers.is_none())
+        {
+            st.toggle_mute();
+        }
+        if keys_free
+            && !st.selection.is_empty()
+            && ui.input(|i| i.key_pressed(egui::Key::J) && i.modifiers.command_only())
+        {
+            st.frame_selection("Frame");
+        }
         if ui.input(|i| i.pointer.primary_pressed()) {
             self.drag_group =
                 (self.widget.selected_nodes.len() > 1).then(|| self.widget.selected_nodes.clone());
@@ -895,7 +1049,10 @@ impl GraphView {
         let selected_at_draw = self.widget.selected_nodes.clone();
         self.ctx.zoom = self.widget.pan_zoom.zoom;
         self.ctx.sockets.clear();
+        self.ctx.socket_pos.clear();
         self.ctx.refused = self.refused_sockets(st);
+        // Frames lie beneath wires, wires beneath nodes: slots painted before the widget's.
+        let frames_slot = ui.painter().add(egui::Shape::Noop);
         // The widget paints wires after the nodes, over them; they move to this slot.
         let wires_slot = ui.painter().add(egui::Shape::Noop);
         let z0 = self.widget.pan_zoom.zoom;
@@ -906,7 +1063,9 @@ impl GraphView {
             Vec::new(),
         );
         self.track_zoom(z0);
-        wires_beneath_nodes(ui, wires_slot);
+        let wires = wires_beneath_nodes(ui, wires_slot);
+        self.frames_ui(ui, st, frames_slot);
+        self.reroute_ui(ui, st, &wires);
         self.explain_refusal(ui, st);
         // A press and its release in one frame (a quick click, or a slow frame): the widget
         // selects the node, then clears the selection for the press; keep the click's.
@@ -1041,6 +1200,14 @@ impl GraphView {
                 st.report(e);
             }
         }
+        if placed {
+            // The click that placed a grab keeps the placed nodes selected.
+            self.widget.selected_nodes = st
+                .selection
+                .iter()
+                .filter_map(|id| self.to_widget.get(id).copied())
+                .collect();
+        }
         // The widget owns clicks and box selection; the model learns the result.
         let sel: Vec<NodeId> = self
             .widget
@@ -1057,6 +1224,121 @@ impl GraphView {
         // Keep the view in step with the model's revision from here on.
         if self.synced_revision != Some(st.revision) && self.moved.is_empty() {
             self.sync(st);
+        }
+    }
+
+    /// Shift+right-drag: draws the stroke and, on release, puts a reroute knot on every wire
+    /// it crossed (one undo step). The widget opens its node finder on any right release;
+    /// after a stroke that finder is closed again.
+    fn reroute_ui(&mut self, ui: &egui::Ui, st: &mut EditorState, wires: &[[Pos2; 4]]) {
+        let (pointer, shift, pressed, down) = ui.input(|i| {
+            (
+                i.pointer.hover_pos(),
+                i.modifiers.shift,
+                i.pointer.secondary_pressed(),
+                i.pointer.secondary_down(),
+            )
+        });
+        let inside = pointer.filter(|p| self.last_rect.contains(*p));
+        if let (true, true, Some(p)) = (pressed, shift, inside) {
+            self.reroute_stroke = Some(vec![p]);
+        }
+        let Some(stroke) = self.reroute_stroke.as_mut() else {
+            return;
+        };
+        if let Some(p) = pointer {
+            if stroke.last().is_none_or(|l| l.distance(p) > 2.0) {
+                stroke.push(p);
+            }
+        }
+        if down {
+            let dash = egui::Stroke::new(1.5, Color32::from_gray(220));
+            ui.painter()
+                .extend(egui::Shape::dashed_line(stroke, dash, 6.0, 4.0));
+            ui.ctx().request_repaint();
+            return;
+        }
+        let stroke = self.reroute_stroke.take().unwrap_or_default();
+        self.widget.node_finder = None;
+        if stroke.len() < 2 {
+            return;
+        }
+        let mut crossed = Vec::new();
+        for curve in wires {
+            if let Some(p) = stroke_crossing(&stroke, curve) {
+                if let Some(edge) = self.edge_of_wire(st, curve) {
+                    if !crossed.iter().any(|(e, _)| *e == edge) {
+                        crossed.push((edge, self.model_pos(p)));
+                    }
+                }
+            }
+        }
+        if !crossed.is_empty() {
+            st.insert_reroutes(&crossed);
+            self.sync(st);
+        }
+    }
+
+    /// The model edge a drawn wire shows: the edge whose two sockets lie nearest the wire's
+    /// ends.
+    fn edge_of_wire(&self, st: &EditorState, curve: &[Pos2; 4]) -> Option<graph::Edge> {
+        let socket = |node: NodeId, output: bool, port: &str| {
+            let w = *self.to_widget.get(&node)?;
+            self.ctx
+                .socket_pos
+                .get(&(w, output, Arc::<str>::from(port)))
+                .copied()
+        };
+        let reach = 40.0 * self.widget.pan_zoom.zoom.max(0.5);
+        st.graph
+            .edges
+            .iter()
+            .filter_map(|e| {
+                let from = socket(e.from.node, true, &e.from.port)?;
+                let to = socket(e.to.node, false, &e.to.port)?;
+                let d = from.distance(curve[0]) + to.distance(curve[3]);
+                (d < reach).then_some((d, e))
+            })
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, e)| e.clone())
+    }
+
+    /// Draws the frames behind the nodes and applies what was done to their headers.
+    fn frames_ui(&mut self, ui: &mut egui::Ui, st: &mut EditorState, slot: egui::layers::ShapeIdx) {
+        if st.graph.frames.is_empty() {
+            return;
+        }
+        let rects: HashMap<NodeId, egui::Rect> = self
+            .ctx
+            .node_rects
+            .iter()
+            .filter_map(|(w, r)| Some((*self.to_model.get(w)?, *r)))
+            .collect();
+        let zoom = self.widget.pan_zoom.zoom;
+        for action in self.frames.ui(ui, slot, &st.graph.frames, &rects, zoom) {
+            match action {
+                FrameAction::Drag(i, delta) => {
+                    for id in st.graph.frames[i].nodes.clone() {
+                        if let Some(w) = self.to_widget.get(&id).copied() {
+                            if let Some(p) = self.widget.node_positions.get_mut(w) {
+                                *p += delta;
+                                self.moved.insert(w);
+                            }
+                        }
+                    }
+                }
+                FrameAction::Select(i) => {
+                    st.selection = st.graph.frames[i].nodes.clone();
+                    self.widget.selected_nodes = st
+                        .selection
+                        .iter()
+                        .filter_map(|id| self.to_widget.get(id).copied())
+                        .collect();
+                }
+                FrameAction::Rename(i, title) => st.edit_frame(i, |f| f.title = title),
+                FrameAction::Recolor(i, color) => st.edit_frame(i, |f| f.color = color),
+                FrameAction::Remove(i) => st.remove_frame(i),
+            }
         }
     }
 
@@ -1097,21 +1379,65 @@ impl GraphView {
 
 /// Moves the wires the widget painted after `slot` (cubic Béziers: nodes have none) into
 /// `slot`, painted before the nodes, so that wires run beneath them as in Blender.
-fn wires_beneath_nodes(ui: &egui::Ui, slot: egui::layers::ShapeIdx) {
+/// Returns each wire's Bézier control points (screen points).
+fn wires_beneath_nodes(ui: &egui::Ui, slot: egui::layers::ShapeIdx) -> Vec<[Pos2; 4]> {
     let layer = ui.layer_id();
     let clip = ui.clip_rect();
+    let mut curves = Vec::new();
     ui.ctx().graphics_mut(|g| {
         let list = g.entry(layer);
         let mut wires = Vec::new();
         for i in slot.0 + 1..list.next_idx().0 {
             list.mutate_shape(egui::layers::ShapeIdx(i), |c| {
-                if matches!(c.shape, egui::Shape::CubicBezier(_)) {
+                if let egui::Shape::CubicBezier(b) = &c.shape {
+                    if !curves.contains(&b.points) {
+                        curves.push(b.points);
+                    }
                     wires.push(std::mem::replace(&mut c.shape, egui::Shape::Noop));
                 }
             });
         }
         list.set(slot, clip, egui::Shape::Vec(wires));
     });
+    curves
+}
+
+/// Where the polyline `stroke` first crosses the cubic Bézier `curve`, if it does.
+fn stroke_crossing(stroke: &[Pos2], curve: &[Pos2; 4]) -> Option<Pos2> {
+    const STEPS: usize = 32;
+    let at = |t: f32| {
+        let u = 1.0 - t;
+        let [p0, p1, p2, p3] = curve.map(|p| p.to_vec2());
+        (p0 * (u * u * u) + p1 * (3.0 * u * u * t) + p2 * (3.0 * u * t * t) + p3 * (t * t * t))
+            .to_pos2()
+    };
+    let points: Vec<Pos2> = (0..=STEPS).map(|i| at(i as f32 / STEPS as f32)).collect();
+    for s in stroke.windows(2) {
+        for c in points.windows(2) {
+            if let Some(p) = segment_crossing(s[0], s[1], c[0], c[1]) {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+/// The crossing point of segments `a0 a1` and `b0 b1`, if they cross.
+fn segment_crossing(a0: Pos2, a1: Pos2, b0: Pos2, b1: Pos2) -> Option<Pos2> {
+    let (r, s) = (a1 - a0, b1 - b0);
+    let denom = r.x * s.y - r.y * s.x;
+    if denom.abs() < 1e-6 {
+        return None;
+    }
+    let q = b0 - a0;
+    let t = (q.x * s.y - q.y * s.x) / denom;
+    let u = (q.x * r.y - q.y * r.x) / denom;
+    ((0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u)).then(|| a0 + r * t)
+}
+
+/// The inputs node `id` of type `def` shows (a variadic node's grow with its wires).
+fn input_names(st: &EditorState, id: NodeId, def: &NodeDef) -> Vec<String> {
+    def.input_names(|name| st.graph.edge_into(&PortRef::new(id, name)).is_some())
 }
 
 /// Previews `node`'s first output, or goes back to the Density Output if it is previewed.

@@ -54,6 +54,19 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     if let Some(err) = st.node_error(id) {
         ui.colored_label(egui::Color32::from_rgb(255, 110, 110), err.to_owned());
     }
+    if !def.role.is_output() {
+        let mut muted = node.muted;
+        if ui
+            .checkbox(&mut muted, "Muted")
+            .on_hover_text("A muted node passes its first input of each output's type through (M)")
+            .changed()
+        {
+            let cmd = crate::graph::Command::SetMuted { node: id, muted };
+            if let Err(e) = st.apply(cmd) {
+                st.report(e);
+            }
+        }
+    }
     if !def.params.is_empty() {
         ui.add_space(6.0);
         ui.strong("Parameters");
@@ -101,8 +114,12 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     if !def.inputs.is_empty() {
         ui.add_space(6.0);
         ui.strong("Inputs");
-        for i in &def.inputs {
-            let to = PortRef::new(id, &i.name);
+        let connected = |name: &str| st.graph.edge_into(&PortRef::new(id, name)).is_some();
+        for name in def.input_names(connected) {
+            let Some(i) = def.input(&name) else {
+                continue;
+            };
+            let to = PortRef::new(id, &name);
             let source = st.graph.edge_into(&to).map(|e| {
                 format!(
                     "from {} '{}'.{}",
@@ -111,19 +128,20 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
                     e.from.port
                 )
             });
+            let extra = def.variadic && def.input_rank(&name).is_some_and(|r| r >= 2);
             let state = source.unwrap_or_else(|| match &i.default {
-                Some(d) => format!("default {d:?}"),
+                _ if extra => "not connected (left out)".into(),
+                Some(d) => format!("default {}", default_text(d)),
                 None => "required, not connected".into(),
             });
             ui.horizontal(|ui| {
                 dot(ui, port_color(i.ty));
-                ui.label(format!("{} ({})", i.name, i.ty))
-                    .on_hover_text(&i.doc);
+                ui.label(format!("{name} ({})", i.ty)).on_hover_text(&i.doc);
                 ui.label(egui::RichText::new(state).weak());
             });
         }
     }
-    if !def.outputs.is_empty() && def.role == crate::nodes::NodeRole::Function {
+    if !def.outputs.is_empty() && !def.role.is_output() {
         ui.add_space(6.0);
         ui.strong("Outputs");
         for o in &def.outputs {
@@ -301,4 +319,16 @@ fn waterfalls_ui(ui: &mut egui::Ui, st: &mut EditorState) {
 fn dot(ui: &mut egui::Ui, color: egui::Color32) {
     let (rect, _) = ui.allocate_exact_size(egui::vec2(10.0, 10.0), egui::Sense::hover());
     ui.painter().circle_filled(rect.center(), 4.0, color);
+}
+
+/// An unconnected input's value in words.
+fn default_text(d: &crate::nodes::InputDefault) -> String {
+    use crate::nodes::InputDefault as D;
+    match d {
+        D::Position => "the position".into(),
+        D::Normal => "the surface normal".into(),
+        D::Scalar(v) => format!("{v}"),
+        D::Vec2(a, b) => format!("({a}, {b})"),
+        D::Vec3(a, b, c) | D::Color(a, b, c) => format!("({a}, {b}, {c})"),
+    }
 }

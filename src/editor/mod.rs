@@ -8,10 +8,12 @@
 mod app;
 mod error;
 pub mod files;
+mod frames;
 pub mod graph_view;
 mod hot_reload;
 pub mod inspector;
 pub mod live_scene;
+mod node_edits;
 pub mod preview;
 mod state;
 pub mod widgets;
@@ -47,7 +49,19 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     (
         "Ctrl+D / Shift+D",
-        "duplicate the selected nodes (copies appear down-right, selected)",
+        "duplicate the selected nodes: the copies follow the pointer until a click places them (Esc leaves them down-right)",
+    ),
+    (
+        "M",
+        "mute / unmute the selected nodes (a muted node passes its first input of each output's type through)",
+    ),
+    (
+        "Ctrl+J",
+        "frame the selected nodes (drag the header to move them; double-click renames; right-click: colour, remove)",
+    ),
+    (
+        "Shift+right-drag across wires",
+        "insert a reroute knot on each wire crossed (or add Layout > Reroute from the finder)",
     ),
     ("Ctrl+Z", "undo"),
     ("Ctrl+Shift+Z / Ctrl+Y", "redo"),
@@ -58,7 +72,7 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "Preview: drag / right-drag / wheel",
         "orbit / pan / zoom the camera",
     ),
-    ("Preview: Shift+wheel", "travel along Y"),
+    ("Preview: Shift+wheel / Page Up / Page Down", "travel along Y"),
     (
         "Preview: hold W + click",
         "add a waterfall where the pointer meets the rock",

@@ -732,6 +732,23 @@ impl EditorState {
         self.apply(Command::Batch(cmds))
     }
 
+    /// Moves nodes as part of the last undo step (a duplicate's copies placed where the
+    /// pointer took them: duplicate and place undo together).
+    pub fn move_nodes_with_last(&mut self, moves: &[(NodeId, [f32; 2])]) -> Result<(), EditError> {
+        let undo_before = self.undo.len();
+        self.move_nodes(moves)?;
+        let n = self.undo.len();
+        if n == undo_before + 1 && n >= 2 && matches!(self.undo[n - 2], Edit::Graph(_)) {
+            let moved = self.undo.pop();
+            let last = self.undo.pop();
+            if let (Some(Edit::Graph(moved)), Some(Edit::Graph(last))) = (moved, last) {
+                self.undo
+                    .push(Edit::Graph(Command::Batch(vec![moved, last])));
+            }
+        }
+        Ok(())
+    }
+
     /// Lays the graph out in columns, outputs on the right and each node level with what it
     /// feeds, spaced by `sizes` (graph units; the graph view passes the drawn ones) so that no
     /// node overlaps another; one undo step.
@@ -1145,7 +1162,7 @@ fn layered_layout(st: &EditorState, sizes: &HashMap<NodeId, [f32; 2]>) -> Vec<(N
                             .nodes
                             .get(&e.to.node)
                             .and_then(|n| st.registry.get(&n.kind))
-                            .and_then(|d| d.inputs.iter().position(|i| i.name == e.to.port))
+                            .and_then(|d| d.input_rank(&e.to.port))
                             .unwrap_or(0);
                         Some(to[1] + row as f32 * ROW)
                     })

@@ -1,7 +1,7 @@
 //! Edit commands. Applying a command returns its inverse, so an undo stack is a stack of the
 //! returned commands and redo is applying the inverse's inverse.
 
-use super::{Edge, Graph, Node, NodeId, PortRef};
+use super::{Edge, Frame, Graph, Node, NodeId, PortRef};
 use crate::nodes::ParamValue;
 
 /// One edit of a [`Graph`].
@@ -31,6 +31,15 @@ pub enum Command {
         /// New position, or none.
         pos: Option<[f32; 2]>,
     },
+    /// Mute (bypass) or unmute a node.
+    SetMuted {
+        /// Node.
+        node: NodeId,
+        /// Muted or not.
+        muted: bool,
+    },
+    /// Replace the frames (layout only).
+    SetFrames(Vec<Frame>),
     /// Several commands as one undo step (applied in order, inverted in reverse order).
     Batch(Vec<Command>),
 }
@@ -57,8 +66,9 @@ impl Command {
             Command::AddNode(_)
             | Command::RemoveNode(_)
             | Command::Connect(_)
-            | Command::Disconnect(_) => true,
-            Command::SetParam { .. } | Command::Move { .. } => false,
+            | Command::Disconnect(_)
+            | Command::SetMuted { .. } => true,
+            Command::SetParam { .. } | Command::Move { .. } | Command::SetFrames(_) => false,
             Command::Batch(cmds) => cmds.iter().any(Command::changes_topology),
         }
     }
@@ -132,6 +142,18 @@ impl Graph {
                 let old = std::mem::replace(&mut n.pos, pos);
                 Ok(Command::Move { node, pos: old })
             }
+            Command::SetMuted { node, muted } => {
+                let n = self
+                    .nodes
+                    .get_mut(&node)
+                    .ok_or(EditError::NoSuchNode(node))?;
+                let old = std::mem::replace(&mut n.muted, muted);
+                Ok(Command::SetMuted { node, muted: old })
+            }
+            Command::SetFrames(frames) => Ok(Command::SetFrames(std::mem::replace(
+                &mut self.frames,
+                frames,
+            ))),
             Command::Batch(cmds) => {
                 let mut undo = Vec::with_capacity(cmds.len());
                 for cmd in cmds {
@@ -186,19 +208,25 @@ mod tests {
                 node: b,
                 pos: Some([1.0, 2.0]),
             },
+            Command::SetMuted {
+                node: a,
+                muted: true,
+            },
+            Command::SetFrames(vec![Frame {
+                title: "Rock".into(),
+                color: Frame::default_color(),
+                nodes: vec![a, b],
+            }]),
         ];
         for cmd in cmds {
             let mut g = g0.clone();
             let undo = g.apply(cmd.clone()).unwrap();
             assert_ne!(g, g0, "{cmd:?} changed nothing");
             let redo = g.apply(undo).unwrap();
-            assert_eq!(g.nodes, g0.nodes, "{cmd:?}");
-            assert_eq!(g.edges, g0.edges, "{cmd:?}");
+            let doc = |g: &Graph| (g.nodes.clone(), g.edges.clone(), g.frames.clone());
+            assert_eq!(doc(&g), doc(&g0), "{cmd:?}");
             g.apply(redo).unwrap();
-            assert!(
-                g.nodes != g0.nodes || g.edges != g0.edges,
-                "redo of {cmd:?} restored nothing"
-            );
+            assert!(doc(&g) != doc(&g0), "redo of {cmd:?} restored nothing");
         }
     }
 

@@ -17,7 +17,9 @@ pub use file::{
     MAX_NODES, MAX_STRING_BYTES,
 };
 pub use swarm::{Attractor, Swarm, Wave, ATTRACTORS, MAX_DRAGONFLIES, MAX_WAVES};
-pub use validate::{live_nodes, upstream, validate, Diagnostic, DiagnosticBody, Severity};
+pub use validate::{
+    live_nodes, live_upstream, upstream, validate, Diagnostic, DiagnosticBody, Severity,
+};
 
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};
 use serde::{Deserialize, Serialize};
@@ -76,6 +78,9 @@ pub struct Node {
     pub params: BTreeMap<String, ParamValue>,
     /// Position in the editor's graph view, if any.
     pub pos: Option<[f32; 2]>,
+    /// Muted (bypassed): the node passes its first input of each output's type through (or
+    /// that type's zero) instead of computing.
+    pub muted: bool,
     /// Fields this version does not know.
     pub extra: Extra,
 }
@@ -88,6 +93,7 @@ impl Node {
             kind: kind.into(),
             params: BTreeMap::new(),
             pos: None,
+            muted: false,
             extra: Extra::new(),
         }
     }
@@ -186,6 +192,49 @@ impl Waterfall {
     }
 }
 
+/// Most characters of a frame's title.
+pub const MAX_FRAME_TITLE_CHARS: usize = 200;
+
+/// A frame (comment box): a titled, coloured rectangle drawn behind a group of nodes, which
+/// moves them together. Layout only: the compiler ignores it. Its rectangle follows its nodes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "frame")]
+pub struct Frame {
+    /// The title shown on the frame's header.
+    #[serde(default)]
+    pub title: String,
+    /// sRGB colour, each component in [0, 1].
+    #[serde(default = "Frame::default_color")]
+    pub color: [f32; 3],
+    /// The nodes inside, in id order.
+    #[serde(default)]
+    pub nodes: Vec<NodeId>,
+}
+
+impl Frame {
+    /// The colour of a new frame: a muted blue-grey.
+    pub fn default_color() -> [f32; 3] {
+        [0.29, 0.33, 0.41]
+    }
+
+    /// Why this frame is not acceptable in `graph`, if it is not.
+    pub fn problem(&self, graph: &Graph) -> Option<String> {
+        if self.title.chars().count() > MAX_FRAME_TITLE_CHARS {
+            return Some(format!(
+                "title is longer than {MAX_FRAME_TITLE_CHARS} characters"
+            ));
+        }
+        if self.color.iter().any(|c| !(0.0..=1.0).contains(c)) {
+            let [r, g, b] = self.color;
+            return Some(format!(
+                "color ({r}, {g}, {b}) must have components in [0, 1]"
+            ));
+        }
+        let missing = self.nodes.iter().find(|n| !graph.nodes.contains_key(n));
+        missing.map(|n| format!("node {} does not exist", n.0))
+    }
+}
+
 /// A graph of procedural nodes: the document the editor edits and the compiler reads.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Graph {
@@ -204,6 +253,9 @@ pub struct Graph {
     pub view: Option<ron::Value>,
     /// Waterfalls flowing over the rock (scene data; empty when the file has none).
     pub waterfalls: Vec<Waterfall>,
+    /// Frames around groups of nodes (layout; empty when the file has none). A node is in at
+    /// most one.
+    pub frames: Vec<Frame>,
     /// Top-level fields this version does not know.
     pub extra: Extra,
     next_id: u32,
@@ -259,6 +311,11 @@ impl Graph {
             Some(node) => reg.get(&node.kind).map_or(node.kind.as_str(), |d| &d.title),
             None => "?",
         }
+    }
+
+    /// The frame node `id` is in, if any (its index in [`Graph::frames`]).
+    pub fn frame_of(&self, id: NodeId) -> Option<usize> {
+        self.frames.iter().position(|f| f.nodes.contains(&id))
     }
 
     /// The swarm this graph asks for: its own section, else the defaults.

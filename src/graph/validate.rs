@@ -96,17 +96,47 @@ impl Report<'_> {
 
 /// The nodes whose values reach an output node (the ones codegen emits), outputs included.
 pub fn live_nodes(graph: &Graph, reg: &NodeRegistry) -> BTreeSet<NodeId> {
-    let roots = graph.nodes.values().filter(|n| {
-        reg.get(&n.kind)
-            .is_some_and(|d| d.role != NodeRole::Function)
-    });
-    upstream(graph, roots.map(|n| n.id))
+    let roots = graph
+        .nodes
+        .values()
+        .filter(|n| reg.get(&n.kind).is_some_and(|d| d.role.is_output()));
+    live_upstream(graph, reg, roots.map(|n| n.id))
+}
+
+/// `roots` and every node whose value reaches them: like [`upstream`], except that a muted
+/// node is fed only through the inputs it passes on (see [`NodeDef::bypass_input`]).
+///
+/// [`NodeDef::bypass_input`]: crate::nodes::NodeDef::bypass_input
+pub fn live_upstream(
+    graph: &Graph,
+    reg: &NodeRegistry,
+    roots: impl IntoIterator<Item = NodeId>,
+) -> BTreeSet<NodeId> {
+    let passes = |e: &super::Edge| {
+        let Some(node) = graph.nodes.get(&e.to.node).filter(|n| n.muted) else {
+            return true;
+        };
+        reg.get(&node.kind).is_none_or(|d| {
+            d.role.is_output()
+                || d.outputs
+                    .iter()
+                    .any(|o| d.bypass_input(o).is_some_and(|i| i.name == e.to.port))
+        })
+    };
+    reach(graph.edges.iter().filter(|e| passes(e)), roots)
 }
 
 /// `roots` and every node that feeds them.
 pub fn upstream(graph: &Graph, roots: impl IntoIterator<Item = NodeId>) -> BTreeSet<NodeId> {
+    reach(graph.edges.iter(), roots)
+}
+
+fn reach<'a>(
+    edges: impl Iterator<Item = &'a super::Edge>,
+    roots: impl IntoIterator<Item = NodeId>,
+) -> BTreeSet<NodeId> {
     let mut into: BTreeMap<NodeId, Vec<NodeId>> = BTreeMap::new();
-    for e in &graph.edges {
+    for e in edges {
         into.entry(e.to.node).or_default().push(e.from.node);
     }
     let mut seen = BTreeSet::new();
@@ -200,7 +230,17 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
                 );
             }
         }
-        for input in &def.inputs {
+        if node.muted && def.role.is_output() {
+            r.push(
+                Severity::Warning,
+                Some(node.id),
+                None,
+                "an output node cannot be muted (ignored)".into(),
+            );
+        }
+        // A muted node computes nothing, so its inputs may stay open.
+        let bypassed = node.muted && !def.role.is_output();
+        for input in def.inputs.iter().filter(|_| !bypassed) {
             let to = super::PortRef::new(node.id, &input.name);
             if input.default.is_none() && !into.contains_key(&to) {
                 r.push(

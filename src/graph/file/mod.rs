@@ -167,10 +167,11 @@ const TOP_FIELDS: &[&str] = &[
     "view",
     "waterfalls",
     "swarm",
+    "frames",
 ];
 const SWARM_FIELDS: &[&str] = &["count", "speed", "size", "seed", "attractors"];
 const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
-const NODE_FIELDS: &[&str] = &["id", "type", "params", "pos"];
+const NODE_FIELDS: &[&str] = &["id", "type", "params", "pos", "muted"];
 
 fn options() -> ron::Options {
     ron::Options::default().with_default_extension(Extensions::IMPLICIT_SOME)
@@ -323,6 +324,7 @@ fn migrate_v1(file: FileOf<NodeFileV1>) -> FileOf<NodeFile> {
         swarm: file.swarm,
         view: file.view,
         waterfalls: file.waterfalls,
+        frames: file.frames,
     }
 }
 
@@ -449,6 +451,7 @@ fn build(file: FileOf<NodeFile>, value: &ron::Value) -> Result<Graph, String> {
             kind: n.kind,
             params: n.params,
             pos: n.pos,
+            muted: n.muted,
             extra: extra_fields(node_values.get(i).copied(), NODE_FIELDS),
         };
         if graph.nodes.insert(id, node).is_some() {
@@ -484,6 +487,24 @@ fn build(file: FileOf<NodeFile>, value: &ron::Value) -> Result<Graph, String> {
     }
     edges.sort();
     graph.edges = edges;
+    let mut framed: HashMap<NodeId, usize> = HashMap::new();
+    for (i, mut f) in file.frames.into_iter().enumerate() {
+        if let Some(problem) = f.problem(&graph) {
+            return Err(format!("frame {i} {}: {problem}", ron_str(&f.title)));
+        }
+        f.nodes.sort();
+        f.nodes.dedup();
+        for n in &f.nodes {
+            if let Some(first) = framed.insert(*n, i) {
+                return Err(format!(
+                    "frame {i} {}: node {} is already in frame {first}",
+                    ron_str(&f.title),
+                    n.0
+                ));
+            }
+        }
+        graph.frames.push(f);
+    }
     Ok(graph)
 }
 

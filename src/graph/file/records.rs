@@ -1,7 +1,7 @@
 //! The file's own types: what a graph file holds, record by record, as serde reads it (params as
 //! a map in version 2, as `(name, value)` pairs in version 1), before it becomes a [`Graph`].
 
-use super::super::{Attractor, Settings, Swarm, Waterfall, DEFAULT_DIMS};
+use super::super::{Attractor, Frame, Settings, Swarm, Waterfall, DEFAULT_DIMS};
 use crate::nodes::ParamValue;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -28,6 +28,8 @@ pub(super) struct FileOf<N> {
     pub(super) view: Option<ron::Value>,
     #[serde(default)]
     pub(super) waterfalls: Vec<Waterfall>,
+    #[serde(default)]
+    pub(super) frames: Vec<Frame>,
 }
 
 /// The `swarm` section; fields left out take [`Swarm::default`]'s values.
@@ -100,6 +102,7 @@ pub(super) struct NodeFile {
     pub(super) kind: String,
     pub(super) params: BTreeMap<String, ParamValue>,
     pub(super) pos: Option<[f32; 2]>,
+    pub(super) muted: bool,
 }
 
 /// A node as version 1 stored it: params as a list of `(name, value)` pairs.
@@ -119,6 +122,8 @@ pub(super) struct NodeRecord<P> {
     // f64, so a coordinate beyond f32's range is reported rather than read as infinity.
     #[serde(default)]
     pub(super) pos: Option<[f64; 2]>,
+    #[serde(default)]
+    pub(super) muted: bool,
 }
 
 impl<P: Into<BTreeMap<String, ParamValue>>> TryFrom<NodeRecord<P>> for NodeFile {
@@ -143,6 +148,7 @@ impl<P: Into<BTreeMap<String, ParamValue>>> TryFrom<NodeRecord<P>> for NodeFile 
             kind: r.kind,
             params: r.params.into(),
             pos,
+            muted: r.muted,
         })
     }
 }

@@ -1,7 +1,7 @@
 //! The canonical written form of a graph file: one node per line and one edge per line, params
 //! in their node type's declared order, positions in whole pixels. Same graph, same bytes.
 
-use super::super::{Edge, Extra, Graph, Node, NodeId};
+use super::super::{Edge, Extra, Frame, Graph, Node, NodeId};
 use super::{SaveError, FORMAT_VERSION};
 use crate::nodes::{NodeRegistry, ParamValue};
 use std::fmt::Write as _;
@@ -88,9 +88,44 @@ pub fn to_ron_with(graph: &Graph, reg: &NodeRegistry) -> String {
         }
         let _ = writeln!(out, "    ],");
     }
+    let frames: Vec<String> = graph
+        .frames
+        .iter()
+        .filter_map(|f| frame_text(graph, f))
+        .collect();
+    if !frames.is_empty() {
+        let _ = writeln!(out, "    frames: [");
+        for f in frames {
+            let _ = writeln!(out, "        {f},");
+        }
+        let _ = writeln!(out, "    ],");
+    }
     write_extra(&mut out, &graph.extra, "    ");
     let _ = writeln!(out, ")");
     out
+}
+
+/// A frame as the canonical form writes it, its nodes those that exist, in id order; `None`
+/// for a frame none of whose nodes exists.
+fn frame_text(graph: &Graph, f: &Frame) -> Option<String> {
+    let mut nodes: Vec<u32> = f
+        .nodes
+        .iter()
+        .filter(|n| graph.nodes.contains_key(n))
+        .map(|n| n.0)
+        .collect();
+    if nodes.is_empty() {
+        return None;
+    }
+    nodes.sort_unstable();
+    nodes.dedup();
+    let [r, g, b] = f.color.map(|c| ron_str(&((c * 1000.0).round() / 1000.0)));
+    let nodes: Vec<String> = nodes.iter().map(u32::to_string).collect();
+    Some(format!(
+        "(title: {}, color: ({r}, {g}, {b}), nodes: [{}])",
+        ron_str(&f.title),
+        nodes.join(", ")
+    ))
 }
 
 /// The clipboard form of the nodes `ids` of `graph` and the edges between them: a graph file
@@ -152,6 +187,9 @@ pub(crate) fn node_fields(node: &Node, reg: &NodeRegistry) -> String {
         let [x, y] = rounded_pos(pos);
         let _ = write!(line, ", pos: ({}, {})", ron_str(&x), ron_str(&y));
     }
+    if node.muted {
+        line.push_str(", muted: true");
+    }
     for (k, v) in &node.extra {
         let _ = write!(line, ", {k}: {}", ron_str(v));
     }
@@ -171,7 +209,7 @@ fn edges_in_order<'a>(
             .nodes
             .get(&e.to.node)
             .and_then(|n| reg.get(&n.kind))
-            .and_then(|d| d.inputs.iter().position(|i| i.name == e.to.port))
+            .and_then(|d| d.input_rank(&e.to.port))
             .unwrap_or(usize::MAX)
     };
     let mut edges: Vec<&Edge> = edges.collect();

@@ -1,0 +1,205 @@
+//! Variadic, muted and reroute nodes: each compiles to the density of the plain graph it stands
+//! for, evaluated on the GPU (the software adapter is enough) and compared exactly.
+
+mod common;
+
+use cascades::compile;
+use cascades::gpu::{GpuContext, Scene, SceneConfig};
+use cascades::graph::{self, Graph, NodeId, PortRef};
+use cascades::nodes::ParamValue;
+use common::*;
+use std::sync::OnceLock;
+
+fn ctx() -> &'static GpuContext {
+    static CTX: OnceLock<GpuContext> = OnceLock::new();
+    CTX.get_or_init(|| match GpuContext::headless() {
+        Ok(c) => c,
+        Err(e) => panic!("GPU tests need an adapter: {e}"),
+    })
+}
+
+/// The density volume `g` makes, as raw samples.
+fn density(g: &Graph) -> Vec<f32> {
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(g, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", g.name));
+    let params = c.layout.fill(g, &reg, 0.0);
+    let s = Scene::new(ctx(), &c, &lib, SceneConfig::new(g.settings.dims), &params).unwrap();
+    s.read_density(ctx()).unwrap().data
+}
+
+fn port(n: NodeId, p: &str) -> PortRef {
+    PortRef::new(n, p)
+}
+
+/// Five spheres of different radii and offsets feeding `combine` (a ladder of binary nodes, or
+/// one variadic node), into the Density Output.
+fn spheres(name: &str, kind: &str, variadic: bool) -> Graph {
+    let mut g = Graph::new(name);
+    g.settings.dims = [32, 48, 32];
+    let out = g.add("density_output");
+    let mut terms = Vec::new();
+    for i in 0..5 {
+        let t = g.add("transform");
+        g.nodes.get_mut(&t).unwrap().params.insert(
+            "translate".into(),
+            ParamValue::Vector(vec![0.3 * i as f32 - 0.6, 0.4 * i as f32 - 0.8, 0.0]),
+        );
+        let s = g.add("sphere");
+        g.nodes
+            .get_mut(&s)
+            .unwrap()
+            .params
+            .insert("radius".into(), ParamValue::Scalar(0.3 + 0.05 * i as f32));
+        g.connect(port(t, "p"), port(s, "p"));
+        terms.push(s);
+    }
+    if variadic {
+        let v = g.add(kind);
+        for (i, t) in terms.iter().enumerate() {
+            let name = cascades::nodes::variadic_port_name(i);
+            g.connect(port(*t, "d"), port(v, &name));
+        }
+        let out_port = registry().get(kind).unwrap().outputs[0].name.clone();
+        g.connect(port(v, &out_port), port(out, "density"));
+    } else {
+        let out_port = registry().get(kind).unwrap().outputs[0].name.clone();
+        let mut acc = (terms[0], "d".to_owned());
+        for t in &terms[1..] {
+            let n = g.add(kind);
+            g.connect(port(acc.0, &acc.1), port(n, "a"));
+            g.connect(port(*t, "d"), port(n, "b"));
+            acc = (n, out_port.clone());
+        }
+        g.connect(port(acc.0, &acc.1), port(out, "density"));
+    }
+    g
+}
+
+#[test]
+fn variadic_nodes_equal_their_binary_ladders() {
+    // Sum against the binary Add, and each variadic node against a ladder of itself.
+    for (variadic, binary) in [
+        ("sum", "add"),
+        ("min", "min"),
+        ("max", "max"),
+        ("smooth_union", "smooth_union"),
+    ] {
+        let one = density(&spheres(&format!("{variadic} node"), variadic, true));
+        let ladder = density(&spheres(&format!("{binary} ladder"), binary, false));
+        assert_eq!(one, ladder, "{variadic} differs from a ladder of {binary}");
+        assert!(
+            one.iter().any(|d| *d != one[0]),
+            "{variadic}: a field, not a constant"
+        );
+    }
+}
+
+#[test]
+fn the_cascades_preset_with_sum_equals_its_ladder_of_adds() {
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let mut small = g.clone();
+    small.settings.dims = [32, 64, 32];
+    // The same terms through a ladder of Add nodes, as the preset was once written.
+    let sum = small
+        .nodes
+        .values()
+        .find(|n| n.kind == "sum")
+        .map(|n| n.id)
+        .expect("the preset sums its terms with one Sum node");
+    let mut ladder = small.clone();
+    let mut terms: Vec<(usize, PortRef)> = ladder
+        .edges
+        .iter()
+        .filter(|e| e.to.node == sum)
+        .map(|e| {
+            let rank = cascades::nodes::variadic_index(&e.to.port).unwrap();
+            (rank, e.from.clone())
+        })
+        .collect();
+    terms.sort_by_key(|(r, _)| *r);
+    assert!(
+        terms.len() >= 10,
+        "the seed's formula has at least ten terms"
+    );
+    let into_out = ladder
+        .edges
+        .iter()
+        .find(|e| e.from.node == sum)
+        .unwrap()
+        .to
+        .clone();
+    ladder
+        .edges
+        .retain(|e| e.to.node != sum && e.from.node != sum);
+    ladder.nodes.remove(&sum);
+    let mut acc = terms[0].1.clone();
+    for (_, t) in &terms[1..] {
+        let n = ladder.add("add");
+        ladder.connect(acc, port(n, "a"));
+        ladder.connect(t.clone(), port(n, "b"));
+        acc = port(n, "sum");
+    }
+    ladder.connect(acc, into_out);
+    assert_eq!(density(&small), density(&ladder));
+}
+
+#[test]
+fn a_muted_node_passes_its_input_and_a_reroute_changes_nothing() {
+    // transform -> sphere -> output, the graph the others must equal.
+    let mut plain = Graph::new("plain");
+    plain.settings.dims = [32, 48, 32];
+    let out = plain.add("density_output");
+    let t = plain.add("transform");
+    let s = plain.add("sphere");
+    plain.connect(port(t, "p"), port(s, "p"));
+    plain.connect(port(s, "d"), port(out, "density"));
+    let want = density(&plain);
+
+    // A Smooth Union muted passes its first input (`a`) through, whatever feeds `b`.
+    let mut muted = plain.clone();
+    let u = muted.add("smooth_union");
+    let other = muted.add("box");
+    muted.connect(port(s, "d"), port(u, "a"));
+    muted.connect(port(other, "d"), port(u, "b"));
+    muted.connect(port(u, "union"), port(out, "density"));
+    let unmuted = density(&muted);
+    assert_ne!(unmuted, want, "the union adds the box");
+    muted.nodes.get_mut(&u).unwrap().muted = true;
+    assert_eq!(density(&muted), want, "muted, the union passes `a`");
+    // Muting is saved and read back.
+    let text = graph::to_ron(&muted);
+    assert!(text.contains("muted: true"), "{text}");
+    assert!(
+        graph::parse(&text, std::path::Path::new("m.ron"))
+            .unwrap()
+            .nodes[&u]
+            .muted
+    );
+
+    // A muted Transform passes its position input (the sample point) through.
+    let mut no_transform = plain.clone();
+    no_transform
+        .nodes
+        .get_mut(&t)
+        .unwrap()
+        .params
+        .insert("translate".into(), ParamValue::Vector(vec![0.5, 0.0, 0.0]));
+    assert_ne!(density(&no_transform), want);
+    no_transform.nodes.get_mut(&t).unwrap().muted = true;
+    assert_eq!(
+        density(&no_transform),
+        want,
+        "muted, the transform passes p"
+    );
+
+    // Knots on both wires change nothing.
+    let mut rerouted = plain.clone();
+    let k1 = rerouted.add("reroute_vec3");
+    let k2 = rerouted.add("reroute_scalar");
+    rerouted.connect(port(t, "p"), port(k1, "value"));
+    rerouted.connect(port(k1, "through"), port(s, "p"));
+    rerouted.connect(port(s, "d"), port(k2, "value"));
+    rerouted.connect(port(k2, "through"), port(out, "density"));
+    assert_eq!(density(&rerouted), want);
+}
