@@ -386,6 +386,7 @@ fn list_nodes(json: bool) -> Result<ExitCode> {
                 d.inputs
                     .iter()
                     .map(|i| format!("{}: {}", i.name, i.ty))
+                    .chain(d.variadic.then(|| "c, ...".to_owned()))
                     .collect(),
             );
             let outs = list(

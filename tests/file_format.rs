@@ -733,3 +733,70 @@ fn fmt_rewrites_files_and_check_names_those_that_differ() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("junk.ron"));
     assert_eq!(std::fs::read_to_string(&junk).unwrap(), "not a graph");
 }
+
+#[test]
+fn muted_nodes_and_frames_round_trip_and_bad_frames_are_named() {
+    let text = r#"(
+    version: 2,
+    name: "Framed",
+    settings: (dims: (96, 256, 96), seed: 1),
+    nodes: [
+        (id: 0, type: "sphere", pos: (0.0, 0.0), muted: true),
+        (id: 1, type: "box", pos: (0.0, 200.0)),
+        (id: 2, type: "density_output", pos: (300.0, 0.0)),
+    ],
+    edges: [
+        (0, "d", 2, "density"),
+    ],
+    frames: [
+        (title: "Rock", color: (0.3, 0.4, 0.5), nodes: [0, 1]),
+    ],
+)
+"#;
+    let g = graph::parse(text, Path::new("framed.ron")).unwrap();
+    assert!(g.nodes[&NodeId(0)].muted && !g.nodes[&NodeId(1)].muted);
+    assert_eq!(g.frames.len(), 1);
+    assert_eq!(g.frames[0].nodes, vec![NodeId(0), NodeId(1)]);
+    // The canonical form writes what it read, byte for byte.
+    assert_eq!(graph::to_ron_with(&g, &registry()), text);
+    // A frame whose nodes are all gone is not written; one that lost a node keeps the others.
+    let mut fewer = g.clone();
+    fewer.nodes.remove(&NodeId(1));
+    fewer.edges.clear();
+    assert!(graph::to_ron(&fewer).contains("nodes: [0])"));
+
+    for (bad, says) in [
+        ("nodes: [0, 7]", "frame 0 \"Rock\": node 7 does not exist"),
+        ("color: (2.0, 0.4, 0.5)", "must have components in [0, 1]"),
+    ] {
+        let broken = text
+            .replace(
+                "nodes: [0, 1]",
+                if bad.starts_with("nodes") {
+                    bad
+                } else {
+                    "nodes: [0, 1]"
+                },
+            )
+            .replace(
+                "color: (0.3, 0.4, 0.5)",
+                if bad.starts_with("color") {
+                    bad
+                } else {
+                    "color: (0.3, 0.4, 0.5)"
+                },
+            );
+        let e = graph::parse(&broken, Path::new("bad.ron"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("bad.ron") && e.contains(says), "{e}");
+    }
+    let twice = text.replace(
+        "    ],\n)",
+        "        (title: \"Again\", nodes: [1]),\n    ],\n)",
+    );
+    let e = graph::parse(&twice, Path::new("twice.ron"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("node 1 is already in frame 0"), "{e}");
+}

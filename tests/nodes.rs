@@ -57,3 +57,60 @@ fn node_library_is_complete() {
         assert!(reg.get(id).is_some(), "missing node type {id}");
     }
 }
+
+#[test]
+fn variadic_and_reroute_definitions_are_checked() {
+    use cascades::nodes::{variadic_index, variadic_port_name, NodeRegistry, MAX_VARIADIC_INPUTS};
+    let reg = registry();
+    for id in ["sum", "min", "max", "smooth_union"] {
+        assert!(
+            reg.get(id).unwrap().variadic,
+            "{id} takes any number of inputs"
+        );
+    }
+    let sum = reg.get("sum").unwrap();
+    assert_eq!(sum.input_names(|_| false), ["a", "b"]);
+    assert_eq!(sum.input_names(|n| n == "b"), ["a", "b", "c"]);
+    assert_eq!(
+        sum.input_names(|n| n == "z").len(),
+        27,
+        "a..z and one empty input"
+    );
+    assert_eq!(sum.input_names(|_| true).len(), MAX_VARIADIC_INPUTS);
+    assert!(
+        sum.input("c").is_some()
+            && sum
+                .input(&variadic_port_name(MAX_VARIADIC_INPUTS))
+                .is_none()
+    );
+    for i in [0, 1, 25, 26, 27, 63, 700] {
+        assert_eq!(variadic_index(&variadic_port_name(i)), Some(i));
+    }
+    assert_eq!(variadic_port_name(26), "aa");
+    assert_eq!(variadic_index("value"), None);
+
+    // Definitions that break the rules are refused with the reason.
+    let bad = [
+        (
+            "variadic: true, inputs: [(name: \"a\", ty: Scalar), (name: \"c\", ty: Scalar)], outputs: [(name: \"r\", ty: Scalar)]",
+            "exactly two inputs, 'a' and 'b'",
+        ),
+        (
+            "variadic: true, inputs: [(name: \"a\", ty: Scalar), (name: \"b\", ty: Scalar)], outputs: [(name: \"r\", ty: Vec3)]",
+            "one output of its inputs' type",
+        ),
+        (
+            "role: Reroute, inputs: [(name: \"value\", ty: Scalar)], outputs: [(name: \"through\", ty: Vec3)]",
+            "a reroute has one input, one output of the same type",
+        ),
+    ];
+    for (fields, says) in bad {
+        let text = format!(
+            "(id: \"bad\", title: \"Bad\", category: \"math\", doc: \"\", {fields}, body: \"return a;\")"
+        );
+        let e = NodeRegistry::parse_def(std::path::Path::new("nodes/math/bad.ron"), &text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(says), "{e}");
+    }
+}

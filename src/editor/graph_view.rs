@@ -1032,13 +1032,13 @@ impl GraphView {
         let placed = self.follow_pointer(ui, st);
         if keys_free
             && (hovered || !st.selection.is_empty())
-            && ui.input(|i| i.key_pressed(egui::Key::M) && i.modifiers.is_none())
+            && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::M))
         {
             st.toggle_mute();
         }
         if keys_free
             && !st.selection.is_empty()
-            && ui.input(|i| i.key_pressed(egui::Key::J) && i.modifiers.command_only())
+            && ui.input_mut(|i| i.consume_key(egui::Modifiers::COMMAND, egui::Key::J))
         {
             st.frame_selection("Frame");
         }

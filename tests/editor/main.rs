@@ -13,6 +13,7 @@ mod files;
 mod graph_view;
 mod libraries;
 mod live_scene;
+mod node_habits;
 mod preview;
 mod waterfalls;
 
