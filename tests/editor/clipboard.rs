@@ -139,7 +139,8 @@ fn duplicate_copies_the_selection_with_its_edges_at_an_offset_and_selects_the_co
             modifiers: mods,
         };
         with_selection(&mut h, &[SPHERE, OUTPUT], key);
-        h.run();
+        // The copies follow the pointer until a click: there is none, so they stay put.
+        h.run_steps(3);
         let st = &h.state().state;
         assert_eq!(st.graph.nodes.len(), 5, "{mods:?}");
         assert_eq!(st.undo_len(), 1);
