@@ -3,6 +3,7 @@
 //! autosave and hot reload. The work itself is [`EditorState`]'s.
 
 use super::error::EditorError;
+use super::file_dialog::{DialogMode, DialogRequest, FileDialogs};
 use super::graph_view::GraphView;
 use super::hot_reload::HotReload;
 use super::preview::{GpuExport, Preview};
@@ -12,7 +13,7 @@ use crate::graph::{Graph, PortRef};
 use eframe::egui;
 use eframe::egui_wgpu;
 use std::path::PathBuf;
-use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::mpsc::{channel, Receiver};
 use std::time::{Duration, Instant};
 
 /// How often unsaved work is written to the recovery file.
@@ -42,7 +43,7 @@ enum Modal {
 /// Work a modal button schedules for after the modal is drawn.
 type Deferred = Box<dyn FnOnce(&mut EditorApp)>;
 
-/// What a native dialog (run on its own thread) answered.
+/// What a file dialog (native, on its own thread, or built-in) answered.
 enum DialogResult {
     Open(PathBuf),
     SaveAs(PathBuf, Option<Pending>),
@@ -60,8 +61,8 @@ pub struct EditorApp {
     pub preview: Preview,
     hot_reload: Option<HotReload>,
     last_autosave: Instant,
-    dialog_tx: Sender<DialogResult>,
     dialog_rx: Receiver<DialogResult>,
+    file_dialogs: FileDialogs<DialogResult>,
     modal: Option<Modal>,
     allow_close: bool,
     title: String,
@@ -83,7 +84,7 @@ impl EditorApp {
             preview: Preview::new(render_state),
             hot_reload: None,
             last_autosave: Instant::now(),
-            dialog_tx,
+            file_dialogs: FileDialogs::from_env(dialog_tx),
             dialog_rx,
             modal,
             allow_close: false,
@@ -101,6 +102,16 @@ impl EditorApp {
             Ok(h) => self.hot_reload = Some(h),
             Err(e) => self.state.report(EditorError::HotReload(e)),
         }
+    }
+
+    /// Picks the file dialog from the next one on (the window reads `CASCADES_FILE_DIALOG`).
+    pub fn set_file_dialog_mode(&mut self, mode: DialogMode) {
+        self.file_dialogs.set_mode(mode);
+    }
+
+    /// Whether the built-in file dialog is showing.
+    pub fn shows_file_dialog(&self) -> bool {
+        self.file_dialogs.builtin().is_some()
     }
 
     /// Whether the restore-after-crash question is showing.
@@ -170,6 +181,9 @@ impl EditorApp {
         });
 
         self.modal_ui(&ctx);
+        if let Some(n) = self.file_dialogs.ui(&ctx) {
+            self.state.notify(n);
+        }
         self.update_title(&ctx);
         self.frame_ms = t0.elapsed().as_secs_f64() * 1e3;
     }
@@ -346,20 +360,9 @@ impl EditorApp {
                 Err(e) => self.state.report(e),
             },
             Pending::OpenDialog => {
-                let tx = self.dialog_tx.clone();
-                let ctx = ctx.clone();
-                let dir = self.start_dir();
-                std::thread::spawn(move || {
-                    let picked = rfd::FileDialog::new()
-                        .set_title("Open graph")
-                        .add_filter("Cascades graph", &["ron"])
-                        .set_directory(dir)
-                        .pick_file();
-                    if let Some(p) = picked {
-                        let _ = tx.send(DialogResult::Open(p));
-                        ctx.request_repaint();
-                    }
-                });
+                let ask = DialogRequest::open("Open graph", self.start_dir())
+                    .filter("Cascades graph", &["ron"]);
+                self.file_dialogs.open(ctx, ask, DialogResult::Open);
             }
         }
     }
@@ -391,58 +394,26 @@ impl EditorApp {
     }
 
     fn save_as_dialog(&mut self, ctx: &egui::Context, then: Option<Pending>) {
-        let tx = self.dialog_tx.clone();
-        let ctx = ctx.clone();
-        let dir = self.start_dir();
         let name = format!("{}.ron", self.state.file_stem());
-        std::thread::spawn(move || {
-            let picked = rfd::FileDialog::new()
-                .set_title("Save graph as")
-                .add_filter("Cascades graph", &["ron"])
-                .set_directory(dir)
-                .set_file_name(name)
-                .save_file();
-            if let Some(p) = picked {
-                let _ = tx.send(DialogResult::SaveAs(p, then));
-                ctx.request_repaint();
-            }
-        });
+        let ask = DialogRequest::save("Save graph as", self.start_dir(), name)
+            .filter("Cascades graph", &["ron"]);
+        self.file_dialogs
+            .open(ctx, ask, move |p| DialogResult::SaveAs(p, then));
     }
 
     fn export_dialog(&mut self, ctx: &egui::Context, targets: Vec<Target>) {
-        let tx = self.dialog_tx.clone();
-        let ctx = ctx.clone();
-        let dir = self.start_dir();
-        std::thread::spawn(move || {
-            let picked = rfd::FileDialog::new()
-                .set_title("Export shaders to folder")
-                .set_directory(dir)
-                .pick_folder();
-            if let Some(p) = picked {
-                let _ = tx.send(DialogResult::ExportShaders(targets, p));
-                ctx.request_repaint();
-            }
-        });
+        let ask = DialogRequest::folder("Export shaders to folder", self.start_dir());
+        self.file_dialogs
+            .open(ctx, ask, move |p| DialogResult::ExportShaders(targets, p));
     }
 
     fn gpu_export_dialog(&mut self, ctx: &egui::Context, kind: GpuExport) {
-        let tx = self.dialog_tx.clone();
-        let ctx = ctx.clone();
-        let dir = self.start_dir();
-        let stem = self.state.file_stem();
-        std::thread::spawn(move || {
-            let exts = kind.extensions();
-            let picked = rfd::FileDialog::new()
-                .set_title(format!("Export {}", kind.label()))
-                .add_filter(kind.label(), exts)
-                .set_directory(dir)
-                .set_file_name(format!("{stem}.{}", exts[0]))
-                .save_file();
-            if let Some(p) = picked {
-                let _ = tx.send(DialogResult::ExportGpu(kind, p));
-                ctx.request_repaint();
-            }
-        });
+        let exts = kind.extensions();
+        let name = format!("{}.{}", self.state.file_stem(), exts[0]);
+        let ask = DialogRequest::save(format!("Export {}", kind.label()), self.start_dir(), name)
+            .filter(kind.label(), exts);
+        self.file_dialogs
+            .open(ctx, ask, move |p| DialogResult::ExportGpu(kind, p));
     }
 
     fn menu_ui(&mut self, ui: &mut egui::Ui) {

@@ -7,6 +7,7 @@
 
 mod app;
 mod error;
+pub mod file_dialog;
 pub mod files;
 pub mod graph_view;
 mod hot_reload;

@@ -9,6 +9,7 @@ mod common;
 
 mod clipboard;
 mod edits;
+mod file_dialog;
 mod files;
 mod graph_view;
 mod libraries;
