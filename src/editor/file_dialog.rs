@@ -359,6 +359,13 @@ pub struct FileDialog {
     confirm_overwrite: Option<PathBuf>,
     focus_name: bool,
     select_stem: bool,
+    /// The selection moved by the keyboard: scroll it into view.
+    scroll_to_selected: bool,
+    /// The list's scroll offset and visible height last frame, in points.
+    scroll_y: f32,
+    view_height: f32,
+    /// The path bar's id last frame (the arrow keys are its own there).
+    path_bar_id: Option<egui::Id>,
 }
 
 impl FileDialog {
@@ -381,6 +388,10 @@ impl FileDialog {
             confirm_overwrite: None,
             focus_name: true,
             select_stem: request_kind == DialogKind::Save,
+            scroll_to_selected: false,
+            scroll_y: 0.0,
+            view_height: 0.0,
+            path_bar_id: None,
         };
         d.go_to(start);
         d
@@ -432,6 +443,8 @@ impl FileDialog {
             self.name.clear();
         }
         self.focus_name = true;
+        self.scroll_y = 0.0;
+        self.scroll_to_selected = true;
         self.refresh();
     }
 
@@ -509,6 +522,12 @@ impl FileDialog {
     /// Types `name` into the name field.
     pub fn set_name(&mut self, name: &str) {
         self.name = name.to_owned();
+        self.name_edited();
+    }
+
+    /// A typed name wins over the selection.
+    fn name_edited(&mut self) {
+        self.selected = None;
         self.confirm_overwrite = None;
         self.message = None;
     }
@@ -526,10 +545,31 @@ impl FileDialog {
         self.message = None;
         self.confirm_overwrite = None;
         match self.request.kind {
-            DialogKind::Open if !e.is_dir => self.name = e.name.clone(),
-            DialogKind::Save if !e.is_dir => self.name = e.name.clone(),
+            DialogKind::Open | DialogKind::Save if !e.is_dir => self.name = e.name.clone(),
+            // Open names no file while a folder is selected; Save keeps the name to save.
+            DialogKind::Open => self.name.clear(),
             _ => {}
         }
+    }
+
+    /// The entry selected, if any.
+    pub fn selected(&self) -> Option<&Entry> {
+        self.selected.and_then(|i| self.entries.get(i))
+    }
+
+    /// Arrow Down (`step` 1) or Up (-1): selects the next or previous entry (from none: the
+    /// first or the last).
+    pub fn move_selection(&mut self, step: isize) {
+        let Some(last) = self.entries.len().checked_sub(1) else {
+            return;
+        };
+        let next = match self.selected {
+            Some(i) => i.saturating_add_signed(step).min(last),
+            None if step > 0 => 0,
+            None => last,
+        };
+        self.select(next);
+        self.scroll_to_selected = true;
     }
 
     /// A double-click on the entry `i`: a folder is entered, a file is taken.
@@ -553,7 +593,7 @@ impl FileDialog {
     }
 
     /// The confirm button (or Enter). Returns the path when the dialog is done; otherwise it
-    /// has navigated (the name names a folder), asks "replace it?" (Save over an existing file;
+    /// has navigated (a folder is selected, or the name names one), asks "replace it?" (Save over an existing file;
     /// confirming again replaces it) or shows a message.
     pub fn confirm(&mut self) -> Option<PathBuf> {
         self.message = None;
@@ -567,11 +607,12 @@ impl FileDialog {
         }
         let text = self.name.trim().to_owned();
         let selected = self.selected.and_then(|i| self.entries.get(i)).cloned();
+        if let Some(e) = selected.as_ref().filter(|e| e.is_dir) {
+            self.go_to(e.path.clone());
+            return None;
+        }
         if text.is_empty() {
-            match selected {
-                Some(e) if e.is_dir => self.go_to(e.path),
-                _ => self.message = Some("type a file name or pick a file".into()),
-            }
+            self.message = Some("type a file name or pick a file".into());
             return None;
         }
         // The selected entry's own path, so a name that is not UTF-8 still opens.
@@ -651,6 +692,17 @@ impl FileDialog {
         // otherwise look like nothing had it.
         let focused_before = ctx.memory(|m| m.focused());
         let enter = ctx.input(|i| i.key_pressed(Key::Enter));
+        if focused_before.is_none() || focused_before != self.path_bar_id {
+            let (down, up) = ctx.input_mut(|i| {
+                (
+                    i.consume_key(Modifiers::NONE, Key::ArrowDown),
+                    i.consume_key(Modifiers::NONE, Key::ArrowUp),
+                )
+            });
+            if down != up {
+                self.move_selection(if down { 1 } else { -1 });
+            }
+        }
         if ctx.input_mut(|i| i.consume_key(Modifiers::NONE, Key::Escape)) {
             if self.confirm_overwrite.is_some() {
                 self.keep_existing();
@@ -667,6 +719,7 @@ impl FileDialog {
             ui.heading(&self.request.title);
             ui.add_space(4.0);
             let path_bar = self.toolbar_ui(ui);
+            self.path_bar_id = Some(path_bar);
             ui.add_space(4.0);
             egui::Frame::group(ui.style())
                 .inner_margin(2.0)
@@ -683,9 +736,9 @@ impl FileDialog {
                 }
             });
             let name_field = self.name_ui(ui);
-            if let Some(m) = self.message.as_deref().or(self.list_error.as_deref()) {
-                ui.colored_label(ui.visuals().error_fg_color, m);
-            }
+            // The line is kept when empty, so a message does not shift the dialog.
+            let m = self.message.as_deref().or(self.list_error.as_deref());
+            ui.colored_label(ui.visuals().error_fg_color, m.unwrap_or(" "));
             ui.add_space(4.0);
             if let Some(done) = self.buttons_ui(ui) {
                 answer = Some(done);
@@ -745,25 +798,45 @@ impl FileDialog {
         let row_height = ui.text_style_height(&egui::TextStyle::Body) + 6.0;
         let mut clicked = None;
         let mut activated = None;
-        egui::ScrollArea::vertical()
+        let mut area = egui::ScrollArea::vertical()
             .auto_shrink([false, false])
             .max_height(height)
-            .min_scrolled_height(height)
-            .show_rows(ui, row_height, self.entries.len(), |ui, rows| {
-                ui.spacing_mut().item_spacing.y = 0.0;
-                for i in rows {
-                    let r = self.row_ui(ui, i, row_height);
-                    if r.double_clicked() {
-                        activated = Some(i);
-                    } else if r.clicked() {
-                        clicked = Some(i);
-                    }
+            .min_scrolled_height(height);
+        if std::mem::take(&mut self.scroll_to_selected) {
+            let top = self.selected.map_or(0.0, |i| i as f32 * row_height);
+            let view = if self.view_height > 0.0 {
+                self.view_height
+            } else {
+                height
+            };
+            let y = if top < self.scroll_y {
+                top
+            } else if top + row_height > self.scroll_y + view {
+                top + row_height - view
+            } else {
+                self.scroll_y
+            };
+            area = area.vertical_scroll_offset(y.max(0.0));
+        }
+        // Rows touch: show_rows places them by the spacing of the Ui it is given.
+        ui.spacing_mut().item_spacing.y = 0.0;
+        let out = area.show_rows(ui, row_height, self.entries.len(), |ui, rows| {
+            for i in rows {
+                let r = self.row_ui(ui, i, row_height);
+                if r.double_clicked() {
+                    activated = Some(i);
+                } else if r.clicked() {
+                    clicked = Some(i);
                 }
-            });
+            }
+        });
+        self.scroll_y = out.state.offset.y;
+        self.view_height = out.inner_rect.height();
         if self.entries.is_empty() && self.list_error.is_none() {
-            let what = match self.file_filter() {
-                Some(f) => format!("(no folders or {} files here)", f.label),
-                None => "(empty folder)".to_owned(),
+            let what = match (self.request.kind, self.file_filter()) {
+                (DialogKind::Folder, _) => "(no folders in here)".to_owned(),
+                (_, Some(f)) => format!("(no folders or {} files here)", f.label),
+                (_, None) => "(empty folder)".to_owned(),
             };
             let r = ui.min_rect();
             ui.painter().text(
@@ -868,8 +941,7 @@ impl FileDialog {
                 });
             let out = field.show(ui);
             if self.name != before {
-                self.confirm_overwrite = None;
-                self.message = None;
+                self.name_edited();
             }
             if self.focus_name {
                 self.focus_name = false;
@@ -909,32 +981,32 @@ impl FileDialog {
                     format!("\"{name}\" already exists. Replace it?"),
                 );
                 ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                    if ui.button("Replace").clicked() {
+                    if ui.add(button("Replace")).clicked() {
                         answer = Some(Answer::Picked(path));
                     }
-                    if ui.button("Keep it").clicked() {
+                    if ui.add(button("Keep it")).clicked() {
                         self.keep_existing();
                     }
                 });
                 return;
             }
             ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
-                let confirm =
-                    egui::Button::new(self.confirm_label()).min_size(egui::vec2(90.0, 0.0));
-                if ui.add(confirm).clicked() {
+                if ui.add(button(self.confirm_label())).clicked() {
                     answer = self.confirm().map(Answer::Picked);
                     self.focus_name = true;
                 }
-                if ui
-                    .add(egui::Button::new("Cancel").min_size(egui::vec2(90.0, 0.0)))
-                    .clicked()
-                {
+                if ui.add(button("Cancel")).clicked() {
                     answer = Some(Answer::Cancelled);
                 }
             });
         });
         answer
     }
+}
+
+/// The dialog's buttons, one width.
+fn button(text: &str) -> egui::Button<'_> {
+    egui::Button::new(text).min_size(egui::vec2(90.0, 0.0))
 }
 
 /// What turns the chosen path into the app's message.
@@ -1210,6 +1282,35 @@ mod tests {
     }
 
     #[test]
+    fn the_arrow_keys_move_the_selection_within_the_list() {
+        let d = temp("arrows");
+        std::fs::create_dir(d.join("sub")).unwrap();
+        touch(&d.join("a.ron"));
+        touch(&d.join("b.ron"));
+        let mut fd = FileDialog::new(DialogRequest::open("Open", d.clone()).filter("g", &["ron"]));
+        fd.move_selection(-1);
+        assert_eq!(
+            fd.selected().unwrap().name,
+            "b.ron",
+            "from none, up is the last"
+        );
+        fd.move_selection(1);
+        assert_eq!(fd.selected().unwrap().name, "b.ron", "stays at the end");
+        fd.move_selection(-1);
+        assert_eq!(fd.name(), "a.ron", "a file fills the name field");
+        fd.move_selection(-5);
+        assert_eq!(fd.selected().unwrap().name, "sub");
+        assert_eq!(fd.name(), "", "a folder selected names no file to open");
+        assert_eq!(fd.confirm(), None, "Enter on a folder enters it");
+        assert_eq!(fd.dir(), d.join("sub"));
+        fd.move_selection(1);
+        assert!(
+            fd.selected().is_none(),
+            "an empty folder has nothing to select"
+        );
+    }
+
+    #[test]
     fn an_unreadable_folder_is_a_message_not_a_panic() {
         let d = temp("unreadable");
         let mut fd = FileDialog::new(DialogRequest::open("Open", d.join("gone")));
@@ -1234,6 +1335,18 @@ mod tests {
         fd.set_name("old.txt");
         assert_eq!(fd.confirm(), None);
         assert!(fd.message().unwrap().contains(".ron"));
+        // A selected folder is entered; a name typed after selecting it is saved here.
+        std::fs::create_dir(d.join("sub")).unwrap();
+        fd.refresh();
+        fd.set_name("kept");
+        fd.select_named("sub");
+        assert_eq!(fd.name(), "kept");
+        fd.set_name("typed");
+        assert_eq!(fd.confirm(), Some(d.join("typed.ron")));
+        fd.select_named("sub");
+        assert_eq!(fd.confirm(), None);
+        assert_eq!(fd.dir(), d.join("sub"));
+        assert_eq!(fd.confirm(), Some(d.join("sub/typed.ron")));
     }
 
     #[test]

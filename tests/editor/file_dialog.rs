@@ -1,5 +1,5 @@
 //! The built-in file dialog, driven through the window: File > Open into a folder and a
-//! double-clicked `.ron` that opens; Save As with the keyboard only (the name field has the
+//! double-clicked `.ron` that opens, the same with the arrow keys and Enter; Save As with the keyboard only (the name field has the
 //! focus, Enter saves), saving over a file that asks first, and Esc.
 
 use super::*;
@@ -81,6 +81,29 @@ fn open_walks_into_a_folder_and_opens_the_picked_graph() {
         "{}",
         h.state().title()
     );
+}
+
+#[test]
+fn open_works_from_the_keyboard_alone() {
+    let dir = temp_dir("editor-dialog-keys");
+    let rocks = dir.join("rocks");
+    std::fs::create_dir(&rocks).unwrap();
+    let mut g = small_graph();
+    g.name = "Keyed".into();
+    graph::save(&g, &rocks.join("keyed.ron")).unwrap();
+
+    let mut h = dialog_harness(state_in("dialog-keys", &dir));
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::O);
+    h.run();
+    // Down selects the first entry (the folder), Enter enters it; then the file.
+    for _ in 0..2 {
+        h.key_press(egui::Key::ArrowDown);
+        h.run();
+        h.key_press(egui::Key::Enter);
+        h.run();
+    }
+    assert!(!h.state().shows_file_dialog());
+    assert_eq!(h.state().state.graph.name, "Keyed");
 }
 
 #[test]
