@@ -557,8 +557,8 @@ impl FileDialog {
         self.selected.and_then(|i| self.entries.get(i))
     }
 
-    /// Arrow Down (`step` 1) or Up (-1): selects the next or previous entry (from none: the
-    /// first or the last).
+    /// Arrow Down (`step` 1) or Up (-1), or several: selects the entry `step` rows on (from
+    /// none: the first or the last), stopping at the ends.
     pub fn move_selection(&mut self, step: isize) {
         let Some(last) = self.entries.len().checked_sub(1) else {
             return;
@@ -693,14 +693,19 @@ impl FileDialog {
         let focused_before = ctx.memory(|m| m.focused());
         let enter = ctx.input(|i| i.key_pressed(Key::Enter));
         if focused_before.is_none() || focused_before != self.path_bar_id {
-            let (down, up) = ctx.input_mut(|i| {
-                (
-                    i.consume_key(Modifiers::NONE, Key::ArrowDown),
-                    i.consume_key(Modifiers::NONE, Key::ArrowUp),
-                )
+            // Every press of the frame counts (a slow frame can hold several).
+            let steps = ctx.input_mut(|i| {
+                let mut steps = 0isize;
+                while i.consume_key(Modifiers::NONE, Key::ArrowDown) {
+                    steps += 1;
+                }
+                while i.consume_key(Modifiers::NONE, Key::ArrowUp) {
+                    steps -= 1;
+                }
+                steps
             });
-            if down != up {
-                self.move_selection(if down { 1 } else { -1 });
+            if steps != 0 {
+                self.move_selection(steps);
             }
         }
         if ctx.input_mut(|i| i.consume_key(Modifiers::NONE, Key::Escape)) {
