@@ -593,8 +593,8 @@ impl FileDialog {
     }
 
     /// The confirm button (or Enter). Returns the path when the dialog is done; otherwise it
-    /// has navigated (a folder is selected, or the name names one), asks "replace it?" (Save over an existing file;
-    /// confirming again replaces it) or shows a message.
+    /// has navigated (a folder is selected, or the name names one), asks "replace it?" (Save
+    /// over an existing file; confirming again replaces it) or shows a message.
     pub fn confirm(&mut self) -> Option<PathBuf> {
         self.message = None;
         if self.request.kind == DialogKind::Folder {
