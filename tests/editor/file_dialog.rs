@@ -1,6 +1,7 @@
 //! The built-in file dialog, driven through the window: File > Open into a folder and a
-//! double-clicked `.ron` that opens, the same with the arrow keys and Enter; Save As with the keyboard only (the name field has the
-//! focus, Enter saves), saving over a file that asks first, and Esc.
+//! double-clicked `.ron` that opens, the same with the arrow keys and Enter; Save As with the
+//! keyboard only (the name field has the focus, Enter saves), saving over a file that asks
+//! first, and Esc.
 
 use super::*;
 use cascades::editor::file_dialog::DialogMode;
