@@ -12,7 +12,7 @@ use crate::compile::export::Target;
 use crate::graph::{Graph, PortRef};
 use eframe::egui;
 use eframe::egui_wgpu;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Receiver};
 use std::time::{Duration, Instant};
 
@@ -363,10 +363,21 @@ impl EditorApp {
             },
             Pending::OpenDialog => {
                 let ask = DialogRequest::open("Open graph", self.start_dir())
-                    .filter("Cascades graph", &["ron"]);
+                    .filter("Cascades graph", &["ron"])
+                    .recent_dirs(self.recent_dirs());
                 self.file_dialogs.open(ctx, ask, DialogResult::Open);
             }
         }
+    }
+
+    /// The folders of the recently used files, newest first (the built-in dialog offers them).
+    fn recent_dirs(&self) -> Vec<PathBuf> {
+        self.state
+            .recent
+            .paths
+            .iter()
+            .filter_map(|p| p.parent().map(Path::to_path_buf))
+            .collect()
     }
 
     fn start_dir(&self) -> PathBuf {
@@ -398,13 +409,15 @@ impl EditorApp {
     fn save_as_dialog(&mut self, ctx: &egui::Context, then: Option<Pending>) {
         let name = format!("{}.ron", self.state.file_stem());
         let ask = DialogRequest::save("Save graph as", self.start_dir(), name)
-            .filter("Cascades graph", &["ron"]);
+            .filter("Cascades graph", &["ron"])
+            .recent_dirs(self.recent_dirs());
         self.file_dialogs
             .open(ctx, ask, move |p| DialogResult::SaveAs(p, then));
     }
 
     fn export_dialog(&mut self, ctx: &egui::Context, targets: Vec<Target>) {
-        let ask = DialogRequest::folder("Export shaders to folder", self.start_dir());
+        let ask = DialogRequest::folder("Export shaders to folder", self.start_dir())
+            .recent_dirs(self.recent_dirs());
         self.file_dialogs
             .open(ctx, ask, move |p| DialogResult::ExportShaders(targets, p));
     }
@@ -413,7 +426,8 @@ impl EditorApp {
         let exts = kind.extensions();
         let name = format!("{}.{}", self.state.file_stem(), exts[0]);
         let ask = DialogRequest::save(format!("Export {}", kind.label()), self.start_dir(), name)
-            .filter(kind.label(), exts);
+            .filter(kind.label(), exts)
+            .recent_dirs(self.recent_dirs());
         self.file_dialogs
             .open(ctx, ask, move |p| DialogResult::ExportGpu(kind, p));
     }

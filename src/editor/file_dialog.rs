@@ -144,6 +144,9 @@ impl Filter {
     }
 }
 
+/// Most recent folders a dialog offers.
+pub const MAX_RECENT_DIRS: usize = 6;
+
 /// What to ask: the kind, the title, the folder to start in, the name to propose (Save) and the
 /// files to offer.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -158,6 +161,8 @@ pub struct DialogRequest {
     pub file_name: String,
     /// The files offered (none: all files).
     pub filter: Option<Filter>,
+    /// Folders offered as one-click places (the folders of recently used files).
+    pub recent_dirs: Vec<PathBuf>,
 }
 
 impl DialogRequest {
@@ -169,6 +174,7 @@ impl DialogRequest {
             dir,
             file_name: String::new(),
             filter: None,
+            recent_dirs: Vec::new(),
         }
     }
 
@@ -187,6 +193,20 @@ impl DialogRequest {
             kind: DialogKind::Folder,
             ..DialogRequest::open(title, dir)
         }
+    }
+
+    /// Offers `dirs` (those that exist, each once, at most [`MAX_RECENT_DIRS`]) as places to go
+    /// with one click.
+    pub fn recent_dirs(mut self, dirs: impl IntoIterator<Item = PathBuf>) -> Self {
+        for d in dirs {
+            if self.recent_dirs.len() < MAX_RECENT_DIRS
+                && d.is_dir()
+                && !self.recent_dirs.contains(&d)
+            {
+                self.recent_dirs.push(d);
+            }
+        }
+        self
     }
 
     /// Offers only the files of `label` with `extensions`.
@@ -725,6 +745,7 @@ impl FileDialog {
             ui.add_space(4.0);
             let path_bar = self.toolbar_ui(ui);
             self.path_bar_id = Some(path_bar);
+            self.recent_ui(ui);
             ui.add_space(4.0);
             egui::Frame::group(ui.style())
                 .inner_margin(2.0)
@@ -797,6 +818,34 @@ impl FileDialog {
             bar.on_hover_text("Type a folder and press Enter").id
         })
         .inner
+    }
+
+    /// The recent folders, one button each (the folder's name; the whole path on hover).
+    fn recent_ui(&mut self, ui: &mut egui::Ui) {
+        if self.request.recent_dirs.is_empty() {
+            return;
+        }
+        let mut go = None;
+        ui.horizontal_wrapped(|ui| {
+            ui.weak("Recent folders:");
+            for d in &self.request.recent_dirs {
+                let name = d.file_name().map_or_else(
+                    || d.display().to_string(),
+                    |n| n.to_string_lossy().into_owned(),
+                );
+                let here = *d == self.dir;
+                if ui
+                    .selectable_label(here, name)
+                    .on_hover_text(d.display().to_string())
+                    .clicked()
+                {
+                    go = Some(d.clone());
+                }
+            }
+        });
+        if let Some(d) = go {
+            self.go_to(d);
+        }
     }
 
     fn list_ui(&mut self, ui: &mut egui::Ui, height: f32, answer: &mut Option<Answer>) {

@@ -16,12 +16,14 @@ pub mod inspector;
 pub mod live_scene;
 mod node_edits;
 pub mod preview;
+mod screenshot;
 mod state;
 pub mod widgets;
 
 pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL, DUPLICATE_OFFSET};
 pub use error::EditorError;
 pub use hot_reload::HotReload;
+pub use screenshot::screenshot;
 pub use state::{EditorConfig, EditorState, NodeError, Stats};
 
 use eframe::egui;

@@ -178,3 +178,26 @@ fn save_as_takes_a_typed_name_and_asks_before_replacing() {
         Some(dir.join("start.ron").as_path())
     );
 }
+
+#[test]
+fn recent_folders_are_one_click_away() {
+    let dir = temp_dir("editor-dialog-recent");
+    let (far, near) = (dir.join("far/away"), dir.join("near"));
+    std::fs::create_dir_all(&far).unwrap();
+    std::fs::create_dir_all(&near).unwrap();
+    let mut st = state_in("dialog-recent", &near);
+    // A file used earlier, in another folder: its folder is offered.
+    st.save_as(&far.join("earlier.ron")).unwrap();
+    st.save_as(&near.join("start.ron")).unwrap();
+    let mut h = dialog_harness(st);
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::O);
+    h.run();
+    assert!(h.query_by_label("Recent folders:").is_some());
+    assert!(h.query_by_label("earlier.ron").is_none(), "starts in near/");
+    h.get_by_label("away").click();
+    h.run();
+    assert!(
+        h.query_by_label("earlier.ron").is_some(),
+        "one click went to far/away"
+    );
+}
