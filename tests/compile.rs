@@ -305,3 +305,58 @@ proptest! {
         })?;
     }
 }
+
+#[test]
+fn a_sum_of_one_to_sixteen_terms_compiles_to_one_call_per_pair() {
+    let reg = registry();
+    let lib = shaders();
+    for n in 1..=16usize {
+        let mut g = Graph::new(format!("sum of {n}"));
+        let sum = g.add("sum");
+        let out = g.add("density_output");
+        for i in 0..n {
+            let c = g.add("constant");
+            let name = cascades::nodes::variadic_port_name(i);
+            g.connect(PortRef::new(c, "value_out"), PortRef::new(sum, &name));
+        }
+        g.connect(PortRef::new(sum, "sum"), PortRef::new(out, "density"));
+        let c = compile::compile(&g, &reg, &lib).unwrap_or_else(|e| panic!("{n} terms: {e}"));
+        // `a` and `b` make the first call, every input after them one more.
+        let calls = c.code.matches("node_sum(ctx,").count();
+        assert_eq!(calls, n.max(2) - 1, "{n} terms:\n{}", c.code);
+    }
+}
+
+#[test]
+fn muting_changes_the_wgsl_and_reroutes_keep_their_wire_type() {
+    let reg = registry();
+    let lib = shaders();
+    let mut g = Graph::new("muted");
+    let t = g.add("twist");
+    let s = g.add("sphere");
+    let out = g.add("density_output");
+    g.connect(PortRef::new(t, "p"), PortRef::new(s, "p"));
+    g.connect(PortRef::new(s, "d"), PortRef::new(out, "density"));
+    let plain = compile::compile(&g, &reg, &lib).unwrap().code;
+    g.nodes.get_mut(&t).unwrap().muted = true;
+    let muted = compile::compile(&g, &reg, &lib).unwrap().code;
+    assert_ne!(plain, muted);
+    assert!(plain.contains("node_twist(ctx, "), "{plain}");
+    // Muted, the twist passes its input (the sample point) on: no call.
+    assert!(!muted.contains("node_twist(ctx, "), "{muted}");
+    assert!(
+        muted.contains(&format!("let v{} = ctx.position;", t.0)),
+        "{muted}"
+    );
+
+    // A scalar knot on a vec3 wire is a type error naming the knot, like any other port.
+    let k = g.add("reroute_scalar");
+    g.connect(PortRef::new(t, "p"), PortRef::new(k, "value"));
+    g.connect(PortRef::new(k, "through"), PortRef::new(s, "p"));
+    let e = compile::compile(&g, &reg, &lib).unwrap_err().to_string();
+    assert!(e.contains("type mismatch"), "{e}");
+    // The vec3 knot fits, and emits no function of its own.
+    g.nodes.get_mut(&k).unwrap().kind = "reroute_vec3".into();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    assert!(!c.code.contains("fn node_reroute"), "{}", c.code);
+}
