@@ -10,7 +10,8 @@
 // Wetness comes from the water stage's half-resolution wetness volume (group 2): the graph's
 // material darkens and shines where wet, and the normal is perturbed by three octaves of
 // animated noise flowing downward (time added to .y of each octave's coordinate).
-// Distance fog blends into the sky colour. Keep Frame in sync with src/gpu/stages.rs.
+// Aerial fog (shared/frame) blends into the sky, then the tone map and dither. Keep Frame in
+// sync with src/gpu/stages.rs.
 
 //#import graph
 //#import shared/rock
@@ -71,7 +72,6 @@ fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
     let n0 = normalize(v.normal);
     let eye_dir = normalize(frame.eye.xyz - v.world);
     let quality = u32(frame.params.y);
-    let dist = length(frame.eye.xyz - v.world);
     let p = v.world;
     // The material's tri-planar lookups displace where the relief spans more than a pixel
     // (further away it could not show).
@@ -100,10 +100,11 @@ fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
         diffuse += c * max(dot(n, l), 0.0);
         spec += c * pow(max(dot(reflect(-l, n), eye_dir), 0.0), m.spec_power);
     }
-    let ambient = sky_color(n) * 0.35;
+    // Occlusion squared for the sky's light: crevices lose the open sky faster than the sun
+    // and read as dark seams.
+    let ambient = sky_ambient(n) * 0.55 * occ * occ;
     let spec_occ = saturate((occ - 0.2) / 0.2);
-    var color = m.albedo * (diffuse + ambient) * occ + m.specular * spec * spec_occ;
-    let fog = 1.0 - exp(-max(dist - 2.5, 0.0) * frame.params.z);
-    color = mix(color, sky_color(-eye_dir), saturate(fog));
-    return vec4<f32>(tonemap(color), 1.0);
+    var color = m.albedo * (diffuse * occ + ambient) + m.specular * spec * spec_occ;
+    color = apply_fog(color, v.world);
+    return vec4<f32>(present(color, v.clip.xy), 1.0);
 }

@@ -1,5 +1,6 @@
-// Sky: a full-screen triangle behind everything, coloured by view direction (zenith blue,
-// grey-blue horizon, dark ground), the same sky the rock's ambient light and fog use.
+// Sky: a full-screen triangle behind everything, coloured by view direction (shared/frame's
+// sky_color: zenith blue, a horizon warmed towards the sun, a glow and the sun's disc in the
+// first light's direction), the same sky the rock's ambient light and fog use.
 
 //#import shared/frame
 
@@ -22,5 +23,5 @@ fn fs_main(v: SkyOut) -> @location(0) vec4<f32> {
     let far = frame.inv_view_proj * vec4<f32>(v.ndc, 1.0, 1.0);
     let near = frame.inv_view_proj * vec4<f32>(v.ndc, 0.0, 1.0);
     let dir = normalize(far.xyz / far.w - near.xyz / near.w);
-    return vec4<f32>(tonemap(sky_color(dir)), 1.0);
+    return vec4<f32>(present(sky_color(dir), v.clip.xy), 1.0);
 }

@@ -80,10 +80,8 @@ fn fs_main(v: FlyOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         spec += c * pow(max(dot(reflect(-l, n), eye_dir), 0.0), 32.0);
     }
     let occ = v.occlusion;
-    let ambient = sky_color(n) * 0.45;
+    let ambient = sky_ambient(n) * 0.6;
     var color = v.albedo * (diffuse + ambient) * (0.25 + 0.75 * occ) + v.shine * spec * occ;
-    let dist = length(frame.eye.xyz - v.world);
-    let fog = 1.0 - exp(-max(dist - 2.5, 0.0) * frame.params.z);
-    color = mix(color, sky_color(-eye_dir), saturate(fog));
-    return vec4<f32>(tonemap(color), 1.0);
+    color = apply_fog(color, v.world);
+    return vec4<f32>(present(color, v.clip.xy), 1.0);
 }

@@ -126,16 +126,17 @@ fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
         diffuse += c * (0.4 + 0.6 * max(dot(n, l), 0.0));
         spec += c * pow(max(dot(reflect(-l, n), eye_dir), 0.0), 48.0);
     }
-    let ambient = sky_color(reflect(-eye_dir, n)) * 0.6;
-    var color = vec3<f32>(0.62, 0.72, 0.78) * (diffuse * 0.6 + ambient) + spec * spec_mask * 1.6;
+    let ambient = sky_dome(reflect(-eye_dir, n)) * 0.6;
+    var color = vec3<f32>(0.50, 0.60, 0.66) * (diffuse * 0.5 + ambient) + spec * spec_mask * 1.6;
     var alpha = coverage * 0.9;
     if v.kind >= FALLING_MIST {
-        color = vec3<f32>(0.85, 0.88, 0.9) * (diffuse * 0.5 + sky_color(vec3<f32>(0.0, 1.0, 0.0)) * 0.6);
+        color = vec3<f32>(0.85, 0.88, 0.9) * (diffuse * 0.5 + sky_ambient(vec3<f32>(0.0, 1.0, 0.0)) * 0.8);
         alpha = edge * edge * (0.25 + 0.35 * drops) * 0.5;
     }
     alpha *= v.fade;
     if alpha < 0.01 {
         discard;
     }
-    return vec4<f32>(tonemap(color), saturate(alpha));
+    color = apply_fog(color, v.world);
+    return vec4<f32>(present(color, v.clip.xy), saturate(alpha));
 }

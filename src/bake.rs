@@ -1,7 +1,9 @@
 //! The workflows from a graph to a file through the GPU, shared by the command line and the
 //! editor: the graph's scene built and its mesh or density volume written out
 //! ([`bake_to_file`]), or a lit picture after the water and the swarm have run
-//! ([`render_to_png`]). `gpu` computes, `export` encodes; this module joins the two. What can
+//! ([`render_to_png`], from the graph's own camera unless [`View`] says otherwise), or the
+//! gallery of every shipped preset and the application icon ([`gallery`]). `gpu` computes,
+//! `export` encodes; this module joins the two. What can
 //! be checked without the GPU (the output's extension and folder, [`check_output`]) is checked
 //! before any GPU work; every allocation runs inside the GPU's error scopes
 //! ([`crate::gpu::GpuContext::guarded`]), so a refusal is a [`BakeError`], never a panic.
@@ -11,7 +13,9 @@ use crate::export::{check_png, write_mesh, write_png, write_volume, ExportError,
 use crate::export::{MeshFormat, VolumeFormat};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig};
-use crate::gpu::{GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, STEP_S};
+use crate::gpu::{
+    Camera, GpuContext, Layer, MeshStats, Quality, RenderTarget, Scene, SceneConfig, STEP_S,
+};
 use crate::graph::Graph;
 use crate::nodes::NodeRegistry;
 use std::path::Path;
@@ -255,6 +259,49 @@ pub struct Picture {
     pub water: bool,
     /// Whether the dragonfly swarm flies.
     pub swarm: bool,
+    /// Where it is seen from.
+    pub view: View,
+}
+
+/// Where a picture is seen from: the graph's own camera (`camera` in its file), or a view that
+/// frames the volume when it has none or `framing` is set; each field given replaces that one
+/// of the camera.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct View {
+    /// Frame the volume, ignoring the graph's own camera.
+    pub framing: bool,
+    /// The point looked at.
+    pub target: Option<[f32; 3]>,
+    /// Angle about +Y, radians.
+    pub yaw: Option<f32>,
+    /// Angle above the horizon, radians.
+    pub pitch: Option<f32>,
+    /// Distance from the target, world units.
+    pub distance: Option<f32>,
+}
+
+impl View {
+    /// The camera for `graph` drawn in `scene`.
+    pub fn camera(&self, graph: &Graph, scene: &Scene) -> Camera {
+        let mut camera = match (&graph.camera, self.framing) {
+            (Some(v), false) => Camera::from_view(v),
+            _ => scene.framing_camera(),
+        };
+        if let Some(t) = self.target {
+            camera.target = t.into();
+        }
+        camera.yaw = self.yaw.unwrap_or(camera.yaw);
+        if let Some(p) = self.pitch {
+            camera.pitch = p.clamp(
+                -crate::graph::MAX_CAMERA_PITCH_RAD,
+                crate::graph::MAX_CAMERA_PITCH_RAD,
+            );
+        }
+        if let Some(d) = self.distance {
+            camera.distance = d.clamp(1e-3, crate::graph::MAX_CAMERA_DISTANCE);
+        }
+        camera
+    }
 }
 
 /// What [`render_to_png`] drew.
@@ -271,7 +318,7 @@ pub struct Rendered {
 }
 
 /// Builds the graph's scene, runs its water and swarm for `picture.steps`, and writes a lit
-/// picture from the framing camera to `path` (.png).
+/// picture from `picture.view` to `path` (.png).
 pub fn render_to_png(
     ctx: &GpuContext,
     bake: &Bake,
@@ -280,11 +327,23 @@ pub fn render_to_png(
     path: &Path,
 ) -> Result<Rendered, BakeError> {
     check_output(path, Output::Picture)?;
+    let (img, rendered) = render_image(ctx, bake, graph, picture)?;
+    write_png(path, &img)?;
+    Ok(rendered)
+}
+
+/// [`render_to_png`] without the file: the picture itself.
+pub fn render_image(
+    ctx: &GpuContext,
+    bake: &Bake,
+    graph: &Graph,
+    picture: &Picture,
+) -> Result<(image::RgbaImage, Rendered), BakeError> {
     RenderTarget::check_size(&ctx.device.limits(), picture.size)?;
     let mut scene = bake.scene(ctx)?;
     scene.quality = picture.quality;
     let target = RenderTarget::new(ctx, picture.size)?;
-    let camera = scene.framing_camera();
+    let camera = picture.view.camera(graph, &scene);
     let mut notes = Vec::new();
     let water = if picture.water {
         let mut w = ctx.guarded("the water", || {
@@ -327,15 +386,121 @@ pub fn render_to_png(
     let mesh = scene.mesh_stats(ctx)?;
     notes.extend(overflow_note(&mesh));
     ctx.healthy()?;
-    write_png(path, &img)?;
     let particles = match &water {
         Some(w) => w.stats(ctx)?.particles,
         None => 0,
     };
-    Ok(Rendered {
+    let rendered = Rendered {
         mesh,
         particles,
         dragonflies: swarm.as_ref().map_or(0, Swarm::count),
         notes,
-    })
+    };
+    Ok((img, rendered))
+}
+
+/// Default size of a gallery picture.
+pub const GALLERY_SIZE: [u32; 2] = [640, 360];
+/// Width and height of the application icon.
+pub const ICON_SIZE_PX: u32 = 256;
+/// The preset the icon shows.
+pub const ICON_PRESET: &str = "cascades";
+
+/// One picture [`gallery`] wrote.
+#[derive(Debug, Clone)]
+pub struct GalleryPicture {
+    /// The preset's name (file stem).
+    pub name: String,
+    /// The file written.
+    pub path: std::path::PathBuf,
+    /// What the render reported.
+    pub rendered: Rendered,
+}
+
+/// Renders every shipped preset (`lib.rs`'s [`crate::preset_names`]) from its own default
+/// camera at `size` into `dir/<name>.png`, and the application icon ([`icon_from`]) from the
+/// [`ICON_PRESET`] into `icon` when given. `dir` must exist. Each picture goes through
+/// [`render_image`] with `picture`'s quality, steps, water and swarm (its size and view are
+/// replaced).
+pub fn gallery(
+    ctx: &GpuContext,
+    lib: &crate::Library,
+    dir: &Path,
+    icon: Option<&Path>,
+    picture: &Picture,
+) -> Result<Vec<GalleryPicture>, GalleryError> {
+    let mut out = Vec::new();
+    let names = crate::preset_names();
+    for name in &names {
+        let path = dir.join(format!("{name}.png"));
+        check_output(&path, Output::Picture).map_err(|e| GalleryError::new(name, e))?;
+        let (graph, bake) = preset_bake(lib, name)?;
+        let (img, rendered) =
+            render_image(ctx, &bake, &graph, picture).map_err(|e| GalleryError::new(name, e))?;
+        write_png(&path, &img).map_err(|e| GalleryError::new(name, e.into()))?;
+        if let (Some(icon), true) = (icon, name == ICON_PRESET) {
+            let square = Picture {
+                size: [ICON_SIZE_PX * 2; 2],
+                ..picture.clone()
+            };
+            let (big, _) = render_image(ctx, &bake, &graph, &square)
+                .map_err(|e| GalleryError::new(name, e))?;
+            write_png(icon, &icon_from(&big)).map_err(|e| GalleryError::new(name, e.into()))?;
+        }
+        out.push(GalleryPicture {
+            name: name.clone(),
+            path,
+            rendered,
+        });
+    }
+    Ok(out)
+}
+
+/// The preset `name` loaded and compiled for a picture.
+fn preset_bake(lib: &crate::Library, name: &str) -> Result<(Graph, Bake), GalleryError> {
+    let arg = crate::preset_arg(name);
+    let graph = crate::load_graph(&arg).map_err(|e| GalleryError {
+        name: name.into(),
+        message: e.to_string(),
+    })?;
+    let bake = Bake::new(&graph, &lib.nodes, &lib.shaders, &arg.display().to_string())
+        .map_err(|e| GalleryError::new(name, e))?;
+    Ok((graph, bake))
+}
+
+/// The application icon from a square picture: scaled to [`ICON_SIZE_PX`] and given round
+/// corners (transparent outside), so it sits well in a task bar.
+pub fn icon_from(picture: &image::RgbaImage) -> image::RgbaImage {
+    let n = ICON_SIZE_PX;
+    let mut icon = image::imageops::resize(picture, n, n, image::imageops::FilterType::Triangle);
+    let radius = n as f32 * 0.18;
+    for (x, y, p) in icon.enumerate_pixels_mut() {
+        // Distance outside the rounded square, in pixels (negative inside).
+        let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+        let cx = fx.clamp(radius, n as f32 - radius);
+        let cy = fy.clamp(radius, n as f32 - radius);
+        let outside = ((fx - cx).powi(2) + (fy - cy).powi(2)).sqrt() - radius;
+        let coverage = (0.5 - outside).clamp(0.0, 1.0);
+        p.0[3] = (f32::from(p.0[3]) * coverage).round() as u8;
+    }
+    icon
+}
+
+/// A preset of [`gallery`] could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("preset {name}: {message}")]
+pub struct GalleryError {
+    /// The preset.
+    pub name: String,
+    /// What went wrong, in words.
+    pub message: String,
+}
+
+impl GalleryError {
+    fn new(name: &str, e: BakeError) -> Self {
+        GalleryError {
+            name: name.into(),
+            message: e.to_string(),
+        }
+    }
 }

@@ -78,6 +78,8 @@ enum Command {
     },
     /// Measure stages and print one JSON object per line.
     Bench(BenchArgs),
+    /// Render every shipped preset from its own camera to DIR/<name>.png, and the icon.
+    Gallery(GalleryArgs),
     /// Rewrite graph files in the canonical form (comments are dropped, with a warning).
     Fmt {
         /// Name the files that are not canonical and exit 1; change nothing.
@@ -104,6 +106,57 @@ struct RenderArgs {
     /// Shading quality.
     #[arg(long, value_enum, default_value_t = QualityArg::Medium)]
     quality: QualityArg,
+    #[command(flatten)]
+    water: WaterArgs,
+    #[command(flatten)]
+    view: ViewArgs,
+}
+
+/// Where `render` looks from: the graph's `camera` unless these say otherwise.
+#[derive(Args, Clone)]
+struct ViewArgs {
+    /// Ignore the graph's camera and frame the whole volume (the other view flags still apply).
+    #[arg(long)]
+    framing: bool,
+    /// The point looked at, X,Y,Z in world units.
+    #[arg(long, value_parser = parse_point)]
+    look_at: Option<[f32; 3]>,
+    /// Angle about +Y in radians (0 looks from +Z).
+    #[arg(long, value_parser = parse_finite, allow_hyphen_values = true)]
+    yaw: Option<f32>,
+    /// Angle above the horizon in radians, within -1.5..=1.5.
+    #[arg(long, value_parser = parse_pitch, allow_hyphen_values = true)]
+    pitch: Option<f32>,
+    /// Distance from the eye to the point looked at, world units (above 0).
+    #[arg(long, value_parser = parse_distance)]
+    distance: Option<f32>,
+}
+
+impl From<&ViewArgs> for bake::View {
+    fn from(v: &ViewArgs) -> Self {
+        bake::View {
+            framing: v.framing,
+            target: v.look_at,
+            yaw: v.yaw,
+            pitch: v.pitch,
+            distance: v.distance,
+        }
+    }
+}
+
+#[derive(Args)]
+struct GalleryArgs {
+    /// Folder the pictures go to (created if missing).
+    dir: PathBuf,
+    /// Size of each picture.
+    #[arg(long, value_parser = parse_size, default_value = "640x360")]
+    size: [u32; 2],
+    /// Shading quality.
+    #[arg(long, value_enum, default_value_t = QualityArg::Medium)]
+    quality: QualityArg,
+    /// Where the 256x256 application icon (the cascades preset) goes; `none` for no icon.
+    #[arg(long, default_value = "assets/icon.png")]
+    icon: PathBuf,
     #[command(flatten)]
     water: WaterArgs,
 }
@@ -139,6 +192,39 @@ fn parse_dims(s: &str) -> Result<[u32; 3], String> {
     match nums {
         Ok(n) if n.len() == 3 => Ok([n[0], n[1], n[2]]),
         _ => Err(format!("expected X,Y,Z (three whole numbers), got '{s}'")),
+    }
+}
+
+fn parse_finite(s: &str) -> Result<f32, String> {
+    match s.trim().parse::<f32>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("expected a finite number, got '{s}'")),
+    }
+}
+
+fn parse_pitch(s: &str) -> Result<f32, String> {
+    let max = cascades::graph::MAX_CAMERA_PITCH_RAD;
+    match parse_finite(s)? {
+        p if p.abs() <= max => Ok(p),
+        p => Err(format!(
+            "pitch {p} must be between -{max} and {max} radians"
+        )),
+    }
+}
+
+fn parse_distance(s: &str) -> Result<f32, String> {
+    let max = cascades::graph::MAX_CAMERA_DISTANCE;
+    match parse_finite(s)? {
+        d if d > 0.0 && d <= max => Ok(d),
+        d => Err(format!("distance {d} must be above 0 and at most {max}")),
+    }
+}
+
+fn parse_point(s: &str) -> Result<[f32; 3], String> {
+    let nums: Result<Vec<f32>, _> = s.split(',').map(parse_finite).collect();
+    match nums {
+        Ok(n) if n.len() == 3 => Ok([n[0], n[1], n[2]]),
+        _ => Err(format!("expected X,Y,Z (three finite numbers), got '{s}'")),
     }
 }
 
@@ -311,6 +397,7 @@ fn main() -> ExitCode {
         Command::Nodes { json } => list_nodes(json),
         Command::Export { graph, target, out } => export(&graph, &target, &out),
         Command::Render(args) => render(&args),
+        Command::Gallery(args) => gallery(&args),
         Command::Mesh { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Mesh),
         Command::Volume { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Volume),
         Command::Bench(args) => run_bench(&args),
@@ -456,6 +543,7 @@ fn render(args: &RenderArgs) -> Result<ExitCode> {
         steps: water.frames,
         water: !water.no_water,
         swarm: !water.no_swarm,
+        view: (&args.view).into(),
     };
     let r = bake::render_to_png(&ctx, &bake, &graph, &picture, out)?;
     for note in &r.notes {
@@ -471,6 +559,45 @@ fn render(args: &RenderArgs) -> Result<ExitCode> {
         r.dragonflies,
         graph.name
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn gallery(args: &GalleryArgs) -> Result<ExitCode> {
+    std::fs::create_dir_all(&args.dir)
+        .map_err(|e| anyhow::anyhow!("cannot make the folder {}: {e}", args.dir.display()))?;
+    let icon = (args.icon.as_os_str() != "none").then_some(args.icon.as_path());
+    if let Some(dir) = icon
+        .and_then(Path::parent)
+        .filter(|d| !d.as_os_str().is_empty())
+    {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("cannot make the folder {}: {e}", dir.display()))?;
+    }
+    let lib = Library::load()?;
+    let ctx = gpu()?;
+    let water = &args.water;
+    let picture = Picture {
+        size: args.size,
+        quality: args.quality.into(),
+        steps: water.frames,
+        water: !water.no_water,
+        swarm: !water.no_swarm,
+        view: bake::View::default(),
+    };
+    for p in bake::gallery(&ctx, &lib, &args.dir, icon, &picture)? {
+        for note in &p.rendered.notes {
+            eprintln!("warning: {}: {note}", p.name);
+        }
+        println!(
+            "wrote {} ({} triangles, {} water particles)",
+            p.path.display(),
+            p.rendered.mesh.triangles(),
+            p.rendered.particles
+        );
+    }
+    if let Some(icon) = icon {
+        println!("wrote {}", icon.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
 

@@ -118,14 +118,7 @@ pub fn gpu(
             let target = RenderTarget::new(ctx, opts.size)?;
             let camera = scene.framing_camera();
             let (ms, fps) = time_frames(ctx, opts.runs, |enc| {
-                scene.render(
-                    ctx,
-                    enc,
-                    &target.color_view,
-                    &target.depth_view,
-                    target.size,
-                    &camera,
-                );
+                scene.render(ctx, enc, &target, &camera);
             });
             sink.line(&Line::Render(RenderLine {
                 graph: name.clone(),

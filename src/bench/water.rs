@@ -58,15 +58,7 @@ pub(super) fn water(
     let (ms, fps) = time_frames(ctx, opts.runs, |enc| {
         w.encode_step(ctx, scene, enc, STEP_S, false);
         let layers: [&dyn Layer; 1] = [&w];
-        scene.render_layers(
-            ctx,
-            enc,
-            &target.color_view,
-            &target.depth_view,
-            target.size,
-            camera,
-            &layers,
-        );
+        scene.render_layers(ctx, enc, target, camera, &layers);
     });
     sink.line(&Line::FrameWithWater(FrameLine {
         graph: case.name.clone(),

@@ -554,6 +554,9 @@ impl EditorApp {
             if ui.button("Reset camera").clicked() {
                 self.preview.reset_camera();
             }
+            if ui.button("Set as default view").clicked() {
+                self.preview.set_default_view(&mut self.state);
+            }
         });
         ui.menu_button("Export", |ui| {
             ui.menu_button("Shaders", |ui| {

@@ -701,9 +701,7 @@ impl LiveScene {
         scene.render_layers(
             &self.ctx,
             &mut enc,
-            &target.color_view,
-            &target.depth_view,
-            target.size,
+            target,
             camera,
             &self.layers(show_swarm),
         );

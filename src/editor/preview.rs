@@ -33,6 +33,7 @@ use super::live_scene::{self, FrameInputs, GraphInputs, LayerInputs, LiveScene, 
 use super::state::EditorState;
 use crate::gpu::water::WaterStats;
 use crate::gpu::{Camera, GpuContext, Quality, SceneConfig};
+use crate::graph::ViewCamera;
 use eframe::egui;
 use eframe::egui_wgpu;
 
@@ -427,7 +428,7 @@ impl Preview {
             },
             &mut out,
         );
-        self.after_sync(&out);
+        self.after_sync(&out, st.graph.camera.as_ref());
         // The panel sets the size while it is laid out; before that there is nothing to draw into.
         let sized = self.size_px.iter().all(|s| *s > 0);
         if let Some(gpu) = self
@@ -476,9 +477,10 @@ impl Preview {
         }
     }
 
-    /// What the panel makes of a sync: a new scene is framed and shown; a failed first scene
+    /// What the panel makes of a sync: a new scene is seen from the graph's default camera
+    /// (`default_view`, else a view that frames the volume) and shown; a failed first scene
     /// says why there is no picture.
-    fn after_sync(&mut self, out: &Outcome) {
+    fn after_sync(&mut self, out: &Outcome, default_view: Option<&ViewCamera>) {
         let Some(framing) = self.live().map(LiveScene::framing_camera) else {
             return;
         };
@@ -494,7 +496,7 @@ impl Preview {
             }
         }
         if let Some(camera) = framing.filter(|_| !self.framed) {
-            self.camera = camera;
+            self.camera = default_view.map_or(camera, Camera::from_view);
             self.framed = true;
         }
     }
@@ -514,9 +516,21 @@ impl Preview {
         self.live()?.config().map(|c| c.dims)
     }
 
-    /// Frames the volume again on the next frame.
+    /// Goes back to the graph's default camera (or a view that frames the volume) on the
+    /// next frame.
     pub fn reset_camera(&mut self) {
         self.framed = false;
+    }
+
+    /// Makes the preview's camera the graph's default view (saved with it; one undo step).
+    pub fn set_default_view(&self, st: &mut EditorState) {
+        let view = self.camera.to_view();
+        st.set_camera(Some(view));
+        let [x, y, z] = view.target;
+        st.notify(format!(
+            "default view set: looking at ({x:.2}, {y:.2}, {z:.2}), yaw {:.2}, pitch {:.2}, distance {:.2}",
+            view.yaw, view.pitch, view.distance
+        ));
     }
 
     /// One status-bar line: adapter, triangles, ms per stage.

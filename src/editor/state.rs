@@ -35,6 +35,8 @@ enum Edit {
     Waterfalls(Vec<Waterfall>),
     /// The swarm section to put back.
     Swarm(Option<Swarm>),
+    /// The default camera to put back.
+    Camera(Option<graph::ViewCamera>),
 }
 
 /// What an edit changed, so only what depends on it is redone.
@@ -392,6 +394,10 @@ impl EditorState {
                 let old = std::mem::replace(&mut self.graph.swarm, s);
                 self.swarm_revision += 1;
                 (Edit::Swarm(old), Change::Scene)
+            }
+            Edit::Camera(c) => {
+                let old = std::mem::replace(&mut self.graph.camera, c);
+                (Edit::Camera(old), Change::Scene)
             }
         })
     }
@@ -772,6 +778,14 @@ impl EditorState {
     }
 
     // ------------------------------------------------------------ scene data
+
+    /// Sets the graph's default camera (saved in its file) as one undo step.
+    pub fn set_camera(&mut self, camera: Option<graph::ViewCamera>) {
+        self.gesture = None;
+        if camera != self.graph.camera {
+            let _ = self.apply_edit(Edit::Camera(camera), true);
+        }
+    }
 
     /// Adds a waterfall as one undo step; returns its index.
     pub fn add_waterfall(&mut self, w: Waterfall) -> usize {

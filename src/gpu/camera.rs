@@ -1,6 +1,11 @@
-//! The orbit camera: yaw and pitch around a target, a distance, a vertical field of view.
+//! The orbit camera: yaw and pitch around a target, a distance, a vertical field of view; and
+//! its plain form in a graph file ([`crate::graph::ViewCamera`]).
 
+use crate::graph::ViewCamera;
 use glam::{Mat4, Vec3};
+
+/// Vertical field of view of every camera made here, radians (40 degrees).
+pub const FOV_Y_RAD: f32 = 40.0 * std::f32::consts::PI / 180.0;
 
 /// An orbit camera.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,13 +27,43 @@ impl Camera {
     pub fn framing(min: Vec3, max: Vec3) -> Self {
         let center = 0.5 * (min + max);
         let radius = 0.5 * (max - min).length();
-        let fov_y = 40f32.to_radians();
+        let fov_y = FOV_Y_RAD;
         Camera {
             target: center,
             yaw: 0.6,
             pitch: 0.12,
             distance: radius / (0.5 * fov_y).sin(),
             fov_y,
+        }
+    }
+
+    /// The camera a graph file names as its default view.
+    pub fn from_view(v: &ViewCamera) -> Self {
+        Camera {
+            target: Vec3::from(v.target),
+            yaw: v.yaw,
+            pitch: v.pitch,
+            distance: v.distance,
+            fov_y: FOV_Y_RAD,
+        }
+    }
+
+    /// This camera as a graph file stores it (the pitch and distance brought within the
+    /// file's limits, the yaw into [-pi, pi], each number rounded to 3 decimals so a saved
+    /// view reads well).
+    pub fn to_view(&self) -> ViewCamera {
+        use crate::graph::{MAX_CAMERA_DISTANCE, MAX_CAMERA_PITCH_RAD};
+        let round = |x: f32| (x * 1000.0).round() / 1000.0 + 0.0;
+        let yaw = (self.yaw + std::f32::consts::PI).rem_euclid(std::f32::consts::TAU)
+            - std::f32::consts::PI;
+        ViewCamera {
+            target: self.target.to_array().map(round),
+            yaw: round(yaw),
+            pitch: round(
+                self.pitch
+                    .clamp(-MAX_CAMERA_PITCH_RAD, MAX_CAMERA_PITCH_RAD),
+            ),
+            distance: round(self.distance).clamp(0.001, MAX_CAMERA_DISTANCE),
         }
     }
 

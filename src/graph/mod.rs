@@ -2,6 +2,7 @@
 //! graph settings; edit commands that return their inverse (undo for free); validation as its
 //! own pass; the RON file format with a version and migrations. No egui, no wgpu.
 
+mod camera;
 mod edit;
 mod file;
 pub mod fmt;
@@ -10,6 +11,7 @@ mod scan;
 mod swarm;
 mod validate;
 
+pub use camera::{ViewCamera, MAX_CAMERA_DISTANCE, MAX_CAMERA_PITCH_RAD};
 pub use edit::{Command, EditError};
 pub use file::{
     fragment_to_ron, load, load_with_limits, parse, parse_with_limits, rounded_pos, save,
@@ -204,6 +206,8 @@ pub struct Graph {
     pub view: Option<ron::Value>,
     /// Waterfalls flowing over the rock (scene data; empty when the file has none).
     pub waterfalls: Vec<Waterfall>,
+    /// The default view (`None`: a view that frames the volume).
+    pub camera: Option<ViewCamera>,
     /// Top-level fields this version does not know.
     pub extra: Extra,
     next_id: u32,

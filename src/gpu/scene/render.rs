@@ -1,11 +1,34 @@
-//! Drawing a [`Scene`]: the frame uniforms, the sky and rock pass with the [`Layer`]s drawn
-//! into it, and an offscreen [`RenderTarget`] read back as a picture.
+//! Drawing a [`Scene`]: the frame uniforms (camera, the three lights the sky agrees with, fog,
+//! exposure), the sky and rock pass with the [`Layer`]s drawn into it, and an offscreen
+//! [`RenderTarget`] read back as a picture. Anti-aliasing is supersampling: the pass draws at
+//! [`SUPERSAMPLE`] times the picture's size per axis and a resolve pass (`shaders/resolve.wgsl`)
+//! averages each block into the picture, so every edge (rock, water, dragonflies) is smoothed
+//! the same way on every backend (the renderers' pipelines are single-sampled; GL and lavapipe
+//! need no multisample support). Every renderer tone-maps (ACES) and dithers its own output
+//! (`shaders/shared/frame.wgsl`); the resolve dithers again.
 
 use super::Scene;
 use crate::gpu::readback::read_texture;
-use crate::gpu::stages::{FrameUniform, COLOR_FORMAT, DEPTH_FORMAT};
+use crate::gpu::stages::{
+    render_pipeline, Depth, FrameUniform, Output, COLOR_FORMAT, DEPTH_FORMAT,
+};
 use crate::gpu::{Camera, GpuContext, GpuError};
 use glam::Vec3;
+
+/// Samples per axis of one picture pixel (keep in sync with `FACTOR` in shaders/resolve.wgsl).
+pub const SUPERSAMPLE: u32 = 2;
+
+/// Linear light is multiplied by this before the tone map (ACES maps mid-grey 0.18 to about
+/// 0.1; the lights are set for an albedo near 0.4 to sit in the middle of the curve).
+pub const EXPOSURE: f32 = 1.5;
+
+/// Fog per world unit at height 0 (it thickens below and thins above; shared/frame.wgsl): a
+/// haze that softens the far side of the box and the valley below it without hiding the rock.
+pub const FOG_DENSITY_PER_UNIT: f32 = 0.02;
+
+/// The sun (key light), towards which the sky glows and its disc sits: high and to the side,
+/// so relief rakes across the rock.
+pub const SUN_DIR: [f32; 3] = [0.8, 0.5, -0.1];
 
 /// Something drawn into the scene's render pass after the rock (water, swarm): depth-tested
 /// against the rock, with the frame uniforms (camera, lights, time) bound at group 0.
@@ -38,47 +61,48 @@ impl Scene {
             inv_view_proj: vp.inverse().to_cols_array_2d(),
             eye: [eye.x, eye.y, eye.z, 1.0],
             light_dirs: [
-                dir(0.5, 0.8, 0.35),
-                dir(-0.7, 0.35, -0.25),
-                dir(0.1, 0.25, -0.95),
+                dir(SUN_DIR[0], SUN_DIR[1], SUN_DIR[2]),
+                // The sky's blue fill from the side away from the sun.
+                dir(-0.6, 0.55, 0.45),
+                // Warm light bounced up from the valley below.
+                dir(-0.2, -0.6, -0.5),
             ],
             light_colors: [
-                [1.0, 0.95, 0.86, 0.0],
-                [0.30, 0.36, 0.45, 0.0],
-                [0.22, 0.22, 0.24, 0.0],
+                [1.45, 1.28, 1.05, 0.0],
+                [0.30, 0.40, 0.56, 0.0],
+                [0.20, 0.15, 0.11, 0.0],
             ],
-            params: [self.time_s, self.quality as u32 as f32, 0.03, 0.0],
+            params: [
+                self.time_s,
+                self.quality as u32 as f32,
+                FOG_DENSITY_PER_UNIT,
+                EXPOSURE,
+            ],
         }
     }
 
-    /// Draws sky and rock into `color` (Rgba8UnormSrgb) and `depth` (Depth32Float) of `size`.
+    /// Draws sky and rock into `target`'s picture.
     pub fn render(
         &self,
         ctx: &GpuContext,
         enc: &mut wgpu::CommandEncoder,
-        color: &wgpu::TextureView,
-        depth: &wgpu::TextureView,
-        size: [u32; 2],
+        target: &RenderTarget,
         camera: &Camera,
     ) {
-        self.render_layers(ctx, enc, color, depth, size, camera, &[]);
+        self.render_layers(ctx, enc, target, camera, &[]);
     }
 
-    /// Like [`Scene::render`], then draws `layers` into the same pass.
-    #[expect(
-        clippy::too_many_arguments,
-        reason = "each argument is an independent input of the one job; a struct would only rename them"
-    )]
+    /// Like [`Scene::render`], then draws `layers` into the same pass; the picture is resolved
+    /// into [`RenderTarget::color`] at the end.
     pub fn render_layers(
         &self,
         ctx: &GpuContext,
         enc: &mut wgpu::CommandEncoder,
-        color: &wgpu::TextureView,
-        depth: &wgpu::TextureView,
-        size: [u32; 2],
+        target: &RenderTarget,
         camera: &Camera,
         layers: &[&dyn Layer],
     ) {
+        let size = target.size;
         ctx.queue.write_buffer(
             &self.frame_buf,
             0,
@@ -90,7 +114,7 @@ impl Scene {
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color,
+                view: target.drawn_view(),
                 depth_slice: None,
                 resolve_target: None,
                 ops: wgpu::Operations {
@@ -99,7 +123,7 @@ impl Scene {
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
+                view: &target.depth_view,
                 depth_ops: Some(wgpu::Operations {
                     load: wgpu::LoadOp::Clear(1.0),
                     store: wgpu::StoreOp::Store,
@@ -128,19 +152,31 @@ impl Scene {
         for layer in layers {
             layer.draw(&mut pass, &self.frame_bg);
         }
+        drop(pass);
+        target.resolve(enc);
     }
 }
 
-/// An offscreen colour + depth target.
+/// The supersampled picture the pass draws and the resolve that averages it down.
+struct Supersampled {
+    view: wgpu::TextureView,
+    pipeline: wgpu::RenderPipeline,
+    bind_group: wgpu::BindGroup,
+}
+
+/// An offscreen picture: what the pass draws (at [`SUPERSAMPLE`] times the size per axis where
+/// the adapter takes it) and the resolved picture.
 pub struct RenderTarget {
-    /// Colour (Rgba8UnormSrgb, COPY_SRC and TEXTURE_BINDING).
+    /// The picture (Rgba8UnormSrgb, COPY_SRC and TEXTURE_BINDING), `size` pixels.
     pub color: wgpu::Texture,
     /// Its view.
     pub color_view: wgpu::TextureView,
-    /// Depth.
+    /// Depth of the drawn (supersampled) picture.
     pub depth_view: wgpu::TextureView,
-    /// Width, height.
+    /// Width, height of the picture.
     pub size: [u32; 2],
+    /// `None` where the picture is drawn directly (a size the adapter cannot double).
+    supersampled: Option<Supersampled>,
 }
 
 impl RenderTarget {
@@ -148,7 +184,7 @@ impl RenderTarget {
     pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
         Self::check_size(&ctx.device.limits(), size)?;
         let what = format!("a {}x{} picture", size[0], size[1]);
-        ctx.guarded(&what, || Ok(Self::allocate(ctx, size)))
+        ctx.guarded(&what, || Self::allocate(ctx, size))
     }
 
     /// Whether an adapter with `limits` renders pictures of `size` (call it before any GPU
@@ -164,16 +200,31 @@ impl RenderTarget {
         Ok(())
     }
 
-    fn allocate(ctx: &GpuContext, size: [u32; 2]) -> Self {
-        let extent = wgpu::Extent3d {
-            width: size[0],
-            height: size[1],
-            depth_or_array_layers: 1,
+    /// Samples per axis of one picture pixel: [`SUPERSAMPLE`], or 1 where the adapter cannot
+    /// hold the larger picture.
+    pub fn samples_per_axis(&self) -> u32 {
+        if self.supersampled.is_some() {
+            SUPERSAMPLE
+        } else {
+            1
+        }
+    }
+
+    fn allocate(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
+        let max = ctx.device.limits().max_texture_dimension_2d;
+        let factor = if size.iter().all(|s| s.saturating_mul(SUPERSAMPLE) <= max) {
+            SUPERSAMPLE
+        } else {
+            1
         };
-        let tex = |format, usage, label| {
+        let tex = |format, usage, label, factor: u32| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
-                size: extent,
+                size: wgpu::Extent3d {
+                    width: size[0] * factor,
+                    height: size[1] * factor,
+                    depth_or_array_layers: 1,
+                },
                 mip_level_count: 1,
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
@@ -188,18 +239,109 @@ impl RenderTarget {
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::TEXTURE_BINDING,
             "colour target",
+            1,
         );
         let depth = tex(
             DEPTH_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
             "depth target",
+            factor,
         );
-        RenderTarget {
+        let supersampled = if factor > 1 {
+            let drawn = tex(
+                COLOR_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+                "supersampled colour",
+                factor,
+            );
+            Some(Self::resolver(ctx, drawn.create_view(&Default::default()))?)
+        } else {
+            None
+        };
+        Ok(RenderTarget {
             color_view: color.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
             color,
             size,
-        }
+            supersampled,
+        })
+    }
+
+    /// The resolve pass reading `view`.
+    fn resolver(ctx: &GpuContext, view: wgpu::TextureView) -> Result<Supersampled, GpuError> {
+        let layout = ctx
+            .device
+            .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                label: Some("resolve"),
+                entries: &[wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                }],
+            });
+        let pipeline = render_pipeline(
+            ctx,
+            "resolve",
+            include_str!("../../../shaders/resolve.wgsl"),
+            &[Some(&layout)],
+            &[],
+            Output {
+                format: COLOR_FORMAT,
+                blend: None,
+                depth: Depth::None,
+            },
+        )?;
+        let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("resolve"),
+            layout: &layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            }],
+        });
+        Ok(Supersampled {
+            view,
+            pipeline,
+            bind_group,
+        })
+    }
+
+    /// The view the scene's pass draws into.
+    fn drawn_view(&self) -> &wgpu::TextureView {
+        self.supersampled
+            .as_ref()
+            .map_or(&self.color_view, |s| &s.view)
+    }
+
+    /// Averages the drawn picture into [`Self::color`] (nothing to do when drawn directly).
+    fn resolve(&self, enc: &mut wgpu::CommandEncoder) {
+        let Some(s) = &self.supersampled else {
+            return;
+        };
+        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("resolve"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &self.color_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&s.pipeline);
+        pass.set_bind_group(0, &s.bind_group, &[]);
+        pass.draw(0..3, 0..1);
     }
 
     /// Renders `scene` and reads the picture back.
@@ -221,15 +363,7 @@ impl RenderTarget {
         layers: &[&dyn Layer],
     ) -> Result<image::RgbaImage, GpuError> {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        scene.render_layers(
-            ctx,
-            &mut enc,
-            &self.color_view,
-            &self.depth_view,
-            self.size,
-            camera,
-            layers,
-        );
+        scene.render_layers(ctx, &mut enc, self, camera, layers);
         ctx.queue.submit([enc.finish()]);
         let raw = ctx.guarded("reading the picture back", || {
             read_texture(ctx, &self.color, 4, "image")

@@ -167,6 +167,7 @@ const TOP_FIELDS: &[&str] = &[
     "view",
     "waterfalls",
     "swarm",
+    "camera",
 ];
 const SWARM_FIELDS: &[&str] = &["count", "speed", "size", "seed", "attractors"];
 const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
@@ -323,6 +324,7 @@ fn migrate_v1(file: FileOf<NodeFileV1>) -> FileOf<NodeFile> {
         swarm: file.swarm,
         view: file.view,
         waterfalls: file.waterfalls,
+        camera: file.camera,
     }
 }
 
@@ -437,6 +439,7 @@ fn build(file: FileOf<NodeFile>, value: &ron::Value) -> Result<Graph, String> {
         }
     }
     graph.waterfalls = file.waterfalls;
+    graph.camera = file.camera;
     graph.extra = extra_fields(Some(value), TOP_FIELDS);
     let node_values: Vec<&ron::Value> = match field(value, "nodes") {
         Some(ron::Value::Seq(items)) => items.iter().collect(),

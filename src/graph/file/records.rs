@@ -1,7 +1,7 @@
 //! The file's own types: what a graph file holds, record by record, as serde reads it (params as
 //! a map in version 2, as `(name, value)` pairs in version 1), before it becomes a [`Graph`].
 
-use super::super::{Attractor, Settings, Swarm, Waterfall, DEFAULT_DIMS};
+use super::super::{Attractor, Settings, Swarm, ViewCamera, Waterfall, DEFAULT_DIMS};
 use crate::nodes::ParamValue;
 use serde::de::{self, Deserializer, MapAccess, SeqAccess, Visitor};
 use serde::Deserialize;
@@ -28,6 +28,8 @@ pub(super) struct FileOf<N> {
     pub(super) view: Option<ron::Value>,
     #[serde(default)]
     pub(super) waterfalls: Vec<Waterfall>,
+    #[serde(default)]
+    pub(super) camera: Option<ViewCamera>,
 }
 
 /// The `swarm` section; fields left out take [`Swarm::default`]'s values.

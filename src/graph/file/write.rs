@@ -75,6 +75,16 @@ pub fn to_ron_with(graph: &Graph, reg: &NodeRegistry) -> String {
     if let Some(view) = &graph.view {
         let _ = writeln!(out, "    view: {},", ron_str(view));
     }
+    if let Some(c) = &graph.camera {
+        let [x, y, z] = c.target.map(|v| ron_str(&v));
+        let _ = writeln!(
+            out,
+            "    camera: (target: ({x}, {y}, {z}), yaw: {}, pitch: {}, distance: {}),",
+            ron_str(&c.yaw),
+            ron_str(&c.pitch),
+            ron_str(&c.distance)
+        );
+    }
     if !graph.waterfalls.is_empty() {
         let _ = writeln!(out, "    waterfalls: [");
         for w in &graph.waterfalls {
