@@ -1,6 +1,6 @@
 // Resolve of the supersampled picture: each output pixel is the mean of its FACTOR x FACTOR
 // block of the drawn picture (a box filter: anti-aliasing of every edge the rock, water and
-// swarm draw), dithered once more before the 8-bit target. The drawn picture is sRGB-encoded;
+// swarm draw), dithered once more (ordered) before the 8-bit target. The drawn picture is sRGB-encoded;
 // loads decode it, so the mean is of linear light. Self-contained (no imports): the renderer
 // builds it without the shader library.
 
@@ -44,12 +44,11 @@ fn fs_main(v: ResolveOut) -> @location(0) vec4<f32> {
         }
     }
     let mean = sum / f32(FACTOR * FACTOR);
-    // Triangular noise of +-1 step in the stored encoding (see shared/frame's dither).
-    var h = u32(v.clip.x) * 1664525u + u32(v.clip.y) * 1013904223u + 0x3c6ef372u;
-    h = (h ^ (h >> 16u)) * 0x7feb352du;
-    h = (h ^ (h >> 15u)) * 0x846ca68bu;
-    h ^= h >> 16u;
-    let noise = (f32(h & 0xffffu) + f32(h >> 16u)) / 65535.0 - 1.0;
+    // Ordered dither (4 x 4 Bayer) of one step in the stored encoding: it breaks up bands as
+    // well as noise does, and its repeating pattern compresses far better in a PNG.
+    let bayer = array<f32, 16>(0.0, 8.0, 2.0, 10.0, 12.0, 4.0, 14.0, 6.0, 3.0, 11.0, 1.0, 9.0, 15.0, 7.0, 13.0, 5.0);
+    let q = vec2<u32>(v.clip.xy) % vec2<u32>(4u);
+    let noise = (bayer[q.y * 4u + q.x] + 0.5) / 16.0 - 0.5;
     let s = linear_to_srgb(saturate(mean)) + noise / 255.0;
     return vec4<f32>(srgb_to_linear(saturate(s)), 1.0);
 }

@@ -76,12 +76,13 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
     let b = smoothstep(0.0, 1.0, p.blend);
     let right = normalize(mix(cam_right, t_right, b));
     let up = normalize(mix(cam_up, t_up, b));
-    var size = 0.016 * (0.7 + 0.6 * rand);
+    // Sizes in world units, small enough that spray reads as spray in a close view.
+    var size = 0.012 * (0.7 + 0.6 * rand);
     if kind == SLIDING || b > 0.5 {
-        size = 0.022 * (0.8 + 0.5 * rand);
+        size = 0.018 * (0.8 + 0.5 * rand);
     }
     if kind >= FALLING_MIST {
-        size = (0.035 + 0.05 * saturate(p.age / p.life)) * (0.7 + 0.6 * rand);
+        size = (0.025 + 0.04 * saturate(p.age / p.life)) * (0.7 + 0.6 * rand);
     }
     let world = p.position + right * corner.x * size + up * corner.y * size * stretch
         + n * (0.006 * b);

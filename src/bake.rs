@@ -399,8 +399,6 @@ pub fn render_image(
     Ok((img, rendered))
 }
 
-/// Default size of a gallery picture.
-pub const GALLERY_SIZE: [u32; 2] = [640, 360];
 /// Width and height of the application icon.
 pub const ICON_SIZE_PX: u32 = 256;
 /// The preset the icon shows.
@@ -437,7 +435,10 @@ pub fn gallery(
         let (graph, bake) = preset_bake(lib, name)?;
         let (img, rendered) =
             render_image(ctx, &bake, &graph, picture).map_err(|e| GalleryError::new(name, e))?;
-        write_png(&path, &img).map_err(|e| GalleryError::new(name, e.into()))?;
+        write_small_png(&path, &img).map_err(|message| GalleryError {
+            name: name.clone(),
+            message,
+        })?;
         if let (Some(icon), true) = (icon, name == ICON_PRESET) {
             let square = Picture {
                 size: [ICON_SIZE_PX * 2; 2],
@@ -454,6 +455,25 @@ pub fn gallery(
         });
     }
     Ok(out)
+}
+
+/// Writes an opaque picture as a small PNG (RGB, the encoder's best compression), as pictures
+/// committed to the repository want.
+fn write_small_png(path: &Path, img: &image::RgbaImage) -> Result<(), String> {
+    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+    use image::ImageEncoder as _;
+    let rgb = image::DynamicImage::ImageRgba8(img.clone()).to_rgb8();
+    let mut bytes = Vec::new();
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Best, FilterType::Adaptive)
+        .write_image(
+            rgb.as_raw(),
+            rgb.width(),
+            rgb.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| e.to_string())?;
+    crate::files::write_atomic(path, &bytes)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
 /// The preset `name` loaded and compiled for a picture.

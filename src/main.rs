@@ -149,7 +149,7 @@ struct GalleryArgs {
     /// Folder the pictures go to (created if missing).
     dir: PathBuf,
     /// Size of each picture.
-    #[arg(long, value_parser = parse_size, default_value = "640x360")]
+    #[arg(long, value_parser = parse_size, default_value = "576x324")]
     size: [u32; 2],
     /// Shading quality.
     #[arg(long, value_enum, default_value_t = QualityArg::Medium)]

@@ -42,8 +42,9 @@ fn sky_dome(dir: vec3<f32>) -> vec3<f32> {
     let horizon = mix(vec3<f32>(0.46, 0.56, 0.70), vec3<f32>(0.80, 0.72, 0.60), side * side);
     let zenith = vec3<f32>(0.09, 0.21, 0.50);
     let ground = vec3<f32>(0.20, 0.21, 0.22);
-    var sky = mix(horizon, zenith, pow(saturate(up), 0.45));
-    sky = select(mix(horizon, ground, pow(saturate(-up * 2.0), 0.5)), sky, up >= 0.0);
+    // Both blends leave the horizon with the same colour and a finite slope, so no line shows.
+    var sky = mix(horizon, zenith, 1.0 - pow(1.0 - saturate(up), 3.0));
+    sky = select(mix(horizon, ground, smoothstep(0.0, 0.5, -up)), sky, up >= 0.0);
     // Glow round the sun (forward scattering), tinted by the sun's colour.
     sky += sun_color * (0.35 * pow(toward_sun, 8.0) + 0.6 * pow(toward_sun, 64.0));
     return sky;
@@ -119,17 +120,15 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, c <= vec3<f32>(0.04045));
 }
 
-// Triangular noise of +-1 step of 8 bits in the sRGB encoding the target stores, so smooth
-// gradients (the sky, the fog) do not band. `pixel` is the fragment's position.
+// Ordered dither in the sRGB encoding the target stores, so smooth gradients (the sky, the
+// fog) do not band: a 2 x 2 pattern of quarter steps, so the resolve's mean of each 2 x 2
+// block of the supersampled picture recovers the colour to a quarter of an 8-bit step (and a
+// pattern, unlike noise, keeps the PNG small). `pixel` is the fragment's position.
 fn dither(c: vec3<f32>, pixel: vec2<f32>) -> vec3<f32> {
-    let q = vec2<u32>(pixel);
-    var h = q.x * 1664525u + q.y * 1013904223u + 0x9e3779b9u;
-    h = (h ^ (h >> 16u)) * 0x7feb352du;
-    h = (h ^ (h >> 15u)) * 0x846ca68bu;
-    h ^= h >> 16u;
-    let r1 = f32(h & 0xffffu) / 65535.0;
-    let r2 = f32(h >> 16u) / 65535.0;
-    let s = linear_to_srgb(saturate(c)) + (r1 + r2 - 1.0) / 255.0;
+    let q = vec2<u32>(pixel) % vec2<u32>(2u);
+    let rank = array<f32, 4>(0.0, 2.0, 3.0, 1.0);
+    let offset = (rank[q.y * 2u + q.x] + 0.5) / 4.0 - 0.5;
+    let s = linear_to_srgb(saturate(c)) + offset / 255.0;
     return srgb_to_linear(saturate(s));
 }
 

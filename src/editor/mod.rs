@@ -267,11 +267,15 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
         }
     };
     let title = format!("Cascades Studio - {}", state.file_label());
+    let mut viewport = egui::ViewportBuilder::default()
+        .with_title(title)
+        .with_inner_size([1600.0, 900.0])
+        .with_drag_and_drop(true);
+    if let Some(icon) = window_icon() {
+        viewport = viewport.with_icon(icon);
+    }
     let mut options = eframe::NativeOptions {
-        viewport: egui::ViewportBuilder::default()
-            .with_title(title)
-            .with_inner_size([1600.0, 900.0])
-            .with_drag_and_drop(true),
+        viewport,
         ..Default::default()
     };
     options.wgpu_options.wgpu_setup = with_scene_device(options.wgpu_options.wgpu_setup.clone());
@@ -293,4 +297,17 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
         }),
     )
     .map_err(|e| anyhow::anyhow!("cannot open the editor window: {e}"))
+}
+
+/// The window's icon: `assets/icon.png` (a render of the cascades preset, made by `cascades
+/// gallery`), built into the binary.
+fn window_icon() -> Option<egui::IconData> {
+    let img = image::load_from_memory(include_bytes!("../../assets/icon.png"))
+        .ok()?
+        .to_rgba8();
+    Some(egui::IconData {
+        width: img.width(),
+        height: img.height(),
+        rgba: img.into_raw(),
+    })
 }
