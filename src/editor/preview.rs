@@ -551,3 +551,34 @@ impl Preview {
         )
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compile::shaders::ShaderLibrary;
+    use crate::editor::EditorConfig;
+    use crate::nodes::NodeRegistry;
+
+    #[test]
+    fn set_as_default_view_is_one_undoable_edit_of_the_graph() {
+        let config = EditorConfig {
+            state_dir: std::env::temp_dir().join(format!("cascades-view-{}", std::process::id())),
+            nodes_dir: Default::default(),
+            shaders_dir: Default::default(),
+            user_nodes_dirs: Vec::new(),
+        };
+        let mut st = EditorState::new(NodeRegistry::default(), ShaderLibrary::embedded(), config);
+        let mut preview = Preview::new(None);
+        preview.camera.yaw = 7.0;
+        preview.camera.pitch = 0.25;
+        preview.set_default_view(&mut st);
+        let view = st.graph.camera.expect("the view is stored");
+        assert_eq!(view.pitch, 0.25);
+        assert!((-std::f32::consts::PI..=std::f32::consts::PI).contains(&view.yaw));
+        assert!(view.problem().is_none());
+        assert!(st.undo());
+        assert_eq!(st.graph.camera, None);
+        assert!(st.redo());
+        assert_eq!(st.graph.camera, Some(view));
+    }
+}
