@@ -76,12 +76,13 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
     let b = smoothstep(0.0, 1.0, p.blend);
     let right = normalize(mix(cam_right, t_right, b));
     let up = normalize(mix(cam_up, t_up, b));
-    var size = 0.016 * (0.7 + 0.6 * rand);
+    // Sizes in world units, small enough that spray reads as spray in a close view.
+    var size = 0.012 * (0.7 + 0.6 * rand);
     if kind == SLIDING || b > 0.5 {
-        size = 0.022 * (0.8 + 0.5 * rand);
+        size = 0.018 * (0.8 + 0.5 * rand);
     }
     if kind >= FALLING_MIST {
-        size = (0.035 + 0.05 * saturate(p.age / p.life)) * (0.7 + 0.6 * rand);
+        size = (0.025 + 0.04 * saturate(p.age / p.life)) * (0.7 + 0.6 * rand);
     }
     let world = p.position + right * corner.x * size + up * corner.y * size * stretch
         + n * (0.006 * b);
@@ -126,16 +127,17 @@ fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
         diffuse += c * (0.4 + 0.6 * max(dot(n, l), 0.0));
         spec += c * pow(max(dot(reflect(-l, n), eye_dir), 0.0), 48.0);
     }
-    let ambient = sky_color(reflect(-eye_dir, n)) * 0.6;
-    var color = vec3<f32>(0.62, 0.72, 0.78) * (diffuse * 0.6 + ambient) + spec * spec_mask * 1.6;
+    let ambient = sky_dome(reflect(-eye_dir, n)) * 0.6;
+    var color = vec3<f32>(0.50, 0.60, 0.66) * (diffuse * 0.5 + ambient) + spec * spec_mask * 1.6;
     var alpha = coverage * 0.9;
     if v.kind >= FALLING_MIST {
-        color = vec3<f32>(0.85, 0.88, 0.9) * (diffuse * 0.5 + sky_color(vec3<f32>(0.0, 1.0, 0.0)) * 0.6);
+        color = vec3<f32>(0.85, 0.88, 0.9) * (diffuse * 0.5 + sky_ambient(vec3<f32>(0.0, 1.0, 0.0)) * 0.8);
         alpha = edge * edge * (0.25 + 0.35 * drops) * 0.5;
     }
     alpha *= v.fade;
     if alpha < 0.01 {
         discard;
     }
-    return vec4<f32>(tonemap(color), saturate(alpha));
+    color = apply_fog(color, v.world);
+    return vec4<f32>(present(color, v.clip.xy), saturate(alpha));
 }

@@ -168,6 +168,7 @@ const TOP_FIELDS: &[&str] = &[
     "waterfalls",
     "swarm",
     "frames",
+    "camera",
 ];
 const SWARM_FIELDS: &[&str] = &["count", "speed", "size", "seed", "attractors"];
 const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
@@ -325,6 +326,7 @@ fn migrate_v1(file: FileOf<NodeFileV1>) -> FileOf<NodeFile> {
         view: file.view,
         waterfalls: file.waterfalls,
         frames: file.frames,
+        camera: file.camera,
     }
 }
 
@@ -439,6 +441,7 @@ fn build(file: FileOf<NodeFile>, value: &ron::Value) -> Result<Graph, String> {
         }
     }
     graph.waterfalls = file.waterfalls;
+    graph.camera = file.camera;
     graph.extra = extra_fields(Some(value), TOP_FIELDS);
     let node_values: Vec<&ron::Value> = match field(value, "nodes") {
         Some(ron::Value::Seq(items)) => items.iter().collect(),
