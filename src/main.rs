@@ -80,6 +80,17 @@ enum Command {
     Bench(BenchArgs),
     /// Render every shipped preset from its own camera to DIR/<name>.png, and the icon.
     Gallery(GalleryArgs),
+    /// Draw the editor window (without opening one) on a graph, as a PNG: the README's picture.
+    Screenshot {
+        /// Output PNG.
+        out: PathBuf,
+        /// Graph file (RON) or `@preset` (default: the cascades preset).
+        #[arg(long)]
+        graph: Option<PathBuf>,
+        /// Window size in points (one pixel each).
+        #[arg(long, value_parser = parse_size, default_value = "1600x900")]
+        size: [u32; 2],
+    },
     /// Rewrite graph files in the canonical form (comments are dropped, with a warning).
     Fmt {
         /// Name the files that are not canonical and exit 1; change nothing.
@@ -398,6 +409,7 @@ fn main() -> ExitCode {
         Command::Export { graph, target, out } => export(&graph, &target, &out),
         Command::Render(args) => render(&args),
         Command::Gallery(args) => gallery(&args),
+        Command::Screenshot { out, graph, size } => screenshot(&out, graph.as_deref(), size),
         Command::Mesh { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Mesh),
         Command::Volume { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Volume),
         Command::Bench(args) => run_bench(&args),
@@ -560,6 +572,17 @@ fn render(args: &RenderArgs) -> Result<ExitCode> {
         r.dragonflies,
         graph.name
     );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn screenshot(out: &Path, graph: Option<&Path>, size: [u32; 2]) -> Result<ExitCode> {
+    let lib = Library::load()?;
+    let g = match graph {
+        Some(p) => cascades::load_graph(p)?,
+        None => cascades::load_graph(&cascades::preset_arg(cascades::editor::DEFAULT_PRESET))?,
+    };
+    cascades::editor::screenshot(g, &lib, size, out).map_err(|e| anyhow::anyhow!(e))?;
+    println!("wrote {} ({}x{})", out.display(), size[0], size[1]);
     Ok(ExitCode::SUCCESS)
 }
 

@@ -501,3 +501,34 @@ fn a_headless_render_prints_no_error_when_all_is_well() {
     }
     assert!(out.is_file());
 }
+
+#[test]
+fn screenshot_draws_the_editor_without_a_window() {
+    let out = temp_dir("screenshot").join("editor.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cascades"))
+        .arg("screenshot")
+        .arg(&out)
+        .args(["--size", "800x450"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("cascades runs");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (800, 450));
+    // Not one colour: the menu bar, the nodes and the preview are drawn.
+    let first = *img.get_pixel(0, 0);
+    let other = img.pixels().filter(|p| **p != first).count();
+    assert!(
+        other > 800 * 450 / 4,
+        "only {other} pixels differ from the corner"
+    );
+    // A folder that does not exist is an error naming it, and leaves nothing behind.
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_cascades"))
+        .args(["screenshot", "/nonexistent/dir/x.png", "--size", "64x36"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("/nonexistent/dir/x.png"));
+}
