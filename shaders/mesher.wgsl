@@ -8,23 +8,17 @@
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
 // lighting volume at the edge's air corner. The slot's counter keeps the true total, so
 // overflow past `vertex_capacity` is reported, never silent. `finalize` turns counters into
-// indirect draws. Keep Vertex in sync with src/gpu/mc.rs and the tables' layout with
-// mc::gpu_table.
+// indirect draws. Vertices are stored packed (shared/vertex: 16 bytes); keep the tables'
+// layout in sync with mc::gpu_table.
 
 //#import shared/volume
-
-struct Vertex {
-    position: vec3<f32>,
-    occlusion: f32,
-    normal: vec3<f32>,
-    pad: f32,
-}
+//#import shared/vertex
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var lighting_tex: texture_3d<f32>;
 @group(0) @binding(3) var<storage, read> mc_table: array<i32>;
-@group(0) @binding(4) var<storage, read_write> vertices: array<Vertex>;
+@group(0) @binding(4) var<storage, read_write> vertices: array<PackedVertex>;
 @group(0) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> draw_args: array<u32>;
 
@@ -167,12 +161,12 @@ fn main(
         let ga = gradient(ca);
         let g = ga + t * (gradient(cb) - ga);
         let len = length(g);
-        var v: Vertex;
-        v.position = texel_world(q.x, q.y, q.z, cfg.voxel_size);
-        v.normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
-        v.occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
-        v.pad = 0.0;
-        vertices[wg_slot_start + index] = v;
+        let normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
+        let occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
+        vertices[wg_slot_start + index] = PackedVertex(
+            texel_world(q.x, q.y, q.z, cfg.voxel_size),
+            pack_normal_occlusion(normal, occlusion),
+        );
     }
 }
 

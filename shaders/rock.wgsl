@@ -17,11 +17,11 @@
 //#import shared/frame
 //#import shared/wetness
 //#import shared/noise
+//#import shared/vertex
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
-    @location(1) occlusion: f32,
-    @location(2) normal: vec3<f32>,
+    @location(1) normal_occlusion: u32,
 }
 
 struct VertexOut {
@@ -36,8 +36,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     var out: VertexOut;
     out.clip = frame.view_proj * vec4<f32>(v.position, 1.0);
     out.world = v.position;
-    out.normal = v.normal;
-    out.occlusion = v.occlusion;
+    out.normal = unpack_normal(v.normal_occlusion);
+    out.occlusion = unpack_occlusion(v.normal_occlusion);
     return out;
 }
 

@@ -1,5 +1,7 @@
-//! GPU stages on the software adapter: exact density, occlusion against a CPU ray march, GPU
-//! marching cubes against the CPU reference, a closed mesh, roaming on Y, a golden picture, and bad input.
+//! GPU stages on the software adapter: exact density, the lighting's occlusion against the
+//! seed's ray march (on the GPU, itself checked on the CPU) at every texel class, GPU marching
+//! cubes against the CPU reference, a closed mesh, roaming on Y, a golden picture, and bad
+//! input.
 //!
 //! These tests need a GPU adapter (lavapipe: `apt-get install mesa-vulkan-drivers`); they fail,
 //! never skip, when there is none.
@@ -119,14 +121,8 @@ fn gpu_density_matches_the_seeds_formulas() {
 /// marched on the CPU: the fraction of `rays` rays, `samples` trilinear samples each over
 /// `length` texels, that see no positive density; rays leaving the window on Y see air.
 fn cpu_occlusion(vol: &Volume, c: [i64; 3], dirs: &[[f32; 4]], samples: u32, length: f32) -> f32 {
-    let d = vol.at(c[0], c[1], c[2]);
-    if d > 0.0 {
+    if vol.at(c[0], c[1], c[2]) > 0.0 {
         return 0.0;
-    }
-    let g = glam::Vec3::from(vol.gradient(c[0], c[1], c[2]));
-    // The same skip of far air as the GPU (a distance estimate well beyond the rays).
-    if -d > 0.75 * g.length() * length {
-        return 1.0;
     }
     let p = glam::Vec3::new(c[0] as f32, c[1] as f32, c[2] as f32);
     let step = length / samples as f32;
@@ -144,56 +140,127 @@ fn cpu_occlusion(vol: &Volume, c: [i64; 3], dirs: &[[f32; 4]], samples: u32, len
     escaped as f32 / dirs.len() as f32
 }
 
-#[test]
-fn occlusion_matches_a_cpu_ray_march() {
-    let g = basis_graph([40, 48, 40]);
-    let s = scene_for(&g);
-    let cfg = s.config().clone();
-    let vol = s.read_density(ctx()).unwrap();
-    let lighting = s.read_lighting(ctx()).unwrap();
-    let dirs = poisson_directions(cfg.rays as usize);
-    let length = cfg.ray_fraction * (cfg.dims[0] - 1) as f32;
-    let [nx, ny, nz] = cfg.dims.map(i64::from);
-    let on_lattice = |c: i64, world: i64, last: bool| world.rem_euclid(2) == 0 || last || c == 0;
-    let (mut lattice, mut between) = (Vec::new(), Vec::new());
-    // Every third column (the CPU march is slow in a debug build), every row.
-    for z in (0..nz).step_by(3) {
-        for x in (0..nx).step_by(3) {
+/// Chebyshev distance in texels from every texel of `vol` to the nearest rock texel (0 at rock),
+/// capped at `cap`: separable, one axis at a time.
+fn rock_distance(vol: &Volume, cap: i64) -> Vec<i64> {
+    let [nx, ny, nz] = vol.dims.map(i64::from);
+    let at = |x: i64, y: i64, z: i64| ((z * ny + y) * nx + x) as usize;
+    let mut d: Vec<i64> = vol
+        .data
+        .iter()
+        .map(|v| if *v > 0.0 { 0 } else { cap })
+        .collect();
+    let axes = [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+    for a in axes {
+        let n = [nx, ny, nz];
+        let len = (0..3).map(|k| a[k] * n[k]).sum::<i64>();
+        let prev = d.clone();
+        for z in 0..nz {
             for y in 0..ny {
-                let want = cpu_occlusion(&vol, [x, y, z], &dirs, cfg.samples, length);
-                let got = f32::from(lighting[((z * ny + y) * nx + x) as usize][3]) / 255.0;
-                if vol.at(x, y, z) > 0.0 {
-                    assert_eq!(got, 0.0, "rock texel ({x}, {y}, {z}) has occlusion {got}");
-                    continue;
+                for x in 0..nx {
+                    let c = [x, y, z];
+                    let pos = (0..3).map(|k| a[k] * c[k]).sum::<i64>();
+                    let mut best = prev[at(x, y, z)];
+                    for k in 1..cap.min(len) {
+                        for s in [pos - k, pos + k] {
+                            if (0..len).contains(&s) {
+                                let q = [0, 1, 2].map(|i| if a[i] == 1 { s } else { c[i] });
+                                best = best.min(prev[at(q[0], q[1], q[2])].max(k));
+                            }
+                        }
+                    }
+                    d[at(x, y, z)] = best;
                 }
-                let world_y = i64::from(s.window_first()) + y;
-                let lat = on_lattice(x, x, x == nx - 1)
-                    && on_lattice(y, world_y, y == ny - 1)
-                    && on_lattice(z, z, z == nz - 1);
-                if lat { &mut lattice } else { &mut between }.push((got - want).abs());
             }
         }
     }
-    let stats = |e: &mut Vec<f32>| {
+    d
+}
+
+#[test]
+fn the_reference_occlusion_is_the_seeds_ray_march() {
+    let g = basis_graph([24, 32, 24]);
+    let s = scene_for(&g);
+    let cfg = s.config().clone();
+    let vol = s.read_density(ctx()).unwrap();
+    let reference = s.reference_occlusion(ctx(), &shaders()).unwrap();
+    let dirs = poisson_directions(cfg.rays as usize);
+    let length = cfg.ray_fraction * (cfg.dims[0] - 1) as f32;
+    let [nx, ny, nz] = cfg.dims.map(i64::from);
+    let mut errors = Vec::new();
+    for z in (0..nz).step_by(2) {
+        for x in (0..nx).step_by(2) {
+            for y in 0..ny {
+                let want = cpu_occlusion(&vol, [x, y, z], &dirs, cfg.samples, length);
+                errors.push((reference[((z * ny + y) * nx + x) as usize] - want).abs());
+            }
+        }
+    }
+    errors.sort_by(f32::total_cmp);
+    let mean = errors.iter().sum::<f32>() / errors.len() as f32;
+    // At most a grazing sample differs between the texture unit and the CPU's arithmetic.
+    assert!(
+        errors[errors.len() * 99 / 100] <= 1.0 / 32.0 + 1e-6,
+        "p99 {}",
+        errors[errors.len() * 99 / 100]
+    );
+    assert!(mean < 0.002, "mean {mean}");
+}
+
+/// Holds the lighting volume's occlusion of `g` at `dims` against the seed's 32 x 16 march at
+/// every texel ([`Scene::reference_occlusion`]), by class: surface (air next to rock: what the
+/// mesh and the sliding water read), near (within a ray length of rock) and far.
+fn occlusion_within_the_seeds_by_class(g: &mut Graph, dims: [u32; 3]) {
+    g.settings.dims = dims;
+    let s = scene_for(g);
+    let cfg = s.config().clone();
+    let vol = s.read_density(ctx()).unwrap();
+    let lighting = s.read_lighting(ctx()).unwrap();
+    let reference = s.reference_occlusion(ctx(), &shaders()).unwrap();
+    let length = (cfg.ray_fraction * (cfg.dims[0] - 1) as f32).ceil() as i64;
+    let distance = rock_distance(&vol, length + 2);
+    let mut classes: [Vec<f32>; 3] = Default::default();
+    let mut worst = Vec::new();
+    for (i, ((l, want), d)) in lighting.iter().zip(&reference).zip(&distance).enumerate() {
+        let got = f32::from(l[3]) / 255.0;
+        if *d == 0 {
+            assert_eq!(got, 0.0, "rock texel {i} has occlusion {got}");
+            continue;
+        }
+        let class = match d {
+            1 => 0,
+            d if *d <= length => 1,
+            _ => 2,
+        };
+        classes[class].push((got - want).abs());
+    }
+    for (name, e) in ["surface", "near", "far"].iter().zip(&mut classes) {
+        if e.is_empty() {
+            continue;
+        }
         e.sort_by(f32::total_cmp);
         let mean = e.iter().sum::<f32>() / e.len() as f32;
-        (mean, e[e.len() * 95 / 100], e.len())
-    };
-    let (lat_mean, lat_95, lat_n) = stats(&mut lattice);
-    let (mid_mean, mid_95, mid_n) = stats(&mut between);
-    eprintln!(
-        "occlusion vs CPU: {lat_n} lattice texels mean {lat_mean:.4} p95 {lat_95:.4}; \
-         {mid_n} interpolated texels mean {mid_mean:.4} p95 {mid_95:.4}"
-    );
-    // Lattice texels are marched exactly like the CPU: at most a grazing ray differs (8-bit
-    // storage adds 1/255).
-    assert!(lat_95 <= 1.0 / 32.0 + 1.0 / 255.0, "lattice p95 {lat_95}");
-    assert!(lat_mean < 0.01, "lattice mean {lat_mean}");
-    // The others are interpolated: close to what marching them would give.
-    assert!(
-        mid_mean < 0.05 && mid_95 < 0.15,
-        "interpolated mean {mid_mean}, p95 {mid_95}"
-    );
+        let p95 = e[e.len() * 95 / 100];
+        eprintln!(
+            "{} at {dims:?}: {name}: {} texels, mean {mean:.4}, p95 {p95:.4}",
+            g.name,
+            e.len()
+        );
+        // Surface texels are interpolated from the lattice like the rest: their occlusion
+        // changes fastest, so they get the loosest bound.
+        let bound = if *name == "surface" { 0.045 } else { 0.02 };
+        if mean > bound {
+            worst.push(format!("{name} texels: mean error {mean} (p95 {p95})"));
+        }
+    }
+    assert!(worst.is_empty(), "{}: {worst:?}", g.name);
+}
+
+#[test]
+fn occlusion_is_within_the_seeds_at_every_texel_class() {
+    occlusion_within_the_seeds_by_class(&mut basis_graph([40, 48, 40]), [40, 48, 40]);
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    occlusion_within_the_seeds_by_class(&mut g, [48, 64, 48]);
 }
 
 fn quantised_triangles(verts: &[Vertex]) -> Vec<[[i64; 3]; 3]> {

@@ -7,7 +7,7 @@ use super::stages::{FrameUniform, VolumeConfig, WetVolumeUniform, MAX_RAYS, ROCK
 use super::swarm::{Dragonfly, MeshVertex, SwarmConfig};
 use super::water::{Control, Particle, WaterParams};
 use crate::compile::shaders::ShaderLibrary;
-use crate::volume::mc::Vertex;
+use crate::volume::mc::PackedVertex;
 use std::mem::{offset_of, size_of};
 
 /// `(WGSL member, Rust offset)` of fields with the same name on both sides.
@@ -107,14 +107,18 @@ fn occlusion_rays_match_the_uniform() {
 
 #[test]
 fn mesh_vertex_matches_the_mesher_and_the_rock_vertex_layout() {
-    let fields = same!(Vertex; position, occlusion, normal, pad);
-    check("mesher", "Vertex", size_of::<Vertex>(), &fields);
-    assert_eq!(ROCK_VERTEX.array_stride as usize, size_of::<Vertex>());
+    let fields = same!(PackedVertex; position, normal_occlusion);
+    check(
+        "shared/vertex",
+        "PackedVertex",
+        size_of::<PackedVertex>(),
+        &fields,
+    );
+    assert_eq!(ROCK_VERTEX.array_stride as usize, size_of::<PackedVertex>());
     let offsets: Vec<u64> = ROCK_VERTEX.attributes.iter().map(|a| a.offset).collect();
     let expected = [
-        offset_of!(Vertex, position),
-        offset_of!(Vertex, occlusion),
-        offset_of!(Vertex, normal),
+        offset_of!(PackedVertex, position),
+        offset_of!(PackedVertex, normal_occlusion),
     ]
     .map(|o| o as u64);
     assert_eq!(offsets, expected);

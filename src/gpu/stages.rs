@@ -244,11 +244,12 @@ pub struct GraphPipelines {
     rock_source: String,
 }
 
-/// The rock renderer's vertex layout: the mesher's vertices.
+/// The rock renderer's vertex layout: the mesher's packed vertices (position, and the word of
+/// normal and occlusion that shaders/shared/vertex.wgsl unpacks).
 pub(super) const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: std::mem::size_of::<crate::volume::mc::Vertex>() as u64,
+    array_stride: std::mem::size_of::<crate::volume::mc::PackedVertex>() as u64,
     step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
 };
 
 fn rock_pipeline(
@@ -300,6 +301,45 @@ fn volume_imports<'a>(
             Ok((import, text))
         })
         .collect()
+}
+
+/// The brute-force occlusion of shaders/occlusion_reference.wgsl (the seed's march at every
+/// texel, the yardstick of the lighting stage's occlusion) and its bind group layout: config,
+/// density, its sampler, the rays and an output buffer.
+pub(super) fn reference_occlusion_pipeline(
+    ctx: &GpuContext,
+    lib: &ShaderLibrary,
+) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), GpuError> {
+    let compute = wgpu::ShaderStages::COMPUTE;
+    let sampler = if ctx.float32_filterable {
+        wgpu::SamplerBindingType::Filtering
+    } else {
+        wgpu::SamplerBindingType::NonFiltering
+    };
+    let layout = bind::layout(
+        ctx,
+        "reference occlusion",
+        &[
+            bind::uniform(compute),
+            bind::texture(
+                wgpu::TextureViewDimension::D3,
+                ctx.float32_filterable,
+                compute,
+            ),
+            bind::sampler(sampler, compute),
+            bind::uniform(compute),
+            bind::storage(false, compute),
+        ],
+    );
+    let source = lib.resolve("occlusion_reference", &volume_imports(ctx, lib)?)?;
+    let pipeline = compute_pipeline(
+        ctx,
+        "reference occlusion",
+        &source,
+        &[Some(&layout)],
+        "main",
+    )?;
+    Ok((pipeline, layout))
 }
 
 impl FixedPipelines {

@@ -175,7 +175,8 @@ pub fn gpu_table() -> Vec<i32> {
     v
 }
 
-/// One mesh vertex, as the mesher writes it. Keep in sync with shaders/mesher.wgsl `Vertex`.
+/// One mesh vertex, unpacked: what [`cpu_marching_cubes`] makes and the GPU mesh reads back as
+/// (the GPU stores [`PackedVertex`]).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct Vertex {
@@ -187,6 +188,59 @@ pub struct Vertex {
     pub normal: [f32; 3],
     /// Padding to 32 bytes.
     pub pad: f32,
+}
+
+/// One mesh vertex as the GPU stores it (16 bytes; shaders/shared/vertex.wgsl `PackedVertex`):
+/// the exact position, and one word of octahedral normal (12 bits per coordinate) and 8-bit
+/// occlusion (the lighting volume's own precision). [`PackedVertex::unpack`] gives the
+/// [`Vertex`] the exports and tests read.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct PackedVertex {
+    /// World position.
+    pub position: [f32; 3],
+    /// Bits 0-11 and 12-23: the octahedral normal; bits 24-31: occlusion * 255.
+    pub normal_occlusion: u32,
+}
+
+/// Most value of a 12-bit octahedral coordinate.
+const OCT_MAX: f32 = 4095.0;
+
+impl PackedVertex {
+    /// Packs a vertex as the mesher does (`pack_normal_occlusion` in shaders/shared/vertex.wgsl).
+    pub fn pack(v: &Vertex) -> Self {
+        let [x, y, z] = v.normal;
+        let l1 = (x.abs() + y.abs() + z.abs()).max(1e-20);
+        let (mut u, mut w) = (x / l1, y / l1);
+        if z < 0.0 {
+            let sign = |c: f32| if c >= 0.0 { 1.0 } else { -1.0 };
+            (u, w) = ((1.0 - w.abs()) * sign(u), (1.0 - u.abs()) * sign(w));
+        }
+        let q = |c: f32| (((c * 0.5 + 0.5) * OCT_MAX).round() as u32).min(4095);
+        let o = (v.occlusion.clamp(0.0, 1.0) * 255.0).round() as u32;
+        PackedVertex {
+            position: v.position,
+            normal_occlusion: q(u) | (q(w) << 12) | (o << 24),
+        }
+    }
+
+    /// The unit normal and occlusion unpacked, as the rock renderer reads them.
+    pub fn unpack(&self) -> Vertex {
+        let p = self.normal_occlusion;
+        let e = |bits: u32| (bits & 4095) as f32 / OCT_MAX * 2.0 - 1.0;
+        let (u, w) = (e(p), e(p >> 12));
+        let z = 1.0 - u.abs() - w.abs();
+        let t = (-z).max(0.0);
+        let sign = |c: f32| if c >= 0.0 { 1.0 } else { -1.0 };
+        let n = [u - sign(u) * t, w - sign(w) * t, z];
+        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-20);
+        Vertex {
+            position: self.position,
+            occlusion: (p >> 24) as f32 / 255.0,
+            normal: n.map(|c| c / len),
+            pad: 0.0,
+        }
+    }
 }
 
 /// The CPU reference: every triangle of the isosurface density = 0, three vertices each, with
@@ -254,6 +308,26 @@ pub fn cpu_marching_cubes(vol: &Volume) -> Vec<Vertex> {
 mod tests {
     use super::*;
     use std::collections::BTreeMap;
+
+    #[test]
+    fn packed_vertices_keep_position_exact_and_normal_within_a_thousandth() {
+        let mut rng = crate::graph::generate::SplitMix(7);
+        for i in 0..2000 {
+            let n = [0; 3].map(|_| rng.range(-1.0, 1.0));
+            let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-6);
+            let v = Vertex {
+                position: [i as f32 * 0.37, -1.25, 1e-3],
+                occlusion: (i % 256) as f32 / 255.0,
+                normal: n.map(|c| c / len),
+                pad: 0.0,
+            };
+            let u = PackedVertex::pack(&v).unpack();
+            assert_eq!(u.position, v.position);
+            assert_eq!(u.occlusion, v.occlusion);
+            let dot: f32 = (0..3).map(|k| u.normal[k] * v.normal[k]).sum();
+            assert!(dot > 0.9995, "{v:?} -> {u:?}");
+        }
+    }
 
     #[test]
     fn tables_are_sane() {

@@ -62,6 +62,25 @@ pub(super) fn params_buffer(
     (buf, bg)
 }
 
+/// The occlusion rays' density sampler: trilinear where the adapter filters r32float, clamped
+/// on X and Z, repeating on Y (the rows wrap).
+pub(super) fn density_sampler(ctx: &GpuContext) -> wgpu::Sampler {
+    let filter = if ctx.float32_filterable {
+        wgpu::FilterMode::Linear
+    } else {
+        wgpu::FilterMode::Nearest
+    };
+    ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("density"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
+        mag_filter: filter,
+        min_filter: filter,
+        ..Default::default()
+    })
+}
+
 /// Bytes of mip level 0 of a texture, as allocated.
 fn texture_bytes(t: &wgpu::Texture) -> u64 {
     let texel = t.format().block_copy_size(None).unwrap_or(0);
@@ -142,20 +161,7 @@ impl Scene {
             Some(s) => staged(s).binding(),
             None => view(texture),
         };
-        let filter = if ctx.float32_filterable {
-            wgpu::FilterMode::Linear
-        } else {
-            wgpu::FilterMode::Nearest
-        };
-        let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("density"),
-            address_mode_u: wgpu::AddressMode::ClampToEdge,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::ClampToEdge,
-            mag_filter: filter,
-            min_filter: filter,
-            ..Default::default()
-        });
+        let sampler = density_sampler(ctx);
         let ring_slots = footprint.ring_slots;
         let config_ring = buffer(
             ctx,

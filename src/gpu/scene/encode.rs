@@ -18,7 +18,7 @@ const LIGHTING: u32 = 1;
 const MESHER: u32 = 2;
 
 impl Scene {
-    fn base_config(&self) -> VolumeConfig {
+    pub(super) fn base_config(&self) -> VolumeConfig {
         VolumeConfig {
             dims: self.cfg.dims,
             window_first: self.window.first,

@@ -12,10 +12,10 @@ use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS};
 use crate::gpu::GpuError;
-use crate::volume::mc::{self, Vertex};
+use crate::volume::mc::{self, PackedVertex};
 
-/// Bytes of one mesh vertex.
-pub const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
+/// Bytes of one mesh vertex as the GPU stores it ([`PackedVertex`]).
+pub const VERTEX_BYTES: u64 = std::mem::size_of::<PackedVertex>() as u64;
 
 /// The largest 3D texture side adapters offer (Vulkan, D3D12 and Metal drivers report at most
 /// 16384): dims beyond it fit no GPU.
@@ -436,7 +436,7 @@ mod tests {
     #[test]
     fn huge_capacities_are_refused_with_their_size_not_wrapped() {
         let limits = wgpu::Limits::default();
-        for n in [576_460_752_303_423_488u64, u64::MAX] {
+        for n in [1_152_921_504_606_846_976u64, u64::MAX] {
             let cfg = SceneConfig {
                 vertex_capacity: Some(n),
                 ..SceneConfig::new([16, 16, 16])
@@ -453,7 +453,7 @@ mod tests {
             ..SceneConfig::new([16, 16, 16])
         };
         let e = cfg.check_adapter(&limits, &budget(u64::MAX)).unwrap_err();
-        assert!(e.to_string().contains("33554432 MiB"), "{e}");
+        assert!(e.to_string().contains("16777216 MiB"), "{e}");
     }
 
     #[test]

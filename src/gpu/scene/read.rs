@@ -2,10 +2,16 @@
 //! volume and the lighting volume, rows put back in world order.
 
 use super::{MeshStats, Scene};
+use crate::compile::shaders::ShaderLibrary;
+use crate::gpu::bind::{self, view};
 use crate::gpu::readback::{read_buffer, read_texture};
+use crate::gpu::stages::{
+    poisson_directions, reference_occlusion_pipeline, VolumeConfig, MAX_RAYS,
+};
 use crate::gpu::{GpuContext, GpuError};
-use crate::volume::mc::Vertex;
+use crate::volume::mc::{PackedVertex, Vertex};
 use crate::volume::Volume;
+use wgpu::util::DeviceExt;
 
 impl Scene {
     fn counters(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
@@ -38,10 +44,10 @@ impl Scene {
         Ok(s)
     }
 
-    /// The mesh read back: every visible chunk's triangles, bottom chunk first.
+    /// The mesh read back: every visible chunk's triangles, bottom chunk first, unpacked.
     pub fn read_mesh(&self, ctx: &GpuContext) -> Result<Vec<Vertex>, GpuError> {
         let counters = self.counters(ctx)?;
-        let stride = std::mem::size_of::<Vertex>() as u64;
+        let stride = std::mem::size_of::<PackedVertex>() as u64;
         let mut out = Vec::new();
         for chunk in self.window.visible_chunks() {
             let slot = self.window.slot_of(chunk);
@@ -49,7 +55,8 @@ impl Scene {
             let at = u64::from(slot) * u64::from(self.slot_capacity) * stride;
             let raw = read_buffer(ctx, &self.vertex_buf, at, n * stride, "mesh")?;
             // Read-back bytes carry no alignment guarantee: copy rather than cast in place.
-            out.extend(bytemuck::pod_collect_to_vec::<u8, Vertex>(&raw));
+            let packed = bytemuck::pod_collect_to_vec::<u8, PackedVertex>(&raw);
+            out.extend(packed.iter().map(PackedVertex::unpack));
         }
         Ok(out)
     }
@@ -95,5 +102,69 @@ impl Scene {
             }
         }
         Ok(out)
+    }
+
+    /// The seed's occlusion marched by brute force on the GPU at every texel of the window
+    /// (shaders/occlusion_reference.wgsl: every ray, every sample, no lattice or skipping),
+    /// world row order like [`Self::read_lighting`]; 0 at rock texels. The yardstick the
+    /// lighting volume's occlusion is held against; as slow as the seed's pass over every
+    /// texel, so for tests and comparisons, not for rebuilds.
+    pub fn reference_occlusion(
+        &self,
+        ctx: &GpuContext,
+        lib: &ShaderLibrary,
+    ) -> Result<Vec<f32>, GpuError> {
+        let (pipeline, layout) = reference_occlusion_pipeline(ctx, lib)?;
+        let d = &ctx.device;
+        let config = VolumeConfig {
+            first: self.window.first,
+            count: self.cfg.dims[1],
+            ..self.base_config()
+        };
+        let config_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("reference occlusion config"),
+            contents: bytemuck::bytes_of(&config),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let mut dirs = poisson_directions(self.cfg.rays as usize);
+        dirs.resize(MAX_RAYS, [0.0; 4]);
+        let rays_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("reference occlusion rays"),
+            contents: bytemuck::cast_slice(&dirs),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let texels: u64 = self.cfg.dims.iter().map(|v| u64::from(*v)).product();
+        let out = ctx.guarded("the reference occlusion buffer", || {
+            Ok(d.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("reference occlusion"),
+                size: texels * 4,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            }))
+        })?;
+        let sampler = super::build::density_sampler(ctx);
+        let bg = bind::group(
+            ctx,
+            "reference occlusion",
+            &layout,
+            &[
+                config_buf.as_entire_binding(),
+                view(&self.density_view),
+                bind::sampler_resource(&sampler),
+                rays_buf.as_entire_binding(),
+                out.as_entire_binding(),
+            ],
+        );
+        let mut enc = d.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &bg, &[]);
+            let [x, y, z] = self.cfg.dims;
+            pass.dispatch_workgroups(x.div_ceil(4), y.div_ceil(4), z.div_ceil(4));
+        }
+        ctx.queue.submit([enc.finish()]);
+        let raw = read_buffer(ctx, &out, 0, texels * 4, "reference occlusion")?;
+        Ok(bytemuck::pod_collect_to_vec(&raw))
     }
 }
