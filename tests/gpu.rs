@@ -652,17 +652,37 @@ fn the_footprint_is_what_the_scene_allocates() {
     for cfg in [SceneConfig::new(g.settings.dims), small] {
         let fp = cfg.footprint(&ctx().device.limits()).unwrap();
         let s = scene_at(&g, cfg.clone());
+        let stats = s.mesh_stats(ctx()).unwrap();
+        // The default mesh buffer is sized to the surface after the first rebuild; a given
+        // capacity stays as given.
+        let mesh_bytes = stats.capacity * cascades::gpu::VERTEX_BYTES;
         assert_eq!(
-            fp.total_bytes(),
+            fp.total_bytes() - fp.vertex_bytes + mesh_bytes,
             s.memory_bytes() - s.staging_bytes(),
             "{cfg:?}: {fp:?}"
         );
-        assert_eq!(
-            fp.vertex_capacity(),
-            s.mesh_stats(ctx()).unwrap().capacity,
-            "{cfg:?}"
-        );
+        if cfg.vertex_capacity.is_some() {
+            assert_eq!(fp.vertex_capacity(), stats.capacity, "{cfg:?}");
+        } else {
+            assert_eq!(stats.overflowed_chunks, 0, "grown to fit");
+            assert!(stats.capacity >= stats.needed, "{stats:?}");
+        }
     }
+}
+
+#[test]
+fn the_mesh_buffer_grows_to_the_surface_and_no_further() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [48, 96, 48];
+    let s = scene_for(&g);
+    let stats = s.mesh_stats(ctx()).unwrap();
+    assert_eq!(stats.overflowed_chunks, 0);
+    // Sized by the surface present (the fullest chunk plus a quarter, in every slot), not by
+    // the worst case.
+    assert!(stats.capacity <= 2 * stats.needed + 4096, "{stats:?}");
+    let texels: u64 = s.config().dims.iter().map(|d| u64::from(*d)).product();
+    let per_voxel = s.rock_bytes() as f64 / texels as f64;
+    eprintln!("{stats:?}: {per_voxel:.2} bytes per voxel");
 }
 
 #[test]

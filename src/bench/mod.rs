@@ -126,6 +126,9 @@ pub struct StageLine {
     pub adapter: String,
     /// GPU memory the scene holds.
     pub gpu_memory_mb: f64,
+    /// The rock's own GPU memory (volumes and mesh buffers, [`crate::gpu::Scene::rock_bytes`])
+    /// per volume sample.
+    pub gpu_bytes_per_voxel: f64,
 }
 
 /// A render measurement.

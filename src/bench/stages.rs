@@ -90,6 +90,7 @@ pub fn gpu(
                 (Line::Rebuild, full.clone(), |t| t.total_ms),
             ];
             let timed = scene.has_timestamps();
+            let voxels: f64 = dims.iter().map(|d| f64::from(*d)).product();
             for (line, work, pick) in &stages {
                 for _ in 0..3 {
                     scene.submit(ctx, work, false);
@@ -113,6 +114,7 @@ pub fn gpu(
                     triangles,
                     adapter: adapter.clone(),
                     gpu_memory_mb: mib(scene.memory_bytes()),
+                    gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels),
                 }));
             }
             let target = RenderTarget::new(ctx, opts.size)?;

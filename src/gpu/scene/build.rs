@@ -1,9 +1,9 @@
 //! Making a [`Scene`]: the adapter checks (`limits`), then every texture, buffer and bind group
 //! of the volume stages and the rock renderer, then the first rebuild, each inside error scopes.
 
-use super::limits::{Footprint, MemoryBudget};
+use super::limits::{Footprint, MemoryBudget, VERTEX_BYTES};
 use super::work::{lattice_dims, wetness_dims, Window};
-use super::{Quality, Scene, SceneConfig};
+use super::{Quality, Scene, SceneConfig, Work};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::gpu::bind::{self, view};
 use crate::gpu::rock_textures::RockTextures;
@@ -62,6 +62,112 @@ pub(super) fn params_buffer(
     (buf, bg)
 }
 
+/// The mesher's bind group: the config ring, the density and lighting volumes, the marching
+/// cubes table, the vertices, the per-slot counters and the indirect draws.
+fn mesher_group(
+    ctx: &GpuContext,
+    layouts: &Layouts,
+    config_ring: &wgpu::Buffer,
+    [density, lighting]: [&wgpu::TextureView; 2],
+    [table, vertices, counters, draws]: [&wgpu::Buffer; 4],
+) -> wgpu::BindGroup {
+    let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer: config_ring,
+        offset: 0,
+        size: wgpu::BufferSize::new(std::mem::size_of::<VolumeConfig>() as u64),
+    });
+    bind::group(
+        ctx,
+        "mesher",
+        &layouts.mesher,
+        &[
+            ring,
+            view(density),
+            view(lighting),
+            table.as_entire_binding(),
+            vertices.as_entire_binding(),
+            counters.as_entire_binding(),
+            draws.as_entire_binding(),
+        ],
+    )
+}
+
+/// Vertices a grown mesh slot holds: what the fullest chunk needs plus a quarter (so the next
+/// edit has room), and at least half again the old capacity (so growing stays geometric),
+/// rounded up to 256.
+pub(super) fn grown_slot_capacity(needed: u64, old: u64) -> u64 {
+    let want = (needed + needed / 4).max(old + old / 2);
+    want.div_ceil(256) * 256
+}
+
+impl Scene {
+    /// Sizes the mesh buffer to the surface: reads the chunks' vertex counters (a wait) and, if
+    /// any chunk did not fit its slot, reallocates every slot at [`grown_slot_capacity`] and
+    /// re-meshes the visible chunks. Returns whether it grew. A capacity given in the config
+    /// ([`SceneConfig::vertex_capacity`]) is kept as it is (overflow is then reported by
+    /// [`Scene::mesh_stats`]); so is one the adapter or the memory budget cannot raise.
+    pub fn fit_mesh(&mut self, ctx: &GpuContext) -> Result<bool, GpuError> {
+        if self.cfg.vertex_capacity.is_some() {
+            return Ok(false);
+        }
+        let stats = self.mesh_stats(ctx)?;
+        if stats.overflowed_chunks == 0 {
+            return Ok(false);
+        }
+        let needed = self.fullest_chunk(ctx)?;
+        let slots = u64::from(self.window.slots);
+        let limits = ctx.device.limits();
+        let max_buf = limits
+            .max_buffer_size
+            .min(limits.max_storage_buffer_binding_size);
+        let budget = MemoryBudget::for_adapter(&ctx.info)?;
+        let old = u64::from(self.slot_capacity);
+        let others = self.memory_bytes - self.vertex_buf.size();
+        let room = budget.bytes.saturating_sub(others).min(max_buf) / (slots * VERTEX_BYTES);
+        let capacity = grown_slot_capacity(needed, old)
+            .min(room)
+            .min(u64::from(u32::MAX));
+        if capacity <= old {
+            log::warn!(
+                "the mesh needs {needed} vertices in one chunk; its buffer cannot grow past {old} a chunk on this adapter and budget"
+            );
+            return Ok(false);
+        }
+        let vertex_buf = ctx.guarded("growing the mesh buffer", || {
+            Ok(buffer(
+                ctx,
+                "mesh vertices",
+                capacity * slots * VERTEX_BYTES,
+                wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::VERTEX,
+            ))
+        })?;
+        self.memory_bytes = others + vertex_buf.size();
+        self.mesher_bg = mesher_group(
+            ctx,
+            &self.layouts,
+            &self.config_ring,
+            [&self.density_view, &self.lighting_view],
+            [
+                &self.table_buf,
+                &vertex_buf,
+                &self.counters_buf,
+                &self.draw_args_buf,
+            ],
+        );
+        self.vertex_buf = vertex_buf;
+        self.slot_capacity = capacity as u32;
+        let work = Work {
+            chunks: self.window.visible_chunks().collect(),
+            ..Default::default()
+        };
+        self.submit(ctx, &work, false);
+        log::debug!("mesh buffer grown to {capacity} vertices a chunk ({needed} needed)");
+        Ok(true)
+    }
+}
+
 /// The occlusion rays' density sampler: trilinear where the adapter filters r32float, clamped
 /// on X and Z, repeating on Y (the rows wrap).
 pub(super) fn density_sampler(ctx: &GpuContext) -> wgpu::Sampler {
@@ -82,7 +188,7 @@ pub(super) fn density_sampler(ctx: &GpuContext) -> wgpu::Sampler {
 }
 
 /// Bytes of mip level 0 of a texture, as allocated.
-fn texture_bytes(t: &wgpu::Texture) -> u64 {
+pub(super) fn texture_bytes(t: &wgpu::Texture) -> u64 {
     let texel = t.format().block_copy_size(None).unwrap_or(0);
     [t.width(), t.height(), t.depth_or_array_layers(), texel]
         .iter()
@@ -236,19 +342,12 @@ impl Scene {
                 output(&lighting_view, |s| &s.lighting),
             ],
         );
-        let mesher_bg = bind::group(
+        let mesher_bg = mesher_group(
             ctx,
-            "mesher",
-            &layouts.mesher,
-            &[
-                ring,
-                view(&density_view),
-                view(&lighting_view),
-                table_buf.as_entire_binding(),
-                vertex_buf.as_entire_binding(),
-                counters_buf.as_entire_binding(),
-                draw_args_buf.as_entire_binding(),
-            ],
+            &layouts,
+            &config_ring,
+            [&density_view, &lighting_view],
+            [&table_buf, &vertex_buf, &counters_buf, &draw_args_buf],
         );
         let frame_buf = buffer(
             ctx,
@@ -330,6 +429,7 @@ impl Scene {
             config_ring,
             ring_slots,
             vertex_buf,
+            table_buf,
             counters_buf,
             draw_args_buf,
             density_bg,

@@ -171,16 +171,18 @@ impl SceneConfig {
         (lo, hi)
     }
 
-    /// The default capacity: 96 vertices per texel of the three box faces (a rock's surface is
-    /// a few times its box's area; marching cubes emits about 2 triangles per surface cell).
-    /// Saturates rather than overflows for absurd dims (which the limits refuse anyway).
+    /// The first mesh buffer's capacity when none is given: 12 vertices per texel of the three
+    /// box faces (a rock's surface is a few times its box's area; marching cubes emits about 2
+    /// triangles per surface cell, so this is a guess, not a bound). The scene then sizes the
+    /// buffer to the surface it meshed ([`Scene::fit_mesh`]). Saturates rather than overflows
+    /// for absurd dims (which the limits refuse anyway).
     pub fn default_capacity(&self) -> u64 {
         let [x, y, z] = self.dims.map(u64::from);
         let faces = x
             .saturating_mul(y)
             .saturating_add(y.saturating_mul(z))
             .saturating_add(z.saturating_mul(x));
-        faces.saturating_mul(96)
+        faces.saturating_mul(12)
     }
 }
 
@@ -239,6 +241,7 @@ pub struct Scene {
     config_ring: wgpu::Buffer,
     ring_slots: u32,
     vertex_buf: wgpu::Buffer,
+    table_buf: wgpu::Buffer,
     counters_buf: wgpu::Buffer,
     draw_args_buf: wgpu::Buffer,
     density_bg: wgpu::BindGroup,
@@ -362,17 +365,45 @@ impl Scene {
         self.window.full_work()
     }
 
-    /// Regenerates the whole volume and mesh (after a param edit or a new graph).
+    /// Regenerates the whole volume and mesh (after a param edit or a new graph), growing the
+    /// mesh buffer if the surface outgrew it ([`Self::fit_mesh`]).
     pub fn rebuild(&mut self, ctx: &GpuContext) {
         let work = self.full_work();
         self.submit(ctx, &work, false);
+        self.fit_mesh_or_warn(ctx);
     }
 
-    /// Moves the window so it starts at world slice `first`, generating only what changed.
+    /// Moves the window so it starts at world slice `first`, generating only what changed (and
+    /// growing the mesh buffer if the new chunks outgrew it).
     pub fn scroll_to(&mut self, ctx: &GpuContext, first: i32) -> Work {
         let work = self.window.scroll(first, self.ray_length());
         self.submit(ctx, &work, false);
+        if !work.chunks.is_empty() {
+            self.fit_mesh_or_warn(ctx);
+        }
         work
+    }
+
+    fn fit_mesh_or_warn(&mut self, ctx: &GpuContext) {
+        if let Err(e) = self.fit_mesh(ctx) {
+            log::warn!("growing the mesh buffer: {e}");
+        }
+    }
+
+    /// Bytes of the rock's own GPU memory: the density, lighting and occlusion volumes (and
+    /// their staging buffers where the adapter needs them) plus the mesh's buffers; not the
+    /// baked textures, uniforms or the wetness volume. `cascades bench` divides it by the
+    /// samples (`gpu_bytes_per_voxel`).
+    pub fn rock_bytes(&self) -> u64 {
+        [&self.density_tex, &self.lighting_tex, &self.occlusion_tex]
+            .into_iter()
+            .map(build::texture_bytes)
+            .sum::<u64>()
+            + [&self.vertex_buf, &self.counters_buf, &self.draw_args_buf]
+                .into_iter()
+                .map(wgpu::Buffer::size)
+                .sum::<u64>()
+            + self.staging_bytes()
     }
 
     /// Occlusion ray length in texels.

@@ -44,6 +44,17 @@ impl Scene {
         Ok(s)
     }
 
+    /// Vertices the fullest visible chunk needs (reads the counters back).
+    pub(super) fn fullest_chunk(&self, ctx: &GpuContext) -> Result<u64, GpuError> {
+        let counters = self.counters(ctx)?;
+        Ok(self
+            .window
+            .visible_chunks()
+            .map(|c| u64::from(counters[self.window.slot_of(c) as usize]))
+            .max()
+            .unwrap_or(0))
+    }
+
     /// The mesh read back: every visible chunk's triangles, bottom chunk first, unpacked.
     pub fn read_mesh(&self, ctx: &GpuContext) -> Result<Vec<Vertex>, GpuError> {
         let counters = self.counters(ctx)?;
