@@ -14,7 +14,8 @@
 // @binding(3): lighting_out, in shared/lighting_out.
 
 
-// Mean of the air lattice neighbours of air texel (x, slice, z); 0 when they are all rock.
+// Mean of the air lattice neighbours of air texel (x, slice, z); 0 when they are all rock;
+// NOT_MARCHED when one of them was not marched (away from the surface).
 fn interpolated_occlusion(x: i32, slice: i32, z: i32) -> f32 {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let o = vec3<i32>(
@@ -24,17 +25,58 @@ fn interpolated_occlusion(x: i32, slice: i32, z: i32) -> f32 {
     );
     var sum = 0.0;
     var n = 0.0;
+    var skipped = false;
     for (var c = 0; c < 8; c++) {
         let side = vec3<i32>(c & 1, (c >> 1) & 1, (c >> 2) & 1) * 2 - vec3<i32>(1);
         let q = vec3<i32>(x, slice, z) + side * o;
         let at = vec3<i32>(lattice_index(q.x), i32(wrap_row(q.y, cfg.dims.y)), lattice_index(q.z));
         let v = textureLoad(occlusion_tex, at, 0).x;
+        skipped = skipped || v < -1.5;
         if v >= 0.0 {
             sum += v;
             n += 1.0;
         }
     }
+    if skipped {
+        return NOT_MARCHED;
+    }
     return select(0.0, sum / max(n, 1.0), n > 0.0);
+}
+
+// Trilinear occlusion of the coarse lattice at air texel (x, slice, z), rock corners left out;
+// 0 when every corner is rock.
+fn coarse_occlusion(x: i32, slice: i32, z: i32) -> f32 {
+    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
+    let hi = vec3<i32>(last.x, cfg.window_first + last.y, last.z);
+    let lo = vec3<i32>(0, cfg.window_first, 0);
+    let t = vec3<i32>(x, slice, z);
+    let c0 = vec3<i32>(
+        coarse_below(t.x, lo.x, hi.x),
+        coarse_below(t.y, lo.y, hi.y),
+        coarse_below(t.z, lo.z, hi.z),
+    );
+    let c1 = vec3<i32>(
+        coarse_above(t.x, lo.x, hi.x),
+        coarse_above(t.y, lo.y, hi.y),
+        coarse_above(t.z, lo.z, hi.z),
+    );
+    let span = vec3<f32>(max(c1 - c0, vec3<i32>(1)));
+    let f = vec3<f32>(t - c0) / span;
+    var sum = 0.0;
+    var weight = 0.0;
+    for (var c = 0; c < 8; c++) {
+        let pick = vec3<i32>(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+        let q = select(c0, c1, pick == vec3<i32>(1));
+        let w3 = select(vec3<f32>(1.0) - f, f, pick == vec3<i32>(1));
+        let w = w3.x * w3.y * w3.z + 1e-6;
+        let at = vec3<i32>(lattice_index(q.x), i32(wrap_row(q.y, cfg.dims.y)), lattice_index(q.z));
+        let v = textureLoad(occlusion_tex, at, 0).x;
+        if v >= 0.0 {
+            sum += w * v;
+            weight += w;
+        }
+    }
+    return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
 }
 
 @compute @workgroup_size(4, 4, 4)
@@ -52,6 +94,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var occlusion = 0.0;
     if load_window(density_tex, c, cfg.dims, cfg.window_first) <= 0.0 {
         occlusion = interpolated_occlusion(x, slice, z);
+        if occlusion < -1.5 {
+            occlusion = coarse_occlusion(x, slice, z);
+        }
     }
     let row = wrap_row(slice, cfg.dims.y);
     store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(n * 0.5 + 0.5, occlusion));

@@ -131,3 +131,23 @@ fn lattice_count(lo: i32, hi: i32) -> u32 {
 fn between_lattice(c: i32, lo: i32, hi: i32) -> bool {
     return (c & 1) == 1 && c != lo && c != hi;
 }
+
+// The coarse lattice, within the lattice: every fourth texel along each axis plus both ends.
+// Away from the surface (beyond about NEAR_TEXELS), occlusion is smooth enough that only the
+// coarse lattice is marched; the fine lattice texels there hold NOT_MARCHED and every texel
+// around them interpolates the coarse lattice (shaders/lighting.wgsl).
+const NEAR_TEXELS: f32 = 4.0;
+const NOT_MARCHED: f32 = -2.0;
+
+fn on_coarse(c: i32, lo: i32, hi: i32) -> bool {
+    return (c & 3) == 0 || c == lo || c == hi;
+}
+
+// The coarse coordinates of [lo, hi] at or below and at or above c.
+fn coarse_below(c: i32, lo: i32, hi: i32) -> i32 {
+    return clamp(c - (c & 3), lo, hi);
+}
+
+fn coarse_above(c: i32, lo: i32, hi: i32) -> i32 {
+    return clamp(c + ((4 - (c & 3)) & 3), lo, hi);
+}

@@ -100,6 +100,8 @@ fn volume_out(ctx: &GpuContext, format: wgpu::TextureFormat) -> bind::Slot {
 pub struct Layouts {
     pub params: wgpu::BindGroupLayout,
     pub density: wgpu::BindGroupLayout,
+    /// The rock-block pass (shaders/rock_blocks.wgsl).
+    pub rock_blocks: wgpu::BindGroupLayout,
     pub occlusion: wgpu::BindGroupLayout,
     pub lighting: wgpu::BindGroupLayout,
     pub mesher: wgpu::BindGroupLayout,
@@ -135,6 +137,14 @@ impl Layouts {
                 "density",
                 &[uniform_dynamic(compute), volume_out(ctx, DENSITY_FORMAT)],
             ),
+            rock_blocks: layout(
+                "rock blocks",
+                &[
+                    uniform_dynamic(compute),
+                    volume(compute),
+                    storage(false, compute),
+                ],
+            ),
             occlusion: layout(
                 "occlusion",
                 &[
@@ -143,6 +153,7 @@ impl Layouts {
                     bind::sampler(density_sampler, compute),
                     uniform(compute),
                     volume_out(ctx, OCCLUSION_FORMAT),
+                    storage(true, compute),
                 ],
             ),
             lighting: layout(
@@ -224,6 +235,7 @@ pub(super) fn compute_pipeline(
 
 /// The graph-independent pipelines.
 pub struct FixedPipelines {
+    pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
     pub mesher: wgpu::ComputePipeline,
@@ -345,11 +357,19 @@ pub(super) fn reference_occlusion_pipeline(
 impl FixedPipelines {
     pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
+        let rock_blocks = lib.resolve("rock_blocks", &[])?;
         let occlusion = lib.resolve("occlusion", &outputs)?;
         let lighting = lib.resolve("lighting", &outputs)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
+            rock_blocks: compute_pipeline(
+                ctx,
+                "rock blocks",
+                &rock_blocks,
+                &[Some(&l.rock_blocks)],
+                "main",
+            )?,
             occlusion: compute_pipeline(
                 ctx,
                 "occlusion",

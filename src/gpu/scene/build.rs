@@ -295,6 +295,12 @@ impl Scene {
             footprint.vertex_bytes,
             readable | wgpu::BufferUsages::VERTEX,
         );
+        let rock_blocks_buf = buffer(
+            ctx,
+            "rock blocks",
+            footprint.rock_block_bytes,
+            wgpu::BufferUsages::STORAGE,
+        );
         let counters_buf = buffer(
             ctx,
             "mesh counters",
@@ -319,6 +325,16 @@ impl Scene {
             &layouts.density,
             &[ring.clone(), output(&density_view, |s| &s.density)],
         );
+        let rock_blocks_bg = bind::group(
+            ctx,
+            "rock blocks",
+            &layouts.rock_blocks,
+            &[
+                ring.clone(),
+                view(&density_view),
+                rock_blocks_buf.as_entire_binding(),
+            ],
+        );
         let occlusion_bg = bind::group(
             ctx,
             "occlusion",
@@ -329,6 +345,7 @@ impl Scene {
                 bind::sampler_resource(&sampler),
                 rays_buf.as_entire_binding(),
                 output(&occlusion_view, |s| &s.occlusion),
+                rock_blocks_buf.as_entire_binding(),
             ],
         );
         let lighting_bg = bind::group(
@@ -397,6 +414,7 @@ impl Scene {
                     &config_ring,
                     &rays_buf,
                     &table_buf,
+                    &rock_blocks_buf,
                     &vertex_buf,
                     &counters_buf,
                     &draw_args_buf,
@@ -433,6 +451,7 @@ impl Scene {
             counters_buf,
             draw_args_buf,
             density_bg,
+            rock_blocks_bg,
             occlusion_bg,
             lighting_bg,
             mesher_bg,

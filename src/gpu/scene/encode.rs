@@ -1,7 +1,9 @@
 //! Recording [`Work`] for the GPU: the config ring of the volume stages, the density, lighting
 //! and mesher passes, the wetness rows a scroll clears, and the timestamps around each stage.
 
-use super::work::{lattice_count, lattice_dims, mesher_blocks, wetness_runs, Work};
+use super::work::{
+    block_dims, lattice_count, lattice_dims, mesher_blocks, wetness_runs, Work, COARSE_STRIDE,
+};
 use super::{Scene, StageTimes};
 use crate::gpu::stages::{VolumeConfig, CONFIG_STRIDE};
 use crate::gpu::GpuContext;
@@ -109,11 +111,17 @@ impl Scene {
             });
             let window = self.window.range();
             let [lx, _, lz] = lattice_dims(self.cfg.dims);
+            // The rock-block flags of the whole volume, which the rays read.
+            let [bx, by, bz] = block_dims(self.cfg.dims);
+            pass.set_pipeline(&self.fixed.rock_blocks);
+            pass.set_bind_group(0, &self.rock_blocks_bg, &[ring(1)]);
+            pass.dispatch_workgroups(bx.div_ceil(4), by.div_ceil(4), bz.div_ceil(4));
             pass.set_pipeline(&self.fixed.occlusion);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
-                // The lattice slices that the slices of `r` interpolate (see occlusion.wgsl).
-                let lo = (r.start - 1).max(window.start);
-                let hi = r.end.min(window.end - 1);
+                // The lattice slices, fine and coarse, that the slices of `r` interpolate (see
+                // occlusion.wgsl).
+                let lo = (r.start - COARSE_STRIDE).max(window.start);
+                let hi = (r.end + COARSE_STRIDE - 1).min(window.end - 1);
                 pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
                 pass.dispatch_workgroups(
                     lx.div_ceil(4),

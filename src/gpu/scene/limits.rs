@@ -7,7 +7,7 @@
 //! is caught by [`crate::gpu::GpuContext::guarded`]'s error scopes.
 
 use super::encode::LIGHTING_RANGES;
-use super::work::{lattice_dims, wetness_dims, Window};
+use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS};
@@ -42,6 +42,8 @@ pub struct Footprint {
     pub lighting_bytes: u64,
     /// The occlusion lattice: `r32float`, about one texel in four.
     pub occlusion_bytes: u64,
+    /// The rock-block flags the occlusion rays read: 4 bytes per 4 x 4 x 4 texels.
+    pub rock_block_bytes: u64,
     /// The mesh's vertex buffer.
     pub vertex_bytes: u64,
     /// The half-resolution wetness volume, 4 bytes a texel.
@@ -64,6 +66,7 @@ impl Footprint {
             self.density_bytes,
             self.lighting_bytes,
             self.occlusion_bytes,
+            self.rock_block_bytes,
             self.vertex_bytes,
             self.wetness_bytes,
             self.fixed_bytes,
@@ -236,6 +239,7 @@ impl SceneConfig {
         let density_bytes = volume_bytes(self.dims, 4).ok_or_else(overflow)?;
         let occlusion_bytes = volume_bytes(lattice_dims(self.dims), 4).ok_or_else(overflow)?;
         let wetness_bytes = volume_bytes(wetness_dims(self.dims), 4).ok_or_else(overflow)?;
+        let rock_block_bytes = volume_bytes(block_dims(self.dims), 4).ok_or_else(overflow)?;
         let slots = Window::centred(y, self.chunk_rows).slots;
         let min_capacity = 3 * u64::from(slots);
         let capacity = match self.vertex_capacity {
@@ -275,6 +279,7 @@ impl SceneConfig {
             density_bytes,
             lighting_bytes: density_bytes,
             occlusion_bytes,
+            rock_block_bytes,
             vertex_bytes,
             wetness_bytes,
             fixed_bytes,
@@ -376,7 +381,7 @@ impl SceneConfig {
                 mib(total),
                 mib(fp.density_bytes),
                 mib(fp.lighting_bytes),
-                mib(fp.occlusion_bytes),
+                mib(fp.occlusion_bytes + fp.rock_block_bytes),
                 mib(fp.vertex_bytes),
                 mib(fp.wetness_bytes),
                 mib(fp.fixed_bytes),

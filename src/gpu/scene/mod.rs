@@ -245,6 +245,7 @@ pub struct Scene {
     counters_buf: wgpu::Buffer,
     draw_args_buf: wgpu::Buffer,
     density_bg: wgpu::BindGroup,
+    rock_blocks_bg: wgpu::BindGroup,
     occlusion_bg: wgpu::BindGroup,
     lighting_bg: wgpu::BindGroup,
     mesher_bg: wgpu::BindGroup,

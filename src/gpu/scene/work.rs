@@ -4,6 +4,9 @@
 
 use std::ops::Range;
 
+/// Texels between coarse occlusion lattice texels (`on_coarse` in shaders/shared/volume.wgsl).
+pub(super) const COARSE_STRIDE: i32 = 4;
+
 /// Which parts of the volume a submission regenerates.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Work {
@@ -138,8 +141,9 @@ impl Window {
             new.start..old.start
         };
         // Occlusion rays reach `margin` rows: rows next to the fresh slices see new rock, and
-        // rows next to the end that was dropped now see air where rock was.
-        let margin = (ray_length_texels.ceil() as i32) + 1;
+        // rows next to the end that was dropped now see air where rock was. The rows around
+        // them interpolate the lattice (fine: 1 row; coarse, away from the surface: 4).
+        let margin = (ray_length_texels.ceil() as i32) + 1 + COARSE_STRIDE;
         let entering = if up {
             (fresh.start - margin).max(new.start)..fresh.end
         } else {
@@ -193,6 +197,12 @@ pub(super) fn lattice_dims([x, y, z]: [u32; 3]) -> [u32; 3] {
 pub(super) fn lattice_count(lo: i32, hi: i32) -> u32 {
     let g = lo - lo.rem_euclid(2);
     ((hi - g + 1) / 2 + 1) as u32
+}
+
+/// Blocks per axis of the rock-block flags (`block_dims` in shaders/shared/rock_blocks.wgsl:
+/// 4 x 4 x 4 texels a block).
+pub(super) fn block_dims(dims: [u32; 3]) -> [u32; 3] {
+    dims.map(|d| d.div_ceil(4))
 }
 
 /// Texels of the half-resolution wetness volume for density `dims` (cell corners: one wetness
@@ -312,12 +322,12 @@ mod tests {
     #[test]
     fn scroll_up_one_slice() {
         let mut w = seed_window();
-        // The seed's rays: 0.2 of 95 cells = 19 texels; margin 20.
+        // The seed's rays: 0.2 of 95 cells = 19 texels; margin 24 (the coarse lattice's 4).
         let work = w.scroll(-126, 19.0);
         assert_eq!(w.range(), -126..130);
         assert_eq!(work.density, Some(129..130));
         assert_eq!(work.dry, Some(129..130));
-        assert_eq!(work.lighting, vec![109..130, -126..-106]);
+        assert_eq!(work.lighting, vec![105..130, -126..-102]);
         assert_eq!(work.chunks, vec![-8, -7, 6, 7, 8]);
     }
 
@@ -326,7 +336,7 @@ mod tests {
         let mut w = seed_window();
         let work = w.scroll(-128, 19.0);
         assert_eq!(work.density, Some(-128..-127));
-        assert_eq!(work.lighting, vec![-128..-107, 108..128]);
+        assert_eq!(work.lighting, vec![-128..-103, 104..128]);
         // Chunk -9 would hold the gradient's row below the window: not visible, not meshed.
         assert_eq!(work.chunks, vec![-8, -7, 6, 7]);
     }

@@ -1,0 +1,28 @@
+// Rock-block stage (the lighting stage's first pass): one flag per block of 4 x 4 x 4 texels
+// of the density volume (shared/rock_blocks), set when any density the block's trilinear
+// samples can reach is positive: the block's texels plus the next texel on each axis (clamped
+// on X and Z, rows wrapping on Y like the density sampler's). The whole volume each time the
+// lighting stage runs: 125 loads per block, far less than one ray per texel.
+
+//#import shared/volume
+//#import shared/rock_blocks
+
+@group(0) @binding(0) var<uniform> cfg: VolumeConfig;
+@group(0) @binding(1) var density_tex: texture_3d<f32>;
+@group(0) @binding(2) var<storage, read_write> rock_blocks: array<u32>;
+
+@compute @workgroup_size(4, 4, 4)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let n = block_dims(cfg.dims);
+    if any(id >= n) {
+        return;
+    }
+    var rock = false;
+    for (var k = 0u; k < 125u; k++) {
+        let o = vec3<u32>(k % 5u, (k / 5u) % 5u, k / 25u);
+        let t = id * BLOCK + o;
+        let c = vec3<u32>(min(t.x, cfg.dims.x - 1u), t.y % cfg.dims.y, min(t.z, cfg.dims.z - 1u));
+        rock = rock || textureLoad(density_tex, vec3<i32>(c), 0).x > 0.0;
+    }
+    rock_blocks[(id.z * n.y + id.y) * n.x + id.x] = select(0u, 1u, rock);
+}

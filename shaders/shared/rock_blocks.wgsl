@@ -1,0 +1,48 @@
+// The rock-block flags: the density volume in blocks of BLOCK^3 texels (texel rows, so world
+// slices wrap into them as they do into the rows), a block flagged when a trilinear sample whose
+// lower corner lies in it can see a positive density (shaders/rock_blocks.wgsl). An occlusion
+// ray crosses a clear block without sampling it: the same hits as sampling every step, at a
+// load per block. Index (z * n.y + y) * n.x + x for n = block_dims(dims). The importing stage
+// declares `cfg: VolumeConfig` and `rock_blocks: array<u32>`.
+
+const BLOCK: u32 = 4u;
+
+fn block_dims(dims: vec3<u32>) -> vec3<u32> {
+    return (dims + vec3<u32>(BLOCK - 1u)) / BLOCK;
+}
+
+// Where a ray from p (texel space: x, world slice, z) in steps of `ray_step` stands at sample
+// i, whose position q lies in the held window: .x = whether q's block is clear of rock, .y =
+// the first sample index at or after which the ray may have left the block (at least i + 1,
+// never past the block's true exit).
+fn ray_block(p: vec3<f32>, ray_step: vec3<f32>, q: vec3<f32>, i: u32) -> vec2<u32> {
+    let f = floor(q);
+    let c = vec3<i32>(
+        clamp(i32(f.x), 0, i32(cfg.dims.x) - 1),
+        i32(wrap_row(i32(f.y), cfg.dims.y)),
+        clamp(i32(f.z), 0, i32(cfg.dims.z) - 1),
+    );
+    let b = vec3<u32>(c) / BLOCK;
+    let n = block_dims(cfg.dims);
+    let clear = rock_blocks[(b.z * n.y + b.y) * n.x + b.x] == 0u;
+    // The block's extent in texel space; the blocks on the X and Z faces reach on outwards
+    // (the sampler clamps there), the rows' block is placed at q's world slice.
+    let lo_c = vec3<f32>(b * BLOCK);
+    let hi_c = min(lo_c + f32(BLOCK), vec3<f32>(cfg.dims));
+    let big = 1e30;
+    let y0 = f.y - f32(c.y) + lo_c.y;
+    let lo = vec3<f32>(select(lo_c.x, -big, b.x == 0u), y0, select(lo_c.z, -big, b.z == 0u));
+    let hi = vec3<f32>(
+        select(hi_c.x, big, b.x + 1u >= n.x),
+        y0 + hi_c.y - lo_c.y,
+        select(hi_c.z, big, b.z + 1u >= n.z),
+    );
+    // Steps until the ray leaves the box on each axis; the smallest, less a margin for
+    // rounding, rounded up.
+    let inv = 1.0 / select(ray_step, vec3<f32>(1e-30), ray_step == vec3<f32>(0.0));
+    let to_face = select((lo - p) * inv, (hi - p) * inv, ray_step > vec3<f32>(0.0));
+    let t = select(to_face, vec3<f32>(big), ray_step == vec3<f32>(0.0));
+    let exit = min(min(t.x, t.y), min(t.z, 1e6));
+    let next = max(u32(max(ceil(exit - 1e-3), 0.0)), i + 1u);
+    return vec2<u32>(select(0u, 1u, clear), next);
+}
