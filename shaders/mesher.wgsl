@@ -7,7 +7,7 @@
 // no thread idles while a neighbour loops over its triangles. A vertex is interpolated on its
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
 // lighting volume at the edge's air corner. The slot's counter keeps the true total, so
-// overflow past `vertex_capacity` is reported, never silent. `finalize` turns counters into
+// overflow past the slot's capacity is reported, never silent. `finalize` turns counters into
 // indirect draws. Vertices are stored packed (shared/vertex: 16 bytes); keep the tables'
 // layout in sync with mc::gpu_table.
 
@@ -21,6 +21,9 @@
 @group(0) @binding(4) var<storage, read_write> vertices: array<PackedVertex>;
 @group(0) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> draw_args: array<u32>;
+// Per slot: its first vertex in `vertices` and its capacity (slots are sized by the chunks
+// they held, src/gpu/scene/build.rs `fit_mesh`).
+@group(0) @binding(7) var<storage, read> slot_ranges: array<vec2<u32>>;
 
 const TRI_STRIDE: u32 = 24u;
 
@@ -36,6 +39,7 @@ var<workgroup> wg_packed: atomic<u32>;
 var<workgroup> wg_cells: array<vec3<u32>, WORKGROUP * MAX_ROWS_PER_THREAD>;
 // Where the workgroup's vertices start: its slot's first vertex, and its own within the slot.
 var<workgroup> wg_slot_start: u32;
+var<workgroup> wg_slot_capacity: u32;
 var<workgroup> wg_first: u32;
 
 fn corner_offset(c: u32) -> vec3<i32> {
@@ -121,7 +125,8 @@ fn main(
     let total = packed >> 16u;
     if lid == 0u && total > 0u {
         let slot = wrap_row(floor_div(block, cfg.chunk_rows), cfg.slots);
-        wg_slot_start = slot * cfg.vertex_capacity;
+        wg_slot_start = slot_ranges[slot].x;
+        wg_slot_capacity = slot_ranges[slot].y;
         wg_first = atomicAdd(&counters[slot], total);
     }
     workgroupBarrier();
@@ -130,7 +135,7 @@ fn main(
     var edge_b = array<u32, 12>(1u, 3u, 5u, 7u, 2u, 3u, 6u, 7u, 4u, 5u, 6u, 7u);
     for (var i = lid; i < total; i += WORKGROUP) {
         let index = wg_first + i;
-        if index >= cfg.vertex_capacity {
+        if index >= wg_slot_capacity {
             break;
         }
         // The listed cell holding vertex i: the last entry whose first vertex is <= i.
@@ -179,8 +184,8 @@ fn finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let n = atomicLoad(&counters[slot]);
-    draw_args[slot * 4u + 0u] = min(n, cfg.vertex_capacity);
+    draw_args[slot * 4u + 0u] = min(n, slot_ranges[slot].y);
     draw_args[slot * 4u + 1u] = 1u;
-    draw_args[slot * 4u + 2u] = slot * cfg.vertex_capacity;
+    draw_args[slot * 4u + 2u] = slot_ranges[slot].x;
     draw_args[slot * 4u + 3u] = 0u;
 }

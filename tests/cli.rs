@@ -321,7 +321,7 @@ fn a_volume_beyond_the_gpu_memory_is_refused_with_the_figures() {
 fn huge_vertex_capacities_are_refused_with_their_true_size() {
     let out = temp_dir("mesh-capacity").join("x.glb");
     let o = out.to_str().unwrap();
-    for n in ["576460752303423488", "18446744073709551615"] {
+    for n in ["1152921504606846976", "18446744073709551615"] {
         let (code, text) = refused(&[
             "mesh",
             "graphs/caves.ron",

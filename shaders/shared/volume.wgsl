@@ -21,7 +21,7 @@ struct VolumeConfig {
     samples: u32,
     // Lighting: number of rays.
     rays: u32,
-    // Mesher: vertex capacity of one chunk slot.
+    // Mesher: the largest chunk slot's capacity (each slot's own is in the mesher's slot_ranges).
     vertex_capacity: u32,
     // Mesher: number of chunk slots.
     slots: u32,

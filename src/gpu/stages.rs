@@ -175,6 +175,7 @@ impl Layouts {
                     storage(false, compute),
                     storage(false, compute),
                     storage(false, compute),
+                    storage(true, compute),
                 ],
             ),
             frame: layout("frame", &[uniform(wgpu::ShaderStages::VERTEX_FRAGMENT)]),

@@ -63,13 +63,13 @@ pub(super) fn params_buffer(
 }
 
 /// The mesher's bind group: the config ring, the density and lighting volumes, the marching
-/// cubes table, the vertices, the per-slot counters and the indirect draws.
+/// cubes table, the vertices, the per-slot counters, the indirect draws and the slot ranges.
 fn mesher_group(
     ctx: &GpuContext,
     layouts: &Layouts,
     config_ring: &wgpu::Buffer,
     [density, lighting]: [&wgpu::TextureView; 2],
-    [table, vertices, counters, draws]: [&wgpu::Buffer; 4],
+    [table, vertices, counters, draws, ranges]: [&wgpu::Buffer; 5],
 ) -> wgpu::BindGroup {
     let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
         buffer: config_ring,
@@ -88,48 +88,75 @@ fn mesher_group(
             vertices.as_entire_binding(),
             counters.as_entire_binding(),
             draws.as_entire_binding(),
+            ranges.as_entire_binding(),
         ],
     )
 }
 
-/// Vertices a grown mesh slot holds: what the fullest chunk needs plus a quarter (so the next
-/// edit has room), and at least half again the old capacity (so growing stays geometric),
-/// rounded up to 256.
+/// Vertices a grown mesh slot holds: what its chunk needs plus a quarter (so the next edit has
+/// room), and at least half again the old capacity (so growing stays geometric), rounded up to
+/// 256.
 pub(super) fn grown_slot_capacity(needed: u64, old: u64) -> u64 {
     let want = (needed + needed / 4).max(old + old / 2);
     want.div_ceil(256) * 256
 }
 
+/// Slot ranges (first vertex, capacity) laid end to end for `capacities`.
+pub(super) fn slot_ranges(capacities: &[u32]) -> Vec<[u32; 2]> {
+    let mut start = 0u32;
+    capacities
+        .iter()
+        .map(|c| {
+            let r = [start, *c];
+            start = start.saturating_add(*c);
+            r
+        })
+        .collect()
+}
+
 impl Scene {
     /// Sizes the mesh buffer to the surface: reads the chunks' vertex counters (a wait) and, if
-    /// any chunk did not fit its slot, reallocates every slot at [`grown_slot_capacity`] and
-    /// re-meshes the visible chunks. Returns whether it grew. A capacity given in the config
-    /// ([`SceneConfig::vertex_capacity`]) is kept as it is (overflow is then reported by
-    /// [`Scene::mesh_stats`]); so is one the adapter or the memory budget cannot raise.
+    /// any chunk did not fit its slot, grows those slots to [`grown_slot_capacity`], lays the
+    /// slots out anew in a new buffer and re-meshes the visible chunks. Each slot is sized by
+    /// the chunks it held, so the buffer follows the surface actually present. Returns whether
+    /// it grew. A capacity given in the config ([`SceneConfig::vertex_capacity`]) is kept as it
+    /// is (overflow is then reported by [`Scene::mesh_stats`]); so is one the adapter or the
+    /// memory budget cannot raise.
     pub fn fit_mesh(&mut self, ctx: &GpuContext) -> Result<bool, GpuError> {
         if self.cfg.vertex_capacity.is_some() {
             return Ok(false);
         }
-        let stats = self.mesh_stats(ctx)?;
-        if stats.overflowed_chunks == 0 {
+        let counters = self.counters(ctx)?;
+        let mut grew = false;
+        let capacities: Vec<u64> = self
+            .slot_ranges
+            .iter()
+            .zip(&counters)
+            .map(|([_, cap], n)| {
+                let (cap, n) = (u64::from(*cap), u64::from(*n));
+                if n > cap {
+                    grew = true;
+                    grown_slot_capacity(n, cap)
+                } else {
+                    cap
+                }
+            })
+            .collect();
+        if !grew {
             return Ok(false);
         }
-        let needed = self.fullest_chunk(ctx)?;
-        let slots = u64::from(self.window.slots);
+        let total: u64 = capacities.iter().sum();
         let limits = ctx.device.limits();
         let max_buf = limits
             .max_buffer_size
             .min(limits.max_storage_buffer_binding_size);
         let budget = MemoryBudget::for_adapter(&ctx.info)?;
-        let old = u64::from(self.slot_capacity);
         let others = self.memory_bytes - self.vertex_buf.size();
-        let room = budget.bytes.saturating_sub(others).min(max_buf) / (slots * VERTEX_BYTES);
-        let capacity = grown_slot_capacity(needed, old)
-            .min(room)
+        let room = (budget.bytes.saturating_sub(others).min(max_buf) / VERTEX_BYTES)
             .min(u64::from(u32::MAX));
-        if capacity <= old {
+        if total > room {
             log::warn!(
-                "the mesh needs {needed} vertices in one chunk; its buffer cannot grow past {old} a chunk on this adapter and budget"
+                "the mesh needs {total} vertices with room to grow; this adapter and budget hold {room}"
             );
             return Ok(false);
         }
@@ -137,13 +164,20 @@ impl Scene {
             Ok(buffer(
                 ctx,
                 "mesh vertices",
-                capacity * slots * VERTEX_BYTES,
+                total.max(1) * VERTEX_BYTES,
                 wgpu::BufferUsages::STORAGE
                     | wgpu::BufferUsages::COPY_SRC
                     | wgpu::BufferUsages::VERTEX,
             ))
         })?;
         self.memory_bytes = others + vertex_buf.size();
+        let capacities: Vec<u32> = capacities.iter().map(|c| *c as u32).collect();
+        self.slot_ranges = slot_ranges(&capacities);
+        ctx.queue.write_buffer(
+            &self.slot_ranges_buf,
+            0,
+            bytemuck::cast_slice(&self.slot_ranges),
+        );
         self.mesher_bg = mesher_group(
             ctx,
             &self.layouts,
@@ -154,16 +188,16 @@ impl Scene {
                 &vertex_buf,
                 &self.counters_buf,
                 &self.draw_args_buf,
+                &self.slot_ranges_buf,
             ],
         );
         self.vertex_buf = vertex_buf;
-        self.slot_capacity = capacity as u32;
         let work = Work {
             chunks: self.window.visible_chunks().collect(),
             ..Default::default()
         };
         self.submit(ctx, &work, false);
-        log::debug!("mesh buffer grown to {capacity} vertices a chunk ({needed} needed)");
+        log::debug!("mesh buffer grown to {total} vertices");
         Ok(true)
     }
 }
@@ -359,12 +393,24 @@ impl Scene {
                 output(&lighting_view, |s| &s.lighting),
             ],
         );
+        let slot_ranges = slot_ranges(&vec![slot_capacity; slots as usize]);
+        let slot_ranges_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh slot ranges"),
+            contents: bytemuck::cast_slice(&slot_ranges),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        });
         let mesher_bg = mesher_group(
             ctx,
             &layouts,
             &config_ring,
             [&density_view, &lighting_view],
-            [&table_buf, &vertex_buf, &counters_buf, &draw_args_buf],
+            [
+                &table_buf,
+                &vertex_buf,
+                &counters_buf,
+                &draw_args_buf,
+                &slot_ranges_buf,
+            ],
         );
         let frame_buf = buffer(
             ctx,
@@ -418,6 +464,7 @@ impl Scene {
                     &vertex_buf,
                     &counters_buf,
                     &draw_args_buf,
+                    &slot_ranges_buf,
                     &frame_buf,
                     &wet_buf,
                     &wet_uniform,
@@ -431,7 +478,8 @@ impl Scene {
         let scene = Scene {
             voxel_size,
             window,
-            slot_capacity,
+            slot_ranges,
+            slot_ranges_buf,
             layouts,
             fixed,
             graph,

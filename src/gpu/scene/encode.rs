@@ -28,7 +28,7 @@ impl Scene {
             ray_length: self.ray_length(),
             samples: self.cfg.samples,
             rays: self.cfg.rays,
-            vertex_capacity: self.slot_capacity,
+            vertex_capacity: self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0),
             chunk_rows: self.cfg.chunk_rows,
             slots: self.window.slots,
             rows_per_thread: self.window.rows_per_thread(),

@@ -49,7 +49,7 @@ pub struct Footprint {
     /// The half-resolution wetness volume, 4 bytes a texel.
     pub wetness_bytes: u64,
     /// What does not grow with the dims: the baked rock textures, the marching-cubes table, the
-    /// uniforms and the per-chunk counters and draws.
+    /// uniforms and the per-chunk counters, draws and slot ranges.
     pub fixed_bytes: u64,
     /// Vertices one chunk slot of the mesh holds.
     pub slot_capacity: u64,
@@ -272,7 +272,7 @@ impl SceneConfig {
             + mc::gpu_table().len() as u64 * 4
             + CONFIG_STRIDE * u64::from(ring_slots)
             + MAX_RAYS as u64 * 16
-            + u64::from(slots) * (4 + 16)
+            + u64::from(slots) * (4 + 16 + 8)
             + std::mem::size_of::<FrameUniform>() as u64
             + std::mem::size_of::<WetVolumeUniform>() as u64;
         Ok(Footprint {

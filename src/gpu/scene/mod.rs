@@ -224,7 +224,9 @@ pub struct Scene {
     cfg: SceneConfig,
     voxel_size: f32,
     window: Window,
-    slot_capacity: u32,
+    /// Per mesh slot: its first vertex and capacity (the mesher's `slot_ranges`).
+    slot_ranges: Vec<[u32; 2]>,
+    slot_ranges_buf: wgpu::Buffer,
     layouts: Layouts,
     fixed: FixedPipelines,
     graph: GraphPipelines,
@@ -400,10 +402,15 @@ impl Scene {
             .into_iter()
             .map(build::texture_bytes)
             .sum::<u64>()
-            + [&self.vertex_buf, &self.counters_buf, &self.draw_args_buf]
-                .into_iter()
-                .map(wgpu::Buffer::size)
-                .sum::<u64>()
+            + [
+                &self.vertex_buf,
+                &self.counters_buf,
+                &self.draw_args_buf,
+                &self.slot_ranges_buf,
+            ]
+            .into_iter()
+            .map(wgpu::Buffer::size)
+            .sum::<u64>()
             + self.staging_bytes()
     }
 

@@ -14,7 +14,7 @@ use crate::volume::Volume;
 use wgpu::util::DeviceExt;
 
 impl Scene {
-    fn counters(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
+    pub(super) fn counters(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
         let raw = read_buffer(
             ctx,
             &self.counters_buf,
@@ -28,13 +28,16 @@ impl Scene {
     /// Vertex counts of the mesh (reads a few bytes back).
     pub fn mesh_stats(&self, ctx: &GpuContext) -> Result<MeshStats, GpuError> {
         let counters = self.counters(ctx)?;
-        let cap = u64::from(self.slot_capacity);
         let mut s = MeshStats {
-            capacity: cap * u64::from(self.window.slots),
+            capacity: self.slot_ranges.iter().map(|r| u64::from(r[1])).sum(),
             ..Default::default()
         };
         for chunk in self.window.visible_chunks() {
-            let n = u64::from(counters[self.window.slot_of(chunk) as usize]);
+            let slot = self.window.slot_of(chunk) as usize;
+            let (n, cap) = (
+                u64::from(counters[slot]),
+                u64::from(self.slot_ranges[slot][1]),
+            );
             s.needed += n;
             s.vertices += n.min(cap);
             if n > cap {
@@ -44,26 +47,16 @@ impl Scene {
         Ok(s)
     }
 
-    /// Vertices the fullest visible chunk needs (reads the counters back).
-    pub(super) fn fullest_chunk(&self, ctx: &GpuContext) -> Result<u64, GpuError> {
-        let counters = self.counters(ctx)?;
-        Ok(self
-            .window
-            .visible_chunks()
-            .map(|c| u64::from(counters[self.window.slot_of(c) as usize]))
-            .max()
-            .unwrap_or(0))
-    }
-
     /// The mesh read back: every visible chunk's triangles, bottom chunk first, unpacked.
     pub fn read_mesh(&self, ctx: &GpuContext) -> Result<Vec<Vertex>, GpuError> {
         let counters = self.counters(ctx)?;
         let stride = std::mem::size_of::<PackedVertex>() as u64;
         let mut out = Vec::new();
         for chunk in self.window.visible_chunks() {
-            let slot = self.window.slot_of(chunk);
-            let n = u64::from(counters[slot as usize].min(self.slot_capacity));
-            let at = u64::from(slot) * u64::from(self.slot_capacity) * stride;
+            let slot = self.window.slot_of(chunk) as usize;
+            let [start, cap] = self.slot_ranges[slot];
+            let n = u64::from(counters[slot].min(cap));
+            let at = u64::from(start) * stride;
             let raw = read_buffer(ctx, &self.vertex_buf, at, n * stride, "mesh")?;
             // Read-back bytes carry no alignment guarantee: copy rather than cast in place.
             let packed = bytemuck::pod_collect_to_vec::<u8, PackedVertex>(&raw);
