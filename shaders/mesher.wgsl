@@ -7,26 +7,23 @@
 // no thread idles while a neighbour loops over its triangles. A vertex is interpolated on its
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
 // lighting volume at the edge's air corner. The slot's counter keeps the true total, so
-// overflow past `vertex_capacity` is reported, never silent. `finalize` turns counters into
-// indirect draws. Keep Vertex in sync with src/gpu/mc.rs and the tables' layout with
-// mc::gpu_table.
+// overflow past the slot's capacity is reported, never silent. `finalize` turns counters into
+// indirect draws. Vertices are stored packed (shared/vertex: 16 bytes); keep the tables'
+// layout in sync with mc::gpu_table.
 
 //#import shared/volume
-
-struct Vertex {
-    position: vec3<f32>,
-    occlusion: f32,
-    normal: vec3<f32>,
-    pad: f32,
-}
+//#import shared/vertex
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var lighting_tex: texture_3d<f32>;
 @group(0) @binding(3) var<storage, read> mc_table: array<i32>;
-@group(0) @binding(4) var<storage, read_write> vertices: array<Vertex>;
+@group(0) @binding(4) var<storage, read_write> vertices: array<PackedVertex>;
 @group(0) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
 @group(0) @binding(6) var<storage, read_write> draw_args: array<u32>;
+// Per slot: its first vertex in `vertices` and its capacity (slots are sized by the chunks
+// they held, src/gpu/scene/build.rs `fit_mesh`).
+@group(0) @binding(7) var<storage, read> slot_ranges: array<vec2<u32>>;
 
 const TRI_STRIDE: u32 = 24u;
 
@@ -42,6 +39,7 @@ var<workgroup> wg_packed: atomic<u32>;
 var<workgroup> wg_cells: array<vec3<u32>, WORKGROUP * MAX_ROWS_PER_THREAD>;
 // Where the workgroup's vertices start: its slot's first vertex, and its own within the slot.
 var<workgroup> wg_slot_start: u32;
+var<workgroup> wg_slot_capacity: u32;
 var<workgroup> wg_first: u32;
 
 fn corner_offset(c: u32) -> vec3<i32> {
@@ -127,7 +125,8 @@ fn main(
     let total = packed >> 16u;
     if lid == 0u && total > 0u {
         let slot = wrap_row(floor_div(block, cfg.chunk_rows), cfg.slots);
-        wg_slot_start = slot * cfg.vertex_capacity;
+        wg_slot_start = slot_ranges[slot].x;
+        wg_slot_capacity = slot_ranges[slot].y;
         wg_first = atomicAdd(&counters[slot], total);
     }
     workgroupBarrier();
@@ -136,7 +135,7 @@ fn main(
     var edge_b = array<u32, 12>(1u, 3u, 5u, 7u, 2u, 3u, 6u, 7u, 4u, 5u, 6u, 7u);
     for (var i = lid; i < total; i += WORKGROUP) {
         let index = wg_first + i;
-        if index >= cfg.vertex_capacity {
+        if index >= wg_slot_capacity {
             break;
         }
         // The listed cell holding vertex i: the last entry whose first vertex is <= i.
@@ -167,12 +166,12 @@ fn main(
         let ga = gradient(ca);
         let g = ga + t * (gradient(cb) - ga);
         let len = length(g);
-        var v: Vertex;
-        v.position = texel_world(q.x, q.y, q.z, cfg.voxel_size);
-        v.normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
-        v.occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
-        v.pad = 0.0;
-        vertices[wg_slot_start + index] = v;
+        let normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
+        let occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
+        vertices[wg_slot_start + index] = PackedVertex(
+            texel_world(q.x, q.y, q.z, cfg.voxel_size),
+            pack_normal_occlusion(normal, occlusion),
+        );
     }
 }
 
@@ -185,8 +184,8 @@ fn finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
         return;
     }
     let n = atomicLoad(&counters[slot]);
-    draw_args[slot * 4u + 0u] = min(n, cfg.vertex_capacity);
+    draw_args[slot * 4u + 0u] = min(n, slot_ranges[slot].y);
     draw_args[slot * 4u + 1u] = 1u;
-    draw_args[slot * 4u + 2u] = slot * cfg.vertex_capacity;
+    draw_args[slot * 4u + 2u] = slot_ranges[slot].x;
     draw_args[slot * 4u + 3u] = 0u;
 }

@@ -100,6 +100,8 @@ fn volume_out(ctx: &GpuContext, format: wgpu::TextureFormat) -> bind::Slot {
 pub struct Layouts {
     pub params: wgpu::BindGroupLayout,
     pub density: wgpu::BindGroupLayout,
+    /// The rock-block pass (shaders/rock_blocks.wgsl).
+    pub rock_blocks: wgpu::BindGroupLayout,
     pub occlusion: wgpu::BindGroupLayout,
     pub lighting: wgpu::BindGroupLayout,
     pub mesher: wgpu::BindGroupLayout,
@@ -135,6 +137,14 @@ impl Layouts {
                 "density",
                 &[uniform_dynamic(compute), volume_out(ctx, DENSITY_FORMAT)],
             ),
+            rock_blocks: layout(
+                "rock blocks",
+                &[
+                    uniform_dynamic(compute),
+                    volume(compute),
+                    storage(false, compute),
+                ],
+            ),
             occlusion: layout(
                 "occlusion",
                 &[
@@ -143,6 +153,7 @@ impl Layouts {
                     bind::sampler(density_sampler, compute),
                     uniform(compute),
                     volume_out(ctx, OCCLUSION_FORMAT),
+                    storage(true, compute),
                 ],
             ),
             lighting: layout(
@@ -164,6 +175,7 @@ impl Layouts {
                     storage(false, compute),
                     storage(false, compute),
                     storage(false, compute),
+                    storage(true, compute),
                 ],
             ),
             frame: layout("frame", &[uniform(wgpu::ShaderStages::VERTEX_FRAGMENT)]),
@@ -224,6 +236,7 @@ pub(super) fn compute_pipeline(
 
 /// The graph-independent pipelines.
 pub struct FixedPipelines {
+    pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
     pub mesher: wgpu::ComputePipeline,
@@ -244,11 +257,12 @@ pub struct GraphPipelines {
     rock_source: String,
 }
 
-/// The rock renderer's vertex layout: the mesher's vertices.
+/// The rock renderer's vertex layout: the mesher's packed vertices (position, and the word of
+/// normal and occlusion that shaders/shared/vertex.wgsl unpacks).
 pub(super) const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
-    array_stride: std::mem::size_of::<crate::volume::mc::Vertex>() as u64,
+    array_stride: std::mem::size_of::<crate::volume::mc::PackedVertex>() as u64,
     step_mode: wgpu::VertexStepMode::Vertex,
-    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32, 2 => Float32x3],
+    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
 };
 
 fn rock_pipeline(
@@ -302,14 +316,61 @@ fn volume_imports<'a>(
         .collect()
 }
 
+/// The brute-force occlusion of shaders/occlusion_reference.wgsl (the seed's march at every
+/// texel, the yardstick of the lighting stage's occlusion) and its bind group layout: config,
+/// density, its sampler, the rays and an output buffer.
+pub(super) fn reference_occlusion_pipeline(
+    ctx: &GpuContext,
+    lib: &ShaderLibrary,
+) -> Result<(wgpu::ComputePipeline, wgpu::BindGroupLayout), GpuError> {
+    let compute = wgpu::ShaderStages::COMPUTE;
+    let sampler = if ctx.float32_filterable {
+        wgpu::SamplerBindingType::Filtering
+    } else {
+        wgpu::SamplerBindingType::NonFiltering
+    };
+    let layout = bind::layout(
+        ctx,
+        "reference occlusion",
+        &[
+            bind::uniform(compute),
+            bind::texture(
+                wgpu::TextureViewDimension::D3,
+                ctx.float32_filterable,
+                compute,
+            ),
+            bind::sampler(sampler, compute),
+            bind::uniform(compute),
+            bind::storage(false, compute),
+        ],
+    );
+    let source = lib.resolve("occlusion_reference", &volume_imports(ctx, lib)?)?;
+    let pipeline = compute_pipeline(
+        ctx,
+        "reference occlusion",
+        &source,
+        &[Some(&layout)],
+        "main",
+    )?;
+    Ok((pipeline, layout))
+}
+
 impl FixedPipelines {
     pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
+        let rock_blocks = lib.resolve("rock_blocks", &[])?;
         let occlusion = lib.resolve("occlusion", &outputs)?;
         let lighting = lib.resolve("lighting", &outputs)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
+            rock_blocks: compute_pipeline(
+                ctx,
+                "rock blocks",
+                &rock_blocks,
+                &[Some(&l.rock_blocks)],
+                "main",
+            )?,
             occlusion: compute_pipeline(
                 ctx,
                 "occlusion",

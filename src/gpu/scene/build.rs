@@ -1,9 +1,9 @@
 //! Making a [`Scene`]: the adapter checks (`limits`), then every texture, buffer and bind group
 //! of the volume stages and the rock renderer, then the first rebuild, each inside error scopes.
 
-use super::limits::{Footprint, MemoryBudget};
+use super::limits::{Footprint, MemoryBudget, VERTEX_BYTES};
 use super::work::{lattice_dims, wetness_dims, Window};
-use super::{Quality, Scene, SceneConfig};
+use super::{Quality, Scene, SceneConfig, Work};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::gpu::bind::{self, view};
 use crate::gpu::rock_textures::RockTextures;
@@ -62,8 +62,167 @@ pub(super) fn params_buffer(
     (buf, bg)
 }
 
+/// The mesher's bind group: the config ring, the density and lighting volumes, the marching
+/// cubes table, the vertices, the per-slot counters, the indirect draws and the slot ranges.
+fn mesher_group(
+    ctx: &GpuContext,
+    layouts: &Layouts,
+    config_ring: &wgpu::Buffer,
+    [density, lighting]: [&wgpu::TextureView; 2],
+    [table, vertices, counters, draws, ranges]: [&wgpu::Buffer; 5],
+) -> wgpu::BindGroup {
+    let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+        buffer: config_ring,
+        offset: 0,
+        size: wgpu::BufferSize::new(std::mem::size_of::<VolumeConfig>() as u64),
+    });
+    bind::group(
+        ctx,
+        "mesher",
+        &layouts.mesher,
+        &[
+            ring,
+            view(density),
+            view(lighting),
+            table.as_entire_binding(),
+            vertices.as_entire_binding(),
+            counters.as_entire_binding(),
+            draws.as_entire_binding(),
+            ranges.as_entire_binding(),
+        ],
+    )
+}
+
+/// Vertices a grown mesh slot holds: what its chunk needs plus a quarter (so the next edit has
+/// room), and at least half again the old capacity (so growing stays geometric), rounded up to
+/// 256.
+pub(super) fn grown_slot_capacity(needed: u64, old: u64) -> u64 {
+    let want = (needed + needed / 4).max(old + old / 2);
+    want.div_ceil(256) * 256
+}
+
+/// Slot ranges (first vertex, capacity) laid end to end for `capacities`.
+pub(super) fn slot_ranges(capacities: &[u32]) -> Vec<[u32; 2]> {
+    let mut start = 0u32;
+    capacities
+        .iter()
+        .map(|c| {
+            let r = [start, *c];
+            start = start.saturating_add(*c);
+            r
+        })
+        .collect()
+}
+
+impl Scene {
+    /// Sizes the mesh buffer to the surface: reads the chunks' vertex counters (a wait) and, if
+    /// any chunk did not fit its slot, grows those slots to [`grown_slot_capacity`], lays the
+    /// slots out anew in a new buffer and re-meshes the visible chunks. Each slot is sized by
+    /// the chunks it held, so the buffer follows the surface actually present. Returns whether
+    /// it grew. A capacity given in the config ([`SceneConfig::vertex_capacity`]) is kept as it
+    /// is (overflow is then reported by [`Scene::mesh_stats`]); so is one the adapter or the
+    /// memory budget cannot raise.
+    pub fn fit_mesh(&mut self, ctx: &GpuContext) -> Result<bool, GpuError> {
+        if self.cfg.vertex_capacity.is_some() {
+            return Ok(false);
+        }
+        let counters = self.counters(ctx)?;
+        let mut grew = false;
+        let capacities: Vec<u64> = self
+            .slot_ranges
+            .iter()
+            .zip(&counters)
+            .map(|([_, cap], n)| {
+                let (cap, n) = (u64::from(*cap), u64::from(*n));
+                if n > cap {
+                    grew = true;
+                    grown_slot_capacity(n, cap)
+                } else {
+                    cap
+                }
+            })
+            .collect();
+        if !grew {
+            return Ok(false);
+        }
+        let total: u64 = capacities.iter().sum();
+        let limits = ctx.device.limits();
+        let max_buf = limits
+            .max_buffer_size
+            .min(limits.max_storage_buffer_binding_size);
+        let budget = MemoryBudget::for_adapter(&ctx.info)?;
+        let others = self.memory_bytes - self.vertex_buf.size();
+        let room = (budget.bytes.saturating_sub(others).min(max_buf) / VERTEX_BYTES)
+            .min(u64::from(u32::MAX));
+        if total > room {
+            log::warn!(
+                "the mesh needs {total} vertices with room to grow; this adapter and budget hold {room}"
+            );
+            return Ok(false);
+        }
+        let vertex_buf = ctx.guarded("growing the mesh buffer", || {
+            Ok(buffer(
+                ctx,
+                "mesh vertices",
+                total.max(1) * VERTEX_BYTES,
+                wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_SRC
+                    | wgpu::BufferUsages::VERTEX,
+            ))
+        })?;
+        self.memory_bytes = others + vertex_buf.size();
+        let capacities: Vec<u32> = capacities.iter().map(|c| *c as u32).collect();
+        self.slot_ranges = slot_ranges(&capacities);
+        ctx.queue.write_buffer(
+            &self.slot_ranges_buf,
+            0,
+            bytemuck::cast_slice(&self.slot_ranges),
+        );
+        self.mesher_bg = mesher_group(
+            ctx,
+            &self.layouts,
+            &self.config_ring,
+            [&self.density_view, &self.lighting_view],
+            [
+                &self.table_buf,
+                &vertex_buf,
+                &self.counters_buf,
+                &self.draw_args_buf,
+                &self.slot_ranges_buf,
+            ],
+        );
+        self.vertex_buf = vertex_buf;
+        let work = Work {
+            chunks: self.window.visible_chunks().collect(),
+            ..Default::default()
+        };
+        self.submit(ctx, &work, false);
+        log::debug!("mesh buffer grown to {total} vertices");
+        Ok(true)
+    }
+}
+
+/// The occlusion rays' density sampler: trilinear where the adapter filters r32float, clamped
+/// on X and Z, repeating on Y (the rows wrap).
+pub(super) fn density_sampler(ctx: &GpuContext) -> wgpu::Sampler {
+    let filter = if ctx.float32_filterable {
+        wgpu::FilterMode::Linear
+    } else {
+        wgpu::FilterMode::Nearest
+    };
+    ctx.device.create_sampler(&wgpu::SamplerDescriptor {
+        label: Some("density"),
+        address_mode_u: wgpu::AddressMode::ClampToEdge,
+        address_mode_v: wgpu::AddressMode::Repeat,
+        address_mode_w: wgpu::AddressMode::ClampToEdge,
+        mag_filter: filter,
+        min_filter: filter,
+        ..Default::default()
+    })
+}
+
 /// Bytes of mip level 0 of a texture, as allocated.
-fn texture_bytes(t: &wgpu::Texture) -> u64 {
+pub(super) fn texture_bytes(t: &wgpu::Texture) -> u64 {
     let texel = t.format().block_copy_size(None).unwrap_or(0);
     [t.width(), t.height(), t.depth_or_array_layers(), texel]
         .iter()
@@ -142,20 +301,7 @@ impl Scene {
             Some(s) => staged(s).binding(),
             None => view(texture),
         };
-        let filter = if ctx.float32_filterable {
-            wgpu::FilterMode::Linear
-        } else {
-            wgpu::FilterMode::Nearest
-        };
-        let sampler = d.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("density"),
-            address_mode_u: wgpu::AddressMode::ClampToEdge,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::ClampToEdge,
-            mag_filter: filter,
-            min_filter: filter,
-            ..Default::default()
-        });
+        let sampler = density_sampler(ctx);
         let ring_slots = footprint.ring_slots;
         let config_ring = buffer(
             ctx,
@@ -183,6 +329,12 @@ impl Scene {
             footprint.vertex_bytes,
             readable | wgpu::BufferUsages::VERTEX,
         );
+        let rock_blocks_buf = buffer(
+            ctx,
+            "rock blocks",
+            footprint.rock_block_bytes,
+            wgpu::BufferUsages::STORAGE,
+        );
         let counters_buf = buffer(
             ctx,
             "mesh counters",
@@ -207,6 +359,16 @@ impl Scene {
             &layouts.density,
             &[ring.clone(), output(&density_view, |s| &s.density)],
         );
+        let rock_blocks_bg = bind::group(
+            ctx,
+            "rock blocks",
+            &layouts.rock_blocks,
+            &[
+                ring.clone(),
+                view(&density_view),
+                rock_blocks_buf.as_entire_binding(),
+            ],
+        );
         let occlusion_bg = bind::group(
             ctx,
             "occlusion",
@@ -217,6 +379,7 @@ impl Scene {
                 bind::sampler_resource(&sampler),
                 rays_buf.as_entire_binding(),
                 output(&occlusion_view, |s| &s.occlusion),
+                rock_blocks_buf.as_entire_binding(),
             ],
         );
         let lighting_bg = bind::group(
@@ -230,18 +393,23 @@ impl Scene {
                 output(&lighting_view, |s| &s.lighting),
             ],
         );
-        let mesher_bg = bind::group(
+        let slot_ranges = slot_ranges(&vec![slot_capacity; slots as usize]);
+        let slot_ranges_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh slot ranges"),
+            contents: bytemuck::cast_slice(&slot_ranges),
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
+        });
+        let mesher_bg = mesher_group(
             ctx,
-            "mesher",
-            &layouts.mesher,
-            &[
-                ring,
-                view(&density_view),
-                view(&lighting_view),
-                table_buf.as_entire_binding(),
-                vertex_buf.as_entire_binding(),
-                counters_buf.as_entire_binding(),
-                draw_args_buf.as_entire_binding(),
+            &layouts,
+            &config_ring,
+            [&density_view, &lighting_view],
+            [
+                &table_buf,
+                &vertex_buf,
+                &counters_buf,
+                &draw_args_buf,
+                &slot_ranges_buf,
             ],
         );
         let frame_buf = buffer(
@@ -292,9 +460,11 @@ impl Scene {
                     &config_ring,
                     &rays_buf,
                     &table_buf,
+                    &rock_blocks_buf,
                     &vertex_buf,
                     &counters_buf,
                     &draw_args_buf,
+                    &slot_ranges_buf,
                     &frame_buf,
                     &wet_buf,
                     &wet_uniform,
@@ -308,7 +478,8 @@ impl Scene {
         let scene = Scene {
             voxel_size,
             window,
-            slot_capacity,
+            slot_ranges,
+            slot_ranges_buf,
             layouts,
             fixed,
             graph,
@@ -324,9 +495,11 @@ impl Scene {
             config_ring,
             ring_slots,
             vertex_buf,
+            table_buf,
             counters_buf,
             draw_args_buf,
             density_bg,
+            rock_blocks_bg,
             occlusion_bg,
             lighting_bg,
             mesher_bg,

@@ -7,15 +7,15 @@
 //! is caught by [`crate::gpu::GpuContext::guarded`]'s error scopes.
 
 use super::encode::LIGHTING_RANGES;
-use super::work::{lattice_dims, wetness_dims, Window};
+use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS};
 use crate::gpu::GpuError;
-use crate::volume::mc::{self, Vertex};
+use crate::volume::mc::{self, PackedVertex};
 
-/// Bytes of one mesh vertex.
-pub const VERTEX_BYTES: u64 = std::mem::size_of::<Vertex>() as u64;
+/// Bytes of one mesh vertex as the GPU stores it ([`PackedVertex`]).
+pub const VERTEX_BYTES: u64 = std::mem::size_of::<PackedVertex>() as u64;
 
 /// The largest 3D texture side adapters offer (Vulkan, D3D12 and Metal drivers report at most
 /// 16384): dims beyond it fit no GPU.
@@ -42,12 +42,14 @@ pub struct Footprint {
     pub lighting_bytes: u64,
     /// The occlusion lattice: `r32float`, about one texel in four.
     pub occlusion_bytes: u64,
+    /// The rock-block flags the occlusion rays read: 4 bytes per 4 x 4 x 4 texels.
+    pub rock_block_bytes: u64,
     /// The mesh's vertex buffer.
     pub vertex_bytes: u64,
     /// The half-resolution wetness volume, 4 bytes a texel.
     pub wetness_bytes: u64,
     /// What does not grow with the dims: the baked rock textures, the marching-cubes table, the
-    /// uniforms and the per-chunk counters and draws.
+    /// uniforms and the per-chunk counters, draws and slot ranges.
     pub fixed_bytes: u64,
     /// Vertices one chunk slot of the mesh holds.
     pub slot_capacity: u64,
@@ -64,6 +66,7 @@ impl Footprint {
             self.density_bytes,
             self.lighting_bytes,
             self.occlusion_bytes,
+            self.rock_block_bytes,
             self.vertex_bytes,
             self.wetness_bytes,
             self.fixed_bytes,
@@ -236,6 +239,7 @@ impl SceneConfig {
         let density_bytes = volume_bytes(self.dims, 4).ok_or_else(overflow)?;
         let occlusion_bytes = volume_bytes(lattice_dims(self.dims), 4).ok_or_else(overflow)?;
         let wetness_bytes = volume_bytes(wetness_dims(self.dims), 4).ok_or_else(overflow)?;
+        let rock_block_bytes = volume_bytes(block_dims(self.dims), 4).ok_or_else(overflow)?;
         let slots = Window::centred(y, self.chunk_rows).slots;
         let min_capacity = 3 * u64::from(slots);
         let capacity = match self.vertex_capacity {
@@ -268,13 +272,14 @@ impl SceneConfig {
             + mc::gpu_table().len() as u64 * 4
             + CONFIG_STRIDE * u64::from(ring_slots)
             + MAX_RAYS as u64 * 16
-            + u64::from(slots) * (4 + 16)
+            + u64::from(slots) * (4 + 16 + 8)
             + std::mem::size_of::<FrameUniform>() as u64
             + std::mem::size_of::<WetVolumeUniform>() as u64;
         Ok(Footprint {
             density_bytes,
             lighting_bytes: density_bytes,
             occlusion_bytes,
+            rock_block_bytes,
             vertex_bytes,
             wetness_bytes,
             fixed_bytes,
@@ -376,7 +381,7 @@ impl SceneConfig {
                 mib(total),
                 mib(fp.density_bytes),
                 mib(fp.lighting_bytes),
-                mib(fp.occlusion_bytes),
+                mib(fp.occlusion_bytes + fp.rock_block_bytes),
                 mib(fp.vertex_bytes),
                 mib(fp.wetness_bytes),
                 mib(fp.fixed_bytes),
@@ -436,7 +441,7 @@ mod tests {
     #[test]
     fn huge_capacities_are_refused_with_their_size_not_wrapped() {
         let limits = wgpu::Limits::default();
-        for n in [576_460_752_303_423_488u64, u64::MAX] {
+        for n in [1_152_921_504_606_846_976u64, u64::MAX] {
             let cfg = SceneConfig {
                 vertex_capacity: Some(n),
                 ..SceneConfig::new([16, 16, 16])
@@ -453,7 +458,7 @@ mod tests {
             ..SceneConfig::new([16, 16, 16])
         };
         let e = cfg.check_adapter(&limits, &budget(u64::MAX)).unwrap_err();
-        assert!(e.to_string().contains("33554432 MiB"), "{e}");
+        assert!(e.to_string().contains("16777216 MiB"), "{e}");
     }
 
     #[test]
