@@ -311,9 +311,12 @@ mod tests {
 
     #[test]
     fn packed_vertices_keep_position_exact_and_normal_within_a_thousandth() {
-        let mut rng = crate::graph::generate::SplitMix(7);
+        // Normals spread over the whole sphere (a Fibonacci spiral).
         for i in 0..2000 {
-            let n = [0; 3].map(|_| rng.range(-1.0, 1.0));
+            let z = 1.0 - 2.0 * (i as f32 + 0.5) / 2000.0;
+            let r = (1.0 - z * z).max(0.0).sqrt();
+            let a = i as f32 * 2.399_963;
+            let n = [r * a.cos(), r * a.sin(), z];
             let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt().max(1e-6);
             let v = Vertex {
                 position: [i as f32 * 0.37, -1.25, 1e-3],
