@@ -1,6 +1,7 @@
 //! The presets' pictures on the software adapter: every shipped preset, from its own default
 //! camera, draws a picture unlike every other preset's (the gallery shows eight scenes, not
-//! one scene eight times), and every preset names a default camera.
+//! one scene eight times), each matches its golden picture (`tests/golden/presets/`), and every
+//! preset names a default camera.
 //!
 //! These tests need a GPU adapter (lavapipe: `apt-get install mesa-vulkan-drivers`); they fail,
 //! never skip, when there is none.
@@ -27,11 +28,7 @@ fn share_differing(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
 fn every_preset_has_a_default_camera() {
     for path in presets() {
         let g = graph::load(&path).unwrap();
-        assert!(
-            g.camera.is_some() || path.ends_with("cascades.ron"),
-            "{} has no camera",
-            path.display()
-        );
+        assert!(g.camera.is_some(), "{} has no camera", path.display());
     }
 }
 
@@ -69,5 +66,52 @@ fn the_presets_pictures_differ_substantially_from_each_other() {
                 d * 100.0
             );
         }
+    }
+}
+
+#[test]
+fn every_preset_matches_its_golden_picture_from_its_camera() {
+    // CASCADES_UPDATE_GOLDEN=1 writes the pictures instead of comparing.
+    let update = std::env::var_os("CASCADES_UPDATE_GOLDEN").is_some();
+    let ctx = GpuContext::headless().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"));
+    let (reg, lib) = (registry(), shaders());
+    // No water and no swarm: the rock alone is the same picture every run.
+    let picture = Picture {
+        size: [128, 72],
+        quality: Quality::Medium,
+        steps: 0,
+        water: false,
+        swarm: false,
+        view: View::default(),
+    };
+    let dir = root().join("tests/golden/presets");
+    for path in presets() {
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let mut g = graph::load(&path).unwrap();
+        let [x, y, z] = g.settings.dims;
+        g.settings.dims = [x.div_ceil(2), y.div_ceil(2), z.div_ceil(2)];
+        let bake = Bake::new(&g, &reg, &lib, &name).unwrap();
+        let (img, _) = render_image(&ctx, &bake, &g, &picture).unwrap();
+        let file = dir.join(format!("{name}.png"));
+        if update {
+            std::fs::create_dir_all(&dir).unwrap();
+            img.save(&file).unwrap();
+            continue;
+        }
+        let golden = image::open(&file)
+            .unwrap_or_else(|e| {
+                panic!(
+                    "{}: {e} (CASCADES_UPDATE_GOLDEN=1 writes it)",
+                    file.display()
+                )
+            })
+            .to_rgba8();
+        let err = mean_abs_error(&img, &golden);
+        eprintln!("{name}: mean abs error vs golden {err:.2} / 255");
+        assert!(
+            err < 4.0,
+            "{name} differs from {} by {err:.2} per channel (CASCADES_UPDATE_GOLDEN=1 refreshes it)",
+            file.display()
+        );
     }
 }

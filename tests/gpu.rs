@@ -422,17 +422,6 @@ fn a_param_edit_rewrites_the_buffer_and_changes_the_rock() {
     assert!((d0 - (-1.2 * (y * 2.5).cos())).abs() < 1e-4, "{d0}");
 }
 
-fn mean_abs_error(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
-    assert_eq!(a.dimensions(), b.dimensions());
-    let sum: u64 = a
-        .as_raw()
-        .iter()
-        .zip(b.as_raw())
-        .map(|(x, y)| u64::from(x.abs_diff(*y)))
-        .sum();
-    sum as f64 / a.as_raw().len() as f64
-}
-
 #[test]
 fn golden_picture_of_the_cascades_preset() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();

@@ -70,3 +70,15 @@ pub fn tool(name: &str) -> Option<PathBuf> {
     }
     found
 }
+
+/// Mean absolute difference per channel of two pictures of one size, in 0..255.
+pub fn mean_abs_error(a: &image::RgbaImage, b: &image::RgbaImage) -> f64 {
+    assert_eq!(a.dimensions(), b.dimensions());
+    let sum: u64 = a
+        .as_raw()
+        .iter()
+        .zip(b.as_raw())
+        .map(|(x, y)| u64::from(x.abs_diff(*y)))
+        .sum();
+    sum as f64 / a.as_raw().len() as f64
+}
