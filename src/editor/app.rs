@@ -29,6 +29,8 @@ enum Pending {
     New,
     Open(PathBuf),
     OpenDialog,
+    /// A shipped preset, by name, as a new unsaved document.
+    Preset(String),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -59,6 +61,8 @@ pub struct EditorApp {
     pub view: GraphView,
     /// The preview panel.
     pub preview: Preview,
+    /// The "New from preset" page.
+    pub start_page: super::start_page::StartPage,
     hot_reload: Option<HotReload>,
     last_autosave: Instant,
     dialog_rx: Receiver<DialogResult>,
@@ -81,6 +85,7 @@ impl EditorApp {
         EditorApp {
             state,
             view: GraphView::default(),
+            start_page: Default::default(),
             preview: Preview::new(render_state),
             hot_reload: None,
             last_autosave: Instant::now(),
@@ -181,6 +186,11 @@ impl EditorApp {
         });
 
         self.modal_ui(&ctx);
+        let thumbs = self.state.config.state_dir.join("thumbnails");
+        let st = &self.state;
+        if let Some(name) = self.start_page.ui(&ctx, &st.registry, &st.shaders, &thumbs) {
+            self.request(&ctx, Pending::Preset(name));
+        }
         if let Some(n) = self.file_dialogs.ui(&ctx) {
             self.state.notify(n);
         }
@@ -361,6 +371,13 @@ impl EditorApp {
                 Ok(()) => self.view.request_frame_all(),
                 Err(e) => self.state.report(e),
             },
+            Pending::Preset(name) => match crate::load_graph(&crate::preset_arg(&name)) {
+                Ok(g) => {
+                    self.state.set_preset(&name, g);
+                    self.view.request_frame_all();
+                }
+                Err(e) => self.state.notify(format!("cannot open preset {name}: {e}")),
+            },
             Pending::OpenDialog => {
                 let ask = DialogRequest::open("Open graph", self.start_dir())
                     .filter("Cascades graph", &["ron"])
@@ -446,6 +463,9 @@ impl EditorApp {
                 .clicked()
             {
                 self.request(&ctx, Pending::OpenDialog);
+            }
+            if ui.button("New from preset…").clicked() {
+                self.start_page.show();
             }
             ui.menu_button("Open Recent", |ui| {
                 let recent = self.state.recent.paths.clone();

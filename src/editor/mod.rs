@@ -17,6 +17,7 @@ pub mod live_scene;
 mod node_edits;
 pub mod preview;
 mod screenshot;
+pub mod start_page;
 mod state;
 pub mod widgets;
 
@@ -272,6 +273,8 @@ pub fn headless_render_state() -> Result<egui_wgpu::RenderState, String> {
 /// Opens the editor window on `path` (a file or `@preset`, see [`crate::graph_source`];
 /// default [`default_graph`]) and runs until it closes.
 pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
+    // Opened on the default graph: offer the presets too.
+    let offer_presets = path.is_none();
     let source = path.map_or_else(default_graph, |p| crate::graph_source(&p));
     let config = EditorConfig::from_env();
     let state = match source {
@@ -310,6 +313,9 @@ pub fn run(path: Option<PathBuf>) -> anyhow::Result<()> {
             let mut app = EditorApp::new(state, cc.wgpu_render_state.clone());
             app.watch_libraries(&cc.egui_ctx);
             app.view.request_frame_all();
+            if offer_presets && !app.offers_restore() {
+                app.start_page.show();
+            }
             Ok(Box::new(app))
         }),
     )

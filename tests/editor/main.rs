@@ -16,6 +16,7 @@ mod libraries;
 mod live_scene;
 mod node_habits;
 mod preview;
+mod start_page;
 mod waterfalls;
 
 use cascades::editor::{EditorApp, EditorConfig, EditorState};

@@ -1,0 +1,39 @@
+//! The "New from preset" page: every shipped preset listed, thumbnails rendered in the
+//! background and cached on disk, a click opens the preset as a new unsaved document.
+
+use super::*;
+
+#[test]
+fn the_start_page_lists_the_presets_renders_their_thumbnails_and_opens_one() {
+    let st = state_with("start-page", small_graph());
+    let cache = st.config.state_dir.join("thumbnails");
+    let mut h = harness(st);
+    h.state_mut().start_page.show();
+    h.step();
+    assert!(h.query_by_label("New from preset").is_some());
+    let names = cascades::preset_names();
+    assert!(names.len() >= 8);
+    for name in &names {
+        assert!(
+            h.query_by_label(&name.replace('_', " ")).is_some(),
+            "{name} is listed"
+        );
+    }
+    // The thumbnails come from a worker; the page keeps answering meanwhile.
+    let t = std::time::Instant::now();
+    while h.state().start_page.thumbnails().unwrap().ready() < names.len() {
+        assert!(t.elapsed().as_secs() < 300, "thumbnails took too long");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+        h.step();
+    }
+    let cached = std::fs::read_dir(&cache).unwrap().count();
+    assert_eq!(cached, names.len(), "one cached picture per preset");
+
+    h.get_by_label("caves").click();
+    h.run_steps(3);
+    let st = &h.state().state;
+    assert_eq!(st.graph.name, "Caves");
+    assert_eq!(st.preset.as_deref(), Some("caves"));
+    assert!(st.path.is_none(), "a new, unsaved document");
+    assert!(!h.state().start_page.open, "the page closes");
+}
