@@ -24,6 +24,7 @@
 
 mod export_jobs;
 mod markers;
+pub mod slice;
 
 pub use super::live_scene::PreviewStats;
 pub use export_jobs::GpuExport;
@@ -101,6 +102,8 @@ pub struct Preview {
     pub show_swarm: bool,
     /// "Add waterfall" mode: a click on the rock adds a waterfall (holding W does the same).
     pub placing: bool,
+    /// The slice view below the picture.
+    pub slice: slice::SliceView,
     gpu: Option<Gpu>,
     jobs: export_jobs::ExportJobs,
     markers: markers::Markers,
@@ -126,6 +129,7 @@ impl Preview {
             playing: true,
             show_swarm: true,
             placing: false,
+            slice: slice::SliceView::new(),
             gpu: None,
             jobs: Default::default(),
             markers: Default::default(),
@@ -170,8 +174,21 @@ impl Preview {
     /// Draws the panel: a header (volume size), then the picture. Handles camera input.
     pub fn ui(&mut self, ui: &mut egui::Ui, st: &EditorState) {
         self.header_ui(ui, st);
-        let size = ui.available_size().max(egui::vec2(16.0, 16.0));
+        self.slice_header_ui(ui);
+        let mut size = ui.available_size().max(egui::vec2(16.0, 16.0));
+        // With the slice open, it takes the lower part of the panel.
+        let slice_height = if self.slice.open {
+            (size.y * 0.45).floor()
+        } else {
+            0.0
+        };
+        size.y = (size.y - slice_height).max(16.0);
         let (rect, response) = ui.allocate_exact_size(size, egui::Sense::click_and_drag());
+        if self.slice.open {
+            let (slice_rect, _) =
+                ui.allocate_exact_size(egui::vec2(size.x, slice_height), egui::Sense::hover());
+            self.slice_ui(ui, slice_rect);
+        }
         self.picture = rect;
         let ppp = ui.ctx().pixels_per_point() * self.render_scale;
         self.size_px = [
@@ -195,6 +212,7 @@ impl Preview {
                     egui::Color32::WHITE,
                 );
                 self.paint_markers(&painter, st);
+                self.paint_slice_plane(&painter);
             }
             _ => {
                 let text = self

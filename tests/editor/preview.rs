@@ -260,3 +260,43 @@ fn a_lost_preview_device_is_shown_and_replaced_while_the_graph_and_undo_stay() {
     assert_eq!(app.state.graph, graph, "the graph is untouched");
     assert_eq!(app.state.undo_len(), undo, "so is the undo history");
 }
+
+#[test]
+fn the_slice_view_follows_the_previewed_node_and_marks_the_surface() {
+    let mut h = gpu_harness(
+        state_with("slice", small_graph()),
+        egui::vec2(1000.0, 700.0),
+    );
+    h.get_by_label("Slice").click();
+    h.run_steps(2);
+    settle(&mut h);
+    h.run_steps(2);
+    let sphere = h
+        .state()
+        .preview
+        .slice_volume()
+        .expect("the slice reads the preview's volume")
+        .clone();
+    // The plane through the middle crosses the sphere: rock, air and the surface between.
+    let slice = &h.state().preview.slice;
+    let (w, hh, values) = slice.samples(&sphere);
+    assert!(values.iter().any(|d| *d > 0.0) && values.iter().any(|d| *d < 0.0));
+    let map = cascades::editor::preview::slice::SliceView::heat_map(w, hh, &values);
+    assert!(
+        map.pixels.contains(&egui::Color32::WHITE),
+        "the zero contour is drawn"
+    );
+
+    // Previewing the Box instead: the slice shows the box's field.
+    cascades::editor::graph_view::toggle_preview(&mut h.state_mut().state, BOX);
+    for _ in 0..4 {
+        h.step();
+        settle(&mut h);
+    }
+    h.run_steps(2);
+    let boxed = h.state().preview.slice_volume().unwrap();
+    assert_ne!(
+        boxed.data, sphere.data,
+        "the slice follows the previewed node"
+    );
+}
