@@ -13,17 +13,26 @@
 //! never touched). Scene, target and layer creation run in error scopes
 //! ([`GpuContext::guarded`]), so a failed allocation is a message; a scene that failed is not
 //! tried again until its inputs change.
+//!
+//! A recompile never holds a frame for its pipelines: they are built on a thread of their own
+//! ([`Scene::prepare_graph`]) while the last good pipelines keep drawing, and swapped in by the
+//! first update that finds them done, together with the parameter buffer of the new layout and
+//! a rebuild of the volume and mesh. Until then the params of the new layout are held back (the
+//! old pipelines' buffer has the old layout). One build runs at a time; a build that a newer
+//! recompile overtook is dropped when it is done, and the newest is built next.
 
 use super::error::EditorError;
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig, WaterStats};
 use crate::gpu::{
-    Camera, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene, SceneConfig, Work,
+    BuiltGraph, Camera, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene, SceneConfig,
+    Work,
 };
 use crate::graph::{Swarm as SwarmSettings, Waterfall};
 use crate::volume::Volume;
 use std::collections::VecDeque;
+use std::sync::mpsc;
 use std::time::Instant;
 
 /// Timings and counts the status bar shows.
@@ -38,12 +47,15 @@ pub struct PreviewStats {
     pub rebuild_ms: f64,
     /// Wall milliseconds of the last render into the texture (until the GPU finished).
     pub render_ms: f64,
-    /// Wall milliseconds of the last pipeline creation (a topology change).
+    /// Wall milliseconds of the last pipeline creation (a topology change; built on a thread of
+    /// its own, so no frame waits for it).
     pub pipelines_ms: f64,
     /// Stage runs so far (density + lighting + mesh over the whole volume).
     pub rebuilds: u64,
-    /// Pipeline sets made so far (a new scene or a new graph).
+    /// Pipeline sets put in use so far (a new scene or a new graph).
     pub pipeline_builds: u64,
+    /// Pipeline sets built but dropped, because a newer recompile came while they were built.
+    pub pipelines_dropped: u64,
     /// Pictures rendered so far.
     pub renders: u64,
     /// Devices made after the one before was lost.
@@ -136,6 +148,14 @@ impl Outcome {
 /// Seconds between attempts to make a new device when the last one failed.
 const DEVICE_RETRY_S: f64 = 2.0;
 
+/// Pipelines of a recompiled graph being built on a thread of their own.
+struct PipelineBuild {
+    /// The compiled revision they are built for.
+    revision: u64,
+    /// Where the build sends them (or its error) when it is done.
+    done: mpsc::Receiver<Result<BuiltGraph, GpuError>>,
+}
+
 /// The preview's GPU state; see the module doc.
 pub struct LiveScene {
     ctx: GpuContext,
@@ -151,7 +171,13 @@ pub struct LiveScene {
     config: Option<SceneConfig>,
     water: Option<Water>,
     swarm: Option<Swarm>,
+    /// The newest compiled revision whose pipelines were asked for (in use, being built, or
+    /// failed: not tried again).
     seen_compiled: u64,
+    /// The compiled revision whose pipelines draw; the parameter buffer has its layout.
+    drawn_compiled: u64,
+    /// Pipelines being built for a newer compiled graph than the drawn one.
+    building: Option<PipelineBuild>,
     seen_params: u64,
     seen_waterfalls: u64,
     seen_swarm: u64,
@@ -185,6 +211,8 @@ impl LiveScene {
             water: None,
             swarm: None,
             seen_compiled: u64::MAX,
+            drawn_compiled: u64::MAX,
+            building: None,
             seen_params: u64::MAX,
             seen_waterfalls: u64::MAX,
             seen_swarm: u64::MAX,
@@ -219,10 +247,21 @@ impl LiveScene {
         self.config.as_ref()
     }
 
-    /// Whether a rebuild is still under way, or a lost device is being replaced (more frames
-    /// are needed).
+    /// Whether a rebuild is still under way, new pipelines are being built, or a lost device is
+    /// being replaced (more frames are needed).
     pub fn busy(&self) -> bool {
-        !self.pending.is_empty() || self.needs_device
+        !self.pending.is_empty() || self.building.is_some() || self.needs_device
+    }
+
+    /// The compiled revision whose pipelines draw the rock (after a recompile, the one before
+    /// until the new pipelines are built); `None` before the first scene.
+    pub fn pipelines_revision(&self) -> Option<u64> {
+        self.scene.as_ref().map(|_| self.drawn_compiled)
+    }
+
+    /// The compiled revision whose pipelines are being built, if any.
+    pub fn building_revision(&self) -> Option<u64> {
+        self.building.as_ref().map(|b| b.revision)
     }
 
     /// Whether the device was lost and no new one could be made yet.
@@ -336,7 +375,10 @@ impl LiveScene {
         self.config = None;
         self.failed = None;
         self.pending.clear();
+        // A build in flight sends to nobody; its pipelines die with the device.
+        self.building = None;
         self.seen_compiled = u64::MAX;
+        self.drawn_compiled = u64::MAX;
         self.seen_params = u64::MAX;
         self.seen_waterfalls = u64::MAX;
         self.seen_swarm = u64::MAX;
@@ -405,8 +447,8 @@ impl LiveScene {
     }
 
     /// Brings the rock up to date with the graph: a new scene when the volume changes, new
-    /// pipelines after a recompile, the parameter buffer and a rebuild after a param edit, and
-    /// this frame's piece of a rebuild.
+    /// pipelines after a recompile (started on a thread, swapped in by a later update), the
+    /// parameter buffer and a rebuild after a param edit, and this frame's piece of a rebuild.
     pub fn sync_graph(&mut self, g: &GraphInputs, out: &mut Outcome) {
         if self.needs_device {
             self.replace_device(out);
@@ -482,6 +524,9 @@ impl LiveScene {
                 }
                 self.scene = Some(scene);
                 self.seen_compiled = g.compiled_revision;
+                self.drawn_compiled = g.compiled_revision;
+                // Built for the old scene's layouts, and the new scene has the newest graph.
+                self.building = None;
                 self.seen_params = g.params_revision;
                 self.pending.clear();
                 self.stale = true;
@@ -499,32 +544,92 @@ impl LiveScene {
         }
     }
 
-    /// New pipelines after a recompile; a failure keeps the last good ones.
+    /// New pipelines after a recompile, built on a thread of their own: a finished build is put
+    /// in use if its graph is still the newest (else dropped), then the newest graph is built
+    /// if nothing is. A failure keeps the last good pipelines.
     fn sync_pipelines(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        if self.scene.is_none() {
+            return;
+        }
+        let done = match self.building.as_ref().map(|b| b.done.try_recv()) {
+            None | Some(Err(mpsc::TryRecvError::Empty)) => None,
+            Some(Ok(result)) => Some(result),
+            Some(Err(mpsc::TryRecvError::Disconnected)) => Some(Err(GpuError::Pipeline {
+                stage: "graph pipelines".into(),
+                message: "the build stopped without a result".into(),
+            })),
+        };
+        let finished = done.and_then(|result| Some((result, self.building.take()?)));
+        if let Some((result, build)) = finished {
+            if build.revision == g.compiled_revision {
+                self.install(build.revision, result, out);
+            } else {
+                // Overtaken by a newer recompile: neither its pipelines nor its error matter.
+                self.stats.pipelines_dropped += 1;
+            }
+        }
+        if self.building.is_none() && self.seen_compiled != g.compiled_revision {
+            self.seen_compiled = g.compiled_revision;
+            self.start_build(g, out);
+        }
+    }
+
+    /// Starts building the pipelines of `g.compiled` on a thread of its own.
+    fn start_build(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        let Some(scene) = self.scene.as_ref() else {
+            return;
+        };
+        let job = scene.prepare_graph(&self.ctx, g.compiled, g.shaders);
+        let (send, done) = mpsc::channel();
+        let spawned = std::thread::Builder::new()
+            .name("preview pipelines".into())
+            .spawn(move || {
+                // Nobody listens when a newer scene or device came meanwhile.
+                let _ = send.send(job.build());
+            });
+        match spawned {
+            Ok(_) => {
+                self.building = Some(PipelineBuild {
+                    revision: g.compiled_revision,
+                    done,
+                });
+            }
+            Err(e) => out.errors.push(EditorError::Preview {
+                what: "preview pipelines",
+                source: Box::new(e),
+            }),
+        }
+    }
+
+    /// Puts built pipelines in use, with the parameter buffer of their layout (written by the
+    /// next [`Self::sync_params`], which also queues the rebuild); a failed build keeps the last
+    /// good pipelines and their params.
+    fn install(&mut self, revision: u64, built: Result<BuiltGraph, GpuError>, out: &mut Outcome) {
         let Some(scene) = self.scene.as_mut() else {
             return;
         };
-        if self.seen_compiled == g.compiled_revision {
-            return;
-        }
-        self.seen_compiled = g.compiled_revision;
-        let t = Instant::now();
-        match scene.set_graph(&self.ctx, g.compiled, g.shaders) {
-            Ok(()) => {
-                self.stats.pipelines_ms = t.elapsed().as_secs_f64() * 1e3;
+        let installed = built.and_then(|b| {
+            let build_ms = b.build_ms;
+            scene.install_graph(&self.ctx, b).map(|()| build_ms)
+        });
+        match installed {
+            Ok(build_ms) => {
+                self.stats.pipelines_ms = build_ms;
                 self.stats.pipeline_builds += 1;
-                self.seen_params = u64::MAX; // the buffer may be new: write it
+                self.drawn_compiled = revision;
+                self.seen_params = u64::MAX; // the buffer may be new, and has a new layout: write it
             }
             Err(e) => out.gpu("preview pipelines", e),
         }
     }
 
-    /// Writes new params and queues a rebuild of the whole volume.
+    /// Writes new params and queues a rebuild of the whole volume. Params of a graph whose
+    /// pipelines are not in use yet wait for them: their slots are another layout's.
     fn sync_params(&mut self, g: &GraphInputs) {
         let Some(scene) = self.scene.as_mut() else {
             return;
         };
-        if self.seen_params == g.params_revision {
+        if self.seen_params == g.params_revision || self.drawn_compiled != g.compiled_revision {
             return;
         }
         self.seen_params = g.params_revision;

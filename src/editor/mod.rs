@@ -129,9 +129,12 @@ pub struct FrameTimes {
     /// on a software adapter, which rebuilds in pieces).
     pub param_to_mesh_ms: f64,
     /// The compiled graph changes (the preview switches between the Density Output and the node
-    /// feeding it: codegen, naga, new pipelines): the longest frame until the new mesh is drawn.
+    /// feeding it: codegen and naga in the frame of the edit, the new pipelines on a thread of
+    /// their own while frames go on, then the rebuild): the longest frame until the new mesh is
+    /// drawn.
     pub topology_frame_ms: f64,
-    /// The compiled graph changes: from the edit until the new mesh is drawn.
+    /// The compiled graph changes: from the edit until the new mesh is drawn (every frame until
+    /// the new pipelines are in and the rebuild is done).
     pub topology_to_mesh_ms: f64,
 }
 
@@ -151,18 +154,20 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
         t.elapsed().as_secs_f64() * 1e3
     };
-    // Frames until the preview is idle: (longest frame, total).
-    let settle = |app: &mut EditorApp| {
+    // Frames until the preview is idle (new pipelines built on their thread, every piece of the
+    // rebuild run), the first `edit_ms` longer: the edit's own work, done here before the first
+    // frame, which in the window is part of it. (Longest frame, total.)
+    let settle = |app: &mut EditorApp, edit_ms: f64| {
         let t = std::time::Instant::now();
-        let mut longest = frame(app);
+        let mut longest = frame(app) + edit_ms;
         while app.preview.busy() {
             longest = longest.max(frame(app));
         }
-        (longest, t.elapsed().as_secs_f64() * 1e3)
+        (longest, t.elapsed().as_secs_f64() * 1e3 + edit_ms)
     };
     app.view.request_frame_all();
     for _ in 0..3 {
-        settle(app);
+        settle(app, 0.0);
     }
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -192,7 +197,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
             v[0] += if i % 2 == 0 { 1e-3 } else { 0.0 };
             let value = crate::nodes::ParamValue::from_components(&v);
             let _ = app.state.set_param(slot.node, &slot.param, value);
-            param_runs.push(settle(app));
+            param_runs.push(settle(app, 0.0));
         }
     }
     let feeding = app
@@ -215,8 +220,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
             let t = std::time::Instant::now();
             app.state.set_preview((i % 2 == 0).then(|| port.clone()));
             let compile_ms = t.elapsed().as_secs_f64() * 1e3;
-            let (longest, total) = settle(app);
-            topo_runs.push((longest + compile_ms, total + compile_ms));
+            topo_runs.push(settle(app, compile_ms));
         }
         app.state.set_preview(None);
     }

@@ -36,6 +36,7 @@ pub use scene::{
     SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
     MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
+pub use scene::{BuiltGraph, GraphJob};
 pub use stages::poisson_directions;
 
 /// Seconds one simulation step advances the water, the swarm and the scene's clock: the

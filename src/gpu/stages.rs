@@ -97,6 +97,7 @@ fn volume_out(ctx: &GpuContext, format: wgpu::TextureFormat) -> bind::Slot {
 }
 
 /// The layouts every pipeline is built against (made once per device).
+#[derive(Clone)]
 pub struct Layouts {
     pub params: wgpu::BindGroupLayout,
     pub density: wgpu::BindGroupLayout,

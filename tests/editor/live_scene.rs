@@ -1,6 +1,8 @@
 //! The preview's live scene without a window: built on the headless adapter from plain inputs,
-//! updated, and brought up to date with a param edit. And the layering that makes that
-//! possible: the live scene knows no egui, the document state no GPU.
+//! updated, and brought up to date with a param edit and with recompiles (whose pipelines are
+//! built while frames go on: a newer one wins, a failed one keeps the last good pipelines). And
+//! the layering that makes that possible: the live scene knows no egui, the document state no
+//! GPU.
 
 use super::*;
 use cascades::editor::live_scene::{self, FrameInputs, GraphInputs, LayerInputs, LiveScene};
@@ -284,4 +286,290 @@ fn the_live_scene_knows_no_egui_and_the_document_state_no_gpu() {
             assert!(!text.contains(word), "{file} uses {word}");
         }
     }
+}
+
+/// One compiled graph as the editor's state hands it to the live scene: the code, its params
+/// and their revisions.
+struct Revision {
+    compiled: cascades::compile::CompiledGraph,
+    params: Vec<[f32; 4]>,
+    revision: u64,
+    params_revision: u64,
+}
+
+/// The small graph's versions on a small volume, and frames of a live scene that shows them.
+struct Edits {
+    reg: cascades::nodes::NodeRegistry,
+    lib: cascades::compile::shaders::ShaderLibrary,
+    config: SceneConfig,
+}
+
+impl Edits {
+    fn new() -> Edits {
+        Edits {
+            reg: registry(),
+            lib: shaders(),
+            config: SceneConfig::new([33, 33, 33]),
+        }
+    }
+
+    fn revision(&self, g: &Graph, revision: u64, params_revision: u64) -> Revision {
+        let compiled = cascades::compile::compile(g, &self.reg, &self.lib).unwrap();
+        let params = compiled.layout.fill(g, &self.reg, 0.0);
+        Revision {
+            compiled,
+            params,
+            revision,
+            params_revision,
+        }
+    }
+
+    /// One frame showing `r`.
+    fn frame(&self, live: &mut LiveScene, r: &Revision) -> live_scene::Outcome {
+        let graph = GraphInputs {
+            compiled: &r.compiled,
+            compiled_revision: r.revision,
+            shaders: &self.lib,
+            params: &r.params,
+            params_revision: r.params_revision,
+            config: self.config.clone(),
+        };
+        let layers = LayerInputs {
+            shaders: &self.lib,
+            waterfalls: &[],
+            waterfalls_revision: 1,
+            // No swarm: only the rock matters here.
+            swarm: cascades::graph::Swarm {
+                count: 0,
+                ..small_graph().swarm_or_default()
+            },
+            swarm_revision: 1,
+        };
+        let frame = FrameInputs {
+            camera: Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)),
+            step_dt_s: None,
+            show_swarm: false,
+            reset_water: false,
+        };
+        live.update(&graph, &layers, &frame, [32, 24])
+    }
+
+    /// Frames showing `r` until the live scene is idle, `each` looking at it after every frame;
+    /// the errors they reported.
+    fn until_idle(
+        &self,
+        live: &mut LiveScene,
+        r: &Revision,
+        mut each: impl FnMut(&LiveScene),
+    ) -> Vec<String> {
+        let start = std::time::Instant::now();
+        let mut errors = Vec::new();
+        loop {
+            let out = self.frame(live, r);
+            errors.extend(out.errors.iter().map(ToString::to_string));
+            each(live);
+            if !live.busy() {
+                return errors;
+            }
+            assert!(start.elapsed().as_secs() < 300, "the pipelines never came");
+            // Leave the build its core.
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
+    }
+
+    /// The density a fresh scene computes for `r`: what the live one must end up showing.
+    fn fresh_density(&self, ctx: &GpuContext, r: &Revision) -> Vec<f32> {
+        let mut live = LiveScene::new(ctx.clone());
+        let out = self.frame(&mut live, r);
+        assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+        density(&live)
+    }
+}
+
+fn density(live: &LiveScene) -> Vec<f32> {
+    live.read_density()
+        .expect("a scene")
+        .expect("the density reads back")
+        .data
+}
+
+/// The small graph with the Box feeding the Density Output instead of the Sphere: another
+/// layout of params (three slots, not two).
+fn boxed(mut g: Graph) -> Graph {
+    g.connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"));
+    g
+}
+
+fn set(g: &mut Graph, node: NodeId, name: &str, value: f32) {
+    g.apply(Command::SetParam {
+        node,
+        name: name.into(),
+        value: Some(ParamValue::Scalar(value)),
+    })
+    .unwrap();
+}
+
+#[test]
+fn a_topology_edit_returns_at_once_and_its_pipelines_and_params_come_in_a_later_frame() {
+    let edits = Edits::new();
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = LiveScene::new(ctx.clone());
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let out = edits.frame(&mut live, &sphere);
+    assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.pipelines_revision(), Some(1));
+    let old = density(&live);
+    let stats = live.stats.clone();
+
+    // The recompile: the frame returns with the old pipelines still drawing, the new ones on
+    // their way, and the new layout's params not written into the old buffer.
+    let mut g = boxed(small_graph());
+    let boxed1 = edits.revision(&g, 2, 2);
+    assert_ne!(
+        boxed1.compiled.layout.slot_count,
+        sphere.compiled.layout.slot_count
+    );
+    let out = edits.frame(&mut live, &boxed1);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.pipelines_revision(), Some(1), "the old pipelines draw");
+    assert_eq!(live.building_revision(), Some(2));
+    assert!(live.busy(), "more frames are needed");
+    assert_eq!(
+        live.stats.rebuilds, stats.rebuilds,
+        "no rebuild with old pipelines"
+    );
+    assert!(density(&live) == old, "the old density stays");
+
+    // A param edit of the new graph while its pipelines are built: held back too, then written
+    // with them. Every frame shows either the old graph whole or the new one.
+    set(&mut g, BOX, "rounding", 0.2);
+    let boxed2 = Revision {
+        params: boxed1.compiled.layout.fill(&g, &edits.reg, 0.0),
+        params_revision: 3,
+        ..boxed1
+    };
+    let errors = edits.until_idle(&mut live, &boxed2, |live| {
+        if live.pipelines_revision() == Some(1) {
+            assert_eq!(live.stats.rebuilds, stats.rebuilds);
+            assert_eq!(
+                density(live),
+                old,
+                "the old buffer keeps the old layout's params"
+            );
+        }
+    });
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.pipelines_revision(), Some(2));
+    assert_eq!(live.building_revision(), None);
+    assert_eq!(live.stats.pipeline_builds, stats.pipeline_builds + 1);
+    assert_eq!(
+        live.stats.rebuilds,
+        stats.rebuilds + 1,
+        "one rebuild, once they came"
+    );
+    assert_eq!(
+        live.scene().unwrap().params_slots(),
+        boxed2.compiled.layout.slot_count
+    );
+    let new = density(&live);
+    assert_ne!(new, old);
+    assert_eq!(
+        new,
+        edits.fresh_density(&ctx, &boxed2),
+        "the edited box, whole"
+    );
+}
+
+#[test]
+fn a_second_recompile_during_a_build_wins_and_only_its_pipelines_are_used() {
+    let edits = Edits::new();
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = LiveScene::new(ctx.clone());
+    let out = edits.frame(&mut live, &edits.revision(&small_graph(), 1, 1));
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    let stats = live.stats.clone();
+
+    let out = edits.frame(&mut live, &edits.revision(&boxed(small_graph()), 2, 2));
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.building_revision(), Some(2));
+    // Back to a sphere, a smaller one, before the box's pipelines are in use.
+    let mut g = small_graph();
+    set(&mut g, SPHERE, "radius", 0.5);
+    let newest = edits.revision(&g, 3, 3);
+    let out = edits.frame(&mut live, &newest);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(
+        live.pipelines_revision(),
+        Some(1),
+        "the box's pipelines are never used"
+    );
+    let mut seen = std::collections::BTreeSet::new();
+    let errors = edits.until_idle(&mut live, &newest, |live| {
+        seen.extend(live.pipelines_revision());
+    });
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(
+        seen,
+        [1, 3].into(),
+        "only the newest pipelines were put in use"
+    );
+    assert_eq!(live.pipelines_revision(), Some(3));
+    assert_eq!(live.stats.pipeline_builds, stats.pipeline_builds + 1);
+    assert_eq!(
+        live.stats.pipelines_dropped, 1,
+        "the box's build was dropped"
+    );
+    assert!(
+        density(&live) == edits.fresh_density(&ctx, &newest),
+        "the newest sphere, whole"
+    );
+}
+
+#[test]
+fn a_failing_pipeline_build_keeps_the_last_good_pipelines_and_their_params() {
+    let edits = Edits::new();
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = LiveScene::new(ctx.clone());
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let out = edits.frame(&mut live, &sphere);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    let old = density(&live);
+    let stats = live.stats.clone();
+
+    // Code that passed the compiler but not the driver (as a WGSL the device refuses).
+    let mut broken = edits.revision(&boxed(small_graph()), 2, 2);
+    broken.compiled.code.push_str("\nfn broken( {\n");
+    let errors = edits.until_idle(&mut live, &broken, |_| {});
+    assert_eq!(errors.len(), 1, "reported once: {errors:?}");
+    assert!(
+        errors[0].starts_with("preview pipelines: "),
+        "{}",
+        errors[0]
+    );
+    assert_eq!(
+        live.pipelines_revision(),
+        Some(1),
+        "the last good pipelines draw"
+    );
+    assert_eq!(live.stats.pipeline_builds, stats.pipeline_builds);
+    assert!(density(&live) == old, "the old density stays");
+    // Not built again every frame, and its params (another layout) are not written.
+    let broken = Revision {
+        params_revision: 3,
+        ..broken
+    };
+    let errors = edits.until_idle(&mut live, &broken, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.stats.rebuilds, stats.rebuilds);
+    assert!(density(&live) == old, "the old density stays");
+
+    // The next good recompile comes in as usual.
+    let fixed = edits.revision(&boxed(small_graph()), 3, 4);
+    let errors = edits.until_idle(&mut live, &fixed, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.pipelines_revision(), Some(3));
+    assert!(
+        density(&live) == edits.fresh_density(&ctx, &fixed),
+        "the box, whole"
+    );
 }

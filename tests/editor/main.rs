@@ -197,13 +197,15 @@ fn gpu_harness(st: EditorState, size: egui::Vec2) -> Harness<'static, EditorApp>
     h
 }
 
-/// Steps until the preview's rebuild is done (a few frames on a software adapter).
+/// Steps until the preview's rebuild is done: new pipelines built on their thread after a
+/// recompile, and a rebuild in a few frames on a software adapter.
 fn settle(h: &mut Harness<'_, EditorApp>) {
-    for _ in 0..100 {
-        if !h.state().preview.busy() {
-            return;
-        }
+    let start = std::time::Instant::now();
+    while h.state().preview.busy() {
+        assert!(
+            start.elapsed().as_secs() < 300,
+            "the preview never finished its rebuild"
+        );
         h.step();
     }
-    panic!("the preview never finished its rebuild");
 }

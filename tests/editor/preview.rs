@@ -1,5 +1,5 @@
-//! The preview panel on the software adapter: the snapshot, same-frame param edits, GPU
-//! exports, the water and the swarm.
+//! The preview panel on the software adapter: the snapshot, same-frame param edits, recompiles,
+//! GPU exports, the water and the swarm.
 
 use super::*;
 
@@ -64,17 +64,17 @@ fn a_param_edit_reruns_the_stages_in_the_same_frame_without_new_pipelines() {
         before.triangles,
         after.triangles
     );
-    // A topology edit makes new pipelines, also within the frame.
+    // A topology edit makes new pipelines, on a thread of their own while frames go on.
     h.state_mut()
         .state
         .connect(PortRef::new(BOX, "d"), PortRef::new(OUTPUT, "density"))
         .unwrap();
     h.step();
+    settle(&mut h);
     assert_eq!(
         h.state().preview.stats.pipeline_builds,
         after.pipeline_builds + 1
     );
-    settle(&mut h);
     let topo = h.state().preview.stats.clone();
     assert_eq!(topo.rebuilds, after.rebuilds + 1);
 }

@@ -23,6 +23,7 @@
 mod build;
 mod encode;
 mod limits;
+mod pipeline_job;
 mod read;
 mod render;
 mod work;
@@ -30,6 +31,7 @@ mod work;
 pub use limits::{
     Footprint, MemoryBudget, BUDGET_ENV, DEFAULT_BUDGET_BYTES, MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
+pub use pipeline_job::{BuiltGraph, GraphJob};
 pub use render::{Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
