@@ -148,6 +148,27 @@ impl Outcome {
 /// Seconds between attempts to make a new device when the last one failed.
 const DEVICE_RETRY_S: f64 = 2.0;
 
+/// Wall milliseconds of stage work one frame of a rebuild spread over frames aims at (software
+/// adapters): with the window's own work such a frame costs about what an idle one does, which
+/// renders a picture and steps the water instead.
+const PIECE_BUDGET_MS: f64 = 40.0;
+
+/// Slices a band of density or lighting is a multiple of: the height of the stages' workgroups
+/// (shaders/density.wgsl, lighting.wgsl), so no band runs idle threads. Also the first band of
+/// a stage whose cost per slice is not known yet (a new graph's density, a new scene's
+/// lighting).
+const BAND_SLICES: i32 = 4;
+
+/// What the pieces of a rebuild spread over frames cost, measured as they run: wall
+/// milliseconds per density slice (the graph's), per lighting slice and per mesh chunk (the
+/// volume's).
+#[derive(Debug, Clone, Copy, Default)]
+struct PieceCosts {
+    density_ms_per_slice: Option<f64>,
+    lighting_ms_per_slice: Option<f64>,
+    chunk_ms: Option<f64>,
+}
+
 /// Pipelines of a recompiled graph being built on a thread of their own.
 struct PipelineBuild {
     /// The compiled revision they are built for.
@@ -183,10 +204,15 @@ pub struct LiveScene {
     seen_swarm: u64,
     /// The rest of a rebuild spread over frames.
     pending: VecDeque<Work>,
+    /// What its pieces cost so far.
+    costs: PieceCosts,
     rebuild_started: Instant,
     stage_acc_ms: [f64; 3],
     /// Something changed that the last picture does not show.
     stale: bool,
+    /// A rebuild spread over frames came in: its picture is the next frame's (a frame either
+    /// runs pieces of a rebuild or renders the new picture, so it costs about one of them).
+    picture_due: bool,
     /// What the last picture was rendered with (camera, swarm shown).
     rendered: Option<(Camera, bool)>,
     /// Counts and timings.
@@ -217,9 +243,11 @@ impl LiveScene {
             seen_waterfalls: u64::MAX,
             seen_swarm: u64::MAX,
             pending: VecDeque::new(),
+            costs: PieceCosts::default(),
             rebuild_started: Instant::now(),
             stage_acc_ms: [0.0; 3],
             stale: true,
+            picture_due: false,
             rendered: None,
             stats: PreviewStats::default(),
             quality: Quality::Medium,
@@ -250,7 +278,7 @@ impl LiveScene {
     /// Whether a rebuild is still under way, new pipelines are being built, or a lost device is
     /// being replaced (more frames are needed).
     pub fn busy(&self) -> bool {
-        !self.pending.is_empty() || self.building.is_some() || self.needs_device
+        !self.pending.is_empty() || self.building.is_some() || self.picture_due || self.needs_device
     }
 
     /// The compiled revision whose pipelines draw the rock (after a recompile, the one before
@@ -384,6 +412,7 @@ impl LiveScene {
         self.seen_swarm = u64::MAX;
         self.rendered = None;
         self.stale = true;
+        self.picture_due = false;
     }
 
     /// A new headless device in place of the lost one (the window's device, if the preview
@@ -450,6 +479,9 @@ impl LiveScene {
     /// pipelines after a recompile (started on a thread, swapped in by a later update), the
     /// parameter buffer and a rebuild after a param edit, and this frame's piece of a rebuild.
     pub fn sync_graph(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        if std::mem::take(&mut self.picture_due) {
+            self.stale = true;
+        }
         if self.needs_device {
             self.replace_device(out);
         } else {
@@ -529,6 +561,7 @@ impl LiveScene {
                 self.building = None;
                 self.seen_params = g.params_revision;
                 self.pending.clear();
+                self.costs = PieceCosts::default();
                 self.stale = true;
                 out.new_scene = true;
                 // The layers belong to the scene's volumes: make them afresh.
@@ -580,6 +613,9 @@ impl LiveScene {
             return;
         };
         let job = scene.prepare_graph(&self.ctx, g.compiled, g.shaders);
+        // On a software adapter the shader is compiled at its first dispatch, which would be
+        // a frame's.
+        let job = if self.progressive { job.warmed() } else { job };
         let (send, done) = mpsc::channel();
         let spawned = std::thread::Builder::new()
             .name("preview pipelines".into())
@@ -618,6 +654,7 @@ impl LiveScene {
                 self.stats.pipeline_builds += 1;
                 self.drawn_compiled = revision;
                 self.seen_params = u64::MAX; // the buffer may be new, and has a new layout: write it
+                self.costs.density_ms_per_slice = None; // another graph, another cost
             }
             Err(e) => out.gpu("preview pipelines", e),
         }
@@ -645,43 +682,31 @@ impl LiveScene {
         self.stage_acc_ms = [0.0; 3];
     }
 
-    /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), a
-    /// piece on a software adapter, so the window keeps answering while the rock is rebuilt.
+    /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), on a
+    /// software adapter pieces of about [`PIECE_BUDGET_MS`] together, so the window keeps
+    /// answering while the rock is rebuilt.
     fn run_pending(&mut self) {
+        if self.scene.is_none() || self.pending.is_empty() {
+            return;
+        }
+        let frame = Instant::now();
+        let mut first = true;
+        loop {
+            let left_ms = PIECE_BUDGET_MS - frame.elapsed().as_secs_f64() * 1e3;
+            let piece = if self.progressive {
+                self.next_piece(left_ms, first)
+            } else {
+                self.pending.pop_front().map(|w| (w, 0))
+            };
+            let Some((work, slices)) = piece else {
+                break;
+            };
+            first = false;
+            self.run_piece(&work, slices);
+        }
         let Some(scene) = self.scene.as_ref() else {
             return;
         };
-        if self.pending.is_empty() {
-            return;
-        }
-        let pieces = if self.progressive {
-            1
-        } else {
-            self.pending.len()
-        };
-        for work in self.pending.drain(..pieces).collect::<Vec<_>>() {
-            let t = Instant::now();
-            let times = scene.submit(&self.ctx, &work, scene.has_timestamps());
-            self.ctx.wait();
-            let wall_ms = t.elapsed().as_secs_f64() * 1e3;
-            match times {
-                Some(s) => {
-                    self.stage_acc_ms[0] += s.density_ms;
-                    self.stage_acc_ms[1] += s.lighting_ms;
-                    self.stage_acc_ms[2] += s.mesh_ms;
-                }
-                None => {
-                    let k = if work.density.is_some() {
-                        0
-                    } else if !work.lighting.is_empty() {
-                        1
-                    } else {
-                        2
-                    };
-                    self.stage_acc_ms[k] += wall_ms;
-                }
-            }
-        }
         if self.pending.is_empty() {
             self.stats.rebuild_ms = self.rebuild_started.elapsed().as_secs_f64() * 1e3;
             self.stats.rebuilds += 1;
@@ -690,7 +715,98 @@ impl LiveScene {
                 self.stats.triangles = m.triangles();
             }
             // Draw once the whole rebuild is in (not after every piece of it).
-            self.stale = true;
+            if self.progressive {
+                self.picture_due = true;
+            } else {
+                self.stale = true;
+            }
+        }
+    }
+
+    /// The next piece of a rebuild spread over frames, if it fits the `left_ms` of this frame
+    /// (the `first` of a frame always does): density and lighting a band of slices sized by
+    /// what a slice cost so far (in steps of [`BAND_SLICES`]), the mesh a chunk. With the
+    /// slices it spans (0 for a chunk).
+    fn next_piece(&mut self, left_ms: f64, first: bool) -> Option<(Work, i32)> {
+        let costs = self.costs;
+        // The slices of `r` that fit, taken off its front.
+        let carve = |r: &mut std::ops::Range<i32>, ms_per_slice: Option<f64>| {
+            let fit = match ms_per_slice {
+                Some(ms) if ms > 0.0 => (left_ms / ms).floor().clamp(0.0, f64::from(i32::MAX)),
+                Some(_) => f64::from(i32::MAX),
+                None => 0.0,
+            } as i32;
+            let fit = fit / BAND_SLICES * BAND_SLICES;
+            let n = if first { fit.max(BAND_SLICES) } else { fit }.min(r.end - r.start);
+            (n > 0).then(|| {
+                let piece = r.start..r.start + n;
+                r.start += n;
+                piece
+            })
+        };
+        // Each entry is one stage (see `split_work`).
+        let front = self.pending.front_mut()?;
+        let (piece, slices, rest) = if let Some(r) = front.density.as_mut() {
+            let band = carve(r, costs.density_ms_per_slice)?;
+            let slices = band.end - band.start;
+            let piece = Work {
+                density: Some(band),
+                ..Default::default()
+            };
+            (piece, slices, r.end > r.start)
+        } else if let Some(r) = front.lighting.first_mut() {
+            let band = carve(r, costs.lighting_ms_per_slice)?;
+            let slices = band.end - band.start;
+            let piece = Work {
+                lighting: vec![band],
+                ..Default::default()
+            };
+            (piece, slices, r.end > r.start)
+        } else {
+            if !first && costs.chunk_ms.is_none_or(|ms| ms > left_ms) {
+                return None;
+            }
+            (std::mem::take(front), 0, false)
+        };
+        if !rest {
+            self.pending.pop_front();
+        }
+        Some((piece, slices))
+    }
+
+    /// Runs one piece of a rebuild (waiting for it), adds its time to its stage and, on a
+    /// software adapter, to what its kind of piece costs.
+    fn run_piece(&mut self, work: &Work, slices: i32) {
+        let Some(scene) = self.scene.as_ref() else {
+            return;
+        };
+        let t = Instant::now();
+        let times = scene.submit(&self.ctx, work, scene.has_timestamps());
+        self.ctx.wait();
+        let wall_ms = t.elapsed().as_secs_f64() * 1e3;
+        let stage = if work.density.is_some() {
+            0
+        } else if !work.lighting.is_empty() {
+            1
+        } else {
+            2
+        };
+        match times {
+            Some(s) => {
+                self.stage_acc_ms[0] += s.density_ms;
+                self.stage_acc_ms[1] += s.lighting_ms;
+                self.stage_acc_ms[2] += s.mesh_ms;
+            }
+            None => self.stage_acc_ms[stage] += wall_ms,
+        }
+        if !self.progressive {
+            return;
+        }
+        let per_slice = (slices > 0).then(|| wall_ms / f64::from(slices));
+        match stage {
+            0 => self.costs.density_ms_per_slice = per_slice,
+            1 => self.costs.lighting_ms_per_slice = per_slice,
+            _ => self.costs.chunk_ms = Some(wall_ms),
         }
     }
 
@@ -835,37 +951,27 @@ impl LiveScene {
     }
 }
 
-/// A rebuild in pieces of a frame or so each on a software adapter: the density in four bands,
-/// the lighting in six, the mesh a chunk at a time (each stage reads only what the ones before
-/// it wrote, so the pieces run in this order).
+/// A rebuild in the entries a software adapter runs it from, one stage each: the density, the
+/// lighting ranges, one mesh chunk each ([`LiveScene::next_piece`] cuts the first two into
+/// bands; each stage reads only what the ones before it wrote, so the pieces run in this
+/// order).
 fn split_work(full: Work) -> VecDeque<Work> {
     let mut out = VecDeque::new();
-    let bands = |r: &std::ops::Range<i32>, n: i32| {
-        let len = (r.end - r.start).max(0);
-        (0..n)
-            .map(move |i| (r.start + len * i / n)..(r.start + len * (i + 1) / n))
-            .filter(|b| b.end > b.start)
-            .collect::<Vec<_>>()
-    };
-    if let Some(r) = &full.density {
-        for b in bands(r, 4) {
-            out.push_back(Work {
-                density: Some(b),
-                ..Default::default()
-            });
-        }
-    }
-    for r in &full.lighting {
-        for b in bands(r, 6) {
-            out.push_back(Work {
-                lighting: std::iter::once(b).collect(),
-                ..Default::default()
-            });
-        }
-    }
-    for chunk in &full.chunks {
+    if let Some(r) = full.density.filter(|r| r.end > r.start) {
         out.push_back(Work {
-            chunks: vec![*chunk],
+            density: Some(r),
+            ..Default::default()
+        });
+    }
+    for r in full.lighting.into_iter().filter(|r| r.end > r.start) {
+        out.push_back(Work {
+            lighting: vec![r],
+            ..Default::default()
+        });
+    }
+    for chunk in full.chunks {
+        out.push_back(Work {
+            chunks: vec![chunk],
             ..Default::default()
         });
     }

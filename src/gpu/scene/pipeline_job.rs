@@ -10,7 +10,11 @@
 
 use super::{build, Quality, Scene};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
-use crate::gpu::stages::{GraphPipelines, Layouts};
+use crate::gpu::bind;
+use crate::gpu::stages::{
+    stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
+};
+use crate::gpu::volume_staging;
 use crate::gpu::{GpuContext, GpuError};
 use std::time::Instant;
 
@@ -21,6 +25,9 @@ pub struct GraphJob {
     compiled: CompiledGraph,
     lib: ShaderLibrary,
     quality: Quality,
+    /// The scene's volume dims, for [`GraphJob::warmed`].
+    dims: [u32; 3],
+    warm: bool,
 }
 
 /// A graph's pipelines, built for one scene, waiting to be installed there.
@@ -42,6 +49,14 @@ const _: () = {
 };
 
 impl GraphJob {
+    /// The same job, which also runs the new density stage once, on scratch resources and with
+    /// no slices to compute, before it hands the pipelines over: a driver that compiles a
+    /// shader for the machine only at its first dispatch (llvmpipe) does that here, not in the
+    /// first frame that uses them.
+    pub fn warmed(self) -> Self {
+        GraphJob { warm: true, ..self }
+    }
+
     /// Builds the pipelines (on the calling thread: validation errors are caught in that
     /// thread's error scopes). At high quality the displacement renderer is built too, so the
     /// first frame after the swap does not build it.
@@ -51,12 +66,74 @@ impl GraphJob {
         if self.quality == Quality::High {
             graph.rock(&self.ctx, &self.layouts, Quality::High);
         }
+        // Buffer outputs (GL) would need scratch buffers instead; the drivers this is for
+        // write textures.
+        if self.warm && !volume_staging::needed(&self.ctx) {
+            let warmed = self
+                .ctx
+                .scoped("density warm-up", || self.run_density_once(&graph));
+            if let Err(e) = warmed {
+                // The pipelines are fine; the first frame compiles what this did not.
+                log::warn!("{e}");
+            }
+        }
         Ok(BuiltGraph {
             graph,
             slot_count: self.compiled.layout.slot_count,
             params_layout: self.layouts.params,
             build_ms: t.elapsed().as_secs_f64() * 1e3,
         })
+    }
+}
+
+impl GraphJob {
+    /// One dispatch of the density stage with a zeroed config (no slices: every thread
+    /// returns) into a scratch volume of the scene's dims and format (drivers key what they
+    /// compile on both), waited for.
+    fn run_density_once(&self, graph: &GraphPipelines) {
+        let ctx = &self.ctx;
+        let [width, height, depth_or_array_layers] = self.dims;
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers,
+        };
+        let dimension = wgpu::TextureDimension::D3;
+        let scratch = stage_texture(ctx, "density warm-up", size, dimension, 1, DENSITY_FORMAT);
+        let scratch_view = scratch.create_view(&Default::default());
+        // Zeroed on creation: a config of no slices.
+        let config = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("density warm-up config"),
+            size: CONFIG_STRIDE,
+            usage: wgpu::BufferUsages::UNIFORM,
+            mapped_at_creation: false,
+        });
+        let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &config,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<VolumeConfig>() as u64),
+        });
+        let density_bg = bind::group(
+            ctx,
+            "density warm-up",
+            &self.layouts.density,
+            &[ring, bind::view(&scratch_view)],
+        );
+        let slots = self.compiled.layout.slot_count;
+        let (_params, params_bg) = build::params_buffer(ctx, &self.layouts, slots);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&graph.density);
+            pass.set_bind_group(0, &density_bg, &[0]);
+            pass.set_bind_group(1, &params_bg, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        let index = ctx.queue.submit([enc.finish()]);
+        let _ = ctx.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(index),
+            timeout: None,
+        });
     }
 }
 
@@ -75,6 +152,8 @@ impl Scene {
             compiled: compiled.clone(),
             lib: lib.clone(),
             quality: self.quality,
+            dims: self.cfg.dims,
+            warm: false,
         }
     }
 
