@@ -864,13 +864,15 @@ impl LiveScene {
         self.stale = true;
     }
 
-    /// Moves the water and the swarm on by `dt_s`. A rebuild spread over frames (software
-    /// adapters) holds them until it is in, so each of its frames costs only its own piece.
+    /// Moves the water and the swarm on by `dt_s`. On a software adapter a rebuild spread over
+    /// frames holds them until it is in, so each of its frames costs only its own piece, and so
+    /// do new pipelines being built: the build has the cores that a new picture every frame
+    /// would take (the last picture stays; moving the camera still draws).
     fn step(&mut self, dt_s: f32, show_swarm: bool) {
         let Some(scene) = self.scene.as_mut() else {
             return;
         };
-        if !self.pending.is_empty() {
+        if !self.pending.is_empty() || (self.progressive && self.building.is_some()) {
             return;
         }
         if let Some(water) = self.water.as_mut() {
