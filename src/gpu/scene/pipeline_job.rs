@@ -1,0 +1,184 @@
+//! New pipelines for a scene, made away from the thread that draws it. Building a graph's
+//! pipelines (naga, then the driver's compiler) takes tens of milliseconds on a GPU and seconds
+//! on a software adapter, while the scene itself needs them only at the moment they are
+//! swapped in. So the change is cut in two: [`Scene::prepare_graph`] takes what the build needs
+//! (a clone of the context, the scene's bind group layouts, the compiled graph, the shader
+//! library) into a [`GraphJob`] that any thread can [`GraphJob::build`], and
+//! [`Scene::install_graph`] swaps the [`BuiltGraph`] in, with a parameter buffer of the new
+//! layout's size. Until then the scene draws with its old pipelines and old parameter buffer,
+//! untouched. [`Scene::set_graph`] does both in one step (the command line).
+
+use super::{build, Quality, Scene};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::gpu::bind;
+use crate::gpu::stages::{
+    stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
+};
+use crate::gpu::volume_staging;
+use crate::gpu::{GpuContext, GpuError};
+use std::time::Instant;
+
+/// What building a graph's pipelines needs, owned, so the build can run on any thread.
+pub struct GraphJob {
+    ctx: GpuContext,
+    layouts: Layouts,
+    compiled: CompiledGraph,
+    lib: ShaderLibrary,
+    quality: Quality,
+    /// The scene's volume dims, for [`GraphJob::warmed`].
+    dims: [u32; 3],
+    warm: bool,
+}
+
+/// A graph's pipelines, built for one scene, waiting to be installed there.
+pub struct BuiltGraph {
+    graph: GraphPipelines,
+    slot_count: u32,
+    /// The parameter layout the pipelines were built against: only the scene that has it can
+    /// take them.
+    params_layout: wgpu::BindGroupLayout,
+    /// Wall milliseconds the build took.
+    pub build_ms: f64,
+}
+
+// The point of a job is to cross to another thread and back.
+const _: () = {
+    const fn send<T: Send>() {}
+    send::<GraphJob>();
+    send::<BuiltGraph>();
+};
+
+impl GraphJob {
+    /// The same job, which also runs the new density stage once, on scratch resources and with
+    /// no slices to compute, before it hands the pipelines over: a driver that compiles a
+    /// shader for the machine only at its first dispatch (llvmpipe) does that here, not in the
+    /// first frame that uses them.
+    pub fn warmed(self) -> Self {
+        GraphJob { warm: true, ..self }
+    }
+
+    /// Builds the pipelines (on the calling thread: validation errors are caught in that
+    /// thread's error scopes). At high quality the displacement renderer is built too, so the
+    /// first frame after the swap does not build it.
+    pub fn build(self) -> Result<BuiltGraph, GpuError> {
+        let t = Instant::now();
+        let graph = GraphPipelines::new(&self.ctx, &self.lib, &self.layouts, &self.compiled)?;
+        if self.quality == Quality::High {
+            graph.rock(&self.ctx, &self.layouts, Quality::High);
+        }
+        // Buffer outputs (GL) would need scratch buffers instead; the drivers this is for
+        // write textures.
+        if self.warm && !volume_staging::needed(&self.ctx) {
+            let warmed = self
+                .ctx
+                .scoped("density warm-up", || self.run_density_once(&graph));
+            if let Err(e) = warmed {
+                // The pipelines are fine; the first frame compiles what this did not.
+                log::warn!("{e}");
+            }
+        }
+        Ok(BuiltGraph {
+            graph,
+            slot_count: self.compiled.layout.slot_count,
+            params_layout: self.layouts.params,
+            build_ms: t.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+}
+
+impl GraphJob {
+    /// One dispatch of the density stage with a zeroed config (no slices: every thread
+    /// returns) into a scratch volume of the scene's dims and format (drivers key what they
+    /// compile on both), waited for.
+    fn run_density_once(&self, graph: &GraphPipelines) {
+        let ctx = &self.ctx;
+        let [width, height, depth_or_array_layers] = self.dims;
+        let size = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers,
+        };
+        let dimension = wgpu::TextureDimension::D3;
+        let scratch = stage_texture(ctx, "density warm-up", size, dimension, 1, DENSITY_FORMAT);
+        let scratch_view = scratch.create_view(&Default::default());
+        // Zeroed on creation: a config of no slices.
+        let config = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("density warm-up config"),
+            size: CONFIG_STRIDE,
+            usage: wgpu::BufferUsages::UNIFORM,
+            mapped_at_creation: false,
+        });
+        let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &config,
+            offset: 0,
+            size: wgpu::BufferSize::new(std::mem::size_of::<VolumeConfig>() as u64),
+        });
+        let density_bg = bind::group(
+            ctx,
+            "density warm-up",
+            &self.layouts.density,
+            &[ring, bind::view(&scratch_view)],
+        );
+        let slots = self.compiled.layout.slot_count;
+        let (_params, params_bg) = build::params_buffer(ctx, &self.layouts, slots);
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&graph.density);
+            pass.set_bind_group(0, &density_bg, &[0]);
+            pass.set_bind_group(1, &params_bg, &[]);
+            pass.dispatch_workgroups(1, 1, 1);
+        }
+        let index = ctx.queue.submit([enc.finish()]);
+        let _ = ctx.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(index),
+            timeout: None,
+        });
+    }
+}
+
+impl Scene {
+    /// What building the pipelines of `compiled` for this scene needs (cheap: clones of
+    /// handles, the graph and the library); see the module doc.
+    pub fn prepare_graph(
+        &self,
+        ctx: &GpuContext,
+        compiled: &CompiledGraph,
+        lib: &ShaderLibrary,
+    ) -> GraphJob {
+        GraphJob {
+            ctx: ctx.clone(),
+            layouts: self.layouts.clone(),
+            compiled: compiled.clone(),
+            lib: lib.clone(),
+            quality: self.quality,
+            dims: self.cfg.dims,
+            warm: false,
+        }
+    }
+
+    /// Swaps in pipelines built by [`Self::prepare_graph`]'s job, and a parameter buffer of
+    /// their layout's size when it differs (its contents are then undefined: write the
+    /// params next). Pipelines built for another scene are refused and nothing changes.
+    pub fn install_graph(&mut self, ctx: &GpuContext, built: BuiltGraph) -> Result<(), GpuError> {
+        if built.params_layout != self.layouts.params {
+            return Err(GpuError::Pipeline {
+                stage: "graph pipelines".into(),
+                message: "built for another scene".into(),
+            });
+        }
+        self.graph = built.graph;
+        if built.slot_count != self.params_slots {
+            let (buf, bg) = build::params_buffer(ctx, &self.layouts, built.slot_count);
+            self.params_buf = buf;
+            self.params_bg = bg;
+            self.params_slots = built.slot_count;
+        }
+        Ok(())
+    }
+
+    /// Parameter slots the scene's buffer holds (the installed graph's layout).
+    pub fn params_slots(&self) -> u32 {
+        self.params_slots
+    }
+}
