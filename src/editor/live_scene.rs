@@ -704,6 +704,15 @@ impl LiveScene {
             first = false;
             self.run_piece(&work, slices);
         }
+        if self.pending.is_empty() {
+            // A param edit may have grown the surface past a chunk's mesh slot: grow the slots
+            // and re-mesh (one read of the chunks' counters), as a fresh scene does.
+            if let Some(scene) = self.scene.as_mut() {
+                if let Err(e) = scene.fit_mesh(&self.ctx) {
+                    log::warn!("preview mesh: {e}");
+                }
+            }
+        }
         let Some(scene) = self.scene.as_ref() else {
             return;
         };

@@ -342,6 +342,12 @@ impl Preview {
         self.live().map(LiveScene::ctx)
     }
 
+    /// The preview mesh's vertex counts (a small read-back), once there is a scene.
+    pub fn mesh_stats(&self) -> Option<Result<crate::gpu::MeshStats, crate::gpu::GpuError>> {
+        let live = self.live()?;
+        Some(live.scene()?.mesh_stats(live.ctx()))
+    }
+
     fn live(&self) -> Option<&LiveScene> {
         self.gpu.as_ref().map(|g| &g.live)
     }

@@ -300,3 +300,27 @@ fn the_slice_view_follows_the_previewed_node_and_marks_the_surface() {
         "the slice follows the previewed node"
     );
 }
+
+#[test]
+fn a_param_edit_that_grows_the_surface_grows_the_preview_mesh() {
+    let mut h = gpu_harness(
+        state_with("grow-mesh", small_graph()),
+        egui::vec2(1000.0, 600.0),
+    );
+    // A small ball first, so the mesh slots are sized for a small surface.
+    for radius in [0.15, 0.95] {
+        h.state_mut()
+            .state
+            .set_param(SPHERE, "radius", ParamValue::Scalar(radius))
+            .unwrap();
+        h.state_mut().state.end_gesture();
+        h.step();
+        settle(&mut h);
+    }
+    let stats = h.state().preview.mesh_stats().unwrap().unwrap();
+    assert_eq!(stats.overflowed_chunks, 0, "{stats:?}");
+    assert!(
+        stats.vertices > 0 && stats.vertices == stats.needed,
+        "{stats:?}"
+    );
+}
