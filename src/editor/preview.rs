@@ -240,6 +240,9 @@ impl Preview {
                         ui.selectable_value(&mut self.volume, v, v.label());
                     }
                 });
+            ui.checkbox(&mut self.slice.open, "Slice").on_hover_text(
+                "The previewed field on a plane through the volume: rock warm, air cool, the surface white",
+            );
             if let Some(p) = &st.preview {
                 ui.colored_label(
                     egui::Color32::from_rgb(60, 200, 220),

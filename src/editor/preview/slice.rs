@@ -126,18 +126,19 @@ impl SliceView {
 }
 
 impl Preview {
-    /// The slice header: the toggle, and when open the axis and the plane's position.
+    /// The slice's own row when it is open (the toggle is in the preview's header): the axis
+    /// and the plane's position.
     pub(super) fn slice_header_ui(&mut self, ui: &mut egui::Ui) {
+        if !self.slice.open {
+            return;
+        }
         ui.horizontal(|ui| {
-            ui.checkbox(&mut self.slice.open, "Slice")
-                .on_hover_text("The previewed field on a plane through the volume: rock warm, air cool, the surface white");
-            if self.slice.open {
-                for (axis, name) in [(Axis::X, "X"), (Axis::Y, "Y"), (Axis::Z, "Z")] {
-                    ui.selectable_value(&mut self.slice.axis, axis, name);
-                }
-                ui.add(egui::Slider::new(&mut self.slice.position, 0.0..=1.0).show_value(false))
-                    .on_hover_text("Where the plane cuts the volume");
+            ui.label("Slice plane");
+            for (axis, name) in [(Axis::X, "X"), (Axis::Y, "Y"), (Axis::Z, "Z")] {
+                ui.selectable_value(&mut self.slice.axis, axis, name);
             }
+            ui.add(egui::Slider::new(&mut self.slice.position, 0.0..=1.0).show_value(false))
+                .on_hover_text("Where the plane cuts the volume");
         });
     }
 
