@@ -23,7 +23,10 @@ fn snapshot_of_the_editor_on_the_default_graph() {
         0.0..=1024.0,
         status.top() - 4.0..=600.0,
     ));
-    h.snapshot("editor_default_graph");
+    // Vulkan (lavapipe) and GL (llvmpipe) rasterise a few edge pixels of the 3D picture
+    // differently (tens of pixels of 614k): allow 0.1% of the window, no more.
+    let options = egui_kittest::SnapshotOptions::new().failed_pixel_count_threshold(614);
+    h.snapshot_options("editor_default_graph", &options);
 }
 
 #[test]
