@@ -704,23 +704,21 @@ impl LiveScene {
             first = false;
             self.run_piece(&work, slices);
         }
-        if self.pending.is_empty() {
-            // A param edit may have grown the surface past a chunk's mesh slot: grow the slots
-            // and re-mesh (one read of the chunks' counters), as a fresh scene does.
-            if let Some(scene) = self.scene.as_mut() {
-                if let Err(e) = scene.fit_mesh(&self.ctx) {
-                    log::warn!("preview mesh: {e}");
-                }
-            }
-        }
-        let Some(scene) = self.scene.as_ref() else {
+        let Some(scene) = self.scene.as_mut() else {
             return;
         };
         if self.pending.is_empty() {
             self.stats.rebuild_ms = self.rebuild_started.elapsed().as_secs_f64() * 1e3;
             self.stats.rebuilds += 1;
             self.stats.stage_ms = Some(self.stage_acc_ms);
-            if let Ok(m) = scene.mesh_stats(&self.ctx) {
+            let mut mesh = scene.mesh_stats(&self.ctx);
+            // A param edit may have grown the surface past a chunk's mesh slot: only then grow
+            // the slots and re-mesh, as a fresh scene does (one counter read otherwise).
+            if mesh.as_ref().is_ok_and(|m| m.overflowed_chunks > 0) {
+                scene.fit_mesh_or_warn(&self.ctx);
+                mesh = scene.mesh_stats(&self.ctx);
+            }
+            if let Ok(m) = mesh {
                 self.stats.triangles = m.triangles();
             }
             // Draw once the whole rebuild is in (not after every piece of it).

@@ -389,7 +389,9 @@ impl Scene {
         work
     }
 
-    fn fit_mesh_or_warn(&mut self, ctx: &GpuContext) {
+    /// [`Self::fit_mesh`], a failure logged rather than returned (the mesh keeps its slots and
+    /// [`Self::mesh_stats`] reports the overflow).
+    pub fn fit_mesh_or_warn(&mut self, ctx: &GpuContext) {
         if let Err(e) = self.fit_mesh(ctx) {
             log::warn!("growing the mesh buffer: {e}");
         }
