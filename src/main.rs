@@ -197,6 +197,20 @@ struct WaterArgs {
     no_swarm: bool,
 }
 
+impl WaterArgs {
+    /// A picture of `size` at `quality` from `view`, with these water and swarm settings.
+    fn picture(&self, size: [u32; 2], quality: QualityArg, view: bake::View) -> Picture {
+        Picture {
+            size,
+            quality: quality.into(),
+            steps: self.frames,
+            water: !self.no_water,
+            swarm: !self.no_swarm,
+            view,
+        }
+    }
+}
+
 fn parse_dims(s: &str) -> Result<[u32; 3], String> {
     let parts: Vec<&str> = s.split([',', 'x']).collect();
     let nums: Result<Vec<u32>, _> = parts.iter().map(|p| p.trim().parse::<u32>()).collect();
@@ -550,14 +564,7 @@ fn render(args: &RenderArgs) -> Result<ExitCode> {
     let lib = Library::load()?;
     let (graph, bake) = prepare(&lib, &args.graph, &args.volume)?;
     let ctx = gpu()?;
-    let picture = Picture {
-        size: args.size,
-        quality: args.quality.into(),
-        steps: water.frames,
-        water: !water.no_water,
-        swarm: !water.no_swarm,
-        view: (&args.view).into(),
-    };
+    let picture = water.picture(args.size, args.quality, (&args.view).into());
     let r = bake::render_to_png(&ctx, &bake, &graph, &picture, out)?;
     for note in &r.notes {
         eprintln!("warning: {note}");
@@ -577,10 +584,8 @@ fn render(args: &RenderArgs) -> Result<ExitCode> {
 
 fn screenshot(out: &Path, graph: Option<&Path>, size: [u32; 2]) -> Result<ExitCode> {
     let lib = Library::load()?;
-    let g = match graph {
-        Some(p) => cascades::load_graph(p)?,
-        None => cascades::load_graph(&cascades::preset_arg(cascades::editor::DEFAULT_PRESET))?,
-    };
+    let default = cascades::preset_arg(cascades::editor::DEFAULT_PRESET);
+    let g = cascades::load_graph(graph.unwrap_or(&default))?;
     cascades::editor::screenshot(g, &lib, size, out).map_err(|e| anyhow::anyhow!(e))?;
     println!("wrote {} ({}x{})", out.display(), size[0], size[1]);
     Ok(ExitCode::SUCCESS)
@@ -600,14 +605,7 @@ fn gallery(args: &GalleryArgs) -> Result<ExitCode> {
     let lib = Library::load()?;
     let ctx = gpu()?;
     let water = &args.water;
-    let picture = Picture {
-        size: args.size,
-        quality: args.quality.into(),
-        steps: water.frames,
-        water: !water.no_water,
-        swarm: !water.no_swarm,
-        view: bake::View::default(),
-    };
+    let picture = water.picture(args.size, args.quality, bake::View::default());
     for p in bake::gallery(&ctx, &lib, &args.dir, icon, &picture)? {
         for note in &p.rendered.notes {
             eprintln!("warning: {}: {note}", p.name);

@@ -142,6 +142,15 @@ fn is_reroute(def: &NodeDef) -> bool {
     def.role == crate::nodes::NodeRole::Reroute
 }
 
+/// A port row's label: its name, or nothing on a reroute knot (drawn bare).
+fn row_label<'a>(node: &NodeView, name: &'a str) -> &'a str {
+    if node.def.as_deref().is_some_and(is_reroute) {
+        ""
+    } else {
+        name
+    }
+}
+
 /// What a muted node passes on, for its label: `a -> out`, or `zero`.
 fn muted_label(def: &NodeDef) -> String {
     let passed: Vec<String> = def
@@ -242,12 +251,10 @@ impl ge::NodeDataTrait for NodeView {
             .and_then(|d| d.output(param_name))
             .map(|o| format!("{} ({})", o.name, o.ty))
             .unwrap_or_default();
-        let text = if self.def.as_deref().is_some_and(is_reroute) {
-            ""
-        } else {
-            param_name
-        };
-        let label = ui.label(text).on_hover_text(doc).rect;
+        let label = ui
+            .label(row_label(self, param_name))
+            .on_hover_text(doc)
+            .rect;
         let socket = egui::pos2(label.right() + NODE_MARGIN.x * ctx.zoom, label.center().y);
         ctx.add_socket((node_id, true, param_name.into()), socket, label);
         Vec::new()
@@ -334,12 +341,10 @@ impl ge::WidgetValueTrait for SocketValue {
                     .and_then(|d| d.input(param_name))
                     .map(|i| format!("{param_name} ({}): {}", i.ty, i.doc))
                     .unwrap_or_default();
-                let text = if node.def.as_deref().is_some_and(is_reroute) {
-                    ""
-                } else {
-                    param_name
-                };
-                let label = ui.label(text).on_hover_text(doc).rect;
+                let label = ui
+                    .label(row_label(node, param_name))
+                    .on_hover_text(doc)
+                    .rect;
                 let socket = egui::pos2(
                     ui.max_rect().left() - NODE_MARGIN.x * ctx.zoom,
                     label.center().y,
@@ -716,6 +721,7 @@ impl GraphView {
         for wid in gone {
             self.remove_widget_node(wid);
         }
+        let into = st.graph.edges_by_input();
         // Variadic nodes whose inputs grew or shrank: rebuilt below with their new rows.
         let regrown: Vec<WidgetNodeId> = self
             .to_widget
@@ -727,7 +733,7 @@ impl GraphView {
                     .map(|(n, _)| n.as_str())
                     .filter(|n| def.param(n).is_none())
                     .collect();
-                (def.variadic && shown != input_names(st, *id, def)).then_some(*wid)
+                (def.variadic && shown != input_names(&into, *id, def)).then_some(*wid)
             })
             .collect();
         for wid in regrown {
@@ -755,7 +761,7 @@ impl GraphView {
                 None => format!("{} (unknown)", node.kind),
             };
             let data = NodeView { id: *id, def };
-            let inputs = data.def.as_ref().map(|d| input_names(st, *id, d));
+            let inputs = data.def.as_ref().map(|d| input_names(&into, *id, d));
             let wid = self.widget.graph.add_node(label, data.clone(), |g, w| {
                 if let (Some(d), Some(inputs)) = (&data.def, &inputs) {
                     build_ports(g, w, d, inputs);
@@ -1436,9 +1442,15 @@ fn segment_crossing(a0: Pos2, a1: Pos2, b0: Pos2, b1: Pos2) -> Option<Pos2> {
 }
 
 /// The inputs node `id` of type `def` shows (a variadic node's grow with its wires).
-fn input_names(st: &EditorState, id: NodeId, def: &NodeDef) -> Vec<String> {
-    def.input_names(|name| st.graph.edge_into(&PortRef::new(id, name)).is_some())
+fn input_names(into: &Connected<'_>, id: NodeId, def: &NodeDef) -> Vec<String> {
+    if !def.variadic {
+        return def.input_names(|_| false);
+    }
+    def.input_names(|name| into.contains_key(&PortRef::new(id, name)))
 }
+
+/// The model's edges by the input they feed (one pass, for many lookups).
+type Connected<'a> = HashMap<&'a PortRef, &'a graph::Edge>;
 
 /// Previews `node`'s first output, or goes back to the Density Output if it is previewed.
 pub fn toggle_preview(st: &mut EditorState, node: NodeId) {

@@ -101,7 +101,6 @@ impl EditorState {
     pub fn insert_reroutes(&mut self, wires: &[(Edge, [f32; 2])]) -> Vec<crate::graph::NodeId> {
         let mut cmds = Vec::new();
         let mut knots = Vec::new();
-        let mut next = self.graph.clone();
         for (edge, at) in wires {
             let ty = self
                 .graph
@@ -122,7 +121,8 @@ impl EditorState {
                 ));
                 continue;
             };
-            let id = next.next_id();
+            // Ids are never handed out twice, so reserving them here is safe.
+            let id = self.graph.next_id();
             let mut node = Node::new(id, &def.id);
             // The knot is small: centred on the crossing.
             node.pos = Some(crate::graph::rounded_pos([at[0] - 20.0, at[1] - 14.0]));
