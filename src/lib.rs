@@ -272,6 +272,10 @@ pub fn load_nodes(sources: &LibrarySources) -> Result<LoadedNodes, nodes::NodeLo
             problems.push(e.to_string());
         }
     }
+    for line in graph::subgraph::check_library(&mut registry) {
+        log::warn!("{line}");
+        problems.push(line);
+    }
     Ok(LoadedNodes {
         registry,
         overrides,

@@ -487,7 +487,15 @@ fn check(paths: &[PathBuf]) -> Result<ExitCode> {
 fn list_nodes(json: bool) -> Result<ExitCode> {
     let lib = Library::load()?;
     if json {
-        let defs: Vec<_> = lib.nodes.iter().collect();
+        // Each type as its file has it, with `subgraph` saying whether a graph defines it.
+        let mut defs = Vec::new();
+        for d in lib.nodes.iter() {
+            let mut v = serde_json::to_value(d)?;
+            if let Some(map) = v.as_object_mut() {
+                map.insert("subgraph".into(), d.is_subgraph().into());
+            }
+            defs.push(v);
+        }
         println!("{}", serde_json::to_string_pretty(&defs)?);
         return Ok(ExitCode::SUCCESS);
     }
@@ -508,7 +516,8 @@ fn list_nodes(json: bool) -> Result<ExitCode> {
                     .map(|o| format!("{}: {}", o.name, o.ty))
                     .collect(),
             );
-            println!("  {:<18} {} ({ins}) -> ({outs})", d.id, d.title);
+            let made_of = if d.is_subgraph() { "  [subgraph]" } else { "" };
+            println!("  {:<18} {} ({ins}) -> ({outs}){made_of}", d.id, d.title);
             if !d.params.is_empty() {
                 let params = d
                     .params

@@ -291,12 +291,83 @@ pub enum NodeRole {
     /// A reroute: one input passed unchanged to one output of the same type, drawn as a small
     /// knot on a wire so that long wires can be routed; the compiler emits no call for it.
     Reroute,
+    /// Inside a subgraph: its inputs, as outputs of this node (see [`NodeDef::group_input_def`]).
+    /// Never written in a node file.
+    GroupInput,
+    /// Inside a subgraph: its outputs, as inputs of this node (see
+    /// [`NodeDef::group_output_def`]). Never written in a node file.
+    GroupOutput,
 }
 
 impl NodeRole {
     /// Whether this is one of the graph's output nodes (Density Output, Material Output).
     pub fn is_output(self) -> bool {
         matches!(self, NodeRole::DensityOutput | NodeRole::MaterialOutput)
+    }
+
+    /// Whether this is a subgraph's Group Input or Group Output node.
+    pub fn is_group_port(self) -> bool {
+        matches!(self, NodeRole::GroupInput | NodeRole::GroupOutput)
+    }
+}
+
+/// Type id of the Group Input node inside a subgraph.
+pub const GROUP_INPUT: &str = "group_input";
+/// Type id of the Group Output node inside a subgraph.
+pub const GROUP_OUTPUT: &str = "group_output";
+/// Most levels of subgraphs inside subgraphs.
+pub const MAX_SUBGRAPH_DEPTH: usize = 32;
+
+/// A node inside a subgraph, as its file stores it (the same record as a graph file's node).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "node")]
+pub struct SubgraphNode {
+    /// Id, unique within the subgraph.
+    pub id: u32,
+    /// Node type id.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Param values that differ from the type's defaults.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub params: BTreeMap<String, ParamValue>,
+    /// Position in the editor, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pos: Option<[f32; 2]>,
+    /// Muted (bypassed).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub muted: bool,
+}
+
+/// The graph that defines a node type (a subgraph) in place of a WGSL body. Its
+/// [`GROUP_INPUT`] node's outputs are the type's inputs, its [`GROUP_OUTPUT`] node's inputs
+/// the type's outputs, and each of the type's params sets one param of a node inside.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(rename = "graph")]
+pub struct SubgraphDef {
+    /// The nodes inside.
+    #[serde(default)]
+    pub nodes: Vec<SubgraphNode>,
+    /// Edges as `(from node, from output, to node, to input)`.
+    #[serde(default)]
+    pub edges: Vec<(u32, String, u32, String)>,
+    /// Exposed params: the type's param name -> the params of nodes inside it sets, as
+    /// `(node, param)` (one or more, all of one type).
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub exposed: BTreeMap<String, Vec<(u32, String)>>,
+}
+
+impl SubgraphDef {
+    /// The node with this id.
+    pub fn node(&self, id: u32) -> Option<&SubgraphNode> {
+        self.nodes.iter().find(|n| n.id == id)
+    }
+
+    /// The node types used inside, sorted and without repeats.
+    pub fn kinds(&self) -> Vec<&str> {
+        let mut k: Vec<&str> = self.nodes.iter().map(|n| n.kind.as_str()).collect();
+        k.sort_unstable();
+        k.dedup();
+        k
     }
 }
 
@@ -334,8 +405,13 @@ pub struct NodeDef {
     #[serde(default)]
     pub imports: Vec<String>,
     /// WGSL statements of the function body. It sees `ctx: Ctx`, the inputs and params by name.
-    /// One output: `return` it. Several outputs: assign `out.<name>`.
+    /// One output: `return` it. Several outputs: assign `out.<name>`. Empty for a node type
+    /// defined by a [`graph`](Self::graph).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub body: String,
+    /// The graph that defines this node type instead of a body (a subgraph).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub graph: Option<SubgraphDef>,
     /// File the definition was loaded from (not serialised).
     #[serde(skip)]
     pub source: PathBuf,
@@ -391,6 +467,88 @@ impl NodeDef {
         (0..count).map(variadic_port_name).collect()
     }
 
+    /// Whether this node type is defined by a graph rather than a WGSL body.
+    pub fn is_subgraph(&self) -> bool {
+        self.graph.is_some()
+    }
+
+    /// The field of this type's output struct (several outputs) that holds output `port`: the
+    /// port's name, prefixed `out_` for a subgraph (whose port names are the user's and may be
+    /// WGSL keywords such as `union`).
+    pub fn output_field(&self, port: &str) -> String {
+        if self.is_subgraph() {
+            format!("out_{port}")
+        } else {
+            port.to_owned()
+        }
+    }
+
+    /// The WGSL name of a subgraph's function.
+    pub fn subgraph_fn_name(&self) -> String {
+        format!("subgraph_{}", self.id)
+    }
+
+    /// The Group Input node inside this subgraph: one output per input of the type.
+    pub fn group_input_def(&self) -> NodeDef {
+        NodeDef {
+            id: GROUP_INPUT.into(),
+            title: "Group Input".into(),
+            category: "group".into(),
+            doc: format!("The inputs of '{}'.", self.title),
+            role: NodeRole::GroupInput,
+            inputs: Vec::new(),
+            params: Vec::new(),
+            outputs: self
+                .inputs
+                .iter()
+                .map(|i| OutputDef {
+                    name: i.name.clone(),
+                    ty: i.ty,
+                })
+                .collect(),
+            variadic: false,
+            imports: Vec::new(),
+            body: String::new(),
+            graph: None,
+            source: self.source.clone(),
+        }
+    }
+
+    /// The Group Output node inside this subgraph: one input per output of the type (an open
+    /// one gives its type's zero).
+    pub fn group_output_def(&self) -> NodeDef {
+        let zero = |ty: PortType| match ty {
+            PortType::Scalar => InputDefault::Scalar(0.0),
+            PortType::Vec2 => InputDefault::Vec2(0.0, 0.0),
+            PortType::Vec3 => InputDefault::Vec3(0.0, 0.0, 0.0),
+            PortType::Color => InputDefault::Color(0.0, 0.0, 0.0),
+        };
+        NodeDef {
+            id: GROUP_OUTPUT.into(),
+            title: "Group Output".into(),
+            category: "group".into(),
+            doc: format!("The outputs of '{}'.", self.title),
+            role: NodeRole::GroupOutput,
+            inputs: self
+                .outputs
+                .iter()
+                .map(|o| InputDef {
+                    name: o.name.clone(),
+                    ty: o.ty,
+                    default: Some(zero(o.ty)),
+                    doc: String::new(),
+                })
+                .collect(),
+            params: Vec::new(),
+            outputs: Vec::new(),
+            variadic: false,
+            imports: Vec::new(),
+            body: String::new(),
+            graph: None,
+            source: self.source.clone(),
+        }
+    }
+
     /// Finds an output by name.
     pub fn output(&self, name: &str) -> Option<&OutputDef> {
         self.outputs.iter().find(|o| o.name == name)
@@ -401,10 +559,17 @@ impl NodeDef {
         self.params.iter().find(|p| p.name == name)
     }
 
-    /// Checks the definition's own consistency (names, defaults, ranges).
-    fn check(&self) -> Result<(), String> {
+    /// Checks the definition's own consistency (names, defaults, ranges; for a graph-defined
+    /// type, what can be checked without the other types).
+    pub fn check(&self) -> Result<(), String> {
         if !is_ident(&self.id) {
             return Err(format!("id '{}' must match [a-z][a-z0-9_]*", self.id));
+        }
+        if self.id == GROUP_INPUT || self.id == GROUP_OUTPUT {
+            return Err(format!(
+                "id '{}' is taken by the nodes inside every subgraph",
+                self.id
+            ));
         }
         // Inputs and params share the function's argument list; outputs are fields of their own.
         let args = self
@@ -460,6 +625,11 @@ impl NodeDef {
                 ));
             }
         }
+        if let Some(g) = &self.graph {
+            self.check_subgraph(g)?;
+        } else if self.body.trim().is_empty() && !self.role.is_group_port() {
+            return Err("a node type needs a WGSL `body` or a `graph` that defines it".into());
+        }
         if self.variadic {
             let [a, b] = self.inputs.as_slice() else {
                 return Err("a variadic node declares exactly two inputs, 'a' and 'b'".into());
@@ -492,8 +662,77 @@ impl NodeDef {
             NodeRole::DensityOutput | NodeRole::MaterialOutput if !self.outputs.is_empty() => {
                 Err("an output node has no outputs of its own".into())
             }
+            NodeRole::GroupInput | NodeRole::GroupOutput => {
+                Err("roles GroupInput and GroupOutput belong to the nodes inside a subgraph".into())
+            }
             _ => Ok(()),
         }
+    }
+
+    /// The rules of a graph-defined type that need no other node type: unique node ids, one
+    /// Group Output at most one Group Input, finite positions, every param exposed once and
+    /// every exposure naming a node inside.
+    fn check_subgraph(&self, g: &SubgraphDef) -> Result<(), String> {
+        if !self.body.trim().is_empty() {
+            return Err("a node type has a WGSL `body` or a `graph`, not both".into());
+        }
+        if self.role != NodeRole::Function || self.variadic || !self.imports.is_empty() {
+            return Err(
+                "a graph-defined node type is a plain function node (no role, variadic or imports)"
+                    .into(),
+            );
+        }
+        let mut ids = std::collections::BTreeSet::new();
+        for n in &g.nodes {
+            if !ids.insert(n.id) {
+                return Err(format!("graph: node id {} is used twice", n.id));
+            }
+            if n.pos.is_some_and(|p| !p.iter().all(|c| c.is_finite())) {
+                return Err(format!(
+                    "graph: node {}: pos is not a finite position",
+                    n.id
+                ));
+            }
+        }
+        let count = |kind: &str| g.nodes.iter().filter(|n| n.kind == kind).count();
+        if count(GROUP_OUTPUT) != 1 {
+            return Err(format!(
+                "graph: needs exactly one '{GROUP_OUTPUT}' node (found {})",
+                count(GROUP_OUTPUT)
+            ));
+        }
+        if count(GROUP_INPUT) > 1 {
+            return Err(format!("graph: has more than one '{GROUP_INPUT}' node"));
+        }
+        for (from, _, to, _) in &g.edges {
+            if let Some(missing) = [from, to].into_iter().find(|id| !ids.contains(id)) {
+                return Err(format!(
+                    "graph: an edge names node {missing}, which is not in it"
+                ));
+            }
+        }
+        for p in &self.params {
+            if !g.exposed.contains_key(&p.name) {
+                return Err(format!(
+                    "param '{}' is not exposed from a node inside (graph.exposed)",
+                    p.name
+                ));
+            }
+        }
+        for (name, targets) in &g.exposed {
+            if self.param(name).is_none() {
+                return Err(format!("graph: exposed '{name}' is not one of the params"));
+            }
+            if targets.is_empty() {
+                return Err(format!("graph: exposed '{name}' sets no param inside"));
+            }
+            if let Some((node, _)) = targets.iter().find(|(n, _)| !ids.contains(n)) {
+                return Err(format!(
+                    "graph: exposed '{name}' names node {node}, which is not in it"
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -524,6 +763,16 @@ pub fn variadic_index(name: &str) -> Option<usize> {
         .bytes()
         .fold(0usize, |n, b| n * 26 + usize::from(b - b'a') + 1);
     Some(n - 1)
+}
+
+/// "contains itself: a > b > a" (or "nests too deep: ...").
+pub fn cycle_message(chain: &[String]) -> String {
+    let path = chain.join(" > ");
+    if chain.len() > MAX_SUBGRAPH_DEPTH + 1 {
+        format!("subgraphs nest deeper than {MAX_SUBGRAPH_DEPTH} levels: {path}")
+    } else {
+        format!("the subgraph contains itself: {path}")
+    }
 }
 
 /// Names a body may not use for ports: they are taken by the wrapper.
@@ -627,13 +876,17 @@ fn node_files(dir: &Path) -> Result<Vec<PathBuf>, NodeLoadError> {
 /// All node types known to the program, by id (sorted, so iteration is deterministic).
 #[derive(Debug, Clone, Default)]
 pub struct NodeRegistry {
-    defs: BTreeMap<String, NodeDef>,
+    // Shared, so that a registry with a graph's local groups (or a subgraph's Group Input and
+    // Output) added is a cheap copy.
+    defs: BTreeMap<String, std::sync::Arc<NodeDef>>,
 }
 
 impl NodeRegistry {
     /// Parses one node definition from RON text; `path` is used for messages and checks.
     pub fn parse_def(path: &Path, text: &str) -> Result<NodeDef, NodeLoadError> {
-        let mut def: NodeDef = ron::from_str(text).map_err(|e| NodeLoadError::Parse {
+        let options = ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME);
+        let mut def: NodeDef = options.from_str(text).map_err(|e| NodeLoadError::Parse {
             path: path.to_owned(),
             line: e.span.start.line,
             column: e.span.start.col,
@@ -675,7 +928,7 @@ impl NodeRegistry {
             let text = std::fs::read_to_string(&path).map_err(io_error(&path))?;
             reg.insert(Self::parse_def(&path, &text)?)?;
         }
-        Ok(reg)
+        reg.strict_subgraphs()
     }
 
     /// Loads every `<category>/<id>.ron` of a library built into the program (see
@@ -703,7 +956,15 @@ impl NodeRegistry {
         for (path, text) in files {
             reg.insert(Self::parse_def(&path, text)?)?;
         }
-        Ok(reg)
+        reg.strict_subgraphs()
+    }
+
+    /// Fails on the first graph-defined type that contains itself (for the strict loaders).
+    fn strict_subgraphs(mut self) -> Result<Self, NodeLoadError> {
+        match self.remove_subgraph_cycles().into_iter().next() {
+            Some(e) => Err(e),
+            None => Ok(self),
+        }
     }
 
     /// Adds the node types of a user folder (laid out like `nodes/`) over this registry. A type
@@ -751,9 +1012,81 @@ impl NodeRegistry {
                     replaced: old.source.clone(),
                 });
             }
-            self.defs.insert(def.id.clone(), def);
+            self.defs.insert(def.id.clone(), def.into());
         }
+        overlay.problems.extend(self.remove_subgraph_cycles());
         overlay
+    }
+
+    /// Removes every graph-defined type that contains itself, directly or through others, or
+    /// that nests deeper than [`MAX_SUBGRAPH_DEPTH`]; returns one error per type removed, with
+    /// the chain named (`a > b > a`). Uses of a removed type become unknown nodes.
+    pub fn remove_subgraph_cycles(&mut self) -> Vec<NodeLoadError> {
+        let mut problems = Vec::new();
+        let ids: Vec<String> = self
+            .defs
+            .values()
+            .filter(|d| d.is_subgraph())
+            .map(|d| d.id.clone())
+            .collect();
+        let bad: Vec<(String, Vec<String>)> = ids
+            .into_iter()
+            .filter_map(|id| self.subgraph_cycle(&id).map(|chain| (id, chain)))
+            .collect();
+        for (id, chain) in bad {
+            if let Some(def) = self.defs.remove(&id) {
+                problems.push(NodeLoadError::Invalid {
+                    path: def.source.clone(),
+                    id,
+                    message: cycle_message(&chain),
+                });
+            }
+        }
+        problems
+    }
+
+    /// The chain by which graph-defined type `id` contains itself (`[a, b, a]`), or nests
+    /// deeper than [`MAX_SUBGRAPH_DEPTH`]; `None` when it does neither.
+    pub fn subgraph_cycle(&self, id: &str) -> Option<Vec<String>> {
+        fn walk(reg: &NodeRegistry, id: &str, stack: &mut Vec<String>) -> bool {
+            if stack.iter().any(|s| s == id) || stack.len() > MAX_SUBGRAPH_DEPTH {
+                stack.push(id.to_owned());
+                return true;
+            }
+            let Some(g) = reg.get(id).and_then(|d| d.graph.as_ref()) else {
+                return false;
+            };
+            stack.push(id.to_owned());
+            for kind in g.kinds() {
+                if walk(reg, kind, stack) {
+                    return true;
+                }
+            }
+            stack.pop();
+            false
+        }
+        let mut stack = Vec::new();
+        walk(self, id, &mut stack).then_some(stack)
+    }
+
+    /// This registry with `defs` added (a graph's local groups); one with the id of a type
+    /// already present replaces it.
+    pub fn with_local(&self, defs: &[NodeDef]) -> NodeRegistry {
+        let mut reg = self.clone();
+        for d in defs {
+            reg.defs.insert(d.id.clone(), d.clone().into());
+        }
+        reg
+    }
+
+    /// This registry as seen from inside the subgraph `def`: with its Group Input and Group
+    /// Output node types.
+    pub fn scoped(&self, def: &NodeDef) -> NodeRegistry {
+        let mut reg = self.clone();
+        for d in [def.group_input_def(), def.group_output_def()] {
+            reg.defs.insert(d.id.clone(), d.into());
+        }
+        reg
     }
 
     /// Adds a definition; an id already present is an error.
@@ -765,18 +1098,28 @@ impl NodeRegistry {
                 other: other.source.clone(),
             });
         }
-        self.defs.insert(def.id.clone(), def);
+        self.defs.insert(def.id.clone(), def.into());
         Ok(())
+    }
+
+    /// Removes a definition; its uses become unknown nodes.
+    pub fn remove(&mut self, id: &str) -> Option<NodeDef> {
+        self.defs.remove(id).map(|d| (*d).clone())
+    }
+
+    /// Adds or replaces a definition (a library subgraph published from the editor).
+    pub fn replace(&mut self, def: NodeDef) {
+        self.defs.insert(def.id.clone(), def.into());
     }
 
     /// Looks up a node type.
     pub fn get(&self, id: &str) -> Option<&NodeDef> {
-        self.defs.get(id)
+        self.defs.get(id).map(|d| &**d)
     }
 
     /// All node types, sorted by id.
     pub fn iter(&self) -> impl Iterator<Item = &NodeDef> {
-        self.defs.values()
+        self.defs.values().map(|d| &**d)
     }
 
     /// Number of node types.

@@ -250,11 +250,15 @@ fn bench_compile_prints_json_lines() {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect();
-    assert_eq!(lines.len(), 2);
+    // The file, the generated 200-node graph, the generated graph of 20 subgraphs used 10
+    // times each.
+    assert_eq!(lines.len(), 3);
     assert!(lines
         .iter()
         .all(|l| l["stage"] == "compile" && l["ms"].as_f64().unwrap() > 0.0));
     assert!(lines[1]["nodes"].as_u64().unwrap() >= 200);
+    assert_eq!(lines[2]["graph"], "generated-20x20x10-subgraphs");
+    assert!(lines[2]["nodes"].as_u64().unwrap() >= 200);
 }
 
 #[test]

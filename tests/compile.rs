@@ -54,6 +54,9 @@ fn alone(reg: &NodeRegistry, kind: &str) -> Graph {
                 PortType::Vec2 => panic!("no vec2 consumer for {kind}"),
             }
         }
+        NodeRole::GroupInput | NodeRole::GroupOutput => {
+            panic!("{kind}: group ports live only inside subgraphs")
+        }
     }
     g
 }
@@ -67,11 +70,12 @@ fn every_node_type_compiles_alone() {
         let c = compile::compile(&g, &reg, &lib)
             .unwrap_or_else(|e| panic!("{} ({}): {e}", def.id, def.source.display()));
         if def.role == NodeRole::Function {
-            assert!(
-                c.code.contains(&format!("fn {}(", def.fn_name())),
-                "{}",
-                def.id
-            );
+            let name = if def.is_subgraph() {
+                def.subgraph_fn_name()
+            } else {
+                def.fn_name()
+            };
+            assert!(c.code.contains(&format!("fn {name}(")), "{}", def.id);
         }
     }
 }
@@ -84,12 +88,25 @@ fn output_is_deterministic_and_params_live_in_the_buffer() {
     let a = compile::compile(&g, &reg, &lib).unwrap();
     let b = compile::compile(&g, &reg, &lib).unwrap();
     assert_eq!(a.library, b.library);
-    let pillar = g.nodes.values().find(|n| n.kind == "pillar").unwrap().id;
+    let helix = g.nodes.values().find(|n| n.kind == "helix").unwrap().id;
+    let field = g
+        .nodes
+        .values()
+        .find(|n| n.kind == "pillar_field")
+        .unwrap()
+        .id;
     let before = a.layout.fill(&g, &reg, 0.0);
     g.apply(graph::Command::SetParam {
-        node: pillar,
-        name: "roam".into(),
+        node: helix,
+        name: "freq".into(),
         value: Some(ParamValue::Scalar(0.9)),
+    })
+    .unwrap();
+    // The Pillar Field's exposed `roam` sets the roam of its three pillars.
+    g.apply(graph::Command::SetParam {
+        node: field,
+        name: "roam".into(),
+        value: Some(ParamValue::Scalar(0.5)),
     })
     .unwrap();
     let c = compile::compile(&g, &reg, &lib).unwrap();
@@ -98,9 +115,17 @@ fn output_is_deterministic_and_params_live_in_the_buffer() {
         "a param edit must not change the WGSL"
     );
     let after = c.layout.fill(&g, &reg, 0.0);
-    let slot = c.layout.slot_of(pillar, "roam").unwrap() as usize;
+    let slot = c.layout.slot_of(helix, "freq").unwrap() as usize;
     assert_ne!(before[slot], after[slot]);
     assert_eq!(after[slot][0], 0.9);
+    let roams: Vec<f32> = c
+        .layout
+        .slots
+        .iter()
+        .filter(|s| s.path == vec![field] && s.param == "roam")
+        .map(|s| after[s.slot as usize][0])
+        .collect();
+    assert_eq!(roams, vec![0.5; 3]);
     assert_eq!(after[0][0], g.settings.seed as f32);
 }
 
@@ -189,6 +214,7 @@ fn naga_errors_land_on_the_node() {
         Err(CompileError::Wgsl {
             node: Some((id, title)),
             message,
+            ..
         }) => {
             assert_eq!(id, broken);
             assert_eq!(title, "Broken");

@@ -48,7 +48,9 @@ fn every_preset_checks_is_small_and_round_trips() {
 
 #[test]
 fn cascades_preset_has_the_seeds_shapes() {
-    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    // The preset uses library subgraphs (Pillar Field, Rotated Octaves): count what they hold.
+    let grouped = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let g = cascades::graph::subgraph::flatten(&grouped, &registry()).unwrap();
     let count = |k: &str| g.nodes.values().filter(|n| n.kind == k).count();
     assert_eq!(count("pillar"), 3);
     assert_eq!(count("negative_channel"), 1);
@@ -136,7 +138,7 @@ fn every_preset_in_the_version_1_format_migrates() {
     // file) loads as the version 2 file does.
     let path = root().join("graphs/caves.ron");
     let caves = std::fs::read_to_string(&path).unwrap();
-    let old = caves.replace("version: 2", "version: 1");
+    let old = caves.replace("version: 3", "version: 1");
     let migrated = graph::parse(&old, Path::new("v1.ron")).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(migrated, graph::load(&path).unwrap());
 }
@@ -176,7 +178,7 @@ fn bad_version_values_are_positioned_errors() {
     );
     let e = parse_err("(version: 0, nodes: [])", "zero.ron");
     assert!(e.starts_with("zero.ron:1:11:"), "{e}");
-    let e = parse_err("(version: 3, nodes: [])", "new.ron");
+    let e = parse_err("(version: 4, nodes: [])", "new.ron");
     assert!(e.starts_with("new.ron:1:11:") && e.contains("newer"), "{e}");
 }
 
@@ -617,7 +619,7 @@ fn the_canonical_form_is_what_the_readme_shows() {
     assert_eq!(
         graph::to_ron_with(&g, &reg),
         r#"(
-    version: 2,
+    version: 3,
     name: "Sphere",
     settings: (dims: (64, 64, 64), seed: 1),
     nodes: [
@@ -737,7 +739,7 @@ fn fmt_rewrites_files_and_check_names_those_that_differ() {
 #[test]
 fn muted_nodes_and_frames_round_trip_and_bad_frames_are_named() {
     let text = r#"(
-    version: 2,
+    version: 3,
     name: "Framed",
     settings: (dims: (96, 256, 96), seed: 1),
     nodes: [

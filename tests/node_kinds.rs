@@ -5,9 +5,11 @@ mod common;
 
 use cascades::compile;
 use cascades::gpu::{GpuContext, Scene, SceneConfig};
-use cascades::graph::{self, Graph, NodeId, PortRef};
+use cascades::graph::{self, subgraph, Graph, NodeId, PortRef};
 use cascades::nodes::ParamValue;
 use common::*;
+use proptest::prelude::*;
+use std::collections::BTreeSet;
 use std::sync::OnceLock;
 
 fn ctx() -> &'static GpuContext {
@@ -97,9 +99,18 @@ fn variadic_nodes_equal_their_binary_ladders() {
 
 #[test]
 fn the_cascades_preset_with_sum_equals_its_ladder_of_adds() {
-    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    // The preset as one Sum of the seed's eleven terms (before it used library subgraphs);
+    // the preset of today must equal it too.
+    let g = graph::load(&root().join("tests/fixtures/cascades_flat_v2.ron")).unwrap();
     let mut small = g.clone();
     small.settings.dims = [32, 64, 32];
+    let mut grouped = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    grouped.settings.dims = small.settings.dims;
+    assert_eq!(
+        density(&grouped),
+        density(&small),
+        "the preset with Pillar Field and Rotated Octaves is the seed's formula"
+    );
     // The same terms through a ladder of Add nodes, as the preset was once written.
     let sum = small
         .nodes
@@ -202,4 +213,151 @@ fn a_muted_node_passes_its_input_and_a_reroute_changes_nothing() {
     rerouted.connect(port(s, "d"), port(k2, "value"));
     rerouted.connect(port(k2, "through"), port(out, "density"));
     assert_eq!(density(&rerouted), want);
+}
+
+#[test]
+fn presets_that_use_groups_equal_their_flattened_graphs() {
+    let reg = registry();
+    let mut checked = 0;
+    for path in presets() {
+        let mut g = graph::load(&path).unwrap();
+        let uses_groups = g.nodes.values().any(|n| {
+            g.registry(&reg)
+                .get(&n.kind)
+                .is_some_and(|d| d.is_subgraph())
+        });
+        if !uses_groups {
+            continue;
+        }
+        g.settings.dims = [32, 64, 32];
+        let flat = subgraph::flatten(&g, &reg).unwrap();
+        let (a, b) = (density(&g), density(&flat));
+        assert_eq!(a, b, "{}: grouped and flattened differ", path.display());
+        assert!(a.iter().any(|d| *d != a[0]), "{}: a field", path.display());
+        checked += 1;
+    }
+    assert!(checked >= 1, "at least the cascades preset uses groups");
+}
+
+/// A random graph from `seed`: sources (shapes and noise, some through transforms) combined
+/// pairwise by random operators into the Density Output; and a random selection of its nodes.
+fn random_graph(seed: u64) -> (Graph, BTreeSet<NodeId>) {
+    let mut state = seed | 1;
+    let mut next = move |n: u64| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state % n
+    };
+    let mut g = Graph::new("random");
+    g.settings.dims = [16, 16, 16];
+    let out = g.add("density_output");
+    let sources = [
+        "sphere",
+        "box",
+        "torus",
+        "noise_octave",
+        "plane",
+        "cylinder",
+    ];
+    let ops = ["add", "min", "max", "smooth_union", "subtract", "multiply"];
+    let unary = ["scale", "abs", "negate"];
+    let mut open: Vec<PortRef> = Vec::new();
+    for _ in 0..2 + next(4) {
+        let s = g.add(sources[next(sources.len() as u64) as usize]);
+        if next(2) == 0 {
+            let t = g.add("transform");
+            let v = |n: u64| (n as f32 - 8.0) * 0.05;
+            g.nodes.get_mut(&t).unwrap().params.insert(
+                "translate".into(),
+                ParamValue::Vector(vec![v(next(16)), v(next(16)), v(next(16))]),
+            );
+            g.connect(port(t, "p"), port(s, "p"));
+        }
+        let out_name = registry().get(&g.nodes[&s].kind).unwrap().outputs[0]
+            .name
+            .clone();
+        open.push(port(s, &out_name));
+    }
+    while open.len() > 1 {
+        let a = open.remove(next(open.len() as u64) as usize);
+        if next(3) == 0 {
+            let u = g.add(unary[next(unary.len() as u64) as usize]);
+            g.connect(a, port(u, "a"));
+            let name = registry().get(&g.nodes[&u].kind).unwrap().outputs[0]
+                .name
+                .clone();
+            open.push(port(u, &name));
+            continue;
+        }
+        let b = open.remove(next(open.len() as u64) as usize);
+        let op = g.add(ops[next(ops.len() as u64) as usize]);
+        g.connect(a, port(op, "a"));
+        g.connect(b, port(op, "b"));
+        let name = registry().get(&g.nodes[&op].kind).unwrap().outputs[0]
+            .name
+            .clone();
+        open.push(port(op, &name));
+    }
+    g.connect(open.pop().unwrap(), port(out, "density"));
+    let selection = g
+        .nodes
+        .keys()
+        .copied()
+        .filter(|id| *id != out && next(2) == 0)
+        .collect();
+    (g, selection)
+}
+
+/// The density volume of `g`, in one scene kept for every call (only the graph's pipelines
+/// are rebuilt), so that hundreds of random graphs stay quick on a software adapter.
+fn density_reusing_scene(g: &Graph) -> Vec<f32> {
+    static SCENE: std::sync::Mutex<Option<Scene>> = std::sync::Mutex::new(None);
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(g, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", g.name));
+    let params = c.layout.fill(g, &reg, 0.0);
+    let mut scene = SCENE.lock().unwrap_or_else(|e| e.into_inner());
+    match scene.as_mut() {
+        Some(s) if s.config().dims == g.settings.dims => {
+            s.set_graph(ctx(), &c, &lib).unwrap();
+            s.write_params(ctx(), &params);
+            s.rebuild(ctx());
+        }
+        _ => {
+            let cfg = SceneConfig::new(g.settings.dims);
+            *scene = Some(Scene::new(ctx(), &c, &lib, cfg, &params).unwrap());
+        }
+    }
+    scene.as_ref().unwrap().read_density(ctx()).unwrap().data
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|c| c.parse().ok()).unwrap_or(200),
+        failure_persistence: None,
+        .. ProptestConfig::default()
+    })]
+
+    /// 200 random graphs, each with a random selection grouped (and, half the time, that
+    /// group grouped again with its neighbours): the density is the same, sample for sample.
+    #[test]
+    fn random_graphs_grouped_at_random_keep_their_density(seed in any::<u64>()) {
+        let reg = registry();
+        let (g, sel) = random_graph(seed);
+        let Ok(first) = subgraph::group(&g, &reg, &sel, "random_group", "Random Group") else {
+            // Nothing outside uses the selection (or it is empty): nothing to group.
+            return Ok(());
+        };
+        let mut grouped = g.clone();
+        grouped.apply(first.command).unwrap();
+        if seed % 2 == 0 {
+            let mut outer: BTreeSet<NodeId> = BTreeSet::from([first.instance]);
+            outer.extend(grouped.edges.iter().filter(|e| e.to.node == first.instance).map(|e| e.from.node));
+            if let Ok(second) = subgraph::group(&grouped, &reg, &outer, "outer_group", "Outer Group") {
+                grouped.apply(second.command).unwrap();
+            }
+        }
+        prop_assert_eq!(density_reusing_scene(&grouped), density_reusing_scene(&g));
+    }
 }

@@ -33,14 +33,25 @@ pub fn graphs(lib: &Library, given: &[PathBuf]) -> Result<Vec<(String, Graph)>, 
     Ok(graphs)
 }
 
-/// One `compile` line per graph: the median time of a compile after one warm-up.
+/// Local groups, function nodes per group and uses of each group in the generated graph of
+/// subgraphs the compile bench adds (see [`crate::graph::generate::grouped_graph`]).
+const GROUPED: (usize, usize, usize) = (20, 20, 10);
+
+/// One `compile` line per graph: the median time of a compile after one warm-up; then the
+/// generated graph of subgraphs.
 pub fn compile(
     lib: &Library,
     graphs: &[(String, Graph)],
     runs: usize,
     sink: &mut dyn Sink,
 ) -> Result<(), BenchError> {
-    for (name, g) in graphs {
+    let (groups, nodes, uses) = GROUPED;
+    let grouped = crate::graph::generate::grouped_graph(&lib.nodes, groups, nodes, uses, 11);
+    let extra = [(
+        format!("generated-{groups}x{nodes}x{uses}-subgraphs"),
+        grouped,
+    )];
+    for (name, g) in graphs.iter().chain(&extra) {
         let mut emitted = crate::compile::compile(g, &lib.nodes, &lib.shaders)?
             .live
             .len();

@@ -1,11 +1,14 @@
 //! Graph + registry -> WGSL. Emits `fn density(p: vec3<f32>) -> f32` and
 //! `fn material(s: Surface) -> Material` with one wrapper function per node type used, the
-//! parameter layout (every numeric param reads a slot of the `graph_params` uniform, so param
+//! parameter layout (every numeric param reads a slot of the `graph_params` buffer, so param
 //! edits never need new WGSL), and a span table that maps generated WGSL back to node ids so
 //! naga's messages land on the node that caused them. Output is deterministic.
 
+mod emit;
 pub mod export;
 pub mod shaders;
+
+use emit::var_name;
 
 use crate::graph::{self, Diagnostic, Graph, NodeId, PortRef};
 use crate::nodes::{NodeDef, NodeRegistry, NodeRole, ParamType, PortType};
@@ -14,12 +17,14 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::ops::Range;
 
-/// Bind group and binding of the `graph_params` uniform in every stage and export.
+/// Bind group and binding of the `graph_params` storage buffer in every stage and export.
 pub const PARAMS_GROUP: u32 = 1;
 /// See [`PARAMS_GROUP`].
 pub const PARAMS_BINDING: u32 = 0;
-/// Most parameter slots one graph may use (64 KiB of `vec4<f32>`, the smallest uniform limit).
-pub const MAX_SLOTS: u32 = 4096;
+/// Most parameter slots one graph may use (1 MiB of `vec4<f32>`, well inside the smallest
+/// storage-buffer binding any adapter offers: a graph that uses its subgraphs many times has
+/// many params, each use its own).
+pub const MAX_SLOTS: u32 = 1 << 16;
 /// Slot 0 holds graph-wide values: x = seed, y = time in seconds.
 pub const GLOBALS_SLOT: u32 = 0;
 
@@ -30,6 +35,13 @@ pub enum SpanOwner {
     NodeType(String),
     /// The call of one node instance.
     Node(NodeId),
+    /// The call of a node inside a subgraph's function.
+    Inner {
+        /// The subgraph's type id.
+        group: String,
+        /// The node inside it.
+        node: NodeId,
+    },
 }
 
 /// A byte range of [`CompiledGraph::code`] and who owns it.
@@ -44,7 +56,10 @@ pub struct Span {
 /// Where one node param lives in the parameter buffer.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParamSlot {
-    /// The node.
+    /// The group nodes from the graph down to the node (empty for a node of the graph itself;
+    /// `[g]` for a node inside group node `g`, `[g, h]` inside group node `h` inside `g`...).
+    pub path: Vec<NodeId>,
+    /// The node (in the graph, or in the body of the last group of `path`).
     pub node: NodeId,
     /// The param's name.
     pub param: String,
@@ -69,12 +84,9 @@ impl ParamLayout {
     pub fn fill(&self, graph: &Graph, reg: &NodeRegistry, time_s: f32) -> Vec<[f32; 4]> {
         let mut out = vec![[0.0f32; 4]; self.slot_count as usize];
         out[GLOBALS_SLOT as usize] = [graph.settings.seed as f32, time_s, 0.0, 0.0];
+        let reg = &*graph.registry(reg);
         for s in &self.slots {
-            let value = graph
-                .nodes
-                .get(&s.node)
-                .and_then(|n| reg.get(&n.kind).and_then(|d| n.param(d, &s.param)));
-            if let Some(v) = value {
+            if let Some(v) = param_value(graph, reg, &s.path, s.node, &s.param) {
                 for (dst, src) in out[s.slot as usize].iter_mut().zip(v.components()) {
                     *dst = *src;
                 }
@@ -87,9 +99,45 @@ impl ParamLayout {
     pub fn slot_of(&self, node: NodeId, param: &str) -> Option<u32> {
         self.slots
             .iter()
-            .find(|s| s.node == node && s.param == param)
+            .find(|s| s.path.is_empty() && s.node == node && s.param == param)
             .map(|s| s.slot)
     }
+}
+
+/// The value of param `param` of `node`, which sits below the group nodes `path` of `graph`:
+/// each group's exposed params feed the nodes inside (see [`ParamSlot::path`]).
+fn param_value(
+    graph: &Graph,
+    reg: &NodeRegistry,
+    path: &[NodeId],
+    node: NodeId,
+    param: &str,
+) -> Option<crate::nodes::ParamValue> {
+    let Some((first, rest)) = path.split_first() else {
+        let n = graph.nodes.get(&node)?;
+        return n.param(reg.get(&n.kind)?, param).cloned();
+    };
+    let inst = graph.nodes.get(first)?;
+    let mut def = reg.get(&inst.kind)?;
+    // The params the current group node has: its own values (the rest take its defaults).
+    let mut values = inst.params.clone();
+    for id in rest {
+        let inner = def.graph.as_ref()?.node(id.0)?;
+        let inner_def = reg.get(&inner.kind)?;
+        let mut next = BTreeMap::new();
+        for p in &inner_def.params {
+            if let Some(v) =
+                graph::subgraph::inner_param_value(def, &values, inner, inner_def, &p.name)
+            {
+                next.insert(p.name.clone(), v);
+            }
+        }
+        values = next;
+        def = inner_def;
+    }
+    let inner = def.graph.as_ref()?.node(node.0)?;
+    let inner_def = reg.get(&inner.kind)?;
+    graph::subgraph::inner_param_value(def, &values, inner, inner_def, param)
 }
 
 /// Options of a compilation.
@@ -119,6 +167,9 @@ pub struct CompiledGraph {
     pub spans: Vec<Span>,
     /// Node ids that were emitted.
     pub live: BTreeSet<NodeId>,
+    /// For each node type used, at any depth of subgraphs, the first emitted node of the graph
+    /// that uses it (itself or through its subgraph): where a naga error in its code is shown.
+    pub users: BTreeMap<String, NodeId>,
     /// Warnings from validation (unknown unused nodes, ignored params...).
     pub warnings: Vec<Diagnostic>,
     /// Whether the graph has a Material Output (else `material` is the default rock).
@@ -184,12 +235,39 @@ impl CompiledGraph {
             .min_by_key(|s| s.range.len())?;
         match &span.owner {
             SpanOwner::Node(id) => Some(*id),
-            SpanOwner::NodeType(kind) => self
+            SpanOwner::NodeType(kind) | SpanOwner::Inner { group: kind, .. } => self
                 .live
                 .iter()
                 .copied()
-                .find(|id| graph.nodes.get(id).is_some_and(|n| &n.kind == kind)),
+                .find(|id| graph.nodes.get(id).is_some_and(|n| &n.kind == kind))
+                .or_else(|| self.users.get(kind).copied()),
         }
+    }
+
+    /// The node type whose function holds a byte offset of `library`, if one does.
+    pub fn kind_at(&self, offset: usize) -> Option<String> {
+        let off = offset.checked_sub(self.code_offset)?;
+        self.spans
+            .iter()
+            .filter(|s| s.range.contains(&off))
+            .find_map(|s| match &s.owner {
+                SpanOwner::NodeType(kind) => Some(kind.clone()),
+                _ => None,
+            })
+    }
+
+    /// The subgraph and the node inside it responsible for a byte offset of `library`, if the
+    /// offset is in a subgraph's function.
+    pub fn inner_at(&self, offset: usize) -> Option<(String, NodeId)> {
+        let off = offset.checked_sub(self.code_offset)?;
+        self.spans
+            .iter()
+            .filter(|s| s.range.contains(&off))
+            .min_by_key(|s| s.range.len())
+            .and_then(|s| match &s.owner {
+                SpanOwner::Inner { group, node } => Some((group.clone(), *node)),
+                _ => None,
+            })
     }
 }
 
@@ -205,18 +283,29 @@ pub enum CompileError {
     Wgsl {
         /// The node whose code caused it, when known.
         node: Option<(NodeId, String)>,
+        /// Inside a subgraph: its type id and the node there (`node` is the group node of the
+        /// graph that uses it).
+        inner: Option<(String, NodeId)>,
         /// naga's message, with the offending line.
         message: String,
     },
     /// A shared helper import is missing.
     #[error(transparent)]
     Shader(#[from] ShaderError),
-    /// The graph needs more parameter slots than a uniform buffer holds.
+    /// The graph needs more parameter slots than [`MAX_SLOTS`].
     #[error("the graph needs {0} parameter slots; at most {MAX_SLOTS} fit")]
     TooManyParams(u32),
 }
 
 impl CompileError {
+    /// The subgraph and the node inside it this error is about, if one.
+    pub fn inner(&self) -> Option<&(String, NodeId)> {
+        match self {
+            CompileError::Wgsl { inner, .. } => inner.as_ref(),
+            _ => None,
+        }
+    }
+
     /// The node this error is about, if one.
     pub fn node(&self) -> Option<NodeId> {
         match self {
@@ -273,10 +362,6 @@ impl Writer {
     }
 }
 
-fn var_name(id: NodeId) -> String {
-    format!("v{}", id.0)
-}
-
 /// Compiles with default options. See [`compile_with`].
 pub fn compile(
     graph: &Graph,
@@ -299,6 +384,7 @@ pub fn compile_with(
             diags.into_iter().filter(Diagnostic::is_error).collect(),
         ));
     }
+    let reg = &*graph.registry(reg);
     let def_of = |id: NodeId| -> &NodeDef {
         // Validation guarantees every live node has a known type.
         reg.get(&graph.nodes[&id].kind).expect("validated")
@@ -335,16 +421,48 @@ pub fn compile_with(
     let density_nodes = graph::live_upstream(graph, reg, density_roots);
     let material_nodes = graph::live_upstream(graph, reg, material_out);
     let live: BTreeSet<NodeId> = density_nodes.union(&material_nodes).copied().collect();
-
-    // Param slots, in topological order of every emitted node.
     let order = topo_order(graph, &live);
+
+    // Subgraphs used, laid out once each (inner ones first).
+    let mut subs = emit::Subgraphs::default();
+    for &id in &order {
+        let def = def_of(id);
+        if def.is_subgraph() {
+            subs.visit(def, reg);
+        }
+    }
+
+    // Param slots, in topological order of every emitted node; a group node takes a block
+    // of its subgraph's size.
     let mut layout = ParamLayout {
         slots: Vec::new(),
         slot_count: 1,
     };
+    let mut bases: BTreeMap<NodeId, u32> = BTreeMap::new();
     for &id in &order {
-        for p in &def_of(id).params {
+        let def = def_of(id);
+        if def.is_subgraph() {
+            if graph.nodes[&id].muted {
+                continue;
+            }
+            let sub = &subs.layouts[&def.id];
+            let start = layout.slot_count;
+            bases.insert(id, start);
+            layout
+                .slots
+                .extend(sub.placed(id, start).map(|s| ParamSlot {
+                    path: s.path,
+                    node: s.node,
+                    param: s.param,
+                    slot: s.offset,
+                    ty: s.ty,
+                }));
+            layout.slot_count = layout.slot_count.saturating_add(sub.size);
+            continue;
+        }
+        for p in &def.params {
             layout.slots.push(ParamSlot {
+                path: Vec::new(),
                 node: id,
                 param: p.name.clone(),
                 slot: layout.slot_count,
@@ -357,14 +475,15 @@ pub fn compile_with(
         return Err(CompileError::TooManyParams(layout.slot_count));
     }
 
-    // Node types used, and the shared helpers they import.
+    // Node types used (here and inside the subgraphs), and the shared helpers they import.
     // Reroutes emit no call, so no function either.
-    let kinds: BTreeSet<&str> = live
+    let mut kinds: BTreeSet<&str> = live
         .iter()
         .map(|id| def_of(*id))
-        .filter(|d| d.role != NodeRole::Reroute)
+        .filter(|d| d.role != NodeRole::Reroute && !d.is_subgraph())
         .map(|d| d.id.as_str())
         .collect();
+    kinds.extend(subs.kinds.iter().map(String::as_str));
     let mut imports: BTreeSet<String> = BTreeSet::from(["shared/types".to_owned()]);
     for k in &kinds {
         let def = reg.get(k).expect("validated");
@@ -393,7 +512,7 @@ pub fn compile_with(
     );
     let _ = writeln!(
         w.code,
-        "@group({PARAMS_GROUP}) @binding({PARAMS_BINDING}) var<uniform> graph_params: GraphParams;\n"
+        "@group({PARAMS_GROUP}) @binding({PARAMS_BINDING}) var<storage, read> graph_params: GraphParams;\n"
     );
 
     for k in &kinds {
@@ -402,99 +521,26 @@ pub fn compile_with(
             emit_node_fn(c, def)
         });
     }
+    for id in &subs.order {
+        let def = reg.get(id).expect("validated");
+        emit_subgraph_fn(&mut w, def, reg, &subs.layouts[id]);
+    }
 
-    let slot_expr = |id: NodeId, p: &crate::nodes::ParamDef| -> String {
-        let slot = layout
+    let slot = |id: NodeId, p: &crate::nodes::ParamDef| -> String {
+        layout
             .slot_of(id, &p.name)
-            .expect("every live param has a slot");
-        let base = format!("graph_params.slots[{slot}]");
-        match p.ty {
-            ParamType::Scalar => format!("{base}.x"),
-            ParamType::Int => format!("i32({base}.x)"),
-            ParamType::Vec2 => format!("{base}.xy"),
-            ParamType::Vec3 | ParamType::Color => format!("{base}.xyz"),
-        }
+            .expect("every live param has a slot")
+            .to_string()
     };
-    // Emits the calls of `nodes` in order; returns the output node's call, which the caller
-    // turns into the `return`.
-    let into = graph.edges_by_input();
-    let emit_calls = |w: &mut Writer, nodes: &BTreeSet<NodeId>| -> Option<(NodeId, String)> {
-        let mut last_output_call = None;
-        for &id in order.iter().filter(|id| nodes.contains(id)) {
-            let def = def_of(id);
-            let node = &graph.nodes[&id];
-            // What an input of this node reads: the wire into it, else its default, else (an
-            // open input of a muted node) its type's zero.
-            let arg = |name: &str| -> Option<String> {
-                let input = def.input(name)?;
-                Some(match into.get(&PortRef::new(id, name)) {
-                    Some(e) => {
-                        let src = def_of(e.from.node);
-                        if src.outputs.len() == 1 {
-                            var_name(e.from.node)
-                        } else {
-                            format!("{}.{}", var_name(e.from.node), e.from.port)
-                        }
-                    }
-                    None => input
-                        .default
-                        .as_ref()
-                        .map_or_else(|| input.ty.zero_wgsl().into(), |d| d.wgsl("ctx")),
-                })
-            };
-            let params: Vec<String> = def.params.iter().map(|p| slot_expr(id, p)).collect();
-            let call = |inputs: &[String]| {
-                let mut args = vec!["ctx".to_owned()];
-                args.extend_from_slice(inputs);
-                args.extend_from_slice(&params);
-                format!("{}({})", def.fn_name(), args.join(", "))
-            };
-            let value = if def.role == NodeRole::Reroute {
-                def.inputs
-                    .first()
-                    .and_then(|i| arg(&i.name))
-                    .unwrap_or_else(|| "0.0".into())
-            } else if node.muted && !def.role.is_output() {
-                let passed: Vec<String> = def
-                    .outputs
-                    .iter()
-                    .map(|o| match def.bypass_input(o) {
-                        Some(i) => arg(&i.name).unwrap_or_else(|| o.ty.zero_wgsl().into()),
-                        None => o.ty.zero_wgsl().into(),
-                    })
-                    .collect();
-                if let [one] = passed.as_slice() {
-                    one.clone()
-                } else {
-                    format!("{}({})", def.out_struct_name(), passed.join(", "))
-                }
-            } else if def.variadic {
-                // f(f(a, b), c)...: `a` and `b` as declared, then every connected input after.
-                let mut acc = call(&[arg("a").unwrap_or_default(), arg("b").unwrap_or_default()]);
-                for i in 2..crate::nodes::MAX_VARIADIC_INPUTS {
-                    let name = crate::nodes::variadic_port_name(i);
-                    if into.contains_key(&PortRef::new(id, &name)) {
-                        acc = call(&[acc, arg(&name).unwrap_or_default()]);
-                    }
-                }
-                acc
-            } else {
-                let inputs: Vec<String> = def
-                    .inputs
-                    .iter()
-                    .map(|i| arg(&i.name).unwrap_or_default())
-                    .collect();
-                call(&inputs)
-            };
-            if def.role.is_output() {
-                last_output_call = Some((id, value));
-            } else {
-                w.owned(SpanOwner::Node(id), |c| {
-                    let _ = writeln!(c, "    let {} = {value};", var_name(id));
-                });
-            }
-        }
-        last_output_call
+    let base = |id: NodeId| format!("{}u", bases.get(&id).copied().unwrap_or(0));
+    let owner = SpanOwner::Node;
+    let scope = emit::Scope {
+        graph,
+        reg,
+        slot: &slot,
+        base: &base,
+        owner: &owner,
+        inside: None,
     };
 
     // density()
@@ -506,7 +552,7 @@ pub fn compile_with(
         .copied()
         .filter(|id| Some(*id) != material_out)
         .collect();
-    let out_call = emit_calls(&mut w, &density_calls);
+    let out_call = scope.emit(&mut w, &order, &density_calls);
     match &opts.density_from {
         Some(port) => {
             let def = def_of(port.node);
@@ -514,7 +560,7 @@ pub fn compile_with(
             let v = if def.outputs.len() == 1 {
                 var_name(port.node)
             } else {
-                format!("{}.{}", var_name(port.node), port.port)
+                format!("{}.{}", var_name(port.node), def.output_field(&port.port))
             };
             let expr = match (def.role, ty) {
                 (NodeRole::Function | NodeRole::Reroute, PortType::Scalar) => v,
@@ -538,7 +584,7 @@ pub fn compile_with(
         .push_str("fn material(s: Surface) -> Material {\n    let ctx = s;\n");
     match material_out {
         Some(_) => {
-            if let Some((id, call)) = emit_calls(&mut w, &material_nodes) {
+            if let Some((id, call)) = scope.emit(&mut w, &order, &material_nodes) {
                 w.owned(SpanOwner::Node(id), |c| {
                     let _ = writeln!(c, "    return {call};");
                 });
@@ -547,6 +593,27 @@ pub fn compile_with(
         None => w.code.push_str("    return default_material(ctx);\n"),
     }
     w.code.push_str("}\n");
+
+    // Which top-level node stands for each node type used (for errors inside subgraphs).
+    let mut users: BTreeMap<String, NodeId> = BTreeMap::new();
+    for &id in &order {
+        let def = def_of(id);
+        users.entry(def.id.clone()).or_insert(id);
+        if def.is_subgraph() {
+            let mut stack = vec![def.id.clone()];
+            while let Some(k) = stack.pop() {
+                let Some(g) = reg.get(&k).and_then(|d| d.graph.as_ref()) else {
+                    continue;
+                };
+                for inner in g.kinds() {
+                    if !users.contains_key(inner) {
+                        users.insert(inner.to_owned(), id);
+                        stack.push(inner.to_owned());
+                    }
+                }
+            }
+        }
+    }
 
     let mut header = String::new();
     for i in &imports {
@@ -565,6 +632,7 @@ pub fn compile_with(
         layout,
         spans: w.spans,
         live,
+        users,
         warnings: diags,
         has_material: material_out.is_some(),
     };
@@ -572,27 +640,147 @@ pub fn compile_with(
         let node = offset
             .and_then(|o| compiled.node_at(graph, o))
             .map(|id| (id, graph.title(reg, id).to_owned()));
+        // Inside a subgraph: name the node there too (the call's node, or for a node type's
+        // function used only inside subgraphs, the first node of that type in them).
+        let inner = offset.and_then(|o| {
+            compiled.inner_at(o).or_else(|| {
+                let kind = compiled.kind_at(o)?;
+                let inst_kind = &graph.nodes.get(&node.as_ref()?.0)?.kind;
+                (inst_kind != &kind)
+                    .then(|| first_inner_of_kind(reg, inst_kind, &kind, 0))
+                    .flatten()
+            })
+        });
+        let inner_at = inner.clone();
+        let inner = inner.map(|(kind, id)| {
+            let title = reg.get(&kind).map_or(kind.clone(), |d| d.title.clone());
+            let inner_title = reg
+                .get(&kind)
+                .and_then(|d| d.graph.as_ref())
+                .and_then(|g| g.node(id.0))
+                .map(|n| reg.get(&n.kind).map_or(n.kind.clone(), |d| d.title.clone()))
+                .unwrap_or_default();
+            format!("inside '{title}', node {id} '{inner_title}': ")
+        });
         // Not a node's code: a helper file, named by its own line.
         let message = match offset
             .filter(|_| node.is_none())
             .and_then(|o| resolved.locate_offset(o))
         {
             Some(at) => format!("{at}: {message}"),
-            None => message,
+            None => format!("{}{message}", inner.unwrap_or_default()),
         };
-        return Err(CompileError::Wgsl { node, message });
+        return Err(CompileError::Wgsl {
+            node,
+            inner: inner_at,
+            message,
+        });
     }
     Ok(compiled)
+}
+
+/// The first node of type `kind` inside subgraph `group` or the subgraphs it uses: that
+/// subgraph's id and the node.
+fn first_inner_of_kind(
+    reg: &NodeRegistry,
+    group: &str,
+    kind: &str,
+    depth: usize,
+) -> Option<(String, NodeId)> {
+    let g = reg.get(group)?.graph.as_ref()?;
+    if depth > crate::nodes::MAX_SUBGRAPH_DEPTH {
+        return None;
+    }
+    if let Some(n) = g.nodes.iter().find(|n| n.kind == kind) {
+        return Some((group.to_owned(), NodeId(n.id)));
+    }
+    g.kinds()
+        .into_iter()
+        .find_map(|k| first_inner_of_kind(reg, k, kind, depth + 1))
+}
+
+/// One subgraph's function: `fn subgraph_<id>(ctx, base, in_<input>...) -> <output>`, the
+/// calls of its body with params read at `base + offset`.
+fn emit_subgraph_fn(w: &mut Writer, def: &NodeDef, reg: &NodeRegistry, lay: &emit::SubLayout) {
+    let body = graph::subgraph::body_graph(def);
+    let scoped = reg.scoped(def);
+    let live = graph::live_nodes(&body, &scoped);
+    let order = topo_order(&body, &live);
+    let start = w.code.len();
+    let ret = if def.outputs.len() == 1 {
+        def.outputs[0].ty.wgsl().to_owned()
+    } else {
+        let _ = writeln!(w.code, "struct {} {{", def.out_struct_name());
+        for o in &def.outputs {
+            let _ = writeln!(
+                w.code,
+                "    {}: {},",
+                def.output_field(&o.name),
+                o.ty.wgsl()
+            );
+        }
+        let _ = writeln!(w.code, "}}\n");
+        def.out_struct_name()
+    };
+    let mut args = vec!["ctx: Surface".to_owned(), "base: u32".to_owned()];
+    args.extend(
+        def.inputs
+            .iter()
+            .map(|i| format!("in_{}: {}", i.name, i.ty.wgsl())),
+    );
+    let _ = writeln!(
+        w.code,
+        "// {} ({}, a subgraph): {}",
+        comment_text(&def.title),
+        def.id,
+        comment_text(&def.doc)
+    );
+    let _ = writeln!(
+        w.code,
+        "fn {}({}) -> {ret} {{",
+        def.subgraph_fn_name(),
+        args.join(", ")
+    );
+    let slot = |id: NodeId, p: &crate::nodes::ParamDef| -> String {
+        let k = lay.offsets.get(&(id, p.name.clone())).copied().unwrap_or(0);
+        format!("base + {k}u")
+    };
+    let base = |id: NodeId| format!("base + {}u", lay.bases.get(&id).copied().unwrap_or(0));
+    let kind = def.id.clone();
+    let owner = move |id: NodeId| SpanOwner::Inner {
+        group: kind.clone(),
+        node: id,
+    };
+    let scope = emit::Scope {
+        graph: &body,
+        reg: &scoped,
+        slot: &slot,
+        base: &base,
+        owner: &owner,
+        inside: Some(def),
+    };
+    let out = scope.emit(w, &order, &live);
+    let value = out.map(|(_, call)| call).unwrap_or_else(|| {
+        let zeros: Vec<&str> = def.outputs.iter().map(|o| o.ty.zero_wgsl()).collect();
+        match zeros.as_slice() {
+            [one] => (*one).to_owned(),
+            _ => format!("{}({})", def.out_struct_name(), zeros.join(", ")),
+        }
+    });
+    let _ = writeln!(w.code, "    return {value};\n}}\n");
+    w.spans.push(Span {
+        range: start..w.code.len(),
+        owner: SpanOwner::NodeType(def.id.clone()),
+    });
 }
 
 fn emit_node_fn(c: &mut String, def: &NodeDef) {
     let ret = match def.role {
         NodeRole::DensityOutput => "f32".to_owned(),
         NodeRole::MaterialOutput => "Material".to_owned(),
-        NodeRole::Function | NodeRole::Reroute if def.outputs.len() == 1 => {
-            def.outputs[0].ty.wgsl().to_owned()
-        }
-        NodeRole::Function | NodeRole::Reroute => {
+        // Group ports are never emitted as functions; they take the plain arms.
+        _ if def.outputs.len() == 1 => def.outputs[0].ty.wgsl().to_owned(),
+        _ => {
             let _ = writeln!(c, "struct {} {{", def.out_struct_name());
             for o in &def.outputs {
                 let _ = writeln!(c, "    {}: {},", o.name, o.ty.wgsl());

@@ -299,6 +299,12 @@ impl EditorApp {
             if pressed(M::COMMAND, Key::D) || pressed(M::SHIFT, Key::D) {
                 self.duplicate();
             }
+            // Tab opens or leaves a group when there is one to open or leave (here, before
+            // any widget: egui would move the keyboard focus with it).
+            if self.view.can_toggle_group(&self.state) && pressed(M::NONE, Key::Tab) {
+                ctx.memory_mut(|m| m.move_focus(egui::FocusDirection::None));
+                self.view.toggle_group(&mut self.state);
+            }
         }
     }
 
@@ -535,6 +541,28 @@ impl EditorApp {
             let frame = egui::Button::new("Frame selection").shortcut_text("Ctrl+J");
             if ui.add_enabled(any, frame).clicked() {
                 self.state.frame_selection("Frame");
+            }
+            let group = egui::Button::new("Group").shortcut_text("Ctrl+G");
+            if ui.add_enabled(any, group).clicked() {
+                if let Err(e) = self.state.group_selection() {
+                    self.state.notify(e);
+                }
+            }
+            let ungroup = egui::Button::new("Ungroup").shortcut_text("Ctrl+Alt+G");
+            if ui.add_enabled(any, ungroup).clicked() {
+                if let Err(e) = self.state.ungroup_selection() {
+                    self.state.notify(e);
+                }
+            }
+            let inside = !self.state.levels().is_empty();
+            let tab = egui::Button::new(if inside {
+                "Open / leave group"
+            } else {
+                "Open group"
+            })
+            .shortcut_text("Tab");
+            if ui.add_enabled(any || inside, tab).clicked() {
+                self.view.toggle_group(&mut self.state);
             }
             let del = egui::Button::new("Delete selected").shortcut_text("Del");
             if ui

@@ -475,6 +475,8 @@ pub struct GraphView {
     defs: HashMap<String, Arc<NodeDef>>,
     synced_revision: Option<u64>,
     synced_registry: Option<u64>,
+    /// How many groups deep the view was when last drawn.
+    synced_depth: usize,
     /// Widget positions are `model * zoom + offset` (the widget bakes zoom into positions).
     offset: Vec2,
     moved: HashSet<WidgetNodeId>,
@@ -506,6 +508,7 @@ impl Default for GraphView {
             defs: HashMap::new(),
             synced_revision: None,
             synced_registry: None,
+            synced_depth: 0,
             offset: Vec2::new(20.0, 20.0),
             moved: HashSet::new(),
             drag_group: None,
@@ -971,6 +974,11 @@ impl GraphView {
 
     /// Draws the graph and turns what the user did into editor calls.
     pub fn ui(&mut self, ui: &mut egui::Ui, st: &mut EditorState) {
+        if self.synced_depth != st.levels().len() {
+            // Into or out of a group: show the whole of the graph now edited.
+            self.synced_depth = st.levels().len();
+            self.frame_all = true;
+        }
         if self.synced_revision != Some(st.revision)
             || self.synced_registry != Some(st.registry_revision)
         {
@@ -1048,6 +1056,7 @@ impl GraphView {
         {
             st.frame_selection("Frame");
         }
+        self.group_keys(ui, st, keys_free);
         if ui.input(|i| i.pointer.primary_pressed()) {
             self.drag_group =
                 (self.widget.selected_nodes.len() > 1).then(|| self.widget.selected_nodes.clone());
@@ -1062,6 +1071,10 @@ impl GraphView {
         // The widget paints wires after the nodes, over them; they move to this slot.
         let wires_slot = ui.painter().add(egui::Shape::Noop);
         let z0 = self.widget.pan_zoom.zoom;
+        // The widget deselects on any press, even one in the inspector or the preview: a
+        // press outside the view keeps the selection (the inspector edits the selected node).
+        let pressed_outside = !hovered && ui.input(|i| i.pointer.any_pressed());
+        let selected_before = self.widget.selected_nodes.clone();
         let response = self.widget.draw_graph_editor(
             ui,
             AllTemplates(&self.templates),
@@ -1069,10 +1082,14 @@ impl GraphView {
             Vec::new(),
         );
         self.track_zoom(z0);
+        if pressed_outside {
+            self.widget.selected_nodes = selected_before;
+        }
         let wires = wires_beneath_nodes(ui, wires_slot);
         self.frames_ui(ui, st, frames_slot);
         self.reroute_ui(ui, st, &wires);
         self.explain_refusal(ui, st);
+        self.breadcrumb_ui(ui, st);
         // A press and its release in one frame (a quick click, or a slow frame): the widget
         // selects the node, then clears the selection for the press; keep the click's.
         if ui.input(|i| i.pointer.any_pressed()) {
@@ -1230,6 +1247,105 @@ impl GraphView {
         // Keep the view in step with the model's revision from here on.
         if self.synced_revision != Some(st.revision) && self.moved.is_empty() {
             self.sync(st);
+        }
+    }
+
+    /// Ctrl+G groups the selection, Ctrl+Alt+G ungroups it (Tab is the app's, see
+    /// [`Self::toggle_group`]).
+    fn group_keys(&mut self, ui: &egui::Ui, st: &mut EditorState, keys_free: bool) {
+        if !keys_free {
+            return;
+        }
+        let ctrl_alt = egui::Modifiers::COMMAND | egui::Modifiers::ALT;
+        let selected = !st.selection.is_empty();
+        if selected && ui.input_mut(|i| i.consume_key(ctrl_alt, egui::Key::G)) {
+            let r = st.ungroup_selection();
+            self.after_group_change(st, r);
+        } else if selected
+            && ui.input_mut(|i| i.consume_key(egui::Modifiers::COMMAND, egui::Key::G))
+        {
+            let r = st.group_selection().map(|_| ());
+            self.after_group_change(st, r);
+        }
+    }
+
+    /// The selected group node, if the first selected node is one.
+    fn selected_group(st: &EditorState) -> Option<NodeId> {
+        st.selection.first().copied().filter(|id| {
+            st.graph
+                .nodes
+                .get(id)
+                .and_then(|n| st.registry.get(&n.kind))
+                .is_some_and(|d| d.is_subgraph())
+        })
+    }
+
+    /// Whether Tab has a group to open (the selected node) or leave (the one the view is in).
+    pub fn can_toggle_group(&self, st: &EditorState) -> bool {
+        Self::selected_group(st).is_some() || !st.levels().is_empty()
+    }
+
+    /// Tab: into the selected group node, else out of the group the view is in.
+    pub fn toggle_group(&mut self, st: &mut EditorState) {
+        let group = Self::selected_group(st);
+        let r = match group {
+            Some(id) => st.enter_group(id),
+            None if !st.levels().is_empty() => st.leave_group(),
+            None => return,
+        };
+        self.after_group_change(st, r);
+        self.frame_all = true;
+    }
+
+    /// After a group edit: report a refusal, resync, and show the model's selection.
+    fn after_group_change(&mut self, st: &mut EditorState, r: Result<(), String>) {
+        if let Err(e) = r {
+            st.notify(e);
+        }
+        self.sync(st);
+        self.widget.selected_nodes = st
+            .selection
+            .iter()
+            .filter_map(|id| self.to_widget.get(id).copied())
+            .collect();
+    }
+
+    /// Inside a group: the path from the document (`Cascades > Octaves`) at the top left of
+    /// the view; a click on a name goes back there.
+    fn breadcrumb_ui(&mut self, ui: &egui::Ui, st: &mut EditorState) {
+        if st.levels().is_empty() {
+            return;
+        }
+        let crumbs = st.breadcrumb();
+        let mut go = None;
+        egui::Area::new(ui.id().with("breadcrumb"))
+            .fixed_pos(self.last_rect.min + Vec2::new(8.0, 8.0))
+            .order(egui::Order::Foreground)
+            .show(ui.ctx(), |ui| {
+                egui::Frame::popup(ui.style()).show(ui, |ui| {
+                    ui.horizontal(|ui| {
+                        let last = crumbs.len() - 1;
+                        for (i, c) in crumbs.iter().enumerate() {
+                            if i == last {
+                                ui.strong(c);
+                            } else {
+                                if ui
+                                    .link(c)
+                                    .on_hover_text("Back to here (Tab goes up one)")
+                                    .clicked()
+                                {
+                                    go = Some(i);
+                                }
+                                ui.label("›");
+                            }
+                        }
+                    });
+                });
+            });
+        if let Some(depth) = go {
+            let r = st.leave_to(depth);
+            self.after_group_change(st, r);
+            self.frame_all = true;
         }
     }
 

@@ -54,7 +54,7 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
     if let Some(err) = st.node_error(id) {
         ui.colored_label(egui::Color32::from_rgb(255, 110, 110), err.to_owned());
     }
-    if !def.role.is_output() {
+    if !def.role.is_output() && !def.role.is_group_port() {
         let mut muted = node.muted;
         if ui
             .checkbox(&mut muted, "Muted")
@@ -67,9 +67,18 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
             }
         }
     }
+    super::group_panel::ui(ui, st, id, &def);
+    let inside = st.current_group().is_some() && !def.role.is_group_port();
     if !def.params.is_empty() {
         ui.add_space(6.0);
         ui.strong("Parameters");
+        if inside {
+            ui.label(
+                egui::RichText::new("Tick ⇧ to expose a param on the group node.")
+                    .small()
+                    .weak(),
+            );
+        }
         for p in &def.params {
             ui.horizontal(|ui| {
                 ui.allocate_ui_with_layout(
@@ -99,6 +108,19 @@ fn node_ui(ui: &mut egui::Ui, st: &mut EditorState) {
                 {
                     if let Err(e) = st.reset_param(id, &p.name) {
                         st.report(e);
+                    }
+                }
+                if inside {
+                    let was = st.exposed_name(id, &p.name);
+                    let mut on = was.is_some();
+                    let hint = match &was {
+                        Some(name) => format!("Exposed on the group node as '{name}'"),
+                        None => "Expose on the group node".into(),
+                    };
+                    if ui.checkbox(&mut on, "⇧").on_hover_text(hint).changed() {
+                        if let Err(e) = st.set_exposed(id, &p.name, on) {
+                            st.notify(e);
+                        }
                     }
                 }
             });

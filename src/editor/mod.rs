@@ -11,6 +11,7 @@ pub mod file_dialog;
 pub mod files;
 mod frames;
 pub mod graph_view;
+mod group_panel;
 mod hot_reload;
 pub mod inspector;
 pub mod live_scene;
@@ -25,7 +26,7 @@ pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL, DUPLICATE_OFFSET};
 pub use error::EditorError;
 pub use hot_reload::HotReload;
 pub use screenshot::screenshot;
-pub use state::{EditorConfig, EditorState, NodeError, Stats};
+pub use state::{EditorConfig, EditorState, GroupLevel, NodeError, PortEdit, Stats};
 
 use eframe::egui;
 use eframe::egui_wgpu;
@@ -62,6 +63,14 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     (
         "Ctrl+J",
         "frame the selected nodes (drag the header to move them; double-click renames; right-click: colour, remove)",
+    ),
+    (
+        "Ctrl+G / Ctrl+Alt+G",
+        "group the selected nodes into one group node / put a group's nodes back",
+    ),
+    (
+        "Tab",
+        "open the selected group node; inside a group, go back out (or click the breadcrumb)",
     ),
     (
         "Shift+right-drag across wires",

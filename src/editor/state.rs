@@ -15,6 +15,9 @@ use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+mod groups;
+pub use groups::{GroupLevel, PortEdit};
+
 /// An error that belongs to a node (or to the graph when `node` is `None`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct NodeError {
@@ -37,6 +40,13 @@ enum Edit {
     Swarm(Option<Swarm>),
     /// The default camera to put back.
     Camera(Option<graph::ViewCamera>),
+    /// Inside a group: its definition (ports, exposed params), body and the outer graph's
+    /// edges to put back.
+    Interface {
+        def: Box<crate::nodes::NodeDef>,
+        body: Box<Graph>,
+        outer_edges: Vec<Edge>,
+    },
 }
 
 /// What an edit changed, so only what depends on it is redone.
@@ -108,8 +118,11 @@ impl EditorConfig {
 pub struct EditorState {
     /// The document.
     pub graph: Graph,
-    /// The node library in use (the last one that loaded).
+    /// The node types the view sees: [`Self::library`], the document's local groups, and inside
+    /// a group its Group Input and Output.
     pub registry: NodeRegistry,
+    /// The node library in use (the last one that loaded).
+    pub library: NodeRegistry,
     /// The shader library in use (the last one that loaded).
     pub shaders: ShaderLibrary,
     /// The last graph that compiled; the preview keeps showing it when a recompile fails.
@@ -159,6 +172,8 @@ pub struct EditorState {
     redo: Vec<Edit>,
     gesture: Option<Gesture>,
     autosaved_revision: u64,
+    /// The groups the view is inside, outermost first.
+    inside: Vec<GroupLevel>,
 }
 
 impl EditorState {
@@ -166,6 +181,7 @@ impl EditorState {
     pub fn new(registry: NodeRegistry, shaders: ShaderLibrary, config: EditorConfig) -> Self {
         let mut s = EditorState {
             graph: Graph::new("untitled"),
+            library: registry.clone(),
             registry,
             shaders,
             compiled: None,
@@ -193,6 +209,7 @@ impl EditorState {
             redo: Vec::new(),
             gesture: None,
             autosaved_revision: 0,
+            inside: Vec::new(),
         };
         s.recompile();
         s
@@ -237,7 +254,9 @@ impl EditorState {
 
     /// Replaces the document (no undo across documents).
     pub fn set_document(&mut self, graph: Graph, path: Option<PathBuf>) {
+        self.inside.clear();
         self.graph = graph;
+        self.refresh_registry();
         self.path = path;
         self.preset = None;
         self.dirty = false;
@@ -379,8 +398,21 @@ impl EditorState {
                 } else {
                     Change::Params
                 };
-                (Edit::Graph(self.graph.apply(cmd)?), change)
+                let groups = touches_groups(&cmd);
+                let inverse = Edit::Graph(self.graph.apply(cmd)?);
+                if groups {
+                    self.refresh_registry();
+                }
+                (inverse, change)
             }
+            Edit::Interface {
+                def,
+                body,
+                outer_edges,
+            } => (
+                self.swap_interface(*def, *body, outer_edges),
+                Change::Topology,
+            ),
             Edit::Settings(s) => {
                 let old = std::mem::replace(&mut self.graph.settings, s);
                 (Edit::Settings(old), Change::Params)
@@ -937,6 +969,17 @@ impl EditorState {
 
     // --------------------------------------------------------------- compile
 
+    /// What the compiler reads: the top-level document (with the groups being edited written
+    /// into it) and the node library.
+    pub fn compile_input(&self) -> (std::borrow::Cow<'_, Graph>, &NodeRegistry) {
+        let doc = if self.inside.is_empty() {
+            std::borrow::Cow::Borrowed(&self.graph)
+        } else {
+            std::borrow::Cow::Owned(self.fold(true))
+        };
+        (doc, &self.library)
+    }
+
     /// Compiles the graph (with the preview option). On failure the last good compiled graph
     /// stays and the error is kept, on its node when known.
     pub fn recompile(&mut self) {
@@ -944,7 +987,14 @@ impl EditorState {
         let opts = CompileOptions {
             density_from: self.preview.clone(),
         };
-        let result = compile::compile_with(&self.graph, &self.registry, &self.shaders, &opts);
+        let (doc, reg) = self.compile_input();
+        let opts = if self.inside.is_empty() {
+            opts
+        } else {
+            // Inside a group the preview shows the whole rock.
+            CompileOptions::default()
+        };
+        let result = compile::compile_with(&doc, reg, &self.shaders, &opts);
         self.stats.compile_ms = t.elapsed().as_secs_f64() * 1e3;
         match result {
             Ok(c) => {
@@ -954,8 +1004,13 @@ impl EditorState {
                 self.refill_params();
             }
             Err(e) => {
+                // Inside the group where it happened, the node there is the one marked.
+                let inner = e
+                    .inner()
+                    .filter(|(group, _)| self.current_group().is_some_and(|g| &g.id == group))
+                    .map(|(_, id)| *id);
                 self.compile_error = Some(NodeError {
-                    node: e.node(),
+                    node: inner.or(e.node()),
                     message: e.to_string(),
                 });
                 // The old pipelines keep running: their buffer still gets the current values.
@@ -967,7 +1022,8 @@ impl EditorState {
     /// Rewrites the parameter buffer from the graph's current values (no new WGSL).
     pub fn refill_params(&mut self) {
         if let Some(c) = &self.compiled {
-            self.params = c.layout.fill(&self.graph, &self.registry, 0.0);
+            let (doc, reg) = self.compile_input();
+            self.params = c.layout.fill(&doc, reg, 0.0);
             self.params_revision += 1;
         }
     }
@@ -977,9 +1033,9 @@ impl EditorState {
     pub fn reload_library(&mut self) {
         match load_libraries(&self.config) {
             Ok((reg, lib, problems)) => {
-                self.registry = reg;
+                self.library = reg;
                 self.shaders = lib;
-                self.registry_revision += 1;
+                self.refresh_registry();
                 self.revision += 1;
                 self.library_error = None;
                 self.recompile();
@@ -1001,8 +1057,8 @@ impl EditorState {
 
     /// Replaces the node library directly (tests and tools); recompiles.
     pub fn set_registry(&mut self, registry: NodeRegistry) {
-        self.registry = registry;
-        self.registry_revision += 1;
+        self.library = registry;
+        self.refresh_registry();
         self.revision += 1;
         self.recompile();
     }
@@ -1028,7 +1084,7 @@ impl EditorState {
     /// Saves to `path` (atomically) and makes it the current file. On failure the old file and
     /// the dirty flag stay as they were.
     pub fn save_as(&mut self, path: &Path) -> Result<(), EditorError> {
-        graph::save_with(&self.graph, &self.registry, path)?;
+        graph::save_with(&self.document(), &self.library, path)?;
         self.path = Some(path.to_owned());
         self.dirty = false;
         self.recent.add(path);
@@ -1043,7 +1099,7 @@ impl EditorState {
         if !self.dirty || self.autosaved_revision == self.revision {
             return;
         }
-        match self.recovery.write(&self.graph, self.path.as_deref()) {
+        match self.recovery.write(&self.document(), self.path.as_deref()) {
             Ok(()) => self.autosaved_revision = self.revision,
             Err(e) => self.report(EditorError::Autosave(e)),
         }
@@ -1075,22 +1131,25 @@ impl EditorState {
             .as_ref()
             .map_or("unsaved".into(), |p| p.display().to_string());
         // Export what the graph is now, not a preview of one node; all files or none.
-        let written = crate::export::export_shaders(
-            &self.graph,
-            &self.registry,
-            &self.shaders,
-            targets,
-            &stem,
-            &source,
-            dir,
-        )
-        .map_err(EditorError::ShaderExport)?;
+        let (doc, reg) = self.compile_input();
+        let written =
+            crate::export::export_shaders(&doc, reg, &self.shaders, targets, &stem, &source, dir)
+                .map_err(EditorError::ShaderExport)?;
         self.notify(format!(
             "exported {} file(s) to {}",
             written.len(),
             dir.display()
         ));
         Ok(written)
+    }
+}
+
+/// Whether a command adds, changes or removes a local group (the view's node types change).
+fn touches_groups(cmd: &Command) -> bool {
+    match cmd {
+        Command::SetGroup { .. } => true,
+        Command::Batch(cmds) => cmds.iter().any(touches_groups),
+        _ => false,
     }
 }
 

@@ -120,7 +120,6 @@ impl Layouts {
         use bind::{storage, uniform, uniform_dynamic, volume};
         // Every group of every stage numbers its bindings from 0.
         const _: () = assert!(PARAMS_BINDING == 0);
-        let all = wgpu::ShaderStages::COMPUTE | wgpu::ShaderStages::VERTEX_FRAGMENT;
         let compute = wgpu::ShaderStages::COMPUTE;
         let fragment = wgpu::ShaderStages::FRAGMENT;
         let array = wgpu::TextureViewDimension::D2Array;
@@ -133,7 +132,9 @@ impl Layouts {
         };
         let layout = |label: &str, slots: &[bind::Slot]| bind::layout(ctx, label, slots);
         Layouts {
-            params: layout("graph params", &[uniform(all)]),
+            // A storage buffer rather than a uniform one: a graph may need more than the
+            // 64 KiB of a uniform (its subgraphs used many times, each use its own params).
+            params: layout("graph params", &[storage(true, compute | fragment)]),
             density: layout(
                 "density",
                 &[uniform_dynamic(compute), volume_out(ctx, DENSITY_FORMAT)],

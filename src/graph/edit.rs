@@ -2,7 +2,7 @@
 //! returned commands and redo is applying the inverse's inverse.
 
 use super::{Edge, Frame, Graph, Node, NodeId, PortRef};
-use crate::nodes::ParamValue;
+use crate::nodes::{NodeDef, ParamValue};
 
 /// One edit of a [`Graph`].
 #[derive(Debug, Clone, PartialEq)]
@@ -40,6 +40,14 @@ pub enum Command {
     },
     /// Replace the frames (layout only).
     SetFrames(Vec<Frame>),
+    /// Add, replace (`Some`) or remove (`None`) the local group (a graph-defined node type kept
+    /// in the graph's file) with this id.
+    SetGroup {
+        /// The group's type id.
+        id: String,
+        /// Its new definition.
+        def: Option<Box<NodeDef>>,
+    },
     /// Several commands as one undo step (applied in order, inverted in reverse order).
     Batch(Vec<Command>),
 }
@@ -67,7 +75,8 @@ impl Command {
             | Command::RemoveNode(_)
             | Command::Connect(_)
             | Command::Disconnect(_)
-            | Command::SetMuted { .. } => true,
+            | Command::SetMuted { .. }
+            | Command::SetGroup { .. } => true,
             Command::SetParam { .. } | Command::Move { .. } | Command::SetFrames(_) => false,
             Command::Batch(cmds) => cmds.iter().any(Command::changes_topology),
         }
@@ -154,6 +163,23 @@ impl Graph {
                 &mut self.frames,
                 frames,
             ))),
+            Command::SetGroup { id, def } => {
+                let at = self.groups.iter().position(|g| g.id == id);
+                let old = match (at, def) {
+                    (Some(i), Some(def)) => Some(std::mem::replace(&mut self.groups[i], *def)),
+                    (Some(i), None) => Some(self.groups.remove(i)),
+                    (None, Some(def)) => {
+                        self.groups.push(*def);
+                        self.groups.sort_by(|a, b| a.id.cmp(&b.id));
+                        None
+                    }
+                    (None, None) => None,
+                };
+                Ok(Command::SetGroup {
+                    id,
+                    def: old.map(Box::new),
+                })
+            }
             Command::Batch(cmds) => {
                 let mut undo = Vec::with_capacity(cmds.len());
                 for cmd in cmds {

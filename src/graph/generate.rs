@@ -137,3 +137,62 @@ pub fn chain(n_nodes: usize) -> Graph {
     g.edges.sort();
     g
 }
+
+/// A graph of `groups` local groups, each a [`random_graph`] of `nodes` function nodes (its
+/// outputs' wires become the group's outputs), each group used `uses` times, every use's
+/// first scalar output summed into the Density Output: the compile benchmark's test of
+/// subgraphs emitted once and called many times.
+pub fn grouped_graph(
+    reg: &NodeRegistry,
+    groups: usize,
+    nodes: usize,
+    uses: usize,
+    seed: u64,
+) -> Graph {
+    let mut g = Graph::new(format!("grouped-{groups}x{nodes}x{uses}"));
+    let mut terms: Vec<PortRef> = Vec::new();
+    for i in 0..groups {
+        let body = random_graph(reg, nodes, seed.wrapping_add(i as u64));
+        let inner: std::collections::BTreeSet<_> = body
+            .nodes
+            .values()
+            .filter(|n| reg.get(&n.kind).is_some_and(|d| !d.role.is_output()))
+            .map(|n| n.id)
+            .collect();
+        let id = format!("group_{i}");
+        let Ok(grouping) = super::subgraph::group(&body, reg, &inner, &id, &format!("Group {i}"))
+        else {
+            continue;
+        };
+        let Some(out) = grouping
+            .def
+            .outputs
+            .iter()
+            .find(|o| o.ty == PortType::Scalar)
+            .map(|o| o.name.clone())
+        else {
+            continue;
+        };
+        g.groups.push(grouping.def);
+        for _ in 0..uses {
+            let n = g.add(&id);
+            terms.push(PortRef::new(n, &out));
+        }
+    }
+    g.groups.sort_by(|a, b| a.id.cmp(&b.id));
+    // Sums of at most 64 terms, each feeding the next.
+    let mut acc: Option<PortRef> = None;
+    for chunk in terms.chunks(crate::nodes::MAX_VARIADIC_INPUTS - 1) {
+        let sum = g.add("sum");
+        let inputs = acc.take().into_iter().chain(chunk.iter().cloned());
+        for (k, t) in inputs.enumerate() {
+            g.connect(t, PortRef::new(sum, crate::nodes::variadic_port_name(k)));
+        }
+        acc = Some(PortRef::new(sum, "sum"));
+    }
+    let out = g.add("density_output");
+    if let Some(total) = acc {
+        g.connect(total, PortRef::new(out, "density"));
+    }
+    g
+}

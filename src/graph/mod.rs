@@ -8,19 +8,21 @@ mod file;
 pub mod fmt;
 pub mod generate;
 mod scan;
+pub mod subgraph;
 mod swarm;
 mod validate;
 
 pub use camera::{ViewCamera, MAX_CAMERA_DISTANCE, MAX_CAMERA_PITCH_RAD};
 pub use edit::{Command, EditError};
 pub use file::{
-    fragment_to_ron, load, load_with_limits, parse, parse_with_limits, rounded_pos, save,
-    save_with, to_ron, to_ron_with, Limits, LoadError, SaveError, FORMAT_VERSION, MAX_FILE_BYTES,
-    MAX_NODES, MAX_STRING_BYTES,
+    def_to_ron, fragment_to_ron, load, load_with_limits, parse, parse_with_limits, rounded_pos,
+    save, save_with, to_ron, to_ron_with, Limits, LoadError, SaveError, FORMAT_VERSION,
+    MAX_FILE_BYTES, MAX_NODES, MAX_STRING_BYTES,
 };
 pub use swarm::{Attractor, Swarm, Wave, ATTRACTORS, MAX_DRAGONFLIES, MAX_WAVES};
 pub use validate::{
-    live_nodes, live_upstream, upstream, validate, Diagnostic, DiagnosticBody, Severity,
+    live_nodes, live_upstream, upstream, validate, validate_subgraph, Diagnostic, DiagnosticBody,
+    Severity,
 };
 
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};
@@ -260,6 +262,9 @@ pub struct Graph {
     pub frames: Vec<Frame>,
     /// The default view (`None`: a view that frames the volume).
     pub camera: Option<ViewCamera>,
+    /// Local groups: node types defined by a graph, kept in this file and used by its nodes
+    /// like any type (sorted by id). A local group's id replaces a library type's.
+    pub groups: Vec<NodeDef>,
     /// Top-level fields this version does not know.
     pub extra: Extra,
     next_id: u32,
@@ -320,6 +325,21 @@ impl Graph {
     /// The frame node `id` is in, if any (its index in [`Graph::frames`]).
     pub fn frame_of(&self, id: NodeId) -> Option<usize> {
         self.frames.iter().position(|f| f.nodes.contains(&id))
+    }
+
+    /// The node types this graph sees: `reg` with the graph's local groups added (`reg`
+    /// itself when it has none).
+    pub fn registry<'a>(&self, reg: &'a NodeRegistry) -> std::borrow::Cow<'a, NodeRegistry> {
+        if self.groups.is_empty() {
+            std::borrow::Cow::Borrowed(reg)
+        } else {
+            std::borrow::Cow::Owned(reg.with_local(&self.groups))
+        }
+    }
+
+    /// The local group with this id.
+    pub fn group(&self, id: &str) -> Option<&NodeDef> {
+        self.groups.iter().find(|g| g.id == id)
     }
 
     /// The swarm this graph asks for: its own section, else the defaults.

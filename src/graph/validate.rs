@@ -2,7 +2,7 @@
 //! param values. Every diagnostic names the node (id and title) and, where it applies, the port.
 
 use super::{Graph, NodeId};
-use crate::nodes::{NodeRegistry, NodeRole, ParamType};
+use crate::nodes::{NodeDef, NodeRegistry, NodeRole, ParamType};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 
@@ -96,10 +96,10 @@ impl Report<'_> {
 
 /// The nodes whose values reach an output node (the ones codegen emits), outputs included.
 pub fn live_nodes(graph: &Graph, reg: &NodeRegistry) -> BTreeSet<NodeId> {
-    let roots = graph
-        .nodes
-        .values()
-        .filter(|n| reg.get(&n.kind).is_some_and(|d| d.role.is_output()));
+    let roots = graph.nodes.values().filter(|n| {
+        reg.get(&n.kind)
+            .is_some_and(|d| d.role.is_output() || d.role == NodeRole::GroupOutput)
+    });
     live_upstream(graph, reg, roots.map(|n| n.id))
 }
 
@@ -149,8 +149,93 @@ fn reach<'a>(
     seen
 }
 
-/// Checks a graph against the registry. Errors make compilation refuse; warnings do not.
+/// Checks a graph against the registry (with the graph's local groups), and the body of every
+/// group it uses: a problem inside a group is reported on the group node, naming the node
+/// inside. Errors make compilation refuse; warnings do not.
 pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
+    let reg = &*graph.registry(reg);
+    let mut cache = BTreeMap::new();
+    let mut out = validate_scope(graph, reg, None, &mut cache);
+    out.sort();
+    out
+}
+
+/// The errors of a graph-defined type's body (and of the bodies it uses), each naming the
+/// node inside.
+pub fn validate_subgraph(def: &NodeDef, reg: &NodeRegistry) -> Vec<Diagnostic> {
+    if let Some(chain) = reg.subgraph_cycle(&def.id) {
+        return vec![Diagnostic {
+            severity: Severity::Error,
+            node: None,
+            port: None,
+            message: crate::nodes::cycle_message(&chain),
+        }];
+    }
+    let body = super::subgraph::body_graph(def);
+    let mut cache = BTreeMap::new();
+    let mut out = validate_scope(&body, &reg.scoped(def), Some(def), &mut cache);
+    out.retain(Diagnostic::is_error);
+    out.sort();
+    out
+}
+
+/// Diagnostics of each group's body, by type id (each body is checked once).
+type BodyCache = BTreeMap<String, Vec<Diagnostic>>;
+
+/// Checks `graph` as the top level (`inside: None`) or as the body of group `inside`.
+fn validate_scope(
+    graph: &Graph,
+    reg: &NodeRegistry,
+    inside: Option<&NodeDef>,
+    cache: &mut BodyCache,
+) -> Vec<Diagnostic> {
+    let mut out = validate_one(graph, reg, inside);
+    let live = live_nodes(graph, reg);
+    for node in graph.nodes.values() {
+        let Some(def) = reg.get(&node.kind).filter(|d| d.is_subgraph()) else {
+            continue;
+        };
+        let title = def.title.clone();
+        let sev = |s: Severity| {
+            if live.contains(&node.id) && !node.muted {
+                s
+            } else {
+                Severity::Warning
+            }
+        };
+        if let Some(chain) = reg.subgraph_cycle(&def.id) {
+            out.push(Diagnostic {
+                severity: sev(Severity::Error),
+                node: Some((node.id, title)),
+                port: None,
+                message: crate::nodes::cycle_message(&chain),
+            });
+            continue;
+        }
+        if !cache.contains_key(&def.id) {
+            cache.insert(def.id.clone(), Vec::new());
+            let body = super::subgraph::body_graph(def);
+            let found = validate_scope(&body, &reg.scoped(def), Some(def), cache);
+            cache.insert(def.id.clone(), found);
+        }
+        for d in &cache[&def.id] {
+            let at = match (&d.node, &d.port) {
+                (Some((id, t)), Some(p)) => format!("node {id} '{t}' '{p}': "),
+                (Some((id, t)), None) => format!("node {id} '{t}': "),
+                (None, _) => String::new(),
+            };
+            out.push(Diagnostic {
+                severity: sev(d.severity),
+                node: Some((node.id, title.clone())),
+                port: None,
+                message: format!("inside '{}': {at}{}", def.title, d.message),
+            });
+        }
+    }
+    out
+}
+
+fn validate_one(graph: &Graph, reg: &NodeRegistry, inside: Option<&NodeDef>) -> Vec<Diagnostic> {
     let mut r = Report {
         graph,
         reg,
@@ -313,6 +398,19 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
         );
     }
 
+    if inside.is_some() {
+        for node in graph.nodes.values() {
+            if reg.get(&node.kind).is_some_and(|d| d.role.is_output()) {
+                r.push(
+                    Severity::Error,
+                    Some(node.id),
+                    None,
+                    "a group cannot hold the graph's Density or Material Output".into(),
+                );
+            }
+        }
+        return r.out;
+    }
     // Outputs.
     let outputs_of = |role: NodeRole| -> Vec<NodeId> {
         graph
@@ -378,7 +476,6 @@ pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
     if let Some(Err(message)) = graph.swarm.as_ref().map(super::Swarm::check) {
         r.push(Severity::Error, None, None, message);
     }
-    r.out.sort();
     r.out
 }
 

@@ -12,6 +12,7 @@ mod edits;
 mod file_dialog;
 mod files;
 mod graph_view;
+mod groups;
 mod libraries;
 mod live_scene;
 mod node_habits;

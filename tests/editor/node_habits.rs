@@ -3,7 +3,12 @@
 
 use super::*;
 
-fn key(h: &mut Harness<'_, EditorApp>, ids: &[NodeId], key: egui::Key, mods: egui::Modifiers) {
+pub(super) fn key(
+    h: &mut Harness<'_, EditorApp>,
+    ids: &[NodeId],
+    key: egui::Key,
+    mods: egui::Modifiers,
+) {
     h.state_mut().state.selection = ids.to_vec();
     h.event(egui::Event::Key {
         key,

@@ -18,7 +18,7 @@ fn snapshot_of_the_editor_on_the_default_graph() {
         "the preview shows the rock: {stats:?}"
     );
     // The status bar's timings differ run to run (and move what follows them).
-    let status = h.get_by_label_contains("18 nodes").rect();
+    let status = h.get_by_label_contains("10 nodes").rect();
     h.mask(egui::Rect::from_x_y_ranges(
         0.0..=1024.0,
         status.top() - 4.0..=600.0,

@@ -108,9 +108,10 @@ impl Preview {
         path: PathBuf,
     ) -> Result<Option<String>, EditorError> {
         let live = self.live().ok_or(EditorError::NoGpu)?;
-        let compiled = crate::compile::compile(&st.graph, &st.registry, &st.shaders)
-            .map_err(EditorError::ExportCompile)?;
-        let params = compiled.layout.fill(&st.graph, &st.registry, 0.0);
+        let (doc, reg) = st.compile_input();
+        let compiled =
+            crate::compile::compile(&doc, reg, &st.shaders).map_err(EditorError::ExportCompile)?;
+        let params = compiled.layout.fill(&doc, reg, 0.0);
         let dims = st.graph.settings.dims;
         let ctx = live.ctx().clone();
         let shaders = st.shaders.clone();

@@ -51,7 +51,7 @@ pub(super) fn params_buffer(
         ctx,
         "graph params",
         u64::from(slots.max(1)) * 16,
-        wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
     );
     let bg = bind::group(
         ctx,

@@ -35,10 +35,11 @@ mod write;
 
 use records::*;
 use write::ron_str;
-pub use write::{fragment_to_ron, rounded_pos, save, save_with, to_ron, to_ron_with};
+pub use write::{def_to_ron, fragment_to_ron, rounded_pos, save, save_with, to_ron, to_ron_with};
 
 /// The version this program writes. Older files are migrated on load.
-pub const FORMAT_VERSION: u32 = 2;
+/// Version 3 added `groups` (local subgraphs); version 2 files read as they are.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// Largest graph file that is read (64 MiB); a larger one is refused before it is read.
 pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
@@ -169,6 +170,7 @@ const TOP_FIELDS: &[&str] = &[
     "swarm",
     "frames",
     "camera",
+    "groups",
 ];
 const SWARM_FIELDS: &[&str] = &["count", "speed", "size", "seed", "attractors"];
 const SETTINGS_FIELDS: &[&str] = &["dims", "seed"];
@@ -299,7 +301,8 @@ pub fn parse_with_limits(text: &str, path: &Path, limits: &Limits) -> Result<Gra
     // Typed parses of the text itself, so structural errors carry line:column.
     let file: FileOf<NodeFile> = match version {
         1 => migrate_v1(options().from_str(text).map_err(spanned)?),
-        2 => options().from_str(text).map_err(spanned)?,
+        // Version 3 only added `groups`, which a version 2 file does not have.
+        2 | 3 => options().from_str(text).map_err(spanned)?,
         v => {
             return Err(at(
                 version_at,
@@ -327,6 +330,7 @@ fn migrate_v1(file: FileOf<NodeFileV1>) -> FileOf<NodeFile> {
         waterfalls: file.waterfalls,
         frames: file.frames,
         camera: file.camera,
+        groups: file.groups,
     }
 }
 
@@ -443,6 +447,16 @@ fn build(file: FileOf<NodeFile>, value: &ron::Value) -> Result<Graph, String> {
     graph.waterfalls = file.waterfalls;
     graph.camera = file.camera;
     graph.extra = extra_fields(Some(value), TOP_FIELDS);
+    for mut def in file.groups {
+        def.check()
+            .map_err(|e| format!("group {}: {e}", ron_str(&def.id)))?;
+        if graph.groups.iter().any(|g| g.id == def.id) {
+            return Err(format!("group {} is defined twice", ron_str(&def.id)));
+        }
+        def.source = PathBuf::from(format!("group {}", def.id));
+        graph.groups.push(def);
+    }
+    graph.groups.sort_by(|a, b| a.id.cmp(&b.id));
     let node_values: Vec<&ron::Value> = match field(value, "nodes") {
         Some(ron::Value::Seq(items)) => items.iter().collect(),
         _ => Vec::new(),

@@ -32,6 +32,8 @@ pub(super) struct FileOf<N> {
     pub(super) frames: Vec<Frame>,
     #[serde(default)]
     pub(super) camera: Option<ViewCamera>,
+    #[serde(default)]
+    pub(super) groups: Vec<crate::nodes::NodeDef>,
 }
 
 /// The `swarm` section; fields left out take [`Swarm::default`]'s values.

@@ -3,13 +3,19 @@
 
 use super::super::{Edge, Extra, Frame, Graph, Node, NodeId};
 use super::{SaveError, FORMAT_VERSION};
-use crate::nodes::{NodeRegistry, ParamValue};
+use crate::nodes::{NodeDef, NodeRegistry, NodeRole, ParamValue};
 use std::fmt::Write as _;
 use std::path::Path;
 
 pub(super) fn ron_str<T: serde::Serialize + ?Sized>(v: &T) -> String {
     // Serialising plain data (numbers, strings, maps of them) cannot fail.
     ron::to_string(v).unwrap_or_else(|e| format!("() /* {e} */"))
+}
+
+/// A string as RON text, with `'` left as it is (ron escapes it, which reads back but is noise
+/// in docs such as "the seed's").
+fn text_str(s: &str) -> String {
+    ron_str(s).replace("\\'", "'")
 }
 
 fn write_extra(out: &mut String, extra: &Extra, indent: &str) {
@@ -110,8 +116,144 @@ pub fn to_ron_with(graph: &Graph, reg: &NodeRegistry) -> String {
         }
         let _ = writeln!(out, "    ],");
     }
+    if !graph.groups.is_empty() {
+        let reg = graph.registry(reg);
+        let _ = writeln!(out, "    groups: [");
+        for g in &graph.groups {
+            let text = def_to_ron(g, &reg, "        ");
+            let _ = writeln!(out, "        {},", text.trim_start());
+        }
+        let _ = writeln!(out, "    ],");
+    }
     write_extra(&mut out, &graph.extra, "    ");
     let _ = writeln!(out, ")");
+    out
+}
+
+/// A node type in its canonical written form, every line after the first indented by
+/// `indent`: a library node file (`indent` empty) or a local group of a graph file. A
+/// graph-defined type's nodes and edges are written one per line, as a graph file's are.
+pub fn def_to_ron(def: &NodeDef, reg: &NodeRegistry, indent: &str) -> String {
+    let i1 = format!("{indent}    ");
+    let i2 = format!("{indent}        ");
+    let i3 = format!("{indent}            ");
+    let mut out = String::new();
+    // An empty list is written `[],` on its opening line.
+    let close = |out: &mut String, empty: bool| {
+        if !empty {
+            let _ = writeln!(out, "{i1}],");
+        }
+    };
+    let _ = writeln!(out, "{indent}(");
+    let _ = writeln!(out, "{i1}id: {},", text_str(&def.id));
+    let _ = writeln!(out, "{i1}title: {},", text_str(&def.title));
+    let _ = writeln!(out, "{i1}category: {},", text_str(&def.category));
+    let _ = writeln!(out, "{i1}doc: {},", text_str(&def.doc));
+    if def.role != NodeRole::Function {
+        let _ = writeln!(out, "{i1}role: {},", ron_str(&def.role));
+    }
+    if def.variadic {
+        let _ = writeln!(out, "{i1}variadic: true,");
+    }
+    let doc = |d: &str| {
+        if d.is_empty() {
+            String::new()
+        } else {
+            format!(", doc: {}", text_str(d))
+        }
+    };
+    let _ = writeln!(
+        out,
+        "{i1}inputs: [{}",
+        if def.inputs.is_empty() { "]," } else { "" }
+    );
+    for i in &def.inputs {
+        let default = match &i.default {
+            Some(d) => format!(", default: Some({})", ron_str(d)),
+            None => String::new(),
+        };
+        let _ = writeln!(
+            out,
+            "{i2}(name: {}, ty: {}{default}{}),",
+            text_str(&i.name),
+            ron_str(&i.ty),
+            doc(&i.doc)
+        );
+    }
+    close(&mut out, def.inputs.is_empty());
+    let _ = writeln!(
+        out,
+        "{i1}params: [{}",
+        if def.params.is_empty() { "]," } else { "" }
+    );
+    for p in &def.params {
+        let _ = writeln!(
+            out,
+            "{i2}(name: {}, ty: {}, default: {}, min: {}, max: {}{}),",
+            text_str(&p.name),
+            ron_str(&p.ty),
+            param_text(&p.default),
+            ron_str(&p.min),
+            ron_str(&p.max),
+            doc(&p.doc)
+        );
+    }
+    close(&mut out, def.params.is_empty());
+    let _ = writeln!(
+        out,
+        "{i1}outputs: [{}",
+        if def.outputs.is_empty() { "]," } else { "" }
+    );
+    for o in &def.outputs {
+        let _ = writeln!(
+            out,
+            "{i2}(name: {}, ty: {}),",
+            text_str(&o.name),
+            ron_str(&o.ty)
+        );
+    }
+    close(&mut out, def.outputs.is_empty());
+    if !def.imports.is_empty() {
+        let _ = writeln!(out, "{i1}imports: {},", ron_str(&def.imports));
+    }
+    if !def.body.is_empty() {
+        let _ = writeln!(out, "{i1}body: {},", ron_str(&def.body));
+    }
+    if let Some(sub) = &def.graph {
+        let body = super::super::subgraph::body_graph(def);
+        let reg = reg.scoped(def);
+        let _ = writeln!(out, "{i1}graph: (");
+        let _ = writeln!(out, "{i2}nodes: [");
+        for node in body.nodes.values() {
+            let _ = writeln!(out, "{i3}({}),", node_fields(node, &reg));
+        }
+        let _ = writeln!(out, "{i2}],");
+        let _ = writeln!(out, "{i2}edges: [");
+        for e in edges_in_order(&body, body.edges.iter(), &reg) {
+            let _ = writeln!(out, "{i3}{},", edge_text(e));
+        }
+        let _ = writeln!(out, "{i2}],");
+        let exposed = &sub.exposed;
+        if !exposed.is_empty() {
+            // In the order the params are declared.
+            let mut names: Vec<&String> = exposed.keys().collect();
+            names.sort_by_key(|n| def.params.iter().position(|p| &p.name == *n));
+            let items: Vec<String> = names
+                .into_iter()
+                .map(|k| (k, &exposed[k]))
+                .map(|(k, targets)| {
+                    let t: Vec<String> = targets
+                        .iter()
+                        .map(|(n, p)| format!("({n}, {})", ron_str(p)))
+                        .collect();
+                    format!("{}: [{}]", ron_str(k), t.join(", "))
+                })
+                .collect();
+            let _ = writeln!(out, "{i2}exposed: {{{}}},", items.join(", "));
+        }
+        let _ = writeln!(out, "{i1}),");
+    }
+    let _ = write!(out, "{indent})");
     out
 }
 
