@@ -267,7 +267,9 @@ fn presets() -> Vec<PathBuf> {
 
 #[test]
 fn a_large_graph_opens_readable_and_f_still_frames_all() {
-    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    // The seed's rock with its library subgraphs inlined: too large for the view at zoom 1.
+    let grouped = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let g = graph::subgraph::flatten(&grouped, &registry()).unwrap();
     let n = g.nodes.len();
     let mut h = window_harness(state_with("readable", g));
     h.state_mut().view.request_frame_all();
