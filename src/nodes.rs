@@ -199,6 +199,16 @@ pub enum InputDefault {
 }
 
 impl InputDefault {
+    /// The zero of port type `ty`.
+    pub fn zero(ty: PortType) -> Self {
+        match ty {
+            PortType::Scalar => InputDefault::Scalar(0.0),
+            PortType::Vec2 => InputDefault::Vec2(0.0, 0.0),
+            PortType::Vec3 => InputDefault::Vec3(0.0, 0.0, 0.0),
+            PortType::Color => InputDefault::Color(0.0, 0.0, 0.0),
+        }
+    }
+
     /// The WGSL expression for this default, given the name of the context variable.
     pub fn wgsl(&self, ctx: &str) -> String {
         match self {
@@ -517,12 +527,6 @@ impl NodeDef {
     /// The Group Output node inside this subgraph: one input per output of the type (an open
     /// one gives its type's zero).
     pub fn group_output_def(&self) -> NodeDef {
-        let zero = |ty: PortType| match ty {
-            PortType::Scalar => InputDefault::Scalar(0.0),
-            PortType::Vec2 => InputDefault::Vec2(0.0, 0.0),
-            PortType::Vec3 => InputDefault::Vec3(0.0, 0.0, 0.0),
-            PortType::Color => InputDefault::Color(0.0, 0.0, 0.0),
-        };
         NodeDef {
             id: GROUP_OUTPUT.into(),
             title: "Group Output".into(),
@@ -535,7 +539,7 @@ impl NodeDef {
                 .map(|o| InputDef {
                     name: o.name.clone(),
                     ty: o.ty,
-                    default: Some(zero(o.ty)),
+                    default: Some(InputDefault::zero(o.ty)),
                     doc: String::new(),
                 })
                 .collect(),

@@ -38,6 +38,10 @@ pub(super) struct SubSlot {
 /// A subgraph's body as compiled: its slots below its base, and the node types it uses.
 #[derive(Debug, Clone, Default)]
 pub(super) struct SubLayout {
+    /// The subgraph's body, its emitted nodes and their order (what its function calls).
+    pub body: Graph,
+    pub live: BTreeSet<NodeId>,
+    pub order: Vec<NodeId>,
     pub size: u32,
     pub slots: Vec<SubSlot>,
     /// Offsets of this body's own params and of its group nodes' blocks.
@@ -81,8 +85,9 @@ impl Subgraphs {
         let body = subgraph::body_graph(def);
         let scoped = reg.scoped(def);
         let live = graph::live_nodes(&body, &scoped);
+        let order = topo_order(&body, &live);
         let mut lay = SubLayout::default();
-        for id in topo_order(&body, &live) {
+        for &id in &order {
             let node = &body.nodes[&id];
             let Some(d) = scoped.get(&node.kind) else {
                 continue;
@@ -113,6 +118,9 @@ impl Subgraphs {
                 lay.size += 1;
             }
         }
+        lay.body = body;
+        lay.live = live;
+        lay.order = order;
         self.layouts.insert(def.id.clone(), lay);
         self.order.push(def.id.clone());
     }

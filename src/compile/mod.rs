@@ -702,10 +702,7 @@ fn first_inner_of_kind(
 /// One subgraph's function: `fn subgraph_<id>(ctx, base, in_<input>...) -> <output>`, the
 /// calls of its body with params read at `base + offset`.
 fn emit_subgraph_fn(w: &mut Writer, def: &NodeDef, reg: &NodeRegistry, lay: &emit::SubLayout) {
-    let body = graph::subgraph::body_graph(def);
     let scoped = reg.scoped(def);
-    let live = graph::live_nodes(&body, &scoped);
-    let order = topo_order(&body, &live);
     let start = w.code.len();
     let ret = if def.outputs.len() == 1 {
         def.outputs[0].ty.wgsl().to_owned()
@@ -752,14 +749,14 @@ fn emit_subgraph_fn(w: &mut Writer, def: &NodeDef, reg: &NodeRegistry, lay: &emi
         node: id,
     };
     let scope = emit::Scope {
-        graph: &body,
+        graph: &lay.body,
         reg: &scoped,
         slot: &slot,
         base: &base,
         owner: &owner,
         inside: Some(def),
     };
-    let out = scope.emit(w, &order, &live);
+    let out = scope.emit(w, &lay.order, &lay.live);
     let value = out.map(|(_, call)| call).unwrap_or_else(|| {
         let zeros: Vec<&str> = def.outputs.iter().map(|o| o.ty.zero_wgsl()).collect();
         match zeros.as_slice() {

@@ -463,7 +463,7 @@ impl EditorState {
                     def.inputs.push(InputDef {
                         name,
                         ty,
-                        default: Some(zero_default(ty)),
+                        default: Some(InputDefault::zero(ty)),
                         doc: String::new(),
                     });
                 } else {
@@ -487,7 +487,7 @@ impl EditorState {
                 check(i)?;
                 if input {
                     def.inputs[i].ty = ty;
-                    def.inputs[i].default = Some(zero_default(ty));
+                    def.inputs[i].default = Some(InputDefault::zero(ty));
                 } else {
                     def.outputs[i].ty = ty;
                 }
@@ -645,15 +645,6 @@ impl EditorState {
             body: Box::new(old_body),
             outer_edges: old_edges,
         }
-    }
-}
-
-fn zero_default(ty: PortType) -> InputDefault {
-    match ty {
-        PortType::Scalar => InputDefault::Scalar(0.0),
-        PortType::Vec2 => InputDefault::Vec2(0.0, 0.0),
-        PortType::Vec3 => InputDefault::Vec3(0.0, 0.0, 0.0),
-        PortType::Color => InputDefault::Color(0.0, 0.0, 0.0),
     }
 }
 
