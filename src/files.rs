@@ -1,7 +1,9 @@
 //! Writing files so that nothing partial is ever left behind: [`write_atomic`] writes a
 //! temporary beside the target, syncs it, renames it over the target and syncs the folder.
 //! Temporaries share one recognisable name, `.<name>.cascades-tmp.<pid>.<n>`, so a write
-//! interrupted by a kill is cleaned up by the next write of the same target.
+//! interrupted by a kill is cleaned up by the next write of the same target. [`AtomicFile`] does
+//! the same for a file written piece by piece, and [`TempFile`] is a scratch file beside a
+//! target, removed when dropped.
 
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
@@ -74,25 +76,101 @@ pub fn remove_stale_temporaries(path: &Path) {
 /// synced so the rename survives a power cut. On failure the old file is untouched and the
 /// temporary removed.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let seq = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
-    let tmp = temp_path(path, std::process::id(), seq)
-        .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
-    remove_stale_temporaries(path);
-    let result = (|| {
-        let mut f = std::fs::OpenOptions::new()
+    let file = AtomicFile::create(path)?;
+    file.file().write_all(bytes)?;
+    file.commit()
+}
+
+/// A temporary file beside a target, named as [`temp_path`] names them (so what a killed
+/// process leaves is removed by the next write of the target), opened for reading and
+/// writing, and removed when dropped.
+#[derive(Debug)]
+pub struct TempFile {
+    path: PathBuf,
+    file: std::fs::File,
+    /// Set once the file was renamed away ([`AtomicFile::commit`]): nothing to remove.
+    kept: bool,
+}
+
+impl TempFile {
+    /// A new, empty temporary beside `target` (stale temporaries of `target` are removed
+    /// first).
+    pub fn beside(target: &Path) -> std::io::Result<Self> {
+        let seq = NEXT_TEMP.fetch_add(1, Ordering::Relaxed);
+        let path = temp_path(target, std::process::id(), seq)
+            .ok_or_else(|| std::io::Error::new(std::io::ErrorKind::InvalidInput, "no file name"))?;
+        remove_stale_temporaries(target);
+        let file = std::fs::OpenOptions::new()
+            .read(true)
             .write(true)
             .create_new(true)
-            .open(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        drop(f);
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-        return result;
+            .open(&path)?;
+        Ok(TempFile {
+            path,
+            file,
+            kept: false,
+        })
     }
-    sync_folder(&folder_of(path))
+
+    /// The open file (`&File` reads, writes and seeks).
+    pub fn file(&self) -> &std::fs::File {
+        &self.file
+    }
+
+    /// Where it is.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+impl std::io::Write for TempFile {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        (&self.file).write(buf)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        (&self.file).flush()
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        if !self.kept {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// A file that replaces `path` only once it is whole: written to a [`TempFile`] beside it,
+/// then synced and renamed over `path` by [`AtomicFile::commit`]. Dropped without a commit (an
+/// error, a cancelled bake), it leaves nothing behind and the old file untouched.
+#[derive(Debug)]
+pub struct AtomicFile {
+    target: PathBuf,
+    temp: TempFile,
+}
+
+impl AtomicFile {
+    /// Starts the file that will replace `path`.
+    pub fn create(path: &Path) -> std::io::Result<Self> {
+        Ok(AtomicFile {
+            target: path.to_owned(),
+            temp: TempFile::beside(path)?,
+        })
+    }
+
+    /// The file being written (`&File` writes and seeks).
+    pub fn file(&self) -> &std::fs::File {
+        self.temp.file()
+    }
+
+    /// Syncs the file, renames it over the target and syncs the folder, so the rename
+    /// survives a power cut.
+    pub fn commit(mut self) -> std::io::Result<()> {
+        self.temp.file.sync_all()?;
+        std::fs::rename(&self.temp.path, &self.target)?;
+        self.temp.kept = true;
+        sync_folder(&folder_of(&self.target))
+    }
 }
 
 /// Makes a rename in `dir` durable. Some file systems cannot sync a folder; that is not an

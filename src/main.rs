@@ -56,7 +56,8 @@ enum Command {
     },
     /// Render a lit picture of a graph's rock, headless.
     Render(RenderArgs),
-    /// Export the GPU mesh (with normals and occlusion), headless.
+    /// Export the GPU mesh (with normals and occlusion), headless; a volume larger than the GPU
+    /// memory allowed is baked in slabs along Y.
     Mesh {
         /// Graph file (RON).
         graph: PathBuf,
@@ -65,8 +66,11 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         volume: VolumeArgs,
+        #[command(flatten)]
+        slabs: SlabArgs,
     },
-    /// Export the density volume, headless.
+    /// Export the density volume, headless; a volume larger than the GPU memory allowed is
+    /// baked in slabs along Y.
     Volume {
         /// Graph file (RON).
         graph: PathBuf,
@@ -75,6 +79,8 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         volume: VolumeArgs,
+        #[command(flatten)]
+        slabs: SlabArgs,
     },
     /// Measure stages and print one JSON object per line.
     Bench(BenchArgs),
@@ -184,6 +190,19 @@ struct VolumeArgs {
 }
 
 #[derive(Args, Clone)]
+struct SlabArgs {
+    /// GPU memory the bake may take, e.g. 64MB, 2GB (MB = MiB, GB = GiB; a bare number is MiB).
+    /// A volume whose scene needs more is baked in slabs of Y slices that fit (default: the
+    /// adapter's budget: half the machine's memory on a CPU adapter, else 8 GiB or
+    /// CASCADES_GPU_MEMORY_MIB).
+    #[arg(long, value_parser = parse_bytes)]
+    max_gpu_memory: Option<u64>,
+    /// Slices per slab whatever the memory (for measurements; default: as deep as fits).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..))]
+    slab_slices: Option<u32>,
+}
+
+#[derive(Args, Clone)]
 struct WaterArgs {
     /// Simulation steps of 1/60 s before the picture (water flows, rock gets wet, dragonflies
     /// fly, time moves).
@@ -218,6 +237,38 @@ fn parse_dims(s: &str) -> Result<[u32; 3], String> {
         Ok(n) if n.len() == 3 => Ok([n[0], n[1], n[2]]),
         _ => Err(format!("expected X,Y,Z (three whole numbers), got '{s}'")),
     }
+}
+
+/// A memory size: a number with an optional unit (B, KB, MB, GB, TB or KiB, MiB, GiB, TiB,
+/// binary either way; none: MiB).
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let shift = match unit.trim().to_ascii_lowercase().as_str() {
+        "b" => 0,
+        "k" | "kb" | "kib" => 10,
+        "" | "m" | "mb" | "mib" => 20,
+        "g" | "gb" | "gib" => 30,
+        "t" | "tb" | "tib" => 40,
+        other => {
+            return Err(format!(
+                "unknown unit '{other}' in '{s}': use B, KB, MB, GB or TB"
+            ))
+        }
+    };
+    let n: f64 = num
+        .parse()
+        .map_err(|_| format!("expected a size such as 64MB or 2GB, got '{s}'"))?;
+    let bytes = n * (1u64 << shift) as f64;
+    if !(1.0..=u64::MAX as f64).contains(&bytes) {
+        return Err(format!(
+            "'{s}' is not a size above 0 bytes that fits 64 bits"
+        ));
+    }
+    Ok(bytes as u64)
 }
 
 fn parse_finite(s: &str) -> Result<f32, String> {
@@ -424,8 +475,18 @@ fn main() -> ExitCode {
         Command::Render(args) => render(&args),
         Command::Gallery(args) => gallery(&args),
         Command::Screenshot { out, graph, size } => screenshot(&out, graph.as_deref(), size),
-        Command::Mesh { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Mesh),
-        Command::Volume { graph, out, volume } => bake(&graph, &out, &volume, BakeKind::Volume),
+        Command::Mesh {
+            graph,
+            out,
+            volume,
+            slabs,
+        } => bake(&graph, &out, &volume, &slabs, BakeKind::Mesh),
+        Command::Volume {
+            graph,
+            out,
+            volume,
+            slabs,
+        } => bake(&graph, &out, &volume, &slabs, BakeKind::Volume),
         Command::Bench(args) => run_bench(&args),
         Command::Fmt { check, files } => cascades::graph::fmt::main(&files, check)
             .map(ExitCode::from)
@@ -632,29 +693,119 @@ fn gallery(args: &GalleryArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn bake(path: &Path, out: &Path, args: &VolumeArgs, kind: BakeKind) -> Result<ExitCode> {
+fn bake(
+    path: &Path,
+    out: &Path,
+    args: &VolumeArgs,
+    slabs: &SlabArgs,
+    kind: BakeKind,
+) -> Result<ExitCode> {
     bake::check_output(out, Output::Bake(kind))?;
     let lib = Library::load()?;
-    let (_, bake) = prepare(&lib, path, args)?;
-    match bake::bake_to_file(&gpu()?, &bake, kind, out)? {
+    let (_, mut bake) = prepare(&lib, path, args)?;
+    bake.max_gpu_memory = slabs.max_gpu_memory;
+    bake.slab_rows = slabs.slab_slices;
+    let mut watch = Terminal::new();
+    let baked = match bake::bake_to_file(&gpu()?, &bake, kind, out, &mut watch) {
+        Err(bake::BakeError::Cancelled) => {
+            watch.clear();
+            eprintln!("stopped: {} was not written", out.display());
+            return Ok(ExitCode::from(130));
+        }
+        other => other?,
+    };
+    watch.clear();
+    let in_slabs = |n: usize| {
+        if n > 1 {
+            format!(", in {n} slabs")
+        } else {
+            String::new()
+        }
+    };
+    match baked {
         Baked::Mesh {
             triangles,
             vertices,
             stats,
+            slabs,
+            notes,
         } => {
-            if let Some(note) = bake::overflow_note(&stats) {
+            for note in bake::overflow_note(&stats).into_iter().chain(notes) {
                 eprintln!("warning: {note}");
             }
             println!(
-                "wrote {} ({triangles} triangles, {vertices} vertices)",
-                out.display()
+                "wrote {} ({triangles} triangles, {vertices} vertices{})",
+                out.display(),
+                in_slabs(slabs)
             );
         }
-        Baked::Volume { dims: [x, y, z] } => {
-            println!("wrote {} ({x}x{y}x{z} float32 density)", out.display());
+        Baked::Volume {
+            dims: [x, y, z],
+            slabs,
+        } => {
+            println!(
+                "wrote {} ({x}x{y}x{z} float32 density{})",
+                out.display(),
+                in_slabs(slabs)
+            );
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Set by Ctrl+C during a bake.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// A bake's watcher on the terminal: a progress bar with the time left, once a bake takes more
+/// than one slab (drawn only when stderr is a terminal), and Ctrl+C, which stops the bake
+/// after the slab in hand with no file written (a second Ctrl+C quits at once; the next write
+/// of the same file removes what that leaves).
+struct Terminal {
+    bar: Option<indicatif::ProgressBar>,
+}
+
+impl Terminal {
+    fn new() -> Self {
+        let handler = ctrlc::set_handler(|| {
+            if STOP.swap(true, std::sync::atomic::Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+        if let Err(e) = handler {
+            log::warn!("Ctrl+C will not stop the bake cleanly: {e}");
+        }
+        Terminal { bar: None }
+    }
+
+    fn clear(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl bake::Watch for Terminal {
+    fn progress(&mut self, p: &bake::slabs::Progress) {
+        if p.slabs < 2 {
+            return;
+        }
+        let bar = self.bar.get_or_insert_with(|| {
+            let bar = indicatif::ProgressBar::new(p.slices);
+            let style = indicatif::ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:40}] {pos}/{len} slices, {msg}, {eta} left",
+            );
+            if let Ok(style) = style {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar
+        });
+        bar.set_position(p.slices_done);
+        bar.set_message(format!("slab {} of {}", p.slab, p.slabs));
+    }
+
+    fn cancelled(&self) -> bool {
+        STOP.load(std::sync::atomic::Ordering::SeqCst)
+    }
 }
 
 /// Bench results as they come: one JSON line each on stdout, the rest on stderr.

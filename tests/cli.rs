@@ -302,23 +302,43 @@ fn refused(args: &[&str]) -> (Option<i32>, String) {
 
 #[test]
 fn a_volume_beyond_the_gpu_memory_is_refused_with_the_figures() {
-    let out = temp_dir("mesh-oom").join("x.glb");
-    let o = out.to_str().unwrap();
+    let dir = temp_dir("mesh-oom");
+    // A picture needs the whole scene at once; a mesh is baked in slabs, refused only when
+    // not even the thinnest slab fits.
+    for (command, file, extra) in [
+        ("render", "x.png", None),
+        ("mesh", "x.glb", Some("--max-gpu-memory=100MB")),
+    ] {
+        let out = dir.join(file);
+        let o = out.to_str().unwrap();
+        let mut args = vec![
+            command,
+            "graphs/caves.ron",
+            "-o",
+            o,
+            "--dims",
+            "2048,2048,2048",
+        ];
+        args.extend(extra);
+        let (code, text) = refused(&args);
+        assert_eq!(code, Some(1), "{text}");
+        assert!(text.contains("volume dims 2048x2048x2048"), "{text}");
+        assert!(
+            text.contains("MiB") && (text.contains("budget") || text.contains("allowed")),
+            "{text}"
+        );
+        assert!(!out.exists());
+    }
     let (code, text) = refused(&[
         "mesh",
         "graphs/caves.ron",
         "-o",
-        o,
-        "--dims",
-        "2048,2048,2048",
+        "x.glb",
+        "--max-gpu-memory",
+        "12XB",
     ]);
     assert_eq!(code, Some(1), "{text}");
-    assert!(text.contains("volume dims 2048x2048x2048"), "{text}");
-    assert!(
-        text.contains("MiB") && (text.contains("budget") || text.contains("allows")),
-        "{text}"
-    );
-    assert!(!out.exists());
+    assert!(text.contains("unknown unit 'xb'"), "{text}");
 }
 
 #[test]

@@ -719,3 +719,173 @@ fn headless_work_sees_a_failing_device_before_it_writes() {
     let e = ctx.healthy().unwrap_err();
     assert!(e.to_string().to_lowercase().contains("lost"), "{e}");
 }
+
+/// A PLY written by `cascades mesh`: its vertex count and its triangles, each as its three
+/// corners' bits (position, normal, occlusion) in sorted order, the list sorted.
+fn ply_triangles(path: &std::path::Path) -> (usize, Vec<[[u32; 7]; 3]>) {
+    let d = std::fs::read(path).unwrap();
+    let end = d.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    let head = String::from_utf8_lossy(&d[..end]).into_owned();
+    let count = |what: &str| -> usize {
+        let at = head.find(what).unwrap() + what.len();
+        head[at..]
+            .split_whitespace()
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (nv, nf) = (count("element vertex "), count("element face "));
+    let word = |at: usize| u32::from_le_bytes(d[at..at + 4].try_into().unwrap());
+    let vertex = |i: usize| -> [u32; 7] { std::array::from_fn(|k| word(end + i * 31 + 4 * k)) };
+    let faces = end + nv * 31;
+    let mut tris: Vec<[[u32; 7]; 3]> = (0..nf)
+        .map(|f| {
+            let at = faces + f * 13;
+            assert_eq!(d[at], 3);
+            let mut t: [[u32; 7]; 3] =
+                std::array::from_fn(|k| vertex(word(at + 1 + 4 * k) as usize));
+            t.sort();
+            t
+        })
+        .collect();
+    tris.sort();
+    (nv, tris)
+}
+
+/// The graph's bake to `out` with slabs of `rows` slices (`None`: in one piece).
+fn bake_in_slabs(
+    g: &Graph,
+    kind: cascades::bake::BakeKind,
+    out: &std::path::Path,
+    rows: Option<u32>,
+    watch: &mut dyn cascades::bake::Watch,
+) -> Result<cascades::bake::Baked, cascades::bake::BakeError> {
+    let mut bake = cascades::bake::Bake::new(g, &registry(), &shaders(), "test").unwrap();
+    bake.slab_rows = rows;
+    cascades::bake::bake_to_file(ctx(), &bake, kind, out, watch)
+}
+
+fn slabs_of(baked: &cascades::bake::Baked) -> usize {
+    match baked {
+        cascades::bake::Baked::Mesh { slabs, .. } | cascades::bake::Baked::Volume { slabs, .. } => {
+            *slabs
+        }
+    }
+}
+
+#[test]
+fn a_mesh_baked_in_slabs_is_the_mesh_baked_whole() {
+    use cascades::bake::BakeKind;
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [128, 128, 128];
+    let dir = temp_dir("slab-mesh");
+    let (whole, deep, thin) = (
+        dir.join("whole.ply"),
+        dir.join("deep.ply"),
+        dir.join("thin.ply"),
+    );
+    assert_eq!(
+        slabs_of(&bake_in_slabs(&g, BakeKind::Mesh, &whole, None, &mut ()).unwrap()),
+        1
+    );
+    // Slabs that hold every slice the occlusion rays reach beyond what they write.
+    let baked = bake_in_slabs(&g, BakeKind::Mesh, &deep, Some(96), &mut ()).unwrap();
+    let cascades::bake::Baked::Mesh { slabs, notes, .. } = &baked else {
+        unreachable!()
+    };
+    assert!(*slabs >= 2 && notes.is_empty(), "{slabs} slabs, {notes:?}");
+    let (nv, a) = ply_triangles(&whole);
+    let (nv_deep, b) = ply_triangles(&deep);
+    assert!(a.len() > 10_000, "{} triangles", a.len());
+    assert_eq!(nv, nv_deep, "seam vertices are welded");
+    assert!(
+        a == b,
+        "triangle for triangle, normals and occlusion included"
+    );
+    // Thinner slabs cut the rays' margin: the same triangles and normals, occlusion near.
+    let baked = bake_in_slabs(&g, BakeKind::Mesh, &thin, Some(40), &mut ()).unwrap();
+    let cascades::bake::Baked::Mesh { slabs, notes, .. } = &baked else {
+        unreachable!()
+    };
+    assert!(*slabs >= 6 && notes.len() == 1, "{slabs} slabs, {notes:?}");
+    let (nv_thin, c) = ply_triangles(&thin);
+    assert_eq!(nv, nv_thin);
+    let geometry = |t: &[[u32; 7]; 3]| t.map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]]);
+    let mut ga: Vec<_> = a.iter().map(geometry).collect();
+    let mut gc: Vec<_> = c.iter().map(geometry).collect();
+    ga.sort();
+    gc.sort();
+    assert!(ga == gc, "positions and normals are exact");
+    // Occlusion, vertex by vertex through the sorted geometry.
+    let occ = |tris: &[[[u32; 7]; 3]]| -> std::collections::HashMap<[u32; 3], f32> {
+        tris.iter()
+            .flatten()
+            .map(|v| ([v[0], v[1], v[2]], f32::from_bits(v[6])))
+            .collect()
+    };
+    let (oa, oc) = (occ(&a), occ(&c));
+    let diffs: Vec<f32> = oa.iter().map(|(k, o)| (o - oc[k]).abs()).collect();
+    let mean = diffs.iter().sum::<f32>() / diffs.len() as f32;
+    let max = diffs.iter().cloned().fold(0.0, f32::max);
+    eprintln!("occlusion of slabs of 40 against the whole: mean {mean:.4}, max {max:.3}");
+    assert!(
+        mean > 0.0 && mean < 0.01,
+        "mean occlusion difference {mean}"
+    );
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| !n.ends_with(".ply"))
+        .collect();
+    assert!(left.is_empty(), "no scratch files stay: {left:?}");
+}
+
+#[test]
+fn a_volume_baked_in_slabs_is_the_volume_baked_whole_and_a_stopped_bake_leaves_nothing() {
+    use cascades::bake::{BakeError, BakeKind, Watch};
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [48, 100, 48];
+    let dir = temp_dir("slab-volume");
+    for ext in ["npy", "vti"] {
+        let (whole, slabs) = (
+            dir.join(format!("whole.{ext}")),
+            dir.join(format!("slabs.{ext}")),
+        );
+        bake_in_slabs(&g, BakeKind::Volume, &whole, None, &mut ()).unwrap();
+        let baked = bake_in_slabs(&g, BakeKind::Volume, &slabs, Some(30), &mut ()).unwrap();
+        assert_eq!(slabs_of(&baked), 4);
+        assert!(
+            std::fs::read(&whole).unwrap() == std::fs::read(&slabs).unwrap(),
+            "{ext}"
+        );
+    }
+    /// Stops after the second slab, as Ctrl+C does.
+    struct StopAfter(usize, Vec<u64>);
+    impl Watch for StopAfter {
+        fn progress(&mut self, p: &cascades::bake::slabs::Progress) {
+            self.1.push(p.slices_done);
+            assert_eq!(p.slices, 100);
+        }
+        fn cancelled(&self) -> bool {
+            self.1.len() >= self.0
+        }
+    }
+    for (kind, name) in [
+        (BakeKind::Volume, "stopped.npy"),
+        (BakeKind::Mesh, "stopped.glb"),
+    ] {
+        let mut stop = StopAfter(2, Vec::new());
+        let out = dir.join(name);
+        let e = bake_in_slabs(&g, kind, &out, Some(40), &mut stop).unwrap_err();
+        assert!(matches!(e, BakeError::Cancelled), "{e}");
+        assert!(stop.1.len() == 2 && stop.1[0] < stop.1[1], "{:?}", stop.1);
+        assert!(!out.exists());
+    }
+    let mut names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["slabs.npy", "slabs.vti", "whole.npy", "whole.vti"]);
+}

@@ -34,6 +34,22 @@ pub fn substitutes(ctx: &GpuContext) -> &'static [(&'static str, &'static str)] 
     }
 }
 
+/// Bytes of the staging buffer of a 4-byte-texel volume of `dims` (rows padded).
+fn staged_bytes(dims: [u32; 3]) -> u64 {
+    let row_bytes = u64::from(dims[0].div_ceil(STAGING_ROW_TEXELS) * STAGING_ROW_TEXELS) * 4;
+    row_bytes * u64::from(dims[1]) * u64::from(dims[2])
+}
+
+/// Bytes of the staging buffers a scene of `dims` (occlusion lattice `lattice_dims`) takes on
+/// this device: 0 where none are needed.
+pub fn staging_bytes(ctx: &GpuContext, dims: [u32; 3], lattice_dims: [u32; 3]) -> u64 {
+    if needed(ctx) {
+        2 * staged_bytes(dims) + staged_bytes(lattice_dims)
+    } else {
+        0
+    }
+}
+
 /// One volume's staging buffer and the texture it is copied into.
 pub struct Staged {
     buffer: wgpu::Buffer,
@@ -43,10 +59,9 @@ pub struct Staged {
 impl Staged {
     /// A zeroed buffer for a 4-byte-texel volume of `dims` texels.
     pub fn new(ctx: &GpuContext, label: &str, dims: [u32; 3]) -> Self {
-        let row_bytes = u64::from(dims[0].div_ceil(STAGING_ROW_TEXELS) * STAGING_ROW_TEXELS) * 4;
         let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
-            size: row_bytes * u64::from(dims[1]) * u64::from(dims[2]),
+            size: staged_bytes(dims),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
             mapped_at_creation: false,
         });

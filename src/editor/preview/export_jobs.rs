@@ -181,18 +181,28 @@ fn export_on_gpu(
         params: params.to_vec(),
         config: SceneConfig::new(dims),
         source: source.into(),
+        max_gpu_memory: None,
+        slab_rows: None,
     };
-    match crate::bake::bake_to_file(ctx, &bake, kind, path).map_err(|e| e.to_string())? {
+    match crate::bake::bake_to_file(ctx, &bake, kind, path, &mut ()).map_err(|e| e.to_string())? {
         Baked::Mesh {
-            triangles, stats, ..
+            triangles,
+            stats,
+            notes,
+            ..
         } => {
-            let cut =
-                crate::bake::overflow_note(&stats).map_or(String::new(), |n| format!("; {n}"));
+            let notes: String = crate::bake::overflow_note(&stats)
+                .into_iter()
+                .chain(notes)
+                .map(|n| format!("; {n}"))
+                .collect();
             Ok(format!(
-                "wrote {} ({triangles} triangles{cut})",
+                "wrote {} ({triangles} triangles{notes})",
                 path.display()
             ))
         }
-        Baked::Volume { dims: [x, y, z] } => Ok(format!("wrote {} ({x}x{y}x{z})", path.display())),
+        Baked::Volume {
+            dims: [x, y, z], ..
+        } => Ok(format!("wrote {} ({x}x{y}x{z})", path.display())),
     }
 }

@@ -1,7 +1,7 @@
 //! Making a [`Scene`]: the adapter checks (`limits`), then every texture, buffer and bind group
 //! of the volume stages and the rock renderer, then the first rebuild, each inside error scopes.
 
-use super::limits::{Footprint, MemoryBudget, VERTEX_BYTES};
+use super::limits::{Footprint, VERTEX_BYTES};
 use super::work::{lattice_dims, wetness_dims, Window};
 use super::{Quality, Scene, SceneConfig, Work};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -150,7 +150,7 @@ impl Scene {
         let max_buf = limits
             .max_buffer_size
             .min(limits.max_storage_buffer_binding_size);
-        let budget = MemoryBudget::for_adapter(&ctx.info)?;
+        let budget = self.cfg.budget(&ctx.info)?;
         let others = self.memory_bytes - self.vertex_buf.size();
         let room = (budget.bytes.saturating_sub(others).min(max_buf) / VERTEX_BYTES)
             .min(u64::from(u32::MAX));
@@ -242,7 +242,7 @@ impl Scene {
         cfg: SceneConfig,
         params: &[[f32; 4]],
     ) -> Result<Self, GpuError> {
-        let budget = MemoryBudget::for_adapter(&ctx.info)?;
+        let budget = cfg.budget(&ctx.info)?;
         let footprint = cfg.check_adapter(&ctx.device.limits(), &budget)?;
         let [x, y, z] = cfg.dims;
         let what = format!(
@@ -273,7 +273,10 @@ impl Scene {
         cfg: SceneConfig,
         footprint: &Footprint,
     ) -> Result<Self, GpuError> {
-        let window = Window::centred(cfg.dims[1], cfg.chunk_rows);
+        let window = Window {
+            first: cfg.first_slice(),
+            ..Window::centred(cfg.dims[1], cfg.chunk_rows)
+        };
         let slots = window.slots;
         debug_assert_eq!(slots, footprint.slots);
         let slot_capacity = u32::try_from(footprint.slot_capacity).map_err(|_| {

@@ -289,6 +289,17 @@ impl SceneConfig {
         })
     }
 
+    /// The bytes a scene of this config takes on `ctx`'s device: its footprint plus, where the
+    /// device needs them, the volume stages' staging buffers.
+    pub fn device_bytes(&self, ctx: &crate::gpu::GpuContext) -> Result<u64, GpuError> {
+        let staging =
+            crate::gpu::volume_staging::staging_bytes(ctx, self.dims, lattice_dims(self.dims));
+        Ok(self
+            .footprint(&ctx.device.limits())?
+            .total_bytes()
+            .saturating_add(staging))
+    }
+
     /// Whether an adapter with `limits` and `budget` holds a scene of this config: every
     /// texture side, dispatch, buffer and the memory in all. Returns the footprint it will
     /// allocate. The messages name the value, the limit and `whose` limits they are.

@@ -114,6 +114,12 @@ pub struct SceneConfig {
     pub chunk_rows: u32,
     /// Total vertex capacity of the mesh buffers; `None` picks one from the dims.
     pub vertex_capacity: Option<u64>,
+    /// GPU memory the scene may take, in bytes; `None`: the adapter's budget
+    /// ([`MemoryBudget::for_adapter`]).
+    pub memory_budget: Option<u64>,
+    /// The lowest world slice the window holds at the start; `None`: the window is centred on
+    /// y = 0.
+    pub window_first: Option<i32>,
 }
 
 impl SceneConfig {
@@ -128,6 +134,8 @@ impl SceneConfig {
             ray_fraction: 0.2,
             chunk_rows: 16,
             vertex_capacity: None,
+            memory_budget: None,
+            window_first: None,
         }
     }
 
@@ -154,10 +162,37 @@ impl SceneConfig {
         self.world.cell_size(self.dims)
     }
 
-    /// The world box a fresh scene of this config covers (its window centred on y = 0), as
-    /// [`Scene::bounds`] gives it.
+    /// The world box a fresh scene of this config covers, as [`Scene::bounds`] gives it.
     pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.bounds_from(work::centred_first(self.dims[1]))
+        self.bounds_from(self.first_slice())
+    }
+
+    /// The lowest world slice a fresh scene of this config holds: `window_first`, or the one
+    /// that centres the window on y = 0.
+    pub fn first_slice(&self) -> i32 {
+        self.window_first
+            .unwrap_or_else(|| work::centred_first(self.dims[1]))
+    }
+
+    /// The slices beyond a cell row that its mesh depends on: a vertex's occlusion reads
+    /// density as far as [`work::lighting_reach`] from its corners, and its normal the
+    /// gradient one slice further. A window that holds this many slices on each side of a
+    /// chunk meshes it as a window over the whole volume would.
+    pub fn mesh_reach(&self) -> u32 {
+        let ray = self.ray_fraction * self.dims[0].saturating_sub(1) as f32;
+        (work::lighting_reach(ray) + 1).max(1) as u32
+    }
+
+    /// The memory budget of a scene of this config on the adapter `info`: `memory_budget`
+    /// when set, else [`MemoryBudget::for_adapter`].
+    pub fn budget(&self, info: &wgpu::AdapterInfo) -> Result<MemoryBudget, GpuError> {
+        match self.memory_budget {
+            Some(bytes) => Ok(MemoryBudget {
+                bytes,
+                source: format!("the bake's limit of {} MiB", bytes >> 20),
+            }),
+            None => MemoryBudget::for_adapter(info),
+        }
     }
 
     /// The world box of the window that starts at world slice `first`.

@@ -50,19 +50,63 @@ impl Scene {
     /// The mesh read back: every visible chunk's triangles, bottom chunk first, unpacked.
     pub fn read_mesh(&self, ctx: &GpuContext) -> Result<Vec<Vertex>, GpuError> {
         let counters = self.counters(ctx)?;
-        let stride = std::mem::size_of::<PackedVertex>() as u64;
         let mut out = Vec::new();
         for chunk in self.window.visible_chunks() {
-            let slot = self.window.slot_of(chunk) as usize;
-            let [start, cap] = self.slot_ranges[slot];
-            let n = u64::from(counters[slot].min(cap));
-            let at = u64::from(start) * stride;
-            let raw = read_buffer(ctx, &self.vertex_buf, at, n * stride, "mesh")?;
-            // Read-back bytes carry no alignment guarantee: copy rather than cast in place.
-            let packed = bytemuck::pod_collect_to_vec::<u8, PackedVertex>(&raw);
-            out.extend(packed.iter().map(PackedVertex::unpack));
+            out.extend(self.read_slot(ctx, chunk, &counters)?);
         }
         Ok(out)
+    }
+
+    /// The chunks `chunks` (of those visible) read back, bottom chunk first: each one's
+    /// triangles and the vertices it needed (more than it holds when its slot overflowed).
+    pub fn read_chunks(
+        &self,
+        ctx: &GpuContext,
+        chunks: std::ops::Range<i64>,
+    ) -> Result<Vec<(Vec<Vertex>, u64)>, GpuError> {
+        let counters = self.counters(ctx)?;
+        let visible = self.window.visible_chunks();
+        chunks
+            .filter(|c| visible.contains(c))
+            .map(|chunk| {
+                let needed = u64::from(counters[self.window.slot_of(chunk) as usize]);
+                Ok((self.read_slot(ctx, chunk, &counters)?, needed))
+            })
+            .collect()
+    }
+
+    /// The triangles of `chunk`'s slot, as many as it holds, unpacked.
+    fn read_slot(
+        &self,
+        ctx: &GpuContext,
+        chunk: i64,
+        counters: &[u32],
+    ) -> Result<Vec<Vertex>, GpuError> {
+        let stride = std::mem::size_of::<PackedVertex>() as u64;
+        let slot = self.window.slot_of(chunk) as usize;
+        let [start, cap] = self.slot_ranges[slot];
+        let n = u64::from(counters[slot].min(cap));
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let at = u64::from(start) * stride;
+        let raw = read_buffer(ctx, &self.vertex_buf, at, n * stride, "mesh")?;
+        // Read-back bytes carry no alignment guarantee: copy rather than cast in place.
+        let packed = bytemuck::pod_collect_to_vec::<u8, PackedVertex>(&raw);
+        Ok(packed.iter().map(PackedVertex::unpack).collect())
+    }
+
+    /// Moves the window to start at world slice `first` and generates the density of every
+    /// slice it holds, and nothing else: the lighting, the mesh and the wetness are left as they
+    /// were, stale. For bakes of the density alone, which read it back next
+    /// ([`Self::read_density`]).
+    pub fn generate_density_at(&mut self, ctx: &GpuContext, first: i32) {
+        self.window.first = first;
+        let work = super::Work {
+            density: Some(self.window.range()),
+            ..Default::default()
+        };
+        self.submit(ctx, &work, false);
     }
 
     /// The density volume read back, rows in world order from the window's first slice.

@@ -21,6 +21,13 @@ pub struct Work {
     pub dry: Option<Range<i32>>,
 }
 
+/// The slices a texel's lighting reads beyond it along Y, for occlusion rays of
+/// `ray_length_texels`: the rays, one more for their trilinear samples, and the occlusion
+/// lattice's coarse interpolation.
+pub(super) fn lighting_reach(ray_length_texels: f32) -> i32 {
+    (ray_length_texels.ceil() as i32) + 1 + COARSE_STRIDE
+}
+
 /// The lowest world slice of a window of `slices` rows centred on world slice 0.
 pub(super) fn centred_first(slices: u32) -> i32 {
     -((i64::from(slices) - 1) / 2).clamp(0, i64::from(i32::MAX)) as i32
@@ -143,7 +150,7 @@ impl Window {
         // Occlusion rays reach `margin` rows: rows next to the fresh slices see new rock, and
         // rows next to the end that was dropped now see air where rock was. The rows around
         // them interpolate the lattice (fine: 1 row; coarse, away from the surface: 4).
-        let margin = (ray_length_texels.ceil() as i32) + 1 + COARSE_STRIDE;
+        let margin = lighting_reach(ray_length_texels);
         let entering = if up {
             (fresh.start - margin).max(new.start)..fresh.end
         } else {

@@ -1,6 +1,7 @@
 //! The workflows from a graph to a file through the GPU, shared by the command line and the
 //! editor: the graph's scene built and its mesh or density volume written out
-//! ([`bake_to_file`]), or a lit picture after the water and the swarm have run
+//! ([`bake_to_file`], slab by slab when the scene is larger than the GPU memory allowed:
+//! [`slabs`]), or a lit picture after the water and the swarm have run
 //! ([`render_to_png`], from the graph's own camera unless [`View`] says otherwise), or the
 //! gallery of every shipped preset and the application icon ([`gallery`]). `gpu` computes,
 //! `export` encodes; this module joins the two. What can
@@ -8,9 +9,11 @@
 //! before any GPU work; every allocation runs inside the GPU's error scopes
 //! ([`crate::gpu::GpuContext::guarded`]), so a refusal is a [`BakeError`], never a panic.
 
+pub mod slabs;
+
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
-use crate::export::{check_png, write_mesh, write_png, write_volume, ExportError, IndexedMesh};
-use crate::export::{MeshFormat, VolumeFormat};
+use crate::export::{check_png, write_mesh, write_png, ExportError, MeshStream, VolumeFile};
+use crate::export::{MeshFormat, MeshSource, VolumeFormat};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig};
 use crate::gpu::{
@@ -18,6 +21,7 @@ use crate::gpu::{
 };
 use crate::graph::Graph;
 use crate::nodes::NodeRegistry;
+use slabs::{Progress, SlabPlan};
 use std::path::Path;
 
 /// A bake or a picture could not be made.
@@ -32,6 +36,12 @@ pub enum BakeError {
     /// The file could not be encoded or written.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// The volume cannot be cut into slabs that fit.
+    #[error("{0}")]
+    Slab(String),
+    /// The bake was stopped before its file was written (nothing was left behind).
+    #[error("stopped: no file was written")]
+    Cancelled,
     /// The output path cannot take the file (checked before any GPU work).
     #[error("cannot write {path}: {reason}")]
     Output {
@@ -130,6 +140,13 @@ pub struct Bake {
     pub config: SceneConfig,
     /// Names the graph's file in the header of what is written.
     pub source: String,
+    /// GPU memory a bake may take, in bytes ([`bake_to_file`] cuts the volume into slabs to
+    /// stay within it); `None`: the adapter's budget
+    /// ([`crate::gpu::MemoryBudget::for_adapter`]).
+    pub max_gpu_memory: Option<u64>,
+    /// Slices per slab, whatever the memory (for tests and measurements); `None`: as deep as
+    /// the memory allows.
+    pub slab_rows: Option<u32>,
 }
 
 impl Bake {
@@ -148,6 +165,8 @@ impl Bake {
             params,
             config: SceneConfig::new(graph.settings.dims),
             source: source.into(),
+            max_gpu_memory: None,
+            slab_rows: None,
         })
     }
 
@@ -195,44 +214,166 @@ pub enum Baked {
         vertices: usize,
         /// The mesher's counts (an overflow means the mesh was cut: raise the capacity).
         stats: MeshStats,
+        /// Slabs the volume was baked in (1: in one piece).
+        slabs: usize,
+        /// Things the user should know (occlusion approximate near slab seams).
+        notes: Vec<String>,
     },
     /// A volume file.
     Volume {
         /// Samples along X, Y, Z.
         dims: [u32; 3],
+        /// Slabs the volume was baked in (1: in one piece).
+        slabs: usize,
     },
 }
 
+/// What watches a bake: told how far it has come after each slab, and asked whether to stop
+/// (Ctrl+C on the command line). `()` watches nothing and never stops.
+pub trait Watch {
+    /// After each slab.
+    fn progress(&mut self, _progress: &Progress) {}
+    /// Whether to stop now, leaving no file.
+    fn cancelled(&self) -> bool {
+        false
+    }
+}
+
+impl Watch for () {}
+
 /// Builds the graph's scene on the GPU and writes its mesh or density volume to `path`, in the
-/// format the extension names.
+/// format the extension names: in one piece when the scene fits the GPU memory allowed
+/// ([`Bake::max_gpu_memory`]), else slab by slab ([`slabs`]), streaming to the file either
+/// way. Nothing is left behind on an error or when `watch` stops it.
 pub fn bake_to_file(
     ctx: &GpuContext,
     bake: &Bake,
     kind: BakeKind,
     path: &Path,
+    watch: &mut dyn Watch,
 ) -> Result<Baked, BakeError> {
     check_output(path, Output::Bake(kind))?;
-    let scene = bake.scene(ctx)?;
+    let budget = match bake.max_gpu_memory {
+        Some(bytes) => crate::gpu::MemoryBudget {
+            bytes,
+            source: "--max-gpu-memory".into(),
+        },
+        None => bake.config.budget(&ctx.info)?,
+    };
+    let mesh = kind == BakeKind::Mesh;
+    let mut plan = SlabPlan::within(ctx, &bake.config, &budget, bake.slab_rows, mesh)?;
     let generator = crate::compile::export::header(&bake.compiled, &bake.source);
-    match kind {
-        BakeKind::Mesh => {
-            let stats = scene.mesh_stats(ctx)?;
-            let mesh = IndexedMesh::weld(&scene.read_mesh(ctx)?);
-            ctx.healthy()?;
-            write_mesh(path, &mesh, &generator)?;
-            Ok(Baked::Mesh {
-                triangles: mesh.triangles(),
-                vertices: mesh.vertices.len(),
-                stats,
-            })
-        }
-        BakeKind::Volume => {
-            let vol = scene.read_density(ctx)?;
-            ctx.healthy()?;
-            write_volume(path, &vol, &generator)?;
-            Ok(Baked::Volume { dims: vol.dims })
-        }
+    if !mesh {
+        return bake_volume(ctx, bake, &plan, path, &generator, watch);
     }
+    loop {
+        let (mesh, stats) = bake_mesh(ctx, bake, &plan, path, watch)?;
+        let rows = plan.config.dims[1];
+        let thinner = rows * 2 / 3;
+        // A slab's mesh outgrew the memory left beside its volumes: thinner slabs leave more.
+        if stats.overflowed_chunks > 0 && bake.slab_rows.is_none() && plan.steps.len() > 1 {
+            if let Ok(p) = SlabPlan::new(&bake.config, thinner, true) {
+                log::info!(
+                    "the mesh of slabs of {rows} slices outgrew the memory left; again in slabs of {thinner}"
+                );
+                plan = SlabPlan {
+                    config: SceneConfig {
+                        memory_budget: Some(budget.bytes),
+                        ..p.config.clone()
+                    },
+                    ..p
+                };
+                continue;
+            }
+        }
+        write_mesh(path, &mesh, &generator)?;
+        return Ok(Baked::Mesh {
+            triangles: mesh.triangles() as usize,
+            vertices: mesh.vertex_count() as usize,
+            stats,
+            slabs: plan.steps.len(),
+            notes: plan.note().into_iter().collect(),
+        });
+    }
+}
+
+/// The scene of `plan`'s slabs, at its first step.
+fn slab_scene(ctx: &GpuContext, bake: &Bake, plan: &SlabPlan) -> Result<Scene, BakeError> {
+    log::info!(
+        "baking in {} slab(s) of {} slices, {} slices of margin",
+        plan.steps.len(),
+        plan.config.dims[1],
+        plan.margin
+    );
+    Ok(Scene::new(
+        ctx,
+        &bake.compiled,
+        &bake.shaders,
+        plan.config.clone(),
+        &bake.params,
+    )?)
+}
+
+/// The mesh of every step of `plan`, welded into scratch files beside `path`, and the
+/// mesher's counts.
+fn bake_mesh(
+    ctx: &GpuContext,
+    bake: &Bake,
+    plan: &SlabPlan,
+    path: &Path,
+    watch: &mut dyn Watch,
+) -> Result<(crate::export::SpilledMesh, MeshStats), BakeError> {
+    let mut scene = slab_scene(ctx, bake, plan)?;
+    let voxel = scene.voxel_size();
+    let mut stream = MeshStream::beside(path)?;
+    let mut stats = MeshStats::default();
+    for (i, step) in plan.steps.iter().enumerate() {
+        if scene.window_first() != step.first {
+            scene.scroll_to(ctx, step.first);
+        }
+        let chunks = scene.read_chunks(ctx, step.chunks.clone())?;
+        for (j, (soup, needed)) in step.chunks.clone().zip(chunks) {
+            stats.vertices += soup.len() as u64;
+            stats.needed += needed;
+            stats.overflowed_chunks += u32::from(needed > soup.len() as u64);
+            // The next chunk's lowest corners lie on its first slice; half a cell below it
+            // nothing is shared any more.
+            let seam = (j + 1) * i64::from(plan.config.chunk_rows);
+            stream.push_chunk(&soup, (seam as f32 - 0.5) * voxel)?;
+        }
+        plan.after_step(i, watch)?;
+    }
+    stats.capacity = scene.mesh_stats(ctx)?.capacity;
+    ctx.healthy()?;
+    Ok((stream.finish()?, stats))
+}
+
+/// The density of every step of `plan`, written to `path` slab by slab.
+fn bake_volume(
+    ctx: &GpuContext,
+    bake: &Bake,
+    plan: &SlabPlan,
+    path: &Path,
+    generator: &str,
+    watch: &mut dyn Watch,
+) -> Result<Baked, BakeError> {
+    let mut scene = slab_scene(ctx, bake, plan)?;
+    let dims = bake.config.dims;
+    let (lo, _) = bake.config.bounds();
+    let mut file = VolumeFile::create(path, dims, lo.to_array(), scene.voxel_size(), generator)?;
+    for (i, step) in plan.steps.iter().enumerate() {
+        scene.generate_density_at(ctx, step.first);
+        let slab = scene.read_density(ctx)?;
+        let y0 = (step.first - plan.first) as u32;
+        file.write_slices(y0, (step.slices.start - step.first) as u32, &slab)?;
+        plan.after_step(i, watch)?;
+    }
+    ctx.healthy()?;
+    file.finish()?;
+    Ok(Baked::Volume {
+        dims,
+        slabs: plan.steps.len(),
+    })
 }
 
 /// The warning for a mesh that needed more vertices than its buffers hold, if it did.
