@@ -1,18 +1,35 @@
 // Lighting stage: for `count` world slices from `first`, the normal (minus the density
 // gradient, central differences) and the ambient occlusion, baked into an RGBA8 volume:
-// xyz = normal * 0.5 + 0.5, w = occlusion. Occlusion comes from the occlusion lattice
-// (shaders/occlusion.wgsl, run just before over the same slices): a lattice texel takes its
-// own value, any other air texel the mean of its 2, 4 or 8 lattice neighbours that are air
-// (trilinear at the midpoints); rock texels get 0.
+// xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock (where the
+// mesh's vertices and the sliding water read the occlusion, and where it changes fastest) is
+// marched itself (shared/occlusion_march) when `cfg.march_surface` is set. Any other takes its
+// occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
+// slices): a lattice texel its own value, the others the mean of their 2, 4 or 8 lattice
+// neighbours that are air (trilinear at the midpoints); rock texels get 0.
 
 //#import shared/volume
 //#import shared/lighting_out
+//#import shared/occlusion_march
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var occlusion_tex: texture_3d<f32>;
 // @binding(3): lighting_out, in shared/lighting_out.
+@group(0) @binding(4) var density_sampler: sampler;
+@group(0) @binding(5) var<uniform> rays: RayDirs;
+@group(0) @binding(6) var<storage, read> rock_blocks: array<u32>;
 
+// Whether one of the 6 face neighbours of texel c is rock.
+fn next_to_rock(c: vec3<i32>) -> bool {
+    for (var k = 0; k < 6; k++) {
+        let axis = vec3<i32>(select(0, 1, k / 2 == 0), select(0, 1, k / 2 == 1), select(0, 1, k / 2 == 2));
+        let o = axis * select(-1, 1, (k & 1) == 1);
+        if load_window(density_tex, c + o, cfg.dims, cfg.window_first) > 0.0 {
+            return true;
+        }
+    }
+    return false;
+}
 
 // Mean of the air lattice neighbours of air texel (x, slice, z); 0 when they are all rock;
 // NOT_MARCHED when one of them was not marched (away from the surface).
@@ -93,9 +110,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
     var occlusion = 0.0;
     if load_window(density_tex, c, cfg.dims, cfg.window_first) <= 0.0 {
-        occlusion = interpolated_occlusion(x, slice, z);
-        if occlusion < -1.5 {
-            occlusion = coarse_occlusion(x, slice, z);
+        if cfg.march_surface == 1u && next_to_rock(c) {
+            occlusion = march_occlusion(vec3<f32>(c));
+        } else {
+            occlusion = interpolated_occlusion(x, slice, z);
+            if occlusion < -1.5 {
+                occlusion = coarse_occlusion(x, slice, z);
+            }
         }
     }
     let row = wrap_row(slice, cfg.dims.y);

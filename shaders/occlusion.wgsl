@@ -1,7 +1,5 @@
 // Occlusion stage (the lighting stage's first pass): ambient occlusion at the texels of the
-// occlusion lattice (see shared/volume) as the fraction of `rays` rays in a 3D Poisson
-// distribution that escape, `samples` samples each over `ray_length` texels, a hit being a
-// positive density. Rays that leave the held window on Y see air. Occlusion changes over the
+// occlusion lattice (see shared/volume), the seed's ray march (shared/occlusion_march). Occlusion changes over the
 // ray length (about 19 texels by default), so marching one texel in eight loses no detail the
 // lighting pass's interpolation cannot rebuild, and costs an eighth of the rays.
 // A dispatch covers lighting slices [first, first + count) and so marches the lattice slices
@@ -12,12 +10,7 @@
 
 //#import shared/volume
 //#import shared/occlusion_out
-//#import shared/density_sample
-//#import shared/rock_blocks
-
-struct RayDirs {
-    dirs: array<vec4<f32>, 64>,
-}
+//#import shared/occlusion_march
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
@@ -25,16 +18,6 @@ struct RayDirs {
 @group(0) @binding(3) var<uniform> rays: RayDirs;
 // @binding(4): occlusion_out, in shared/occlusion_out.
 @group(0) @binding(5) var<storage, read> rock_blocks: array<u32>;
-
-
-// Trilinear density at texel-space point q (x, world slice, z); air outside the held window.
-fn sample_density(q: vec3<f32>) -> f32 {
-    let lo = f32(cfg.window_first);
-    if q.y < lo || q.y > lo + f32(cfg.dims.y - 1u) {
-        return -1.0;
-    }
-    return sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
-}
 
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -63,38 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if d <= 0.0 && !far && !near && !coarse {
         occlusion = NOT_MARCHED;
     } else if d <= 0.0 && !far {
-        let p = vec3<f32>(f32(x), f32(slice), f32(z));
-        let step = cfg.ray_length / f32(cfg.samples);
-        let lo = f32(cfg.window_first);
-        let hi = lo + f32(cfg.dims.y - 1u);
-        var escaped = 0u;
-        for (var r = 0u; r < cfg.rays; r++) {
-            let ray_step = rays.dirs[r].xyz * step;
-            var hit = false;
-            var i = 1u;
-            // Block by block: a clear block is crossed without sampling, the others sampled
-            // at every step inside them.
-            while i <= cfg.samples && !hit {
-                let q = p + ray_step * f32(i);
-                if q.y < lo || q.y > hi {
-                    break;
-                }
-                let block = ray_block(p, ray_step, q, i);
-                if block.x == 1u {
-                    i = block.y;
-                    continue;
-                }
-                let end = min(block.y, cfg.samples + 1u);
-                for (; i < end; i++) {
-                    if sample_density(p + ray_step * f32(i)) > 0.0 {
-                        hit = true;
-                        break;
-                    }
-                }
-            }
-            escaped += select(1u, 0u, hit);
-        }
-        occlusion = f32(escaped) / f32(max(cfg.rays, 1u));
+        occlusion = march_occlusion(vec3<f32>(f32(x), f32(slice), f32(z)));
     }
     let at = vec3<u32>(u32(lattice_index(x)), wrap_row(slice, cfg.dims.y), u32(lattice_index(z)));
     store_occlusion(at, lattice_dims(cfg.dims), occlusion);

@@ -246,10 +246,7 @@ fn occlusion_within_the_seeds_by_class(g: &mut Graph, dims: [u32; 3]) {
             g.name,
             e.len()
         );
-        // Surface texels are interpolated from the lattice like the rest: their occlusion
-        // changes fastest, so they get the loosest bound.
-        let bound = if *name == "surface" { 0.045 } else { 0.02 };
-        if mean > bound {
+        if mean > 0.02 {
             worst.push(format!("{name} texels: mean error {mean} (p95 {p95})"));
         }
     }

@@ -27,6 +27,9 @@ struct VolumeConfig {
     slots: u32,
     // Mesher: cell rows per thread (divides chunk_rows; at most MAX_ROWS_PER_THREAD).
     rows_per_thread: u32,
+    // Lighting: 1 to march the air texels face to face with rock, 0 to interpolate them from
+    // the occlusion lattice like the rest.
+    march_surface: u32,
 }
 
 // floor(a / b): a float division corrected to exact (any |a| < 2^24). Integer / and % do not

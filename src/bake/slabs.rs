@@ -8,7 +8,7 @@
 //! are those of the whole volume's scene, and its seam vertices weld with the chunk below as
 //! in one piece. When the memory does not hold slabs that deep, the margin is cut to what fits
 //! (at least [`MIN_MARGIN`] slices, which keeps triangles and normals exact): occlusion rays
-//! that would reach past the slab see its last slice extended, and the bake says so. A density
+//! that would reach past the slab see air there, and the bake says so. A density
 //! volume needs no margin: each slice is its own.
 
 use super::{BakeError, Watch};

@@ -67,11 +67,13 @@ pub const DRAFT_SAMPLES: u64 = 64 * 171 * 64;
 
 /// The scene configuration of a draft preview of a graph whose own dims are `graph_dims`: the
 /// same world box at a lower resolution (cubic cells, about [`DRAFT_SAMPLES`] samples) with
-/// fewer occlusion rays, interactive on a software adapter.
+/// fewer occlusion rays and the texels next to rock interpolated rather than marched,
+/// interactive on a software adapter.
 pub fn draft_config(graph_dims: [u32; 3]) -> SceneConfig {
     SceneConfig {
         rays: 8,
         samples: 8,
+        march_surface: false,
         ..SceneConfig::new(graph_dims).with_resolution(DRAFT_SAMPLES)
     }
 }

@@ -22,8 +22,9 @@ pub struct VolumeConfig {
     pub vertex_capacity: u32,
     pub slots: u32,
     pub rows_per_thread: u32,
+    pub march_surface: u32,
     /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
-    pub _pad: [u32; 2],
+    pub _pad: u32,
 }
 
 /// Mirror of `Frame` in shaders/shared/frame.wgsl.
@@ -158,13 +159,17 @@ impl Layouts {
                     storage(true, compute),
                 ],
             ),
+            // The occlusion stage's bindings too: texels next to rock are marched here.
             lighting: layout(
                 "lighting",
                 &[
                     uniform_dynamic(compute),
-                    volume(compute),
+                    bind::texture(d3, ctx.float32_filterable, compute),
                     volume(compute),
                     volume_out(ctx, LIGHTING_FORMAT),
+                    bind::sampler(density_sampler, compute),
+                    uniform(compute),
+                    storage(true, compute),
                 ],
             ),
             mesher: layout(

@@ -394,6 +394,9 @@ impl Scene {
                 view(&density_view),
                 view(&occlusion_view),
                 output(&lighting_view, |s| &s.lighting),
+                bind::sampler_resource(&sampler),
+                rays_buf.as_entire_binding(),
+                rock_blocks_buf.as_entire_binding(),
             ],
         );
         let slot_ranges = slot_ranges(&vec![slot_capacity; slots as usize]);

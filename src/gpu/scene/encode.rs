@@ -32,6 +32,7 @@ impl Scene {
             chunk_rows: self.cfg.chunk_rows,
             slots: self.window.slots,
             rows_per_thread: self.window.rows_per_thread(),
+            march_surface: u32::from(self.cfg.march_surface),
             ..Default::default()
         }
     }

@@ -112,6 +112,11 @@ pub struct SceneConfig {
     pub ray_fraction: f32,
     /// Cell rows per mesh chunk.
     pub chunk_rows: u32,
+    /// March the occlusion of every air texel face to face with rock, where the mesh and the
+    /// sliding water read it and where it changes fastest, as the seed does (within 0.01 of
+    /// its march there), instead of interpolating it from the occlusion lattice like the other
+    /// texels (within 0.035). About 2.4 times the lighting stage's time on lavapipe.
+    pub march_surface: bool,
     /// Total vertex capacity of the mesh buffers; `None` picks one from the dims.
     pub vertex_capacity: Option<u64>,
     /// GPU memory the scene may take, in bytes; `None`: the adapter's budget
@@ -133,6 +138,7 @@ impl SceneConfig {
             samples: 16,
             ray_fraction: 0.2,
             chunk_rows: 16,
+            march_surface: true,
             vertex_capacity: None,
             memory_budget: None,
             window_first: None,
