@@ -799,8 +799,8 @@ impl bake::Watch for Terminal {
             }
             bar
         });
-        bar.set_position(p.slices_done);
         bar.set_message(format!("slab {} of {}", p.slab, p.slabs));
+        bar.set_position(p.slices_done);
     }
 
     fn cancelled(&self) -> bool {
