@@ -68,6 +68,9 @@ fn wet_ripples(p: vec3<f32>, n: vec3<f32>, wet: f32) -> vec3<f32> {
 
 @fragment
 fn fs_main(v: VertexOut) -> @location(0) vec4<f32> {
+    if cut_away(v.world) {
+        discard;
+    }
     rock_footprint = mat2x3<f32>(dpdx(v.world), dpdy(v.world));
     let n0 = normalize(v.normal);
     let eye_dir = normalize(frame.eye.xyz - v.world);

@@ -68,6 +68,9 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> 
 
 @fragment
 fn fs_main(v: FlyOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if cut_away(v.world) {
+        discard;
+    }
     var n = normalize(v.normal);
     n = select(-n, n, front);
     let eye_dir = normalize(frame.eye.xyz - v.world);

@@ -99,6 +99,9 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
 
 @fragment
 fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
+    if cut_away(v.world) {
+        discard;
+    }
     let r = length(v.uv * 2.0 - 1.0);
     let edge = saturate(1.0 - r * r);
     // Each billboard its own sub-rectangle of the droplets.

@@ -147,6 +147,25 @@ struct ViewArgs {
     /// Distance from the eye to the point looked at, world units (above 0).
     #[arg(long, value_parser = parse_distance)]
     distance: Option<f32>,
+    /// A cut-away, AXIS=FRACTION (x, y or z; 0 to 1 across the volume, e.g. z=0.5): the rock,
+    /// water and dragonflies between that plane and the camera are not drawn.
+    #[arg(long, value_parser = parse_cut)]
+    cut: Option<(usize, f32)>,
+}
+
+fn parse_cut(s: &str) -> Result<(usize, f32), String> {
+    let bad = || format!("expected AXIS=FRACTION, e.g. z=0.5 (x, y or z; 0 to 1), got '{s}'");
+    let (axis, at) = s.split_once('=').ok_or_else(bad)?;
+    let axis = match axis.trim().to_ascii_lowercase().as_str() {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        _ => return Err(bad()),
+    };
+    match at.trim().parse::<f32>() {
+        Ok(f) if (0.0..=1.0).contains(&f) => Ok((axis, f)),
+        _ => Err(bad()),
+    }
 }
 
 impl From<&ViewArgs> for bake::View {
@@ -157,6 +176,7 @@ impl From<&ViewArgs> for bake::View {
             yaw: v.yaw,
             pitch: v.pitch,
             distance: v.distance,
+            cut: v.cut,
         }
     }
 }

@@ -886,3 +886,46 @@ fn a_volume_baked_in_slabs_is_the_volume_baked_whole_and_a_stopped_bake_leaves_n
     names.sort();
     assert_eq!(names, ["slabs.npy", "slabs.vti", "whole.npy", "whole.vti"]);
 }
+
+#[test]
+fn a_cut_away_hides_the_rock_on_the_cameras_side_of_its_plane() {
+    use cascades::bake::{render_image, Bake, Picture, View};
+    let mut g = basis_graph([40, 48, 40]);
+    g.camera = None;
+    let bake = Bake::new(&g, &registry(), &shaders(), "cut").unwrap();
+    let picture = |cut| Picture {
+        size: [96, 64],
+        quality: cascades::gpu::Quality::Low,
+        steps: 0,
+        water: false,
+        swarm: false,
+        view: View {
+            cut,
+            ..View::default()
+        },
+    };
+    let (whole, _) = render_image(ctx(), &bake, &g, &picture(None)).unwrap();
+    let (again, _) = render_image(ctx(), &bake, &g, &picture(None)).unwrap();
+    let (half, _) = render_image(ctx(), &bake, &g, &picture(Some((2, 0.5)))).unwrap();
+    // The camera looks from +Z: a plane on the volume's far +Z face cuts nothing, one on its
+    // -Z face everything.
+    let (nothing, _) = render_image(ctx(), &bake, &g, &picture(Some((2, 1.0)))).unwrap();
+    let (all, _) = render_image(ctx(), &bake, &g, &picture(Some((2, 0.0)))).unwrap();
+    assert_eq!(
+        mean_abs_error(&whole, &again),
+        0.0,
+        "the same picture twice"
+    );
+    assert_eq!(
+        mean_abs_error(&whole, &nothing),
+        0.0,
+        "nothing between plane and camera"
+    );
+    let cut = mean_abs_error(&whole, &half);
+    let gone = mean_abs_error(&whole, &all);
+    assert!(
+        cut > 2.0 && gone > cut,
+        "cut through the middle {cut}, all of it {gone}"
+    );
+    assert!(mean_abs_error(&all, &half) > 1.0, "half the rock is left");
+}

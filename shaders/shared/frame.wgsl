@@ -14,6 +14,13 @@ struct Frame {
     // x = time in seconds, y = quality (0 low, 1 bump, 2 displacement), z = fog density per
     // world unit at height 0, w = exposure (a factor on linear light before the tone map).
     params: vec4<f32>,
+    // A cut-away: what lies where dot(clip.xyz, p) > clip.w is not drawn (xyz = 0: no cut).
+    clip: vec4<f32>,
+}
+
+// Whether world point p lies in the part a cut-away removes.
+fn cut_away(p: vec3<f32>) -> bool {
+    return any(frame.clip.xyz != vec3<f32>(0.0)) && dot(frame.clip.xyz, p) > frame.clip.w;
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;

@@ -419,6 +419,9 @@ pub struct View {
     pub pitch: Option<f32>,
     /// Distance from the target, world units.
     pub distance: Option<f32>,
+    /// A cut-away: the axis (0 X, 1 Y, 2 Z) and where the plane crosses it, 0 to 1 across
+    /// the volume; what lies between the plane and the camera is not drawn.
+    pub cut: Option<(usize, f32)>,
 }
 
 impl View {
@@ -483,6 +486,10 @@ pub fn render_image(
     RenderTarget::check_size(&ctx.device.limits(), picture.size)?;
     let mut scene = bake.scene(ctx)?;
     scene.quality = picture.quality;
+    scene.cut = picture
+        .view
+        .cut
+        .map(|(axis, at)| crate::gpu::Cut::across(axis, at, scene.bounds()));
     let target = RenderTarget::new(ctx, picture.size)?;
     let camera = picture.view.camera(graph, &scene);
     let mut notes = Vec::new();

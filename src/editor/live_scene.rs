@@ -35,6 +35,9 @@ use std::collections::VecDeque;
 use std::sync::mpsc;
 use std::time::Instant;
 
+/// What a picture was rendered with: the camera, whether the swarm was shown, the cut-away.
+type Drawn = (Camera, bool, Option<(usize, f32)>);
+
 /// Timings and counts the status bar shows.
 #[derive(Debug, Clone, Default)]
 pub struct PreviewStats {
@@ -121,6 +124,9 @@ pub struct FrameInputs {
     pub show_swarm: bool,
     /// Remove every water particle first (the waterfalls start again).
     pub reset_water: bool,
+    /// A cut-away: the axis (0 X, 1 Y, 2 Z) and where the plane crosses it, 0 to 1 across the
+    /// volume; the rock, water and dragonflies between it and the camera are not drawn.
+    pub cut: Option<(usize, f32)>,
 }
 
 /// What an update produced for the user: errors (the last good scene stays on screen) and
@@ -215,8 +221,8 @@ pub struct LiveScene {
     /// A rebuild spread over frames came in: its picture is the next frame's (a frame either
     /// runs pieces of a rebuild or renders the new picture, so it costs about one of them).
     picture_due: bool,
-    /// What the last picture was rendered with (camera, swarm shown).
-    rendered: Option<(Camera, bool)>,
+    /// What the last picture was rendered with.
+    rendered: Option<Drawn>,
     /// Counts and timings.
     pub stats: PreviewStats,
     /// Shading quality of the rock, for scenes made from now on.
@@ -226,6 +232,11 @@ pub struct LiveScene {
 }
 
 impl LiveScene {
+    /// The cut-away the last picture was drawn with.
+    pub fn drawn_cut(&self) -> Option<(usize, f32)> {
+        self.rendered.and_then(|(_, _, cut)| cut)
+    }
+
     /// A live scene on `ctx`, with no scene until the first update.
     pub fn new(ctx: GpuContext) -> Self {
         LiveScene {
@@ -534,7 +545,7 @@ impl LiveScene {
             self.step(dt_s, frame.show_swarm);
         }
         self.follow(&frame.camera);
-        self.render(&frame.camera, frame.show_swarm);
+        self.render(&frame.camera, frame.show_swarm, frame.cut);
     }
 
     /// A new scene for `g.config`; on failure what is on screen stays.
@@ -921,9 +932,12 @@ impl LiveScene {
     }
 
     /// Renders the picture into the target when anything it shows changed.
-    fn render(&mut self, camera: &Camera, show_swarm: bool) {
-        if !self.stale && self.rendered == Some((*camera, show_swarm)) {
+    fn render(&mut self, camera: &Camera, show_swarm: bool, cut: Option<(usize, f32)>) {
+        if !self.stale && self.rendered == Some((*camera, show_swarm, cut)) {
             return;
+        }
+        if let Some(scene) = self.scene.as_mut() {
+            scene.cut = cut.map(|(axis, at)| crate::gpu::Cut::across(axis, at, scene.bounds()));
         }
         let (Some(scene), Some(target)) = (&self.scene, &self.target) else {
             return;
@@ -941,7 +955,7 @@ impl LiveScene {
         self.ctx.wait();
         self.stats.render_ms = t.elapsed().as_secs_f64() * 1e3;
         self.stats.renders += 1;
-        self.rendered = Some((*camera, show_swarm));
+        self.rendered = Some((*camera, show_swarm, cut));
         self.stale = false;
     }
 

@@ -351,7 +351,8 @@ impl Preview {
         Some(live.scene()?.mesh_stats(live.ctx()))
     }
 
-    fn live(&self) -> Option<&LiveScene> {
+    /// The live scene, once the GPU is up.
+    pub fn live(&self) -> Option<&LiveScene> {
         self.gpu.as_ref().map(|g| &g.live)
     }
 
@@ -474,6 +475,8 @@ impl Preview {
                 step_dt_s: self.playing.then_some(crate::gpu::STEP_S),
                 show_swarm: self.show_swarm,
                 reset_water: std::mem::take(&mut self.reset_water),
+                cut: (self.slice.open && self.slice.cut)
+                    .then(|| (self.slice.axis.index(), self.slice.position)),
             };
             let swarm = st.graph.swarm_or_default();
             let layers = LayerInputs {

@@ -84,7 +84,7 @@ fn volume_config_matches_shared_volume() {
 #[test]
 fn frame_uniform_matches_shared_frame() {
     let fields = same!(FrameUniform; view_proj, inv_view_proj, eye, light_dirs, light_colors,
-        params);
+        params, clip);
     check("shared/frame", "Frame", size_of::<FrameUniform>(), &fields);
 }
 

@@ -32,7 +32,7 @@ pub mod water;
 
 pub use camera::Camera;
 pub use scene::{
-    wetness_dims, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget, Scene,
+    wetness_dims, Cut, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget, Scene,
     SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
     MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };

@@ -37,6 +37,7 @@ pub struct FrameUniform {
     pub light_dirs: [[f32; 4]; 3],
     pub light_colors: [[f32; 4]; 3],
     pub params: [f32; 4],
+    pub clip: [f32; 4],
 }
 
 /// Mirror of `WetVolume` in shaders/shared/wetness.wgsl.

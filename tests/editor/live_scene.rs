@@ -31,6 +31,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
         step_dt_s: None,
         show_swarm: false,
         reset_water: false,
+        cut: None,
     };
     let swarm = g.swarm_or_default();
     let draft = live_scene::draft_config(g.settings.dims);
@@ -139,6 +140,7 @@ impl Rock {
             step_dt_s: None,
             show_swarm: false,
             reset_water: false,
+            cut: None,
         };
         live.update(&graph, &layers, &frame, [48, 32])
     }
@@ -350,6 +352,7 @@ impl Edits {
             step_dt_s: None,
             show_swarm: false,
             reset_water: false,
+            cut: None,
         };
         live.update(&graph, &layers, &frame, [32, 24])
     }

@@ -290,6 +290,17 @@ fn the_slice_view_follows_the_previewed_node_and_marks_the_surface() {
         "the zero contour is drawn"
     );
 
+    // "Cut away" draws the 3D picture cut at the slice's plane (Z through the middle);
+    // unticked, whole again.
+    for ticked in [true, false] {
+        h.get_by_label("Cut away").click();
+        h.run_steps(2);
+        settle(&mut h);
+        h.run_steps(2);
+        let drawn = h.state().preview.live().unwrap().drawn_cut();
+        assert_eq!(drawn, ticked.then_some((2, 0.5)));
+    }
+
     // Previewing the Box instead: the slice shows the box's field.
     cascades::editor::graph_view::toggle_preview(&mut h.state_mut().state, BOX);
     for _ in 0..4 {

@@ -1,7 +1,7 @@
 //! The slice view: the preview's field on an axis-aligned plane through the volume, as a heat
 //! map (rock warm, air cool, brighter further from the surface) with the zero contour (the
-//! surface) drawn white, a slider for the plane's position, and the plane's outline drawn in the
-//! 3D picture. The field is the preview's density volume, so the slice follows the node being
+//! surface) drawn white, a slider for the plane's position, the plane's outline drawn in the 3D
+//! picture, and a cut-away of the 3D picture at the plane. The field is the preview's density volume, so the slice follows the node being
 //! previewed; it is read back after each finished rebuild, never while one is under way.
 
 use super::Preview;
@@ -21,7 +21,8 @@ pub enum Axis {
 }
 
 impl Axis {
-    fn index(self) -> usize {
+    /// 0 for X, 1 for Y, 2 for Z.
+    pub fn index(self) -> usize {
         match self {
             Axis::X => 0,
             Axis::Y => 1,
@@ -48,6 +49,9 @@ pub struct SliceView {
     pub axis: Axis,
     /// The plane's position along its axis, 0 to 1 across the volume.
     pub position: f32,
+    /// Whether the 3D picture is cut away at the plane (what lies between it and the camera is
+    /// not drawn), to see into caves and tunnels.
+    pub cut: bool,
     volume: Option<Volume>,
     /// The rebuild count the volume was read at.
     read_at: Option<u64>,
@@ -139,6 +143,8 @@ impl Preview {
             }
             ui.add(egui::Slider::new(&mut self.slice.position, 0.0..=1.0).show_value(false))
                 .on_hover_text("Where the plane cuts the volume");
+            ui.checkbox(&mut self.slice.cut, "Cut away")
+                .on_hover_text("Hide what lies between the plane and the camera in the 3D view");
         });
     }
 

@@ -518,6 +518,7 @@ impl Scene {
             timestamps,
             memory_bytes,
             quality: Quality::default(),
+            cut: None,
             time_s: 0.0,
             cfg,
         };

@@ -97,6 +97,38 @@ impl VolumeBox {
     }
 }
 
+/// A cut-away: an axis-aligned plane through the volume; what lies between it and the camera
+/// is not drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cut {
+    /// The axis the plane is perpendicular to: 0 X, 1 Y, 2 Z.
+    pub axis: usize,
+    /// Where it crosses that axis, in world units.
+    pub at: f32,
+}
+
+impl Cut {
+    /// The plane as the shaders take it (`clip` in shaders/shared/frame.wgsl): the side towards
+    /// `eye` is cut away.
+    pub fn plane(&self, eye: Vec3) -> [f32; 4] {
+        let axis = self.axis.min(2);
+        let side = if eye[axis] >= self.at { 1.0 } else { -1.0 };
+        let mut p = [0.0; 4];
+        p[axis] = side;
+        p[3] = side * self.at;
+        p
+    }
+
+    /// The cut at `fraction` (0 to 1) of the way across `bounds` along `axis`.
+    pub fn across(axis: usize, fraction: f32, (lo, hi): (Vec3, Vec3)) -> Self {
+        let axis = axis.min(2);
+        Cut {
+            axis,
+            at: lo[axis] + (hi[axis] - lo[axis]) * fraction.clamp(0.0, 1.0),
+        }
+    }
+}
+
 /// Sizes and counts of a scene.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SceneConfig {
@@ -304,6 +336,9 @@ pub struct Scene {
     memory_bytes: u64,
     /// Rendering quality.
     pub quality: Quality,
+    /// A cut-away through the volume, if any: the rock, water and dragonflies on the camera's
+    /// side of the plane are not drawn, so tunnels and caves show.
+    pub cut: Option<Cut>,
     /// Seconds since the scene started (animates wetness noise and particles).
     pub time_s: f32,
 }

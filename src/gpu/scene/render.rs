@@ -78,6 +78,7 @@ impl Scene {
                 FOG_DENSITY_PER_UNIT,
                 EXPOSURE,
             ],
+            clip: self.cut.map_or([0.0; 4], |c| c.plane(eye)),
         }
     }
 
