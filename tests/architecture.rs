@@ -196,7 +196,12 @@ fn every_stage_shader_validates() {
     let reg = registry();
     let lib = shaders();
     let g = cascades::graph::load(&root().join("graphs/cascades.ron")).unwrap();
-    let compiled = cascades::compile::compile(&g, &reg, &lib).unwrap();
+    // Every node probed: the probe stage needs `graph_probe`, which only adds to the others.
+    let opts = cascades::compile::CompileOptions {
+        probes: g.nodes.keys().copied().collect(),
+        ..Default::default()
+    };
+    let compiled = cascades::compile::compile_with(&g, &reg, &lib, &opts).unwrap();
     let stages: Vec<String> = lib
         .names()
         .filter(|n| !n.starts_with("shared/"))

@@ -181,6 +181,7 @@ fn snapshot_preview_of_a_node() {
     g.connect(PortRef::new(t, "p"), PortRef::new(b, "p"));
     let opts = compile::CompileOptions {
         density_from: Some(PortRef::new(b, "d")),
+        ..Default::default()
     };
     insta::assert_snapshot!(
         compile::compile_with(&g, &reg, &shaders(), &opts)
@@ -385,4 +386,78 @@ fn muting_changes_the_wgsl_and_reroutes_keep_their_wire_type() {
     g.nodes.get_mut(&k).unwrap().kind = "reroute_vec3".into();
     let c = compile::compile(&g, &reg, &lib).unwrap();
     assert!(!c.code.contains("fn node_reroute"), "{}", c.code);
+}
+
+#[test]
+fn probes_compile_to_one_value_per_node_in_a_valid_probe_stage() {
+    let reg = registry();
+    let lib = shaders();
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let all: Vec<NodeId> = g.nodes.keys().copied().collect();
+    let opts = compile::CompileOptions {
+        probes: all.clone(),
+        ..Default::default()
+    };
+    let c = compile::compile_with(&g, &reg, &lib, &opts).unwrap();
+    // Every node of the preset has a value to show: first outputs and the two outputs.
+    let probed: Vec<NodeId> = c.probes.iter().map(|p| p.node).collect();
+    assert_eq!(probed, all);
+    let material = g
+        .nodes
+        .values()
+        .find(|n| n.kind == "material_output")
+        .unwrap()
+        .id;
+    let kind_of = |id| c.probes.iter().find(|p| p.node == id).unwrap().kind;
+    assert_eq!(kind_of(material), compile::ProbeKind::Colour);
+    assert!(c
+        .code
+        .contains(&format!("const GRAPH_PROBES: u32 = {}u;", all.len())));
+    // The material side sees a surface normal.
+    assert!(c.code.contains("fn graph_probe_normal"));
+    let stage = c.stage(&lib, "probe").unwrap();
+    compile::naga_check(&stage).unwrap_or_else(|(_, m)| panic!("probe stage: {m}"));
+    // Every node of the preset feeds an output, so density() and material() are the plain
+    // compile's, to the byte: the probes only add code.
+    let plain = compile::compile(&g, &reg, &lib).unwrap();
+    let body = |code: &str, f: &str| {
+        let start = code.find(f).unwrap();
+        code[start..start + code[start..].find("\n}\n").unwrap()].to_owned()
+    };
+    for f in ["fn density(", "fn material("] {
+        assert_eq!(body(&c.code, f), body(&plain.code, f), "{f}");
+    }
+    // Without probes there is no probe code.
+    assert!(plain.probes.is_empty());
+    assert!(!plain.code.contains("graph_probe"));
+}
+
+#[test]
+fn a_probed_node_is_validated_as_if_it_fed_an_output() {
+    let reg = registry();
+    let lib = shaders();
+    let mut g = alone(&reg, "sphere");
+    // An unused Twist fed by an unknown node: a warning only, until it is probed.
+    let u = g.add("from_the_future");
+    let t = g.add("twist");
+    g.connect(PortRef::new(u, "x"), PortRef::new(t, "p"));
+    assert!(compile::compile(&g, &reg, &lib).is_ok());
+    let opts = compile::CompileOptions {
+        probes: vec![t],
+        ..Default::default()
+    };
+    let e = compile::compile_with(&g, &reg, &lib, &opts).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("unknown node type 'from_the_future'"),
+        "{e}"
+    );
+    // Repeats are left out.
+    let opts = compile::CompileOptions {
+        probes: vec![NodeId(0), NodeId(0), NodeId(1)],
+        ..Default::default()
+    };
+    let c = compile::compile_with(&g, &reg, &lib, &opts).unwrap();
+    let probed: Vec<NodeId> = c.probes.iter().map(|p| p.node).collect();
+    assert_eq!(probed, [NodeId(0), NodeId(1)]);
 }

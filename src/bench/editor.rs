@@ -1,5 +1,6 @@
 //! Whole editor frames at 1600 x 900 without a window, through the editor's own API
-//! ([`crate::editor::measure_frames`]): UI, tessellation and the preview's GPU work.
+//! ([`crate::editor::measure_frames`]): UI, tessellation and the preview's GPU work; each graph
+//! twice, node thumbnails off and then on for every node (View > Node thumbnails).
 
 use super::{round3, BenchError, EditorFrameLine, Line, Sink};
 use crate::editor::{self, preview::PreviewVolume, EditorApp, EditorConfig, EditorState};
@@ -9,8 +10,8 @@ use crate::Library;
 /// The window size measured, in points.
 const WINDOW_PT: [f32; 2] = [1600.0, 900.0];
 
-/// One `editor_frame` line per graph. `dims` sets the preview volume (none: the editor's own
-/// choice, the draft volume on software adapters).
+/// Two `editor_frame` lines per graph, thumbnails off and on. `dims` sets the preview volume
+/// (none: the editor's own choice, the draft volume on software adapters).
 pub fn editor_frames(
     lib: &Library,
     graphs: &[(String, Graph)],
@@ -20,7 +21,7 @@ pub fn editor_frames(
 ) -> Result<(), BenchError> {
     let render_state = editor::headless_render_state().map_err(BenchError::Editor)?;
     sink.adapter(&render_state.adapter.get_info().name);
-    for (name, g) in graphs {
+    for ((name, g), thumbnails) in graphs.iter().flat_map(|g| [(g, false), (g, true)]) {
         let config = EditorConfig {
             // A bench must not touch the user's autosave and recent files.
             state_dir: std::env::temp_dir().join("cascades-bench-state"),
@@ -33,12 +34,14 @@ pub fn editor_frames(
             app.state.graph.settings.dims = dims;
             app.preview.volume = PreviewVolume::Graph;
         }
+        app.view.thumbnails.set_all(thumbnails);
         let t = editor::measure_frames(&mut app, WINDOW_PT, runs);
         sink.line(&Line::EditorFrame(EditorFrameLine {
             graph: name.clone(),
             nodes: g.nodes.len(),
             preview_dims: app.preview.scene_dims(),
             triangles: app.preview.stats.triangles,
+            thumbnails,
             frames: editor::FrameTimes {
                 idle_ms: round3(t.idle_ms),
                 orbit_ms: round3(t.orbit_ms),

@@ -260,6 +260,9 @@ pub struct EditorFrameLine {
     pub preview_dims: Option<[u32; 3]>,
     /// Triangles in the preview.
     pub triangles: u64,
+    /// Whether every node showed its thumbnail (the frames then also wait for the
+    /// thumbnails: an edit counts until they show it too).
+    pub thumbnails: bool,
     /// The frame times, each rounded to the microsecond.
     #[serde(flatten)]
     pub frames: crate::editor::FrameTimes,

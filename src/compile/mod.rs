@@ -2,13 +2,17 @@
 //! `fn material(s: Surface) -> Material` with one wrapper function per node type used, the
 //! parameter layout (every numeric param reads a slot of the `graph_params` buffer, so param
 //! edits never need new WGSL), and a span table that maps generated WGSL back to node ids so
-//! naga's messages land on the node that caused them. Output is deterministic.
+//! naga's messages land on the node that caused them. Output is deterministic. With probes
+//! ([`CompileOptions::probes`], see [`probe`]) it also emits `graph_probe`, the values of chosen
+//! nodes at a point (the editor's node thumbnails).
 
 mod emit;
 pub mod export;
+pub mod probe;
 pub mod shaders;
 
 use emit::var_name;
+pub use probe::{Probe, ProbeKind};
 
 use crate::graph::{self, Diagnostic, Graph, NodeId, PortRef};
 use crate::nodes::{NodeDef, NodeRegistry, NodeRole, ParamType, PortType};
@@ -146,6 +150,10 @@ pub struct CompileOptions {
     /// Make `density` return this output port instead of the Density Output's input (preview of
     /// any node). Vector outputs preview as `length(v) - 0.5`.
     pub density_from: Option<PortRef>,
+    /// Nodes to probe (see [`probe`]): `graph_probe` evaluates each at any point. Nodes that
+    /// have no probe ([`probe::probe_kind`]), unknown ones and repeats are left out; the
+    /// probed nodes and what feeds them are validated as if they fed an output.
+    pub probes: Vec<NodeId>,
 }
 
 /// A graph turned into WGSL.
@@ -174,6 +182,8 @@ pub struct CompiledGraph {
     pub warnings: Vec<Diagnostic>,
     /// Whether the graph has a Material Output (else `material` is the default rock).
     pub has_material: bool,
+    /// The probes `graph_probe` returns, in order (empty without [`CompileOptions::probes`]).
+    pub probes: Vec<Probe>,
 }
 
 impl CompiledGraph {
@@ -378,7 +388,24 @@ pub fn compile_with(
     lib: &ShaderLibrary,
     opts: &CompileOptions,
 ) -> Result<CompiledGraph, CompileError> {
-    let diags = graph::validate(graph, reg);
+    let probe_roots: Vec<NodeId> = {
+        let reg = graph.registry(reg);
+        let mut seen = BTreeSet::new();
+        opts.probes
+            .iter()
+            .copied()
+            .filter(|id| {
+                graph
+                    .nodes
+                    .get(id)
+                    .and_then(|n| reg.get(&n.kind))
+                    .and_then(probe::probe_kind)
+                    .is_some()
+                    && seen.insert(*id)
+            })
+            .collect()
+    };
+    let diags = graph::validate_with_roots(graph, reg, &probe_roots);
     if diags.iter().any(Diagnostic::is_error) {
         return Err(CompileError::Invalid(
             diags.into_iter().filter(Diagnostic::is_error).collect(),
@@ -420,7 +447,9 @@ pub fn compile_with(
     };
     let density_nodes = graph::live_upstream(graph, reg, density_roots);
     let material_nodes = graph::live_upstream(graph, reg, material_out);
-    let live: BTreeSet<NodeId> = density_nodes.union(&material_nodes).copied().collect();
+    let probe_nodes = graph::live_upstream(graph, reg, probe_roots.iter().copied());
+    let mut live: BTreeSet<NodeId> = density_nodes.union(&material_nodes).copied().collect();
+    live.extend(probe_nodes.iter().copied());
     let order = topo_order(graph, &live);
 
     // Subgraphs used, laid out once each (inner ones first).
@@ -594,6 +623,23 @@ pub fn compile_with(
     }
     w.code.push_str("}\n");
 
+    let probes: Vec<Probe> = probe_roots
+        .iter()
+        .filter_map(|&id| probe::probe_kind(def_of(id)).map(|kind| Probe { node: id, kind }))
+        .collect();
+    if !probes.is_empty() {
+        let material_side = probe_nodes
+            .iter()
+            .any(|id| material_nodes.contains(id) && !density_nodes.contains(id));
+        let inputs = probe::ProbeInputs {
+            probes: &probes,
+            order: &order,
+            nodes: &probe_nodes,
+            material_side,
+        };
+        probe::emit(&mut w, &scope, &def_of, &inputs);
+    }
+
     // Which top-level node stands for each node type used (for errors inside subgraphs).
     let mut users: BTreeMap<String, NodeId> = BTreeMap::new();
     for &id in &order {
@@ -635,6 +681,7 @@ pub fn compile_with(
         users,
         warnings: diags,
         has_material: material_out.is_some(),
+        probes,
     };
     if let Err((offset, message)) = naga_check(&compiled.library) {
         let node = offset

@@ -134,6 +134,12 @@ impl EditorApp {
         matches!(self.modal, Some(Modal::SavePreset(_)))
     }
 
+    /// Whether the preview or the node thumbnails have work under way (more frames are
+    /// needed).
+    pub fn busy(&self) -> bool {
+        self.preview.busy() || self.view.thumbnails.busy()
+    }
+
     /// One frame of the whole window.
     pub fn ui(&mut self, ui: &mut egui::Ui) {
         let t0 = Instant::now();
@@ -169,7 +175,15 @@ impl EditorApp {
             // Every edit of this frame is in: bring the GPU up to date and redraw the picture
             // before egui paints the frame.
             self.preview.update(&mut self.state);
-            if self.preview.busy() || self.preview.animating() {
+            let gpu = self
+                .preview
+                .gpu_context()
+                .map(|c| (c, self.preview.stats.device_resets));
+            let progressive = self.preview.progressive();
+            self.view
+                .thumbnails
+                .update(ui.ctx(), &mut self.state, gpu, progressive);
+            if self.busy() || self.preview.animating() {
                 ui.ctx().request_repaint();
             }
             // A refused connection or a saved file: say so where the user is looking.
@@ -586,6 +600,28 @@ impl EditorApp {
                 if let Err(e) = self.view.arrange(&mut self.state) {
                     self.state.report(e);
                 }
+            }
+            let mut all = self.view.thumbnails.all();
+            if ui
+                .checkbox(&mut all, "Node thumbnails")
+                .on_hover_text(
+                    "A small picture of each node's value on its body (T shows or hides the \
+                     selected nodes' own)",
+                )
+                .changed()
+            {
+                self.view.thumbnails.set_all(all);
+            }
+            let selected = !self.state.selection.is_empty();
+            if ui
+                .add_enabled(
+                    selected,
+                    egui::Button::new("Thumbnails of the selection").shortcut_text("T"),
+                )
+                .clicked()
+            {
+                let sel = self.state.selection.clone();
+                self.view.thumbnails.toggle_nodes(&sel);
             }
             let previewing = self.state.preview.is_some();
             if ui

@@ -7,6 +7,7 @@
 
 use super::frames::{FrameAction, FrameView};
 use super::state::EditorState;
+use super::thumbnails::Thumbnails;
 use super::widgets::{param_editor, port_color};
 use crate::graph::{self, EditError, NodeId, PortRef};
 use crate::nodes::{NodeDef, ParamDef, PortType};
@@ -115,6 +116,8 @@ pub struct ViewCtx {
     socket_pos: HashMap<PortKey, Pos2>,
     /// Each node's painted rectangle as last drawn, in screen points.
     node_rects: HashMap<WidgetNodeId, egui::Rect>,
+    /// Nodes that show a thumbnail, with its picture once there is one.
+    thumbnails: HashMap<NodeId, Option<egui::TextureId>>,
 }
 
 impl ViewCtx {
@@ -178,6 +181,37 @@ fn category_color(category: &str) -> Color32 {
     }
 }
 
+/// The side of a node's thumbnail at zoom 1, in points.
+const THUMBNAIL_PT: f32 = 64.0;
+
+/// A node's thumbnail, centred on its body: the picture, or a dark square until it comes.
+fn thumbnail_ui(ui: &mut egui::Ui, picture: Option<egui::TextureId>, zoom: f32) {
+    let side = THUMBNAIL_PT * zoom;
+    ui.vertical_centered(|ui| {
+        let (rect, response) = ui.allocate_exact_size(Vec2::splat(side), egui::Sense::hover());
+        let painter = ui.painter();
+        match picture {
+            Some(id) => {
+                let uv = egui::Rect::from_min_max(Pos2::ZERO, egui::pos2(1.0, 1.0));
+                painter.image(id, rect, uv, Color32::WHITE);
+            }
+            None => {
+                painter.rect_filled(rect, 2.0, Color32::from_gray(28));
+                painter.text(
+                    rect.center(),
+                    egui::Align2::CENTER_CENTER,
+                    "…",
+                    egui::FontId::proportional(14.0 * zoom),
+                    Color32::GRAY,
+                );
+            }
+        }
+        response.on_hover_text(
+            "The node's value on the plane through the middle of the volume (X across, Y up)",
+        );
+    });
+}
+
 impl ge::NodeDataTrait for NodeView {
     type Response = ViewResponse;
     type UserState = ViewCtx;
@@ -228,6 +262,9 @@ impl ge::NodeDataTrait for NodeView {
             let short: String = ctx.error_message.chars().take(60).collect();
             ui.colored_label(Color32::from_rgb(255, 120, 120), short)
                 .on_hover_text(&ctx.error_message);
+        }
+        if let Some(picture) = ctx.thumbnails.get(&self.id) {
+            thumbnail_ui(ui, *picture, ctx.zoom);
         }
         // The widget paints the node's rounded bottom half a title bar below its contents.
         let margin = NODE_MARGIN * ctx.zoom;
@@ -495,6 +532,8 @@ pub struct GraphView {
     /// Fit every node into the view, whatever the zoom (`F`), on the next frame.
     fit_all: bool,
     last_rect: egui::Rect,
+    /// The nodes' thumbnails (which are shown, their pictures).
+    pub thumbnails: Thumbnails,
 }
 
 impl Default for GraphView {
@@ -518,6 +557,7 @@ impl Default for GraphView {
             frame_all: false,
             fit_all: false,
             last_rect: egui::Rect::NOTHING,
+            thumbnails: Thumbnails::default(),
         }
     }
 }
@@ -991,6 +1031,12 @@ impl GraphView {
             .map(|e| e.message.clone())
             .unwrap_or_default();
         self.ctx.preview_node = st.preview.as_ref().map(|p| p.node);
+        self.ctx.thumbnails = self
+            .thumbnails
+            .shown_nodes(st)
+            .into_iter()
+            .map(|id| (id, self.thumbnails.texture(id)))
+            .collect();
         self.ctx.muted = st
             .graph
             .nodes
@@ -1049,6 +1095,12 @@ impl GraphView {
             && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::M))
         {
             st.toggle_mute();
+        }
+        if keys_free
+            && !st.selection.is_empty()
+            && ui.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::T))
+        {
+            self.thumbnails.toggle_nodes(&st.selection);
         }
         if keys_free
             && !st.selection.is_empty()

@@ -20,6 +20,7 @@ pub mod preview;
 mod screenshot;
 pub mod start_page;
 mod state;
+pub mod thumbnails;
 pub mod widgets;
 
 pub use app::{new_graph, EditorApp, AUTOSAVE_INTERVAL, DUPLICATE_OFFSET};
@@ -59,6 +60,10 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     (
         "M",
         "mute / unmute the selected nodes (a muted node passes its first input of each output's type through)",
+    ),
+    (
+        "T",
+        "show / hide the thumbnails of the selected nodes (View > Node thumbnails: every node's)",
     ),
     (
         "Ctrl+J",
@@ -187,7 +192,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     let settle = |app: &mut EditorApp, edit_ms: f64| {
         let t = std::time::Instant::now();
         let mut longest = frame(app) + edit_ms;
-        while app.preview.busy() {
+        while app.busy() {
             longest = longest.max(frame(app));
         }
         (longest, t.elapsed().as_secs_f64() * 1e3 + edit_ms)

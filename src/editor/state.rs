@@ -986,6 +986,7 @@ impl EditorState {
         let t = Instant::now();
         let opts = CompileOptions {
             density_from: self.preview.clone(),
+            ..Default::default()
         };
         let (doc, reg) = self.compile_input();
         let opts = if self.inside.is_empty() {

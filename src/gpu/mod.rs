@@ -1,5 +1,6 @@
 //! GPU stages on wgpu: the density volume, the lighting volume (normals + occlusion), the
-//! marching-cubes mesher, the rock renderer, the water particles and wet rock, the
+//! marching-cubes mesher, the rock renderer, the water particles and wet rock, the node probe
+//! ([`probe`], the editor's node thumbnails), the
 //! [`Scene`] that owns them, and the dragonfly [`swarm::Swarm`] drawn into it. Runs headless on
 //! any adapter (`WGPU_BACKEND` picks the backend). No egui here.
 //!
@@ -21,6 +22,7 @@ mod bind;
 mod camera;
 #[cfg(test)]
 mod mirrors;
+pub mod probe;
 mod readback;
 pub mod rock_textures;
 mod scene;

@@ -21,8 +21,8 @@ pub use file::{
 };
 pub use swarm::{Attractor, Swarm, Wave, ATTRACTORS, MAX_DRAGONFLIES, MAX_WAVES};
 pub use validate::{
-    live_nodes, live_upstream, upstream, validate, validate_subgraph, Diagnostic, DiagnosticBody,
-    Severity,
+    live_nodes, live_upstream, upstream, validate, validate_subgraph, validate_with_roots,
+    Diagnostic, DiagnosticBody, Severity,
 };
 
 use crate::nodes::{NodeDef, NodeRegistry, ParamValue};

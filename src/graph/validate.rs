@@ -153,9 +153,16 @@ fn reach<'a>(
 /// group it uses: a problem inside a group is reported on the group node, naming the node
 /// inside. Errors make compilation refuse; warnings do not.
 pub fn validate(graph: &Graph, reg: &NodeRegistry) -> Vec<Diagnostic> {
+    validate_with_roots(graph, reg, &[])
+}
+
+/// [`validate`] with `roots` (and what feeds them) held to the standard of nodes that feed an
+/// output: what would only be a warning on an unused node is an error there. For code that
+/// evaluates those nodes too (the editor's node thumbnails).
+pub fn validate_with_roots(graph: &Graph, reg: &NodeRegistry, roots: &[NodeId]) -> Vec<Diagnostic> {
     let reg = &*graph.registry(reg);
     let mut cache = BTreeMap::new();
-    let mut out = validate_scope(graph, reg, None, &mut cache);
+    let mut out = validate_scope(graph, reg, None, roots, &mut cache);
     out.sort();
     out
 }
@@ -173,7 +180,7 @@ pub fn validate_subgraph(def: &NodeDef, reg: &NodeRegistry) -> Vec<Diagnostic> {
     }
     let body = super::subgraph::body_graph(def);
     let mut cache = BTreeMap::new();
-    let mut out = validate_scope(&body, &reg.scoped(def), Some(def), &mut cache);
+    let mut out = validate_scope(&body, &reg.scoped(def), Some(def), &[], &mut cache);
     out.retain(Diagnostic::is_error);
     out.sort();
     out
@@ -182,15 +189,17 @@ pub fn validate_subgraph(def: &NodeDef, reg: &NodeRegistry) -> Vec<Diagnostic> {
 /// Diagnostics of each group's body, by type id (each body is checked once).
 type BodyCache = BTreeMap<String, Vec<Diagnostic>>;
 
-/// Checks `graph` as the top level (`inside: None`) or as the body of group `inside`.
+/// Checks `graph` as the top level (`inside: None`) or as the body of group `inside`; `roots`
+/// count as live (see [`validate_with_roots`]).
 fn validate_scope(
     graph: &Graph,
     reg: &NodeRegistry,
     inside: Option<&NodeDef>,
+    roots: &[NodeId],
     cache: &mut BodyCache,
 ) -> Vec<Diagnostic> {
-    let mut out = validate_one(graph, reg, inside);
-    let live = live_nodes(graph, reg);
+    let mut out = validate_one(graph, reg, inside, roots);
+    let live = live_with_roots(graph, reg, roots);
     for node in graph.nodes.values() {
         let Some(def) = reg.get(&node.kind).filter(|d| d.is_subgraph()) else {
             continue;
@@ -215,7 +224,7 @@ fn validate_scope(
         if !cache.contains_key(&def.id) {
             cache.insert(def.id.clone(), Vec::new());
             let body = super::subgraph::body_graph(def);
-            let found = validate_scope(&body, &reg.scoped(def), Some(def), cache);
+            let found = validate_scope(&body, &reg.scoped(def), Some(def), &[], cache);
             cache.insert(def.id.clone(), found);
         }
         for d in &cache[&def.id] {
@@ -235,13 +244,27 @@ fn validate_scope(
     out
 }
 
-fn validate_one(graph: &Graph, reg: &NodeRegistry, inside: Option<&NodeDef>) -> Vec<Diagnostic> {
+/// The live nodes of `graph` and the nodes that feed `roots`.
+fn live_with_roots(graph: &Graph, reg: &NodeRegistry, roots: &[NodeId]) -> BTreeSet<NodeId> {
+    let mut live = live_nodes(graph, reg);
+    if !roots.is_empty() {
+        live.extend(live_upstream(graph, reg, roots.iter().copied()));
+    }
+    live
+}
+
+fn validate_one(
+    graph: &Graph,
+    reg: &NodeRegistry,
+    inside: Option<&NodeDef>,
+    roots: &[NodeId],
+) -> Vec<Diagnostic> {
     let mut r = Report {
         graph,
         reg,
         out: Vec::new(),
     };
-    let live = live_nodes(graph, reg);
+    let live = live_with_roots(graph, reg, roots);
     let sev = |id: NodeId| {
         if live.contains(&id) {
             Severity::Error

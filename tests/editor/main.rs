@@ -18,6 +18,7 @@ mod live_scene;
 mod node_habits;
 mod preview;
 mod start_page;
+mod thumbnails;
 mod waterfalls;
 
 use cascades::editor::{EditorApp, EditorConfig, EditorState};

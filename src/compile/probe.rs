@@ -1,0 +1,144 @@
+//! Probes: the value of chosen nodes at any point, for the editor's node thumbnails. With
+//! [`super::CompileOptions::probes`] the compiler also emits
+//! `fn graph_probe(p: vec3<f32>) -> GraphProbe`, which evaluates every probed node (and what
+//! feeds it) at `p` and returns one `vec4<f32>` per probe in `GraphProbe.v`, in the order of
+//! [`super::CompiledGraph::probes`], and `const GRAPH_PROBES: u32`, their count.
+//! `shaders/probe.wgsl` calls it on a grid of points.
+//!
+//! What a probe holds: a node's first output (a scalar in `.x`, a vec2 in `.xy`, a vec3 or a
+//! colour in `.xyz`); for the Density Output, `density(p)`; for the Material Output, the albedo
+//! of `material()`. Nodes of the material side see the density's outward gradient at `p` as
+//! the surface normal (the Surface that the rock's shading would give them there).
+
+use super::emit::{var_name, Scope};
+use super::{SpanOwner, Writer};
+use crate::graph::NodeId;
+use crate::nodes::{NodeDef, NodeRole, PortType};
+use std::collections::BTreeSet;
+use std::fmt::Write as _;
+
+/// How a probe's value reads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ProbeKind {
+    /// A scalar field in `.x` (a density, a noise value...).
+    Scalar,
+    /// A vec2 or vec3 in `.xy` / `.xyz` (positions, warps, directions).
+    Vector,
+    /// A linear RGB colour in `.xyz`.
+    Colour,
+}
+
+/// One probed node.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Probe {
+    /// The node.
+    pub node: NodeId,
+    /// What its value is.
+    pub kind: ProbeKind,
+}
+
+/// What a node's probe reads, if it can have one: its first output, `density(p)` for the
+/// Density Output, the material's albedo for the Material Output. Reroute knots and group
+/// ports have none.
+pub fn probe_kind(def: &NodeDef) -> Option<ProbeKind> {
+    match def.role {
+        NodeRole::DensityOutput => Some(ProbeKind::Scalar),
+        NodeRole::MaterialOutput => Some(ProbeKind::Colour),
+        NodeRole::Function => def.outputs.first().map(|o| kind_of(o.ty)),
+        _ => None,
+    }
+}
+
+fn kind_of(ty: PortType) -> ProbeKind {
+    match ty {
+        PortType::Scalar => ProbeKind::Scalar,
+        PortType::Vec2 | PortType::Vec3 => ProbeKind::Vector,
+        PortType::Color => ProbeKind::Colour,
+    }
+}
+
+/// The WGSL `vec4<f32>` of a probe of `id` (of type `def`).
+fn probe_value(id: NodeId, def: &NodeDef) -> String {
+    match def.role {
+        NodeRole::DensityOutput => "vec4<f32>(density(p), 0.0, 0.0, 1.0)".into(),
+        NodeRole::MaterialOutput => "vec4<f32>(material(ctx).albedo, 1.0)".into(),
+        _ => {
+            let Some(out) = def.outputs.first() else {
+                return "vec4<f32>(0.0)".into();
+            };
+            let v = if def.outputs.len() == 1 {
+                var_name(id)
+            } else {
+                format!("{}.{}", var_name(id), def.output_field(&out.name))
+            };
+            match out.ty {
+                PortType::Scalar => format!("vec4<f32>({v}, 0.0, 0.0, 1.0)"),
+                PortType::Vec2 => format!("vec4<f32>({v}, 0.0, 1.0)"),
+                PortType::Vec3 | PortType::Color => format!("vec4<f32>({v}, 1.0)"),
+            }
+        }
+    }
+}
+
+/// What [`emit`] needs of the compilation.
+pub(super) struct ProbeInputs<'a> {
+    /// The probes, in output order.
+    pub probes: &'a [Probe],
+    /// Every emitted node in topological order.
+    pub order: &'a [NodeId],
+    /// The nodes the probes need (the probed nodes and what feeds them).
+    pub nodes: &'a BTreeSet<NodeId>,
+    /// Whether any of them is on the material side (they then see a surface normal).
+    pub material_side: bool,
+}
+
+/// Emits `GRAPH_PROBES`, `GraphProbe` and `graph_probe` (see the module doc).
+pub(super) fn emit<'a>(
+    w: &mut Writer,
+    scope: &Scope<'_>,
+    def_of: &dyn Fn(NodeId) -> &'a NodeDef,
+    p: &ProbeInputs<'_>,
+) {
+    let count = p.probes.len();
+    let _ = writeln!(
+        w.code,
+        "\nconst GRAPH_PROBES: u32 = {count}u;\n\nstruct GraphProbe {{\n    v: array<vec4<f32>, {count}>,\n}}\n"
+    );
+    let normal = if p.material_side {
+        w.code.push_str(
+            "// The outward surface normal at p: minus the density's gradient.\n\
+             fn graph_probe_normal(p: vec3<f32>) -> vec3<f32> {\n    \
+             let e = 0.01;\n    \
+             let g = vec3<f32>(\n        \
+             density(p + vec3<f32>(e, 0.0, 0.0)) - density(p - vec3<f32>(e, 0.0, 0.0)),\n        \
+             density(p + vec3<f32>(0.0, e, 0.0)) - density(p - vec3<f32>(0.0, e, 0.0)),\n        \
+             density(p + vec3<f32>(0.0, 0.0, e)) - density(p - vec3<f32>(0.0, 0.0, e)),\n    \
+             );\n    \
+             let l = length(g);\n    \
+             return select(vec3<f32>(0.0, 1.0, 0.0), -g / l, l > 1e-12);\n}\n\n",
+        );
+        "graph_probe_normal(p)"
+    } else {
+        "vec3<f32>(0.0)"
+    };
+    let _ = writeln!(
+        w.code,
+        "fn graph_probe(p: vec3<f32>) -> GraphProbe {{\n    let ctx = Surface(p, {normal}, 1.0, 0.0);"
+    );
+    // Output nodes are not calls of their own here: their probe is density() or material().
+    let calls: BTreeSet<NodeId> = p
+        .nodes
+        .iter()
+        .copied()
+        .filter(|id| !def_of(*id).role.is_output())
+        .collect();
+    scope.emit(w, p.order, &calls);
+    w.code.push_str("    var out: GraphProbe;\n");
+    for (k, probe) in p.probes.iter().enumerate() {
+        let value = probe_value(probe.node, def_of(probe.node));
+        w.owned(SpanOwner::Node(probe.node), |c| {
+            let _ = writeln!(c, "    out.v[{k}] = {value};");
+        });
+    }
+    w.code.push_str("    return out;\n}\n");
+}

@@ -1,0 +1,117 @@
+//! Node thumbnails on the software adapter: off until asked for, toggled by `T` on the
+//! selected nodes and by View > Node thumbnails, computed on the preview's device, and redrawn after a
+//! param edit without a new stage.
+
+use super::*;
+
+/// Frames until neither the preview nor the thumbnails have work under way.
+fn settle_all(h: &mut Harness<'_, EditorApp>) {
+    let start = std::time::Instant::now();
+    while h.state().busy() {
+        assert!(start.elapsed().as_secs() < 300, "the thumbnails never came");
+        h.step();
+    }
+}
+
+/// `T` with `node` selected.
+fn press_t(h: &mut Harness<'_, EditorApp>, node: NodeId) {
+    super::node_habits::key(h, &[node], egui::Key::T, egui::Modifiers::NONE);
+}
+
+/// Pixels of a heat map that show rock (warm: more red than blue), of all its pixels.
+fn rock_pixels(h: &Harness<'_, EditorApp>, node: NodeId) -> (usize, usize) {
+    let picture = h
+        .state()
+        .view
+        .thumbnails
+        .picture(node)
+        .unwrap_or_else(|| panic!("node {node} has a picture"));
+    let rock = picture.pixels.iter().filter(|c| c.r() > c.b()).count();
+    (rock, picture.pixels.len())
+}
+
+#[test]
+fn thumbnails_toggle_per_node_and_for_all_and_follow_a_param_edit() {
+    let mut h = gpu_harness(
+        state_with("thumbnails", small_graph()),
+        egui::vec2(1000.0, 600.0),
+    );
+    settle_all(&mut h);
+    let thumbs = |h: &Harness<'_, EditorApp>| h.state().view.thumbnails.stats;
+    assert!(
+        h.state()
+            .view
+            .thumbnails
+            .shown_nodes(&h.state().state)
+            .is_empty(),
+        "off until asked for"
+    );
+    assert_eq!(thumbs(&h).builds, 0);
+
+    // T on the selected sphere shows its thumbnail, and only its.
+    press_t(&mut h, SPHERE);
+    assert_eq!(
+        h.state().view.thumbnails.shown_nodes(&h.state().state),
+        [SPHERE]
+    );
+    settle_all(&mut h);
+    h.run();
+    assert_eq!(thumbs(&h).builds, 1);
+    assert!(thumbs(&h).pictures >= 1);
+    assert!(h.state().view.thumbnails.texture(SPHERE).is_some());
+    assert!(h.state().view.thumbnails.picture(BOX).is_none());
+    let (rock, all) = rock_pixels(&h, SPHERE);
+    assert!(
+        rock > 0 && rock < all,
+        "the sphere's slice shows rock and air: {rock} of {all}"
+    );
+
+    // A param edit redraws the picture from the same stage.
+    let before = thumbs(&h);
+    h.state_mut()
+        .state
+        .set_param(SPHERE, "radius", ParamValue::Scalar(0.3))
+        .unwrap();
+    // The next frame writes the probe's params and runs its grid again.
+    h.step();
+    settle_all(&mut h);
+    let after = thumbs(&h);
+    assert_eq!(after.builds, before.builds, "no new stage for a param edit");
+    assert!(after.pictures > before.pictures, "a new picture");
+    let (smaller, _) = rock_pixels(&h, SPHERE);
+    assert!(
+        smaller < rock,
+        "a smaller sphere shows less rock: {rock} -> {smaller}"
+    );
+
+    // T again hides it.
+    press_t(&mut h, SPHERE);
+    settle_all(&mut h);
+    assert!(h.state().view.thumbnails.picture(SPHERE).is_none());
+
+    // View > Node thumbnails shows every node's, the unconnected box and the output's too.
+    h.get_by_label("View").click();
+    h.run();
+    h.get_by_label("Node thumbnails").click();
+    // The thumbnails' build keeps frames coming: step, not run.
+    h.step();
+    assert!(h.state().view.thumbnails.all());
+    settle_all(&mut h);
+    for node in [SPHERE, BOX, OUTPUT] {
+        let (rock, all) = rock_pixels(&h, node);
+        assert!(rock > 0 && rock < all, "node {node}: {rock} of {all}");
+    }
+    // The output's thumbnail is the density itself: the sphere's.
+    assert_eq!(rock_pixels(&h, OUTPUT), rock_pixels(&h, SPHERE));
+
+    // And off again for all.
+    h.state_mut().view.thumbnails.set_all(false);
+    h.run();
+    assert!(h
+        .state()
+        .view
+        .thumbnails
+        .shown_nodes(&h.state().state)
+        .is_empty());
+    assert!(h.state().view.thumbnails.picture(BOX).is_none());
+}
