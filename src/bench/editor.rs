@@ -42,6 +42,8 @@ pub fn editor_frames(
             preview_dims: app.preview.scene_dims(),
             triangles: app.preview.stats.triangles,
             thumbnails,
+            thumbnails_longest_ms: thumbnails
+                .then(|| round3(app.view.thumbnails.stats.longest_update_ms)),
             frames: editor::FrameTimes {
                 idle_ms: round3(t.idle_ms),
                 orbit_ms: round3(t.orbit_ms),

@@ -263,6 +263,9 @@ pub struct EditorFrameLine {
     /// Whether every node showed its thumbnail (the frames then also wait for the
     /// thumbnails: an edit counts until they show it too).
     pub thumbnails: bool,
+    /// With thumbnails: the longest wall time their work took in one frame (their share of
+    /// the slowest frame; on a software adapter the grid runs within a budget a frame).
+    pub thumbnails_longest_ms: Option<f64>,
     /// The frame times, each rounded to the microsecond.
     #[serde(flatten)]
     pub frames: crate::editor::FrameTimes,

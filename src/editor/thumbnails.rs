@@ -55,6 +55,9 @@ pub struct ThumbnailStats {
     pub builds: u64,
     /// Wall milliseconds of the last build (on its own thread).
     pub build_ms: f64,
+    /// The longest [`Thumbnails::update`] so far, wall milliseconds: the thumbnails' share of
+    /// the slowest frame (the grid's bands, the read-back's pictures, starting a build).
+    pub longest_update_ms: f64,
 }
 
 /// The thumbnails' state; see the module doc.
@@ -155,6 +158,19 @@ impl Thumbnails {
     /// its count of device resets (a new device drops the stage); `progressive` spreads the
     /// grid over frames within [`BUDGET_MS`].
     pub fn update(
+        &mut self,
+        ui: &egui::Context,
+        st: &mut EditorState,
+        gpu: Option<(&GpuContext, u64)>,
+        progressive: bool,
+    ) {
+        let t = Instant::now();
+        self.update_inner(ui, st, gpu, progressive);
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        self.stats.longest_update_ms = self.stats.longest_update_ms.max(ms);
+    }
+
+    fn update_inner(
         &mut self,
         ui: &egui::Context,
         st: &mut EditorState,
