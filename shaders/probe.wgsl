@@ -1,7 +1,8 @@
 // Probe stage: the graph's probed nodes (`graph_probe`, generated with the compiler's probes
 // option, see src/compile/probe.rs) evaluated at the points of a grid on a plane, one thread per
-// point, for rows [first_row, first_row + rows) of the grid. Writes probe k of point (col, row)
-// to `probe_out[k * width * height + row * width + col]`. The editor's node thumbnails.
+// point, for rows [first_row, first_row + rows) of the grid. graph_probe writes probe k of point
+// (col, row) to `probe_out[k * width * height + row * width + col]` (`probe_out` is
+// @binding(1), declared with it). The editor's node thumbnails.
 
 //#import graph
 
@@ -18,7 +19,7 @@ struct ProbeGrid {
 }
 
 @group(0) @binding(0) var<uniform> grid: ProbeGrid;
-@group(0) @binding(1) var<storage, read_write> probe_out: array<vec4<f32>>;
+// @binding(1): probe_out, in the generated code.
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -30,12 +31,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let col = id.x % width;
     let row = grid.size.z + id.x / width;
     let p = grid.origin.xyz + f32(col) * grid.across.xyz + f32(row) * grid.up.xyz;
-    var r = graph_probe(p);
-    let point = row * width + col;
-    for (var k = 0u; k < GRAPH_PROBES; k++) {
-        let v = r.v[k];
-        // NaN or infinite values become 0, so one bad node cannot poison a picture's scale.
-        let finite = v == v & abs(v) < vec4<f32>(3.0e38);
-        probe_out[k * width * height + point] = select(vec4<f32>(0.0), v, finite);
-    }
+    graph_probe(p, row * width + col, width * height);
 }

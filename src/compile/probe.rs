@@ -1,9 +1,12 @@
 //! Probes: the value of chosen nodes at any point, for the editor's node thumbnails. With
-//! [`super::CompileOptions::probes`] the compiler also emits
-//! `fn graph_probe(p: vec3<f32>) -> GraphProbe`, which evaluates every probed node (and what
-//! feeds it) at `p` and returns one `vec4<f32>` per probe in `GraphProbe.v`, in the order of
-//! [`super::CompiledGraph::probes`], and `const GRAPH_PROBES: u32`, their count.
-//! `shaders/probe.wgsl` calls it on a grid of points.
+//! [`super::CompileOptions::probes`] the compiler also emits the output buffer
+//! `@group(0) @binding(1) var<storage, read_write> probe_out: array<vec4<f32>>` and
+//! `fn graph_probe(p: vec3<f32>, point: u32, stride: u32)`, which evaluates every probed node
+//! (and what feeds it) at `p` and writes probe `k` (in the order of
+//! [`super::CompiledGraph::probes`]) to `probe_out[k * stride + point]`, NaN and infinities as
+//! 0; `const GRAPH_PROBES: u32` is their count. Each value is written where it is computed, so
+//! a graph of hundreds of probes needs no array of them in the shader (which made llvmpipe's
+//! compile take minutes). `shaders/probe.wgsl` calls it on a grid of points.
 //!
 //! What a probe holds: a node's first output (a scalar in `.x`, a vec2 in `.xy`, a vec3 or a
 //! colour in `.xyz`); for the Density Output, `density(p)`; for the Material Output, the albedo
@@ -92,7 +95,7 @@ pub(super) struct ProbeInputs<'a> {
     pub material_side: bool,
 }
 
-/// Emits `GRAPH_PROBES`, `GraphProbe` and `graph_probe` (see the module doc).
+/// Emits `GRAPH_PROBES`, `probe_out` and `graph_probe` (see the module doc).
 pub(super) fn emit<'a>(
     w: &mut Writer,
     scope: &Scope<'_>,
@@ -102,7 +105,12 @@ pub(super) fn emit<'a>(
     let count = p.probes.len();
     let _ = writeln!(
         w.code,
-        "\nconst GRAPH_PROBES: u32 = {count}u;\n\nstruct GraphProbe {{\n    v: array<vec4<f32>, {count}>,\n}}\n"
+        "\nconst GRAPH_PROBES: u32 = {count}u;\n\n\
+         @group(0) @binding(1) var<storage, read_write> probe_out: array<vec4<f32>>;\n\n\
+         // NaN or infinite values become 0, so one bad node cannot poison a picture's scale.\n\
+         fn graph_probe_store(i: u32, v: vec4<f32>) {{\n    \
+         let finite = v == v & abs(v) < vec4<f32>(3.0e38);\n    \
+         probe_out[i] = select(vec4<f32>(0.0), v, finite);\n}}\n"
     );
     let normal = if p.material_side {
         w.code.push_str(
@@ -123,7 +131,7 @@ pub(super) fn emit<'a>(
     };
     let _ = writeln!(
         w.code,
-        "fn graph_probe(p: vec3<f32>) -> GraphProbe {{\n    let ctx = Surface(p, {normal}, 1.0, 0.0);"
+        "fn graph_probe(p: vec3<f32>, point: u32, stride: u32) {{\n    let ctx = Surface(p, {normal}, 1.0, 0.0);"
     );
     // Output nodes are not calls of their own here: their probe is density() or material().
     let calls: BTreeSet<NodeId> = p
@@ -133,12 +141,11 @@ pub(super) fn emit<'a>(
         .filter(|id| !def_of(*id).role.is_output())
         .collect();
     scope.emit(w, p.order, &calls);
-    w.code.push_str("    var out: GraphProbe;\n");
     for (k, probe) in p.probes.iter().enumerate() {
         let value = probe_value(probe.node, def_of(probe.node));
         w.owned(SpanOwner::Node(probe.node), |c| {
-            let _ = writeln!(c, "    out.v[{k}] = {value};");
+            let _ = writeln!(c, "    graph_probe_store({k}u * stride + point, {value});");
         });
     }
-    w.code.push_str("    return out;\n}\n");
+    w.code.push_str("}\n");
 }

@@ -35,7 +35,7 @@ use std::time::Instant;
 pub const BUDGET_MS: f64 = 6.0;
 
 /// Rows of the first band of a stage whose cost per row is not known yet.
-const FIRST_BAND_ROWS: u32 = 4;
+const FIRST_BAND_ROWS: u32 = 1;
 
 /// What a probe stage is built for: the compiled revision, the shown nodes, the volume.
 type Key = (u64, Vec<NodeId>, [u32; 3]);
