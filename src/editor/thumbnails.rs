@@ -31,7 +31,8 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::mpsc;
 use std::time::Instant;
 
-/// Wall milliseconds of probe work one frame may spend on a software adapter.
+/// Wall milliseconds of grid work one frame aims at on a software adapter (at least one row
+/// runs a frame).
 pub const BUDGET_MS: f64 = 6.0;
 
 /// Rows of the first band of a stage whose cost per row is not known yet.
