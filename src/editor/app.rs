@@ -487,6 +487,17 @@ impl EditorApp {
             if ui.button("New from preset…").clicked() {
                 self.start_page.show();
             }
+            ui.menu_button("Open Preset", |ui| {
+                let thumbs = self.state.config.state_dir.join("thumbnails");
+                let st = &self.state;
+                let picked = self
+                    .start_page
+                    .preset_menu(ui, &st.registry, &st.shaders, &thumbs);
+                if let Some(name) = picked {
+                    self.request(&ctx, Pending::Preset(name));
+                    ui.close();
+                }
+            });
             ui.menu_button("Open Recent", |ui| {
                 let recent = self.state.recent.paths.clone();
                 if recent.is_empty() {

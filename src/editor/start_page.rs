@@ -1,5 +1,5 @@
 //! "New from preset": the shipped presets as thumbnails, shown when the editor starts on the
-//! default graph and from File > New from preset. The thumbnails are rendered in the
+//! default graph and from File > New from preset, and as a menu in File > Open Preset. The thumbnails are rendered in the
 //! background, on a GPU device of their own on a worker thread (the user's adapter), and cached
 //! on disk in the state folder, so the page opens at once and the UI never waits for them.
 
@@ -127,6 +127,28 @@ impl Thumbnails {
         }
     }
 
+    /// Preset `name`'s thumbnail at `size` as a button, or a placeholder saying it is on its
+    /// way (or has none); whether it was clicked.
+    fn button(&self, ui: &mut egui::Ui, name: &str, size: egui::Vec2) -> bool {
+        if let Some(t) = self.texture(name) {
+            return ui
+                .add(egui::Button::image(egui::Image::new((t.id(), size))))
+                .clicked();
+        }
+        let (rect, r) = ui.allocate_exact_size(size, egui::Sense::click());
+        ui.painter()
+            .rect_filled(rect, 4.0, ui.visuals().extreme_bg_color);
+        let note = self.failed.get(name).map_or("rendering…", |_| "no picture");
+        ui.painter().text(
+            rect.center(),
+            egui::Align2::CENTER_CENTER,
+            note,
+            egui::FontId::proportional(12.0),
+            ui.visuals().weak_text_color(),
+        );
+        r.clicked()
+    }
+
     /// The thumbnail of `name`, once it is in.
     pub fn texture(&self, name: &str) -> Option<&egui::TextureHandle> {
         self.textures.get(name)
@@ -155,6 +177,37 @@ impl StartPage {
     /// The thumbnails (started by the first [`Self::ui`] of an open page).
     pub fn thumbnails(&self) -> Option<&Thumbnails> {
         self.thumbs.as_ref()
+    }
+
+    /// The presets as a menu of thumbnails and names (File > Open Preset); returns the one
+    /// picked. Starts the thumbnails if the page has not.
+    pub fn preset_menu(
+        &mut self,
+        ui: &mut egui::Ui,
+        reg: &NodeRegistry,
+        shaders: &ShaderLibrary,
+        cache_dir: &Path,
+    ) -> Option<String> {
+        let thumbs = self.thumbs.get_or_insert_with(|| {
+            Thumbnails::start(reg.clone(), shaders.clone(), cache_dir.to_owned())
+        });
+        thumbs.poll(ui.ctx());
+        let names = crate::preset_names();
+        if thumbs.ready() + thumbs.failed.len() < names.len() {
+            ui.ctx()
+                .request_repaint_after(std::time::Duration::from_millis(100));
+        }
+        let size = egui::vec2(THUMB_SIZE[0] as f32, THUMB_SIZE[1] as f32) * 0.5;
+        let mut picked = None;
+        for name in &names {
+            ui.horizontal(|ui| {
+                let clicked = thumbs.button(ui, name, size);
+                if clicked | ui.button(name.replace('_', " ")).clicked() {
+                    picked = Some(name.clone());
+                }
+            });
+        }
+        picked
     }
 
     /// Draws the page when open; returns the preset the user picked.
@@ -195,32 +248,7 @@ impl StartPage {
                     .show(ui, |ui| {
                         for (i, name) in names.iter().enumerate() {
                             ui.vertical(|ui| {
-                                let clicked = match thumbs.texture(name) {
-                                    Some(t) => ui
-                                        .add(egui::Button::image(egui::Image::new((t.id(), size))))
-                                        .clicked(),
-                                    None => {
-                                        let (rect, r) =
-                                            ui.allocate_exact_size(size, egui::Sense::click());
-                                        ui.painter().rect_filled(
-                                            rect,
-                                            4.0,
-                                            ui.visuals().extreme_bg_color,
-                                        );
-                                        let note = thumbs
-                                            .failed
-                                            .get(name)
-                                            .map_or("rendering…", |_| "no picture");
-                                        ui.painter().text(
-                                            rect.center(),
-                                            egui::Align2::CENTER_CENTER,
-                                            note,
-                                            egui::FontId::proportional(12.0),
-                                            ui.visuals().weak_text_color(),
-                                        );
-                                        r.clicked()
-                                    }
-                                };
+                                let clicked = thumbs.button(ui, name, size);
                                 if clicked | ui.button(name.replace('_', " ")).clicked() {
                                     picked = Some(name.clone());
                                 }

@@ -36,4 +36,21 @@ fn the_start_page_lists_the_presets_renders_their_thumbnails_and_opens_one() {
     assert_eq!(st.preset.as_deref(), Some("caves"));
     assert!(st.path.is_none(), "a new, unsaved document");
     assert!(!h.state().start_page.open, "the page closes");
+
+    // File > Open Preset lists them with their thumbnails too; a pick opens it.
+    h.get_by_label("File").click();
+    h.run();
+    h.get_by_label("Open Preset ⏵").hover();
+    h.run();
+    for name in &names {
+        assert!(
+            h.query_all_by_label(&name.replace('_', " ")).count() >= 1,
+            "{name} is in the menu"
+        );
+    }
+    h.get_by_label("arches").click();
+    h.run_steps(3);
+    let st = &h.state().state;
+    assert_eq!(st.preset.as_deref(), Some("arches"));
+    assert!(st.path.is_none(), "a new, unsaved document");
 }
