@@ -272,17 +272,11 @@ pub fn bake_to_file(
         let thinner = rows * 2 / 3;
         // A slab's mesh outgrew the memory left beside its volumes: thinner slabs leave more.
         if stats.overflowed_chunks > 0 && bake.slab_rows.is_none() && plan.steps.len() > 1 {
-            if let Ok(p) = SlabPlan::new(&bake.config, thinner, true) {
+            if let Ok(p) = SlabPlan::within(ctx, &bake.config, &budget, Some(thinner), true) {
                 log::info!(
                     "the mesh of slabs of {rows} slices outgrew the memory left; again in slabs of {thinner}"
                 );
-                plan = SlabPlan {
-                    config: SceneConfig {
-                        memory_budget: Some(budget.bytes),
-                        ..p.config.clone()
-                    },
-                    ..p
-                };
+                plan = p;
                 continue;
             }
         }
@@ -362,7 +356,10 @@ fn bake_volume(
     let (lo, _) = bake.config.bounds();
     let mut file = VolumeFile::create(path, dims, lo.to_array(), scene.voxel_size(), generator)?;
     for (i, step) in plan.steps.iter().enumerate() {
-        scene.generate_density_at(ctx, step.first);
+        // The new scene generated its first window already.
+        if scene.window_first() != step.first {
+            scene.generate_density_at(ctx, step.first);
+        }
         let slab = scene.read_density(ctx)?;
         let y0 = (step.first - plan.first) as u32;
         file.write_slices(y0, (step.slices.start - step.first) as u32, &slab)?;
