@@ -9,25 +9,13 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::{poisson_directions, GpuContext, RenderTarget, Scene, SceneConfig};
+use cascades::gpu::{poisson_directions, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
 use cascades::volume::mc::{cpu_marching_cubes, Vertex};
 use cascades::volume::Volume;
 use common::*;
 use std::collections::BTreeMap;
-use std::sync::OnceLock;
-
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| match GpuContext::headless() {
-        Ok(c) => {
-            eprintln!("adapter: {}", c.adapter_name());
-            c
-        }
-        Err(e) => panic!("GPU tests need an adapter: {e}"),
-    })
-}
 
 fn scene_for(g: &Graph) -> Scene {
     let reg = registry();
@@ -928,4 +916,25 @@ fn a_cut_away_hides_the_rock_on_the_cameras_side_of_its_plane() {
         "cut through the middle {cut}, all of it {gone}"
     );
     assert!(mean_abs_error(&all, &half) > 1.0, "half the rock is left");
+}
+
+#[test]
+fn another_device_is_on_the_same_adapter_and_works_alone() {
+    let first = ctx();
+    let other = first.another().expect("a second device on the adapter");
+    assert_eq!(other.info.backend, first.info.backend);
+    assert_eq!(other.info.name, first.info.name);
+    // It computes on its own: the same density as the first device's scene.
+    let g = basis_graph([32, 32, 32]);
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    let params = c.layout.fill(&g, &reg, 0.0);
+    let cfg = SceneConfig::new(g.settings.dims);
+    let on_other = Scene::new(&other, &c, &lib, cfg, &params).unwrap();
+    let on_first = scene_for(&g);
+    assert_eq!(
+        on_other.read_density(&other).unwrap().data,
+        on_first.read_density(first).unwrap().data
+    );
 }

@@ -4,21 +4,12 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::{GpuContext, Scene, SceneConfig};
+use cascades::gpu::{Scene, SceneConfig};
 use cascades::graph::{self, subgraph, Graph, NodeId, PortRef};
 use cascades::nodes::ParamValue;
 use common::*;
 use proptest::prelude::*;
 use std::collections::BTreeSet;
-use std::sync::OnceLock;
-
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| match GpuContext::headless() {
-        Ok(c) => c,
-        Err(e) => panic!("GPU tests need an adapter: {e}"),
-    })
-}
 
 /// The density volume `g` makes, as raw samples.
 fn density(g: &Graph) -> Vec<f32> {

@@ -9,24 +9,12 @@ mod common;
 
 use cascades::compile;
 use cascades::gpu::swarm::{density_at, Dragonfly, Swarm, LODS};
-use cascades::gpu::{Camera, GpuContext, Layer, RenderTarget, Scene, SceneConfig};
+use cascades::gpu::{Camera, Layer, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph};
 use common::*;
 use glam::Vec3;
-use std::sync::OnceLock;
 
 const DT: f32 = 1.0 / 30.0;
-
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| match GpuContext::headless() {
-        Ok(c) => {
-            eprintln!("adapter: {}", c.adapter_name());
-            c
-        }
-        Err(e) => panic!("GPU tests need an adapter: {e}"),
-    })
-}
 
 /// The seed's rock in a small volume.
 fn rock(dims: [u32; 3]) -> Graph {

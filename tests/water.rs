@@ -8,21 +8,12 @@ mod common;
 
 use cascades::compile;
 use cascades::gpu::water::{self, Particle, ParticleKind, Water, WaterConfig, MAX_RATE};
-use cascades::gpu::{GpuContext, Layer, RenderTarget, Scene, SceneConfig, STEP_S};
+use cascades::gpu::{Layer, RenderTarget, Scene, SceneConfig, STEP_S};
 use cascades::graph::{self, Graph, Waterfall};
 use cascades::volume::{self, Volume};
 use common::*;
 use glam::Vec3;
 use std::collections::HashSet;
-use std::sync::OnceLock;
-
-fn ctx() -> &'static GpuContext {
-    static CTX: OnceLock<GpuContext> = OnceLock::new();
-    CTX.get_or_init(|| match GpuContext::headless() {
-        Ok(c) => c,
-        Err(e) => panic!("GPU tests need an adapter: {e}"),
-    })
-}
 
 const DIMS: [u32; 3] = [32, 48, 32];
 

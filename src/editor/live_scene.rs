@@ -229,6 +229,8 @@ pub struct LiveScene {
     pub quality: Quality,
     /// Whether rebuilds run in pieces over several frames (software adapters).
     pub progressive: bool,
+    /// Whether pictures are supersampled (off on software adapters: a quarter of the shading).
+    pub supersample: bool,
 }
 
 impl LiveScene {
@@ -265,6 +267,7 @@ impl LiveScene {
             stats: PreviewStats::default(),
             quality: Quality::Medium,
             progressive: false,
+            supersample: true,
         }
     }
 
@@ -339,10 +342,9 @@ impl LiveScene {
         if self.needs_device {
             return Err(GpuError::Lost("a new device is being made".into()));
         }
-        self.target = Some(
-            self.ctx
-                .guarded("preview picture", || RenderTarget::new(&self.ctx, size_px))?,
-        );
+        self.target = Some(self.ctx.guarded("preview picture", || {
+            RenderTarget::with_supersampling(&self.ctx, size_px, self.supersample)
+        })?);
         self.rendered = None;
         Ok(true)
     }
@@ -620,7 +622,8 @@ impl LiveScene {
         }
     }
 
-    /// Starts building the pipelines of `g.compiled` on a thread of its own.
+    /// Starts building the pipelines of `g.compiled` on a thread of its own (on this one where
+    /// the device cannot be shared: the result is taken the same way).
     fn start_build(&mut self, g: &GraphInputs, out: &mut Outcome) {
         let Some(scene) = self.scene.as_ref() else {
             return;
@@ -630,12 +633,19 @@ impl LiveScene {
         // a frame's.
         let job = if self.progressive { job.warmed() } else { job };
         let (send, done) = mpsc::channel();
-        let spawned = std::thread::Builder::new()
-            .name("preview pipelines".into())
-            .spawn(move || {
-                // Nobody listens when a newer scene or device came meanwhile.
-                let _ = send.send(job.build());
-            });
+        let spawned = if self.ctx.one_thread() {
+            // The device's calls wait for the build anyway (see `GpuContext::one_thread`).
+            let _ = send.send(job.build());
+            Ok(())
+        } else {
+            std::thread::Builder::new()
+                .name("preview pipelines".into())
+                .spawn(move || {
+                    // Nobody listens when a newer scene or device came meanwhile.
+                    let _ = send.send(job.build());
+                })
+                .map(drop)
+        };
         match spawned {
             Ok(_) => {
                 self.building = Some(PipelineBuild {

@@ -152,12 +152,13 @@ impl Preview {
             let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
             let mut live = LiveScene::new(ctx);
             if software {
-                // Interactive on a software adapter: a small volume, half-resolution pictures,
-                // plain shading, and rebuilds spread over frames.
+                // Interactive on a software adapter: a small volume, half-resolution pictures
+                // drawn without supersampling, plain shading, and rebuilds spread over frames.
                 p.volume = PreviewVolume::Draft;
                 p.render_scale = 0.5;
                 live.quality = Quality::Low;
                 live.progressive = true;
+                live.supersample = false;
             }
             p.unavailable = None;
             p.gpu = Some(Gpu {

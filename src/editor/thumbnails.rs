@@ -270,25 +270,35 @@ impl Thumbnails {
         }
     }
 
-    /// Compiles the graph with `key`'s nodes as probes and builds the stage, on a thread.
+    /// Compiles the graph with `key`'s nodes as probes and builds the stage, on a thread (on
+    /// this one where the device cannot be shared).
     fn start_build(&mut self, st: &mut EditorState, ctx: &GpuContext, key: Key) {
         let (doc, reg) = st.compile_input();
         let doc = doc.into_owned();
         let reg = reg.clone();
         let lib = st.shaders.clone();
+        let one_thread = ctx.one_thread();
         let ctx = ctx.clone();
         let nodes = key.1.clone();
         let config = SceneConfig::new(key.2);
         let (send, done) = mpsc::channel();
-        let spawned = std::thread::Builder::new()
-            .name("node thumbnails".into())
-            .spawn(move || {
-                let built = build_probe(&ctx, &doc, &reg, &lib, &nodes, &config);
-                // Nobody listens when a newer build or device came meanwhile.
-                let _ = send.send(built);
-            });
+        let build = move || {
+            let built = build_probe(&ctx, &doc, &reg, &lib, &nodes, &config);
+            // Nobody listens when a newer build or device came meanwhile.
+            let _ = send.send(built);
+        };
+        let spawned = if one_thread {
+            // The device's calls wait for the build anyway (see `GpuContext::one_thread`).
+            build();
+            Ok(())
+        } else {
+            std::thread::Builder::new()
+                .name("node thumbnails".into())
+                .spawn(build)
+                .map(drop)
+        };
         match spawned {
-            Ok(_) => self.building = Some(Build { key, done }),
+            Ok(()) => self.building = Some(Build { key, done }),
             Err(e) => {
                 self.failed = Some(key);
                 st.report(thumbnail_error(e.to_string()));

@@ -190,22 +190,57 @@ impl fmt::Debug for GpuContext {
 impl GpuContext {
     /// A headless device on the best adapter (`WGPU_BACKEND` = vulkan, gl, metal, dx12 honoured).
     pub fn headless() -> Result<Self, GpuError> {
-        pollster::block_on(Self::headless_async())
+        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        pollster::block_on(Self::headless_async(desc, None))
     }
 
-    async fn headless_async() -> Result<Self, GpuError> {
-        let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    /// A headless device of its own on an adapter like this context's (same backend, same
+    /// name where there is one), for work on another thread where [`Self::one_thread`] says the
+    /// device cannot be shared.
+    pub fn another(&self) -> Result<Self, GpuError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+        desc.backends = wgpu::Backends::from(self.info.backend);
+        pollster::block_on(Self::headless_async(desc, Some(&self.info.name)))
+    }
+
+    /// Whether this device must be used from one thread at a time for long work. wgpu's GL
+    /// backend runs every call on one GL context behind a lock that panics after 6 s of
+    /// waiting, and a software GL runs a dispatch or compiles a shader inside it: a second
+    /// thread on the device would wait for the first anyway, and can panic. Work meant for a
+    /// worker thread runs on the calling thread there, or on [`Self::another`] device.
+    pub fn one_thread(&self) -> bool {
+        self.info.backend == wgpu::Backend::Gl
+    }
+
+    async fn headless_async(
+        desc: wgpu::InstanceDescriptor,
+        like: Option<&str>,
+    ) -> Result<Self, GpuError> {
         let backends = desc.backends;
         let instance = wgpu::Instance::new(desc);
-        let adapter = instance
-            .request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::from_env()
-                    .unwrap_or(wgpu::PowerPreference::HighPerformance),
-                force_fallback_adapter: false,
-                compatible_surface: None,
-            })
-            .await
-            .map_err(|e| GpuError::NoAdapter(format!(" (backends {backends:?}: {e})")))?;
+        let same_name = match like {
+            Some(name) => instance
+                .enumerate_adapters(backends)
+                .await
+                .into_iter()
+                .find(|a| a.get_info().name == name),
+            None => None,
+        };
+        let adapter = match same_name {
+            Some(a) => Ok(a),
+            None => {
+                instance
+                    .request_adapter(&wgpu::RequestAdapterOptions {
+                        power_preference: wgpu::PowerPreference::from_env()
+                            .unwrap_or(wgpu::PowerPreference::HighPerformance),
+                        force_fallback_adapter: false,
+                        compatible_surface: None,
+                    })
+                    .await
+            }
+        };
+        let adapter =
+            adapter.map_err(|e| GpuError::NoAdapter(format!(" (backends {backends:?}: {e})")))?;
         let wanted = wgpu::Features::FLOAT32_FILTERABLE | wgpu::Features::TIMESTAMP_QUERY;
         let features = adapter.features() & wanted;
         let limits = adapter.limits();

@@ -5,8 +5,11 @@
 )]
 
 use cascades::compile::shaders::ShaderLibrary;
+use cascades::gpu::GpuContext;
 use cascades::nodes::NodeRegistry;
+use std::cell::OnceCell;
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 pub fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -28,6 +31,30 @@ pub fn presets() -> Vec<PathBuf> {
         .collect();
     v.sort();
     v
+}
+
+/// The GPU device of this test. One serves every test thread, except on a device that
+/// cannot be shared between threads doing long work (wgpu's GL backend: see
+/// `GpuContext::one_thread`), where each test thread has its own, kept to the end of the run
+/// (the harness runs each test on a thread of its own). Panics without an adapter: GPU tests
+/// fail, never skip.
+pub fn ctx() -> &'static GpuContext {
+    fn new_device() -> GpuContext {
+        GpuContext::headless().unwrap_or_else(|e| panic!("GPU tests need an adapter: {e}"))
+    }
+    static SHARED: OnceLock<GpuContext> = OnceLock::new();
+    thread_local! {
+        static OWN: OnceCell<&'static GpuContext> = const { OnceCell::new() };
+    }
+    let shared = SHARED.get_or_init(|| {
+        let c = new_device();
+        eprintln!("adapter: {}", c.adapter_name());
+        c
+    });
+    if !shared.one_thread() {
+        return shared;
+    }
+    OWN.with(|own| *own.get_or_init(|| Box::leak(Box::new(new_device()))))
 }
 
 /// A fresh empty folder under the system temp dir.

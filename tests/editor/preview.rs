@@ -162,6 +162,10 @@ fn the_preview_steps_water_and_swarm_on_a_draft_volume() {
     h.step();
     settle(&mut h);
     assert_eq!(h.state().preview.swarm_count(), 64);
+    // On the software adapter the half-resolution pictures are drawn without supersampling.
+    let live = h.state().preview.live().unwrap();
+    assert_eq!(live.ctx().info.device_type, wgpu::DeviceType::Cpu);
+    assert_eq!(live.target().unwrap().samples_per_axis(), 1);
     // A click's ray, straight down onto the sphere: one density read-back, one waterfall.
     h.state_mut()
         .preview

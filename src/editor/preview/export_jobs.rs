@@ -122,9 +122,21 @@ impl Preview {
         let (tx, done) = channel();
         let what = format!("{} {}", kind.label(), path.display());
         std::thread::spawn(move || {
-            let r = export_on_gpu(
-                &ctx, &compiled, &shaders, &params, dims, kind, &path, &source,
-            );
+            // A device that cannot be shared (see `GpuContext::one_thread`) bakes on one of
+            // its own, so the preview keeps drawing.
+            let own = if ctx.one_thread() {
+                ctx.another().map(Some)
+            } else {
+                Ok(None)
+            };
+            let r = own
+                .map_err(|e| format!("no device for the export: {e}"))
+                .and_then(|own| {
+                    let ctx = own.as_ref().unwrap_or(&ctx);
+                    export_on_gpu(
+                        ctx, &compiled, &shaders, &params, dims, kind, &path, &source,
+                    )
+                });
             let _ = tx.send(r);
         });
         self.jobs.job = Some(Job {

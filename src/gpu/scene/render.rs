@@ -176,16 +176,28 @@ pub struct RenderTarget {
     pub depth_view: wgpu::TextureView,
     /// Width, height of the picture.
     pub size: [u32; 2],
-    /// `None` where the picture is drawn directly (a size the adapter cannot double).
+    /// `None` where the picture is drawn directly (asked so, or a size the adapter cannot
+    /// double).
     supersampled: Option<Supersampled>,
 }
 
 impl RenderTarget {
-    /// A target of `size`; a size beyond the adapter's 2D limit (or of 0 pixels) is refused.
+    /// A supersampled target of `size`; a size beyond the adapter's 2D limit (or of 0 pixels)
+    /// is refused.
     pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
+        Self::with_supersampling(ctx, size, true)
+    }
+
+    /// [`Self::new`], drawn directly (one sample a pixel, a quarter of the shading) unless
+    /// `supersample`.
+    pub fn with_supersampling(
+        ctx: &GpuContext,
+        size: [u32; 2],
+        supersample: bool,
+    ) -> Result<Self, GpuError> {
         Self::check_size(&ctx.device.limits(), size)?;
         let what = format!("a {}x{} picture", size[0], size[1]);
-        ctx.guarded(&what, || Self::allocate(ctx, size))
+        ctx.guarded(&what, || Self::allocate(ctx, size, supersample))
     }
 
     /// Whether an adapter with `limits` renders pictures of `size` (call it before any GPU
@@ -211,13 +223,10 @@ impl RenderTarget {
         }
     }
 
-    fn allocate(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
+    fn allocate(ctx: &GpuContext, size: [u32; 2], supersample: bool) -> Result<Self, GpuError> {
         let max = ctx.device.limits().max_texture_dimension_2d;
-        let factor = if size.iter().all(|s| s.saturating_mul(SUPERSAMPLE) <= max) {
-            SUPERSAMPLE
-        } else {
-            1
-        };
+        let fits = size.iter().all(|s| s.saturating_mul(SUPERSAMPLE) <= max);
+        let factor = if supersample && fits { SUPERSAMPLE } else { 1 };
         let tex = |format, usage, label, factor: u32| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
