@@ -47,6 +47,8 @@ pub fn editor_frames(
             frames: editor::FrameTimes {
                 idle_ms: round3(t.idle_ms),
                 orbit_ms: round3(t.orbit_ms),
+                paused_ms: round3(t.paused_ms),
+                paused_orbit_ms: round3(t.paused_orbit_ms),
                 param_frame_ms: round3(t.param_frame_ms),
                 param_to_mesh_ms: round3(t.param_to_mesh_ms),
                 topology_frame_ms: round3(t.topology_frame_ms),

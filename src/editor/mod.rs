@@ -151,10 +151,16 @@ pub fn with_scene_device(setup: egui_wgpu::WgpuSetup) -> egui_wgpu::WgpuSetup {
 /// field is a field of `cascades bench --editor`'s JSON line.
 #[derive(Debug, Clone, Copy, Default, serde::Serialize)]
 pub struct FrameTimes {
-    /// Nothing changes: UI and tessellation only.
+    /// Nothing changes but the playing preview: UI and tessellation, the water and swarm
+    /// stepped and a new picture.
     pub idle_ms: f64,
-    /// The camera orbits: plus a render of the preview.
+    /// The camera orbits: the same, from a new view.
     pub orbit_ms: f64,
+    /// The preview paused, nothing changes: UI and tessellation only.
+    pub paused_ms: f64,
+    /// The preview paused, the camera orbits: plus a new picture (so `idle_ms` less this is
+    /// the water's and swarm's step).
+    pub paused_orbit_ms: f64,
     /// A param changes: the longest frame until the new mesh is drawn.
     pub param_frame_ms: f64,
     /// A param changes: from the edit until the new mesh is drawn (one frame on a GPU; several
@@ -215,6 +221,18 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
             })
             .collect(),
     );
+    let playing = app.preview.playing;
+    app.preview.playing = false;
+    let paused_ms = median((0..n).map(|_| frame(app)).collect());
+    let paused_orbit_ms = median(
+        (0..n)
+            .map(|_| {
+                app.preview.camera.orbit(0.02, 0.0);
+                frame(app)
+            })
+            .collect(),
+    );
+    app.preview.playing = playing;
     // The first param of the first emitted node, nudged back and forth.
     let param = app
         .state
@@ -262,6 +280,8 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     FrameTimes {
         idle_ms,
         orbit_ms,
+        paused_ms,
+        paused_orbit_ms,
         param_frame_ms: pick(&param_runs, true),
         param_to_mesh_ms: pick(&param_runs, false),
         topology_frame_ms: pick(&topo_runs, true),

@@ -342,3 +342,31 @@ fn a_param_edit_that_grows_the_surface_grows_the_preview_mesh() {
         "{stats:?}"
     );
 }
+
+#[test]
+fn frame_measurements_cover_the_paused_preview_and_leave_it_playing() {
+    let render_state = cascades::editor::headless_render_state().expect("a headless adapter");
+    let st = state_with("frame-times", small_graph());
+    let mut app = EditorApp::new(st, Some(render_state));
+    assert!(app.preview.playing);
+    let renders = app.preview.stats.renders;
+    let t = cascades::editor::measure_frames(&mut app, [900.0, 600.0], 2);
+    let all = [
+        t.idle_ms,
+        t.orbit_ms,
+        t.paused_ms,
+        t.paused_orbit_ms,
+        t.param_frame_ms,
+        t.param_to_mesh_ms,
+        t.topology_frame_ms,
+        t.topology_to_mesh_ms,
+    ];
+    assert!(all.iter().all(|ms| ms.is_finite() && *ms > 0.0), "{t:?}");
+    assert!(app.preview.playing, "the preview plays again afterwards");
+    // Every orbit, paused or not, drew a new picture.
+    assert!(
+        app.preview.stats.renders >= renders + 4,
+        "{:?}",
+        app.preview.stats
+    );
+}
