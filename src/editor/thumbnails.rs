@@ -11,8 +11,10 @@
 //! the top level of the graph has thumbnails (inside a group none are drawn).
 //!
 //! The pictures come from the GPU, from the same compiler: one extra stage compiled with the
-//! shown nodes as probes ([`crate::compile::probe`]) on the preview's device. A topology edit,
-//! or another set of shown nodes, compiles and builds that stage on a thread of its own (the
+//! shown nodes as probes ([`crate::compile::probe`]) on the preview's device (on wgpu's GL
+//! backend, whose devices cannot be shared between threads doing long work, on a device of
+//! their own, left alone by the frame while a stage is built for it). A topology edit, or
+//! another set of shown nodes, compiles and builds that stage on a thread of its own (the
 //! last pictures stay meanwhile); a param edit only rewrites its parameter buffer and runs the
 //! grid again. On a software adapter the grid runs a band of rows at a time within
 //! [`BUDGET_MS`] a frame (bands sized by what a row cost so far); the values come back through
@@ -76,6 +78,14 @@ pub struct Thumbnails {
     failed: Option<Key>,
     /// The device the stage runs on belongs to this many preview device resets.
     resets: u64,
+    /// Where the preview's device cannot be shared between threads (`GpuContext::one_thread`),
+    /// a device of the thumbnails' own, so a stage can be built on a thread without holding up
+    /// the window: the frame leaves it alone while a build is under way.
+    own: Option<GpuContext>,
+    /// Stages replaced while a build had the own device, dropped once it is done.
+    retired: Vec<NodeProbe>,
+    /// Whether making the own device failed (told once).
+    own_failed: bool,
     seen_params: Option<u64>,
     /// Rows of the grid run since the params last changed.
     rows_done: u32,
@@ -134,6 +144,11 @@ impl Thumbnails {
             .collect()
     }
 
+    /// Whether the stage runs on a device of the thumbnails' own (see `own`).
+    pub fn on_own_device(&self) -> bool {
+        self.own.is_some()
+    }
+
     /// The picture of `node`, once there is one (its last, while a new one is computed).
     pub fn texture(&self, node: NodeId) -> Option<egui::TextureId> {
         self.textures.get(&node).map(egui::TextureHandle::id)
@@ -181,28 +196,35 @@ impl Thumbnails {
         let shown = self.shown_nodes(st);
         if shown.is_empty() {
             // Nothing to compute: the stage and the pictures go.
-            self.probe = None;
-            self.built = None;
-            self.building = None;
+            self.drop_stage();
             self.textures.clear();
             self.pictures.clear();
             return;
         }
-        let Some((ctx, resets)) = gpu else {
+        let Some((preview, resets)) = gpu else {
             return;
         };
-        if resets != self.resets || ctx.lost().is_some() {
+        let Some(ctx) = self.device(st, preview) else {
+            return;
+        };
+        let on_own = self.own.is_some();
+        // A new preview device drops the stage, unless it runs on the thumbnails' own.
+        if (!on_own && resets != self.resets) || ctx.lost().is_some() {
             self.resets = resets;
-            self.probe = None;
-            self.built = None;
-            self.building = None;
+            self.drop_stage();
             self.failed = None;
-        }
-        if ctx.lost().is_some() {
+            if on_own {
+                self.own = None; // lost: a new one next frame
+            }
             return;
         }
         let key: Key = (st.compiled_revision, shown, st.graph.settings.dims);
-        self.sync_build(st, ctx, key);
+        self.sync_build(st, &ctx, key);
+        if on_own && self.building.is_some() {
+            // The build's thread has the device; the last pictures stay.
+            return;
+        }
+        self.retired.clear();
         let Some(probe) = self.probe.as_mut() else {
             return;
         };
@@ -229,6 +251,51 @@ impl Thumbnails {
             Some(Ok(values)) => self.show(ui, &values),
             Some(Err(e)) => st.report(thumbnail_error(e.to_string())),
             None => {}
+        }
+    }
+
+    /// The device the stage runs on: the preview's `preview`, or the thumbnails' own where
+    /// the preview's cannot be shared (made on first need; `None` after reporting why not).
+    fn device(&mut self, st: &mut EditorState, preview: &GpuContext) -> Option<GpuContext> {
+        if !preview.one_thread() {
+            self.own = None;
+            return Some(preview.clone());
+        }
+        if self.own.is_none() {
+            match preview.another() {
+                Ok(own) => self.own = Some(own),
+                Err(e) => {
+                    if !self.own_failed {
+                        self.own_failed = true;
+                        st.report(thumbnail_error(format!(
+                            "no device for the thumbnails: {e}"
+                        )));
+                    }
+                    return None;
+                }
+            }
+        }
+        self.own.clone()
+    }
+
+    /// Lets the stage and its build go. A build under way on the own device is let finish
+    /// (its thread has the device until then; its result is not wanted), and a stage is
+    /// dropped only when no build has that device.
+    fn drop_stage(&mut self) {
+        self.built = None;
+        let parked = self.own.is_some() && self.building.is_some();
+        if parked {
+            self.retired.extend(self.probe.take());
+            if let Some(build) = &self.building {
+                if !matches!(build.done.try_recv(), Err(mpsc::TryRecvError::Empty)) {
+                    self.building = None;
+                    self.retired.clear();
+                }
+            }
+        } else {
+            self.probe = None;
+            self.building = None;
+            self.retired.clear();
         }
     }
 
@@ -270,35 +337,25 @@ impl Thumbnails {
         }
     }
 
-    /// Compiles the graph with `key`'s nodes as probes and builds the stage, on a thread (on
-    /// this one where the device cannot be shared).
+    /// Compiles the graph with `key`'s nodes as probes and builds the stage, on a thread.
     fn start_build(&mut self, st: &mut EditorState, ctx: &GpuContext, key: Key) {
         let (doc, reg) = st.compile_input();
         let doc = doc.into_owned();
         let reg = reg.clone();
         let lib = st.shaders.clone();
-        let one_thread = ctx.one_thread();
         let ctx = ctx.clone();
         let nodes = key.1.clone();
         let config = SceneConfig::new(key.2);
         let (send, done) = mpsc::channel();
-        let build = move || {
-            let built = build_probe(&ctx, &doc, &reg, &lib, &nodes, &config);
-            // Nobody listens when a newer build or device came meanwhile.
-            let _ = send.send(built);
-        };
-        let spawned = if one_thread {
-            // The device's calls wait for the build anyway (see `GpuContext::one_thread`).
-            build();
-            Ok(())
-        } else {
-            std::thread::Builder::new()
-                .name("node thumbnails".into())
-                .spawn(build)
-                .map(drop)
-        };
+        let spawned = std::thread::Builder::new()
+            .name("node thumbnails".into())
+            .spawn(move || {
+                let built = build_probe(&ctx, &doc, &reg, &lib, &nodes, &config);
+                // Nobody listens when a newer build or device came meanwhile.
+                let _ = send.send(built);
+            });
         match spawned {
-            Ok(()) => self.building = Some(Build { key, done }),
+            Ok(_) => self.building = Some(Build { key, done }),
             Err(e) => {
                 self.failed = Some(key);
                 st.report(thumbnail_error(e.to_string()));

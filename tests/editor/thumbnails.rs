@@ -58,6 +58,12 @@ fn thumbnails_toggle_per_node_and_for_all_and_follow_a_param_edit() {
     h.run();
     assert_eq!(thumbs(&h).builds, 1);
     assert!(thumbs(&h).pictures >= 1);
+    // On a device that cannot be shared between threads (GL), a device of their own.
+    let preview_one_thread = h.state().preview.live().unwrap().ctx().one_thread();
+    assert_eq!(
+        h.state().view.thumbnails.on_own_device(),
+        preview_one_thread
+    );
     assert!(h.state().view.thumbnails.texture(SPHERE).is_some());
     assert!(h.state().view.thumbnails.picture(BOX).is_none());
     let (rock, all) = rock_pixels(&h, SPHERE);
