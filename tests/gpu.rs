@@ -938,3 +938,35 @@ fn another_device_is_on_the_same_adapter_and_works_alone() {
         on_first.read_density(first).unwrap().data
     );
 }
+
+#[test]
+fn culling_back_faces_keeps_a_closed_rock_and_opens_one_cut_by_the_volume() {
+    let sphere = {
+        let mut g = Graph::new("sphere");
+        g.settings.dims = [40, 40, 40];
+        let s = g.add("sphere");
+        g.nodes
+            .get_mut(&s)
+            .unwrap()
+            .params
+            .insert("radius".into(), ParamValue::Scalar(0.6));
+        let out = g.add("density_output");
+        g.connect(PortRef::new(s, "d"), PortRef::new(out, "density"));
+        g
+    };
+    let pictures = |g: &Graph| {
+        let mut s = scene_for(g);
+        let target = RenderTarget::new(ctx(), [160, 120]).unwrap();
+        let camera = s.framing_camera();
+        let drawn = target.render_image(ctx(), &s, &camera).unwrap();
+        s.cull_back_faces = true;
+        let culled = target.render_image(ctx(), &s, &camera).unwrap();
+        (drawn, culled)
+    };
+    // Every triangle of a closed surface faces out: culling drops only hidden ones.
+    let (drawn, culled) = pictures(&sphere);
+    assert_eq!(mean_abs_error(&drawn, &culled), 0.0);
+    // Rock cut open by the volume's sides shows its inside unless culled.
+    let (drawn, culled) = pictures(&basis_graph([40, 40, 40]));
+    assert!(mean_abs_error(&drawn, &culled) > 0.0);
+}

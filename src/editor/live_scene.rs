@@ -231,6 +231,9 @@ pub struct LiveScene {
     pub progressive: bool,
     /// Whether pictures are supersampled (off on software adapters: a quarter of the shading).
     pub supersample: bool,
+    /// Whether the rock's back faces are culled, for scenes made from now on (on software
+    /// adapters: see `Scene::cull_back_faces`).
+    pub cull_back_faces: bool,
 }
 
 impl LiveScene {
@@ -268,6 +271,7 @@ impl LiveScene {
             quality: Quality::Medium,
             progressive: false,
             supersample: true,
+            cull_back_faces: false,
         }
     }
 
@@ -561,6 +565,7 @@ impl LiveScene {
             Ok(mut scene) => {
                 self.failed = None;
                 scene.quality = self.quality;
+                scene.cull_back_faces = self.cull_back_faces;
                 self.stats.pipelines_ms = t.elapsed().as_secs_f64() * 1e3;
                 self.stats.pipeline_builds += 1;
                 // Scene::new ran every stage already.

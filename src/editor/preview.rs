@@ -153,12 +153,14 @@ impl Preview {
             let mut live = LiveScene::new(ctx);
             if software {
                 // Interactive on a software adapter: a small volume, half-resolution pictures
-                // drawn without supersampling, plain shading, and rebuilds spread over frames.
+                // drawn without supersampling or the rock's back faces, plain shading, and
+                // rebuilds spread over frames.
                 p.volume = PreviewVolume::Draft;
                 p.render_scale = 0.5;
                 live.quality = Quality::Low;
                 live.progressive = true;
                 live.supersample = false;
+                live.cull_back_faces = true;
             }
             p.unavailable = None;
             p.gpu = Some(Gpu {

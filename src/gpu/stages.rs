@@ -262,6 +262,9 @@ pub struct GraphPipelines {
     /// shaders/rock.wgsl); built on first use. Without it the displacement code would cost
     /// software adapters, which run both sides of a branch, at every quality.
     rock_high: std::cell::OnceCell<Option<wgpu::RenderPipeline>>,
+    /// At low and medium quality with back faces culled (the software preview's: about half
+    /// the triangles set up); built on first use.
+    rock_culled: std::cell::OnceCell<Option<wgpu::RenderPipeline>>,
     rock_source: String,
 }
 
@@ -278,6 +281,7 @@ fn rock_pipeline(
     l: &Layouts,
     source: &str,
     displacement: bool,
+    cull_back_faces: bool,
 ) -> Result<wgpu::RenderPipeline, GpuError> {
     render_pipeline_with(
         ctx,
@@ -290,7 +294,10 @@ fn rock_pipeline(
             Some(&l.rock_textures),
         ],
         &[ROCK_VERTEX],
-        Output::OPAQUE,
+        Output {
+            cull_back_faces,
+            ..Output::OPAQUE
+        },
         &[("DISPLACEMENT", if displacement { 1.0 } else { 0.0 })],
     )
 }
@@ -429,28 +436,39 @@ impl GraphPipelines {
                 &[Some(&l.density), Some(&l.params)],
                 "main",
             )?,
-            rock: rock_pipeline(ctx, l, &rock_source, false)?,
+            rock: rock_pipeline(ctx, l, &rock_source, false, false)?,
             rock_high: Default::default(),
+            rock_culled: Default::default(),
             rock_source,
         })
     }
 
-    /// The rock renderer for `quality` (the high one is built on first use; should that fail,
-    /// the medium one draws, with a warning).
-    pub fn rock(&self, ctx: &GpuContext, l: &Layouts, quality: Quality) -> &wgpu::RenderPipeline {
-        if quality != Quality::High {
-            return &self.rock;
-        }
-        self.rock_high
-            .get_or_init(|| match rock_pipeline(ctx, l, &self.rock_source, true) {
+    /// The rock renderer for `quality`, with back faces culled if `cull_back_faces` (at low
+    /// and medium quality). The high one and the culled one are built on first use; should
+    /// that fail, the medium one draws, with a warning.
+    pub fn rock(
+        &self,
+        ctx: &GpuContext,
+        l: &Layouts,
+        quality: Quality,
+        cull_back_faces: bool,
+    ) -> &wgpu::RenderPipeline {
+        let (cell, displacement, cull, what) = match (quality, cull_back_faces) {
+            (Quality::High, _) => (&self.rock_high, true, false, "high-quality"),
+            (_, true) => (&self.rock_culled, false, true, "culled"),
+            (_, false) => return &self.rock,
+        };
+        cell.get_or_init(
+            || match rock_pipeline(ctx, l, &self.rock_source, displacement, cull) {
                 Ok(p) => Some(p),
                 Err(e) => {
-                    log::warn!("high-quality rock renderer: {e}; drawing medium quality");
+                    log::warn!("{what} rock renderer: {e}; drawing medium quality");
                     None
                 }
-            })
-            .as_ref()
-            .unwrap_or(&self.rock)
+            },
+        )
+        .as_ref()
+        .unwrap_or(&self.rock)
     }
 }
 
@@ -467,12 +485,14 @@ pub(super) enum Depth {
     TestWrite,
 }
 
-/// The colour target and depth use of a render pipeline.
+/// The colour target, depth use and face culling of a render pipeline.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Output {
     pub format: wgpu::TextureFormat,
     pub blend: Option<wgpu::BlendState>,
     pub depth: Depth,
+    /// Whether triangles facing away (clockwise on screen) are dropped.
+    pub cull_back_faces: bool,
 }
 
 impl Output {
@@ -481,6 +501,7 @@ impl Output {
         format: COLOR_FORMAT,
         blend: None,
         depth: Depth::TestWrite,
+        cull_back_faces: false,
     };
 }
 
@@ -537,7 +558,7 @@ pub(super) fn render_pipeline_with(
                 },
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
+                    cull_mode: output.cull_back_faces.then_some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: depth,

@@ -451,6 +451,7 @@ impl Water {
                 format: COLOR_FORMAT,
                 blend: Some(wgpu::BlendState::ALPHA_BLENDING),
                 depth: Depth::Test,
+                cull_back_faces: false,
             },
         )?;
         let max = wgpu::BlendComponent {
@@ -471,6 +472,7 @@ impl Water {
                     alpha: max,
                 }),
                 depth: Depth::None,
+                cull_back_faces: false,
             },
         )?;
         // One pair around the simulation and wetness passes.

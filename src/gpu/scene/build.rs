@@ -518,6 +518,7 @@ impl Scene {
             timestamps,
             memory_bytes,
             quality: Quality::default(),
+            cull_back_faces: false,
             cut: None,
             time_s: 0.0,
             cfg,

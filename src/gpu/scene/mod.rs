@@ -336,6 +336,9 @@ pub struct Scene {
     memory_bytes: u64,
     /// Rendering quality.
     pub quality: Quality,
+    /// Whether the rock's back faces are culled: about half the triangles set up, for software
+    /// adapters; where the rock meets the volume's sides its cut-open inside is then not drawn.
+    pub cull_back_faces: bool,
     /// A cut-away through the volume, if any: the rock, water and dragonflies on the camera's
     /// side of the plane are not drawn, so tunnels and caves show.
     pub cut: Option<Cut>,

@@ -25,6 +25,7 @@ pub struct GraphJob {
     compiled: CompiledGraph,
     lib: ShaderLibrary,
     quality: Quality,
+    cull_back_faces: bool,
     /// The scene's volume dims, for [`GraphJob::warmed`].
     dims: [u32; 3],
     warm: bool,
@@ -58,13 +59,14 @@ impl GraphJob {
     }
 
     /// Builds the pipelines (on the calling thread: validation errors are caught in that
-    /// thread's error scopes). At high quality the displacement renderer is built too, so the
-    /// first frame after the swap does not build it.
+    /// thread's error scopes). At high quality the displacement renderer is built too, and
+    /// the culled one where the scene culls back faces, so the first frame after the swap
+    /// does not build it.
     pub fn build(self) -> Result<BuiltGraph, GpuError> {
         let t = Instant::now();
         let graph = GraphPipelines::new(&self.ctx, &self.lib, &self.layouts, &self.compiled)?;
-        if self.quality == Quality::High {
-            graph.rock(&self.ctx, &self.layouts, Quality::High);
+        if self.quality == Quality::High || self.cull_back_faces {
+            graph.rock(&self.ctx, &self.layouts, self.quality, self.cull_back_faces);
         }
         // Buffer outputs (GL) would need scratch buffers instead; the drivers this is for
         // write textures.
@@ -152,6 +154,7 @@ impl Scene {
             compiled: compiled.clone(),
             lib: lib.clone(),
             quality: self.quality,
+            cull_back_faces: self.cull_back_faces,
             dims: self.cfg.dims,
             warm: false,
         }

@@ -138,7 +138,10 @@ impl Scene {
         pass.set_pipeline(&self.fixed.sky);
         pass.set_bind_group(0, &self.frame_bg, &[]);
         pass.draw(0..3, 0..1);
-        pass.set_pipeline(self.graph.rock(ctx, &self.layouts, self.quality));
+        pass.set_pipeline(
+            self.graph
+                .rock(ctx, &self.layouts, self.quality, self.cull_back_faces),
+        );
         pass.set_bind_group(0, &self.frame_bg, &[]);
         pass.set_bind_group(1, &self.params_bg, &[]);
         pass.set_bind_group(2, &self.wet_bg, &[]);
@@ -304,6 +307,7 @@ impl RenderTarget {
                 format: COLOR_FORMAT,
                 blend: None,
                 depth: Depth::None,
+                cull_back_faces: false,
             },
         )?;
         let bind_group = ctx.device.create_bind_group(&wgpu::BindGroupDescriptor {
