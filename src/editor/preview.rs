@@ -440,7 +440,12 @@ impl Preview {
     pub fn update(&mut self, st: &mut EditorState) {
         self.apply_marker_edits(st);
         self.check_window(st);
-        let config = self.volume.config(st.graph.settings.dims);
+        let mut config = self.volume.config(st.graph.settings.dims);
+        if self.progressive() {
+            // On a software adapter the texels beside rock are interpolated at any volume:
+            // their march would make each rebuild of the graph's volume 2.5 times longer.
+            config.march_surface = false;
+        }
         let Some(gpu) = self.gpu.as_mut() else {
             return;
         };

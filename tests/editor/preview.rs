@@ -211,6 +211,13 @@ fn the_preview_steps_water_and_swarm_on_a_draft_volume() {
     h.step();
     assert!(h.state().preview.water_stats().unwrap().particles <= 64);
     assert!(h.state().state.last_error.is_none());
+    // The graph's own volume on the software adapter: its dims, without the surface march.
+    h.state_mut().preview.volume = PreviewVolume::Graph;
+    h.step();
+    settle(&mut h);
+    let config = h.state().preview.live().unwrap().config().unwrap().clone();
+    assert_eq!(config.dims, h.state().state.graph.settings.dims);
+    assert!(!config.march_surface);
 }
 
 #[test]
