@@ -212,26 +212,21 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         v.get(v.len() / 2).copied().unwrap_or(0.0)
     };
     let n = runs.max(1);
-    let idle_ms = median((0..n).map(|_| frame(app)).collect());
-    let orbit_ms = median(
-        (0..n)
+    // Nothing changes, then the camera orbits: medians of `n` frames each.
+    let still_and_orbiting = |app: &mut EditorApp| {
+        let still = median((0..n).map(|_| frame(app)).collect());
+        let orbiting = (0..n)
             .map(|_| {
                 app.preview.camera.orbit(0.02, 0.0);
                 frame(app)
             })
-            .collect(),
-    );
+            .collect();
+        (still, median(orbiting))
+    };
+    let (idle_ms, orbit_ms) = still_and_orbiting(app);
     let playing = app.preview.playing;
     app.preview.playing = false;
-    let paused_ms = median((0..n).map(|_| frame(app)).collect());
-    let paused_orbit_ms = median(
-        (0..n)
-            .map(|_| {
-                app.preview.camera.orbit(0.02, 0.0);
-                frame(app)
-            })
-            .collect(),
-    );
+    let (paused_ms, paused_orbit_ms) = still_and_orbiting(app);
     app.preview.playing = playing;
     // The first param of the first emitted node, nudged back and forth.
     let param = app
