@@ -174,7 +174,8 @@ impl EditorApp {
             self.view.ui(ui, &mut self.state);
             // Every edit of this frame is in: bring the GPU up to date and redraw the picture
             // before egui paints the frame.
-            self.preview.update(&mut self.state);
+            self.preview
+                .update(&mut self.state, t0.elapsed().as_secs_f64() * 1e3);
             let gpu = self
                 .preview
                 .gpu_context()

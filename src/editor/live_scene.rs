@@ -156,9 +156,11 @@ impl Outcome {
 /// Seconds between attempts to make a new device when the last one failed.
 const DEVICE_RETRY_S: f64 = 2.0;
 
-/// Wall milliseconds of stage work one frame of a rebuild spread over frames aims at (software
-/// adapters): with the window's own work such a frame costs about what an idle one does, which
-/// renders a picture and steps the water instead.
+/// Wall milliseconds of the window's own work (its UI, before the preview) and stage work
+/// together that one frame of a rebuild spread over frames aims at (software adapters): such a
+/// frame then costs about what an idle one does, which renders a picture and steps the water
+/// instead. The pieces get what the UI left (at least one band), so a large graph's longer UI
+/// frames take smaller pieces.
 const PIECE_BUDGET_MS: f64 = 40.0;
 
 /// Slices a band of density or lighting is a multiple of: the height of the stages' workgroups
@@ -484,7 +486,7 @@ impl LiveScene {
         size_px: [u32; 2],
     ) -> Outcome {
         let mut out = Outcome::default();
-        self.sync_graph(graph, &mut out);
+        self.sync_graph(graph, 0.0, &mut out);
         if !self.needs_device {
             if let Err(e) = self.ensure_target(size_px) {
                 out.gpu("preview picture", e);
@@ -497,7 +499,8 @@ impl LiveScene {
     /// Brings the rock up to date with the graph: a new scene when the volume changes, new
     /// pipelines after a recompile (started on a thread, swapped in by a later update), the
     /// parameter buffer and a rebuild after a param edit, and this frame's piece of a rebuild.
-    pub fn sync_graph(&mut self, g: &GraphInputs, out: &mut Outcome) {
+    /// `ui_ms`: what the frame's UI took before this call (it counts against the piece's budget).
+    pub fn sync_graph(&mut self, g: &GraphInputs, ui_ms: f64, out: &mut Outcome) {
         if std::mem::take(&mut self.picture_due) {
             self.stale = true;
         }
@@ -521,7 +524,7 @@ impl LiveScene {
         if !out.new_scene {
             self.sync_params(g);
         }
-        self.run_pending();
+        self.run_pending(ui_ms);
     }
 
     /// The rest of a frame, once the rock is in: the layers follow the graph, the water and
@@ -711,16 +714,16 @@ impl LiveScene {
     }
 
     /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), on a
-    /// software adapter pieces of about [`PIECE_BUDGET_MS`] together, so the window keeps
-    /// answering while the rock is rebuilt.
-    fn run_pending(&mut self) {
+    /// software adapter pieces of about [`PIECE_BUDGET_MS`] together, less the `ui_ms` the
+    /// frame's UI took, so the window keeps answering while the rock is rebuilt.
+    fn run_pending(&mut self, ui_ms: f64) {
         if self.scene.is_none() || self.pending.is_empty() {
             return;
         }
         let frame = Instant::now();
         let mut first = true;
         loop {
-            let left_ms = PIECE_BUDGET_MS - frame.elapsed().as_secs_f64() * 1e3;
+            let left_ms = PIECE_BUDGET_MS - ui_ms - frame.elapsed().as_secs_f64() * 1e3;
             let piece = if self.progressive {
                 self.next_piece(left_ms, first)
             } else {

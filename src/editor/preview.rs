@@ -436,8 +436,9 @@ impl Preview {
     /// Brings the live scene up to date with the state (new pipelines after a recompile, the
     /// parameter buffer after a param edit, the window after a move along Y), applies this
     /// frame's waterfall clicks and drags, and renders the picture. Call once per frame after
-    /// the UI has handled its input.
-    pub fn update(&mut self, st: &mut EditorState) {
+    /// the UI has handled its input; `ui_ms`: what the frame took so far (a rebuild spread over
+    /// frames fits its pieces in what that leaves).
+    pub fn update(&mut self, st: &mut EditorState, ui_ms: f64) {
         self.apply_marker_edits(st);
         self.check_window(st);
         let mut config = self.volume.config(st.graph.settings.dims);
@@ -462,6 +463,7 @@ impl Preview {
                 params_revision: st.params_revision,
                 config,
             },
+            ui_ms,
             &mut out,
         );
         self.after_sync(&out, st.graph.camera.as_ref());

@@ -326,16 +326,21 @@ impl Edits {
         }
     }
 
-    /// One frame showing `r`.
-    fn frame(&self, live: &mut LiveScene, r: &Revision) -> live_scene::Outcome {
-        let graph = GraphInputs {
+    /// What a live scene showing `r` is given.
+    fn inputs<'a>(&'a self, r: &'a Revision) -> GraphInputs<'a> {
+        GraphInputs {
             compiled: &r.compiled,
             compiled_revision: r.revision,
             shaders: &self.lib,
             params: &r.params,
             params_revision: r.params_revision,
             config: self.config.clone(),
-        };
+        }
+    }
+
+    /// One frame showing `r`.
+    fn frame(&self, live: &mut LiveScene, r: &Revision) -> live_scene::Outcome {
+        let graph = self.inputs(r);
         let layers = LayerInputs {
             shaders: &self.lib,
             waterfalls: &[],
@@ -410,6 +415,48 @@ fn set(g: &mut Graph, node: NodeId, name: &str, value: f32) {
         value: Some(ParamValue::Scalar(value)),
     })
     .unwrap();
+}
+
+/// On a software adapter a rebuild is spread over frames, each frame's pieces fitted in what
+/// its UI left of the frame's budget: frames whose UI took all of it run one piece each, so the
+/// same rebuild takes more of them, and ends with the same density.
+#[test]
+fn frames_whose_ui_took_their_budget_run_one_piece_of_a_rebuild_each() {
+    let edits = Edits::new();
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let mut g = small_graph();
+    set(&mut g, SPHERE, "radius", 0.5);
+    let edited = Revision {
+        params: sphere.compiled.layout.fill(&g, &edits.reg, 0.0),
+        params_revision: 2,
+        ..edits.revision(&small_graph(), 1, 1)
+    };
+    // Frames of the param edit's rebuild, each after a UI that took `ui_ms`.
+    let rebuild = |ui_ms: f64| {
+        let mut live = LiveScene::new(ctx.clone());
+        live.progressive = true;
+        let out = edits.frame(&mut live, &sphere);
+        assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+        let mut frames = 0;
+        loop {
+            let mut out = live_scene::Outcome::default();
+            live.sync_graph(&edits.inputs(&edited), ui_ms, &mut out);
+            assert!(out.errors.is_empty(), "{:?}", out.errors);
+            frames += 1;
+            if !live.busy() {
+                return (frames, density(&live));
+            }
+            assert!(frames < 1000, "the rebuild never ended");
+        }
+    };
+    let (roomy, roomy_density) = rebuild(0.0);
+    let (full, full_density) = rebuild(1e3);
+    // 33 slices in bands of 4: at least 9 density and 9 lighting pieces, and the mesh.
+    assert!(full >= 19, "one piece a frame: {full} frames");
+    assert!(roomy < full, "{roomy} frames with room, {full} without");
+    assert_eq!(roomy_density, full_density);
+    assert_eq!(full_density, edits.fresh_density(&ctx, &edited));
 }
 
 #[test]
