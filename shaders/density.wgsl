@@ -10,7 +10,7 @@
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 // @binding(1): density_out, in shared/density_out.
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= cfg.dims.x || id.y >= cfg.count || id.z >= cfg.dims.z {
         return;

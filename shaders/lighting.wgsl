@@ -96,7 +96,7 @@ fn coarse_occlusion(x: i32, slice: i32, z: i32) -> f32 {
     return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
 }
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= cfg.dims.x || id.y >= cfg.count || id.z >= cfg.dims.z {
         return;

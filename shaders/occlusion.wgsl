@@ -19,7 +19,7 @@
 // @binding(4): occlusion_out, in shared/occlusion_out.
 @group(0) @binding(5) var<storage, read> rock_blocks: array<u32>;
 
-@compute @workgroup_size(4, 4, 4)
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let window_last = cfg.window_first + last.y;

@@ -32,6 +32,12 @@ struct VolumeConfig {
     march_surface: u32,
 }
 
+// Threads of a workgroup of the volume stages (density, occlusion, lighting) along X, world
+// slices and Z. Keep in sync with VOLUME_WORKGROUP in src/gpu/stages.rs.
+const VOLUME_WORKGROUP_X: u32 = 8u;
+const VOLUME_WORKGROUP_Y: u32 = 4u;
+const VOLUME_WORKGROUP_Z: u32 = 8u;
+
 // floor(a / b): a float division corrected to exact (any |a| < 2^24). Integer / and % do not
 // vectorise on CPU adapters and dominated the mesher there.
 fn floor_div(a: i32, b: u32) -> i32 {

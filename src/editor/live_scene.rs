@@ -167,7 +167,7 @@ const PIECE_BUDGET_MS: f64 = 40.0;
 /// (shaders/density.wgsl, lighting.wgsl), so no band runs idle threads. Also the first band of
 /// a stage whose cost per slice is not known yet (a new graph's density, a new scene's
 /// lighting).
-const BAND_SLICES: i32 = 4;
+const BAND_SLICES: i32 = crate::gpu::VOLUME_WORKGROUP[1] as i32;
 
 /// What the pieces of a rebuild spread over frames cost, measured as they run: wall
 /// milliseconds per density slice (the graph's), per lighting slice and per mesh chunk (the

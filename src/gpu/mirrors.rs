@@ -3,7 +3,9 @@
 //! of the same role (the stage's text as the import resolver gives it). A field added,
 //! dropped, retyped or reordered on either side fails here rather than on the GPU.
 
-use super::stages::{FrameUniform, VolumeConfig, WetVolumeUniform, MAX_RAYS, ROCK_VERTEX};
+use super::stages::{
+    FrameUniform, VolumeConfig, WetVolumeUniform, MAX_RAYS, ROCK_VERTEX, VOLUME_WORKGROUP,
+};
 use super::swarm::{Dragonfly, MeshVertex, SwarmConfig};
 use super::water::{Control, Particle, WaterParams};
 use crate::compile::shaders::ShaderLibrary;
@@ -79,6 +81,26 @@ fn volume_config_matches_shared_volume() {
         size_of::<VolumeConfig>(),
         &fields,
     );
+}
+
+/// The volume stages' entry points run in workgroups of the shape their dispatches count.
+#[test]
+fn volume_stages_run_in_the_workgroups_their_dispatches_count() {
+    // The density stage imports the graph's functions: a plane stands in for them.
+    let graph = [("graph", "fn density(p: vec3<f32>) -> f32 { return -p.y; }")];
+    for stage in ["density", "occlusion", "lighting"] {
+        let text = ShaderLibrary::embedded()
+            .resolve(stage, &graph)
+            .unwrap_or_else(|e| panic!("resolving {stage}: {e}"));
+        let module = naga::front::wgsl::parse_str(&text)
+            .unwrap_or_else(|e| panic!("parsing {stage}: {}", e.emit_to_string(&text)));
+        let main = module
+            .entry_points
+            .iter()
+            .find(|e| e.name == "main")
+            .unwrap_or_else(|| panic!("{stage} has no main"));
+        assert_eq!(main.workgroup_size, VOLUME_WORKGROUP, "{stage}");
+    }
 }
 
 #[test]

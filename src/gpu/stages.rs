@@ -52,6 +52,17 @@ pub struct WetVolumeUniform {
 pub const CONFIG_STRIDE: u64 = 256;
 /// Most rays the lighting stage's uniform holds.
 pub const MAX_RAYS: usize = 64;
+
+/// Threads of a workgroup of the volume stages (density, occlusion, lighting) along X, world
+/// slices and Z: `VOLUME_WORKGROUP_*` in shaders/shared/volume.wgsl. Eight along X fill a CPU
+/// adapter's 8-wide vectors row by row (on llvmpipe those stages ran in half the time they took
+/// in groups of 4 x 4 x 4); 256 threads, the most every adapter must allow.
+pub const VOLUME_WORKGROUP: [u32; 3] = [8, 4, 8];
+
+/// Workgroups a volume stage dispatches to cover `texels` (X, slices, Z) with threads.
+pub fn volume_workgroups(texels: [u32; 3]) -> [u32; 3] {
+    std::array::from_fn(|i| texels[i].div_ceil(VOLUME_WORKGROUP[i]))
+}
 /// Formats of the volumes.
 pub const DENSITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// See [`DENSITY_FORMAT`]. The occlusion lattice (shaders/occlusion.wgsl); -1 marks rock.

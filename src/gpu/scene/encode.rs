@@ -5,7 +5,7 @@ use super::work::{
     block_dims, lattice_count, lattice_dims, mesher_blocks, wetness_runs, Work, COARSE_STRIDE,
 };
 use super::{Scene, StageTimes};
-use crate::gpu::stages::{VolumeConfig, CONFIG_STRIDE};
+use crate::gpu::stages::{volume_workgroups, VolumeConfig, CONFIG_STRIDE};
 use crate::gpu::GpuContext;
 use std::ops::Range;
 
@@ -96,11 +96,8 @@ impl Scene {
             pass.set_pipeline(&self.graph.density);
             pass.set_bind_group(0, &self.density_bg, &[ring(0)]);
             pass.set_bind_group(1, &self.params_bg, &[]);
-            pass.dispatch_workgroups(
-                dx.div_ceil(4),
-                ((r.end - r.start) as u32).div_ceil(4),
-                dz.div_ceil(4),
-            );
+            let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
+            pass.dispatch_workgroups(x, y, z);
         }
         if let (Some(s), Some(_)) = (&self.staging, &work.density) {
             s.density.copy_to(enc, &self.density_tex);
@@ -124,11 +121,8 @@ impl Scene {
                 let lo = (r.start - COARSE_STRIDE).max(window.start);
                 let hi = (r.end + COARSE_STRIDE - 1).min(window.end - 1);
                 pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
-                pass.dispatch_workgroups(
-                    lx.div_ceil(4),
-                    lattice_count(lo, hi).div_ceil(4),
-                    lz.div_ceil(4),
-                );
+                let [x, y, z] = volume_workgroups([lx, lattice_count(lo, hi), lz]);
+                pass.dispatch_workgroups(x, y, z);
             }
             if let Some(s) = &self.staging {
                 // The lighting pass reads the lattice from its texture: copy it in between.
@@ -142,11 +136,8 @@ impl Scene {
             pass.set_pipeline(&self.fixed.lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
-                pass.dispatch_workgroups(
-                    dx.div_ceil(4),
-                    ((r.end - r.start) as u32).div_ceil(4),
-                    dz.div_ceil(4),
-                );
+                let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
+                pass.dispatch_workgroups(x, y, z);
             }
             drop(pass);
             if let Some(s) = &self.staging {
