@@ -10,6 +10,7 @@
 //#import shared/volume
 //#import shared/lighting_out
 //#import shared/occlusion_march
+//#import shared/march_list
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
@@ -96,29 +97,47 @@ fn coarse_occlusion(x: i32, slice: i32, z: i32) -> f32 {
     return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
 }
 
-@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= cfg.dims.x || id.y >= cfg.count || id.z >= cfg.dims.z {
-        return;
-    }
-    let x = i32(id.x);
-    let z = i32(id.z);
-    let slice = cfg.first + i32(id.y);
-    let c = vec3<i32>(x, slice, z);
+// The normal at texel c: minus the density gradient, normalised (straight up where it is 0).
+fn texel_normal(c: vec3<i32>) -> vec3<f32> {
     let g = window_gradient(density_tex, c, cfg.dims, cfg.window_first);
     let len = length(g);
-    let n = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
-    var occlusion = 0.0;
-    if load_window(density_tex, c, cfg.dims, cfg.window_first) <= 0.0 {
-        if cfg.march_surface == 1u && next_to_rock(c) {
-            occlusion = march_occlusion(vec3<f32>(c));
+    return select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
+}
+
+// Stores texel c (thread id) with its occlusion.
+fn store_texel(id: vec3<u32>, c: vec3<i32>, occlusion: f32) {
+    let row = wrap_row(c.y, cfg.dims.y);
+    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(texel_normal(c) * 0.5 + 0.5, occlusion));
+}
+
+fn texel_of(id: vec3<u32>) -> vec3<i32> {
+    return vec3<i32>(i32(id.x), cfg.first + i32(id.y), i32(id.z));
+}
+
+// Each texel interpolates its occlusion, or is listed to march it (shared/march_list); then the
+// first threads march the listed texels.
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
+fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    march_list_begin(local);
+    let id = volume_thread(group, local);
+    if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
+        let c = texel_of(id);
+        if load_window(density_tex, c, cfg.dims, cfg.window_first) > 0.0 {
+            store_texel(id, c, 0.0);
+        } else if cfg.march_surface == 1u && next_to_rock(c) {
+            march_list_add(local);
         } else {
-            occlusion = interpolated_occlusion(x, slice, z);
+            var occlusion = interpolated_occlusion(c.x, c.y, c.z);
             if occlusion < -1.5 {
-                occlusion = coarse_occlusion(x, slice, z);
+                occlusion = coarse_occlusion(c.x, c.y, c.z);
             }
+            store_texel(id, c, occlusion);
         }
     }
-    let row = wrap_row(slice, cfg.dims.y);
-    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(n * 0.5 + 0.5, occlusion));
+    let listed = march_list_take(local);
+    if listed >= 0 {
+        let id = volume_thread(group, u32(listed));
+        let c = texel_of(id);
+        store_texel(id, c, march_occlusion(vec3<f32>(c)));
+    }
 }

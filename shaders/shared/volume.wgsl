@@ -37,6 +37,17 @@ struct VolumeConfig {
 const VOLUME_WORKGROUP_X: u32 = 8u;
 const VOLUME_WORKGROUP_Y: u32 = 4u;
 const VOLUME_WORKGROUP_Z: u32 = 8u;
+const VOLUME_WORKGROUP_THREADS: u32 = VOLUME_WORKGROUP_X * VOLUME_WORKGROUP_Y * VOLUME_WORKGROUP_Z;
+
+// The global invocation id of thread `local` (its local invocation index) of workgroup `group`.
+fn volume_thread(group: vec3<u32>, local: u32) -> vec3<u32> {
+    let l = vec3<u32>(
+        local % VOLUME_WORKGROUP_X,
+        (local / VOLUME_WORKGROUP_X) % VOLUME_WORKGROUP_Y,
+        local / (VOLUME_WORKGROUP_X * VOLUME_WORKGROUP_Y),
+    );
+    return group * vec3<u32>(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z) + l;
+}
 
 // floor(a / b): a float division corrected to exact (any |a| < 2^24). Integer / and % do not
 // vectorise on CPU adapters and dominated the mesher there.
