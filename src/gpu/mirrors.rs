@@ -19,14 +19,19 @@ macro_rules! same {
     };
 }
 
+/// `shader` resolved with its imports (and the `extra` files) and parsed by naga.
+fn parsed(shader: &str, extra: &[(&str, &str)]) -> naga::Module {
+    let text = ShaderLibrary::embedded()
+        .resolve(shader, extra)
+        .unwrap_or_else(|e| panic!("resolving {shader}: {e}"));
+    naga::front::wgsl::parse_str(&text)
+        .unwrap_or_else(|e| panic!("parsing {shader}: {}", e.emit_to_string(&text)))
+}
+
 /// The size and member offsets naga gives struct `name` of `shader` (resolved with its
 /// imports).
 fn wgsl_layout(shader: &str, name: &str) -> (usize, Vec<(String, usize)>) {
-    let text = ShaderLibrary::embedded()
-        .resolve(shader, &[])
-        .unwrap_or_else(|e| panic!("resolving {shader}: {e}"));
-    let module = naga::front::wgsl::parse_str(&text)
-        .unwrap_or_else(|e| panic!("parsing {shader}: {}", e.emit_to_string(&text)));
+    let module = parsed(shader, &[]);
     let ty = module
         .types
         .iter()
@@ -89,11 +94,7 @@ fn volume_stages_run_in_the_workgroups_their_dispatches_count() {
     // The density stage imports the graph's functions: a plane stands in for them.
     let graph = [("graph", "fn density(p: vec3<f32>) -> f32 { return -p.y; }")];
     for stage in ["density", "occlusion", "lighting"] {
-        let text = ShaderLibrary::embedded()
-            .resolve(stage, &graph)
-            .unwrap_or_else(|e| panic!("resolving {stage}: {e}"));
-        let module = naga::front::wgsl::parse_str(&text)
-            .unwrap_or_else(|e| panic!("parsing {stage}: {}", e.emit_to_string(&text)));
+        let module = parsed(stage, &graph);
         let main = module
             .entry_points
             .iter()
