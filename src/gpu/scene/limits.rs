@@ -10,7 +10,9 @@ use super::encode::LIGHTING_RANGES;
 use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
-use crate::gpu::stages::{FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS};
+use crate::gpu::stages::{
+    FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS, VOLUME_WORKGROUP,
+};
 use crate::gpu::GpuError;
 use crate::volume::mc::{self, PackedVertex};
 
@@ -360,6 +362,21 @@ impl SceneConfig {
                 "{dims_text}: an X-Z slice of {plane_cells} cells needs {groups} workgroups, more than the {max_groups} per dispatch of {whose}"
             )));
         }
+        let [wx, wy, wz] = VOLUME_WORKGROUP;
+        let threads = wx * wy * wz;
+        if threads > limits.max_compute_invocations_per_workgroup
+            || wx > limits.max_compute_workgroup_size_x
+            || wy > limits.max_compute_workgroup_size_y
+            || wz > limits.max_compute_workgroup_size_z
+        {
+            return Err(GpuError::Limits(format!(
+                "the volume stages run workgroups of {wx} x {wy} x {wz} threads ({threads}); {whose} runs at most {} threads a workgroup, {} x {} x {}",
+                limits.max_compute_invocations_per_workgroup,
+                limits.max_compute_workgroup_size_x,
+                limits.max_compute_workgroup_size_y,
+                limits.max_compute_workgroup_size_z
+            )));
+        }
         if self.rays as usize > MAX_RAYS || self.rays == 0 || self.samples == 0 {
             return Err(GpuError::Limits(format!(
                 "occlusion needs 1..={MAX_RAYS} rays and at least one sample (got {} rays, {} samples)",
@@ -516,6 +533,24 @@ mod tests {
             .expect("a warning");
         assert!(w.contains("wgpu's default limits: 2048 per axis"), "{w}");
         assert!(w.contains("does not know the adapter's own limits"), "{w}");
+    }
+
+    #[test]
+    fn an_adapter_with_smaller_workgroups_is_refused_by_name() {
+        let small = wgpu::Limits {
+            max_compute_invocations_per_workgroup: 128,
+            ..wgpu::Limits::default()
+        };
+        let config = SceneConfig::new([33, 33, 33]);
+        let e = config.check_adapter(&small, &budget(8 << 30)).unwrap_err();
+        let text = e.to_string();
+        assert!(
+            text.contains("8 x 4 x 8 threads (256)") && text.contains("at most 128 threads"),
+            "{text}"
+        );
+        assert!(config
+            .check_adapter(&wgpu::Limits::default(), &budget(8 << 30))
+            .is_ok());
     }
 
     #[test]
