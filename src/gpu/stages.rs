@@ -456,7 +456,7 @@ impl GraphPipelines {
 
     /// The rock renderer for `quality`, with back faces culled if `cull_back_faces` (at low
     /// and medium quality). The high one and the culled one are built on first use; should
-    /// that fail, the medium one draws, with a warning.
+    /// that fail, the medium one (every face) draws, with a warning.
     pub fn rock(
         &self,
         ctx: &GpuContext,
@@ -464,16 +464,22 @@ impl GraphPipelines {
         quality: Quality,
         cull_back_faces: bool,
     ) -> &wgpu::RenderPipeline {
-        let (cell, displacement, cull, what) = match (quality, cull_back_faces) {
-            (Quality::High, _) => (&self.rock_high, true, false, "high-quality"),
-            (_, true) => (&self.rock_culled, false, true, "culled"),
+        let (cell, displacement, cull, what, instead) = match (quality, cull_back_faces) {
+            (Quality::High, _) => (
+                &self.rock_high,
+                true,
+                false,
+                "high-quality",
+                "medium quality",
+            ),
+            (_, true) => (&self.rock_culled, false, true, "culled", "every face"),
             (_, false) => return &self.rock,
         };
         cell.get_or_init(
             || match rock_pipeline(ctx, l, &self.rock_source, displacement, cull) {
                 Ok(p) => Some(p),
                 Err(e) => {
-                    log::warn!("{what} rock renderer: {e}; drawing medium quality");
+                    log::warn!("{what} rock renderer: {e}; drawing {instead}");
                     None
                 }
             },
