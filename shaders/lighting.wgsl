@@ -6,6 +6,9 @@
 // occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
 // slices): a lattice texel its own value, the others the mean of their 2, 4 or 8 lattice
 // neighbours that are air (trilinear at the midpoints); rock texels get 0.
+// A workgroup first loads the density and lattice texels its texels read into workgroup
+// memory, a load or two per thread, where each texel would otherwise load 13 to 29: texture
+// loads are what the pass spends its time on where there is no march (CPU adapters).
 
 //#import shared/volume
 //#import shared/lighting_out
@@ -20,35 +23,93 @@
 @group(0) @binding(5) var<uniform> rays: RayDirs;
 @group(0) @binding(6) var<storage, read> rock_blocks: array<u32>;
 
+// The density texels of a workgroup's texels and their face neighbours: a box one texel
+// wider on each side, texel (x, world slice, z) = load_window of it (clamped as it clamps).
+const DENSITY_TILE_X: u32 = VOLUME_WORKGROUP_X + 2u;
+const DENSITY_TILE_Y: u32 = VOLUME_WORKGROUP_Y + 2u;
+const DENSITY_TILE_Z: u32 = VOLUME_WORKGROUP_Z + 2u;
+const DENSITY_TILE: u32 = DENSITY_TILE_X * DENSITY_TILE_Y * DENSITY_TILE_Z;
+var<workgroup> density_tile: array<f32, DENSITY_TILE>;
+
+// The lattice texels a workgroup's texels interpolate, fine and coarse: along X and Z the
+// lattice indices of texels origin to origin + size (the workgroup's origin is a multiple of
+// 4 there, so the coarse texels above it are at most that far), along Y the world slices from
+// 3 below to 3 above (the coarse lattice starts anew at the window's ends).
+const LATTICE_TILE_X: u32 = VOLUME_WORKGROUP_X / 2u + 1u;
+const LATTICE_TILE_Y: u32 = VOLUME_WORKGROUP_Y + 6u;
+const LATTICE_TILE_Z: u32 = VOLUME_WORKGROUP_Z / 2u + 1u;
+const LATTICE_TILE: u32 = LATTICE_TILE_X * LATTICE_TILE_Y * LATTICE_TILE_Z;
+var<workgroup> lattice_tile: array<f32, LATTICE_TILE>;
+
+// Texel (x, world slice, z) of workgroup `group`'s first thread.
+fn group_origin(group: vec3<u32>) -> vec3<i32> {
+    let o = vec3<i32>(group * vec3<u32>(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z));
+    return vec3<i32>(o.x, cfg.first + o.y, o.z);
+}
+
+// Fills both tiles of the workgroup at `origin` (every thread calls it; a barrier must follow).
+fn load_tiles(origin: vec3<i32>, local: u32) {
+    for (var t = local; t < DENSITY_TILE; t += VOLUME_WORKGROUP_THREADS) {
+        let o = vec3<i32>(
+            i32(t % DENSITY_TILE_X),
+            i32((t / DENSITY_TILE_X) % DENSITY_TILE_Y),
+            i32(t / (DENSITY_TILE_X * DENSITY_TILE_Y)),
+        );
+        density_tile[t] = load_window(density_tex, origin - vec3<i32>(1) + o, cfg.dims, cfg.window_first);
+    }
+    let lattice = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
+    for (var t = local; t < LATTICE_TILE; t += VOLUME_WORKGROUP_THREADS) {
+        let x = lattice_index(origin.x) + i32(t % LATTICE_TILE_X);
+        let slice = origin.y - 3 + i32((t / LATTICE_TILE_X) % LATTICE_TILE_Y);
+        let z = lattice_index(origin.z) + i32(t / (LATTICE_TILE_X * LATTICE_TILE_Y));
+        let at = vec3<i32>(min(x, lattice.x), i32(wrap_row(slice, cfg.dims.y)), min(z, lattice.z));
+        lattice_tile[t] = textureLoad(occlusion_tex, at, 0).x;
+    }
+}
+
+// The density at texel c of the workgroup at `origin` or a face neighbour of one of its texels.
+fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
+    let t = vec3<u32>(c - origin + vec3<i32>(1));
+    return density_tile[(t.z * DENSITY_TILE_Y + t.y) * DENSITY_TILE_X + t.x];
+}
+
+// The lattice texel at lattice point q (x, world slice, z) that a texel of the workgroup at
+// `origin` interpolates.
+fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
+    let t = vec3<u32>(
+        u32(lattice_index(q.x) - lattice_index(origin.x)),
+        u32(q.y - origin.y + 3),
+        u32(lattice_index(q.z) - lattice_index(origin.z)),
+    );
+    return lattice_tile[(t.z * LATTICE_TILE_Y + t.y) * LATTICE_TILE_X + t.x];
+}
+
 // Whether one of the 6 face neighbours of texel c is rock.
-fn next_to_rock(c: vec3<i32>) -> bool {
+fn next_to_rock(origin: vec3<i32>, c: vec3<i32>) -> bool {
+    var rock = false;
     for (var k = 0; k < 6; k++) {
         let axis = vec3<i32>(select(0, 1, k / 2 == 0), select(0, 1, k / 2 == 1), select(0, 1, k / 2 == 2));
         let o = axis * select(-1, 1, (k & 1) == 1);
-        if load_window(density_tex, c + o, cfg.dims, cfg.window_first) > 0.0 {
-            return true;
-        }
+        rock = rock || tile_density(origin, c + o) > 0.0;
     }
-    return false;
+    return rock;
 }
 
-// Mean of the air lattice neighbours of air texel (x, slice, z); 0 when they are all rock;
-// NOT_MARCHED when one of them was not marched (away from the surface).
-fn interpolated_occlusion(x: i32, slice: i32, z: i32) -> f32 {
+// Mean of the air lattice neighbours of air texel c; 0 when they are all rock; NOT_MARCHED
+// when one of them was not marched (away from the surface).
+fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let o = vec3<i32>(
-        select(0, 1, between_lattice(x, 0, last.x)),
-        select(0, 1, between_lattice(slice, cfg.window_first, cfg.window_first + last.y)),
-        select(0, 1, between_lattice(z, 0, last.z)),
+        select(0, 1, between_lattice(c.x, 0, last.x)),
+        select(0, 1, between_lattice(c.y, cfg.window_first, cfg.window_first + last.y)),
+        select(0, 1, between_lattice(c.z, 0, last.z)),
     );
     var sum = 0.0;
     var n = 0.0;
     var skipped = false;
-    for (var c = 0; c < 8; c++) {
-        let side = vec3<i32>(c & 1, (c >> 1) & 1, (c >> 2) & 1) * 2 - vec3<i32>(1);
-        let q = vec3<i32>(x, slice, z) + side * o;
-        let at = vec3<i32>(lattice_index(q.x), i32(wrap_row(q.y, cfg.dims.y)), lattice_index(q.z));
-        let v = textureLoad(occlusion_tex, at, 0).x;
+    for (var k = 0; k < 8; k++) {
+        let side = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1) * 2 - vec3<i32>(1);
+        let v = tile_lattice(origin, c + side * o);
         skipped = skipped || v < -1.5;
         if v >= 0.0 {
             sum += v;
@@ -61,34 +122,32 @@ fn interpolated_occlusion(x: i32, slice: i32, z: i32) -> f32 {
     return select(0.0, sum / max(n, 1.0), n > 0.0);
 }
 
-// Trilinear occlusion of the coarse lattice at air texel (x, slice, z), rock corners left out;
-// 0 when every corner is rock.
-fn coarse_occlusion(x: i32, slice: i32, z: i32) -> f32 {
+// Trilinear occlusion of the coarse lattice at air texel c, rock corners left out; 0 when
+// every corner is rock.
+fn coarse_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let hi = vec3<i32>(last.x, cfg.window_first + last.y, last.z);
     let lo = vec3<i32>(0, cfg.window_first, 0);
-    let t = vec3<i32>(x, slice, z);
     let c0 = vec3<i32>(
-        coarse_below(t.x, lo.x, hi.x),
-        coarse_below(t.y, lo.y, hi.y),
-        coarse_below(t.z, lo.z, hi.z),
+        coarse_below(c.x, lo.x, hi.x),
+        coarse_below(c.y, lo.y, hi.y),
+        coarse_below(c.z, lo.z, hi.z),
     );
     let c1 = vec3<i32>(
-        coarse_above(t.x, lo.x, hi.x),
-        coarse_above(t.y, lo.y, hi.y),
-        coarse_above(t.z, lo.z, hi.z),
+        coarse_above(c.x, lo.x, hi.x),
+        coarse_above(c.y, lo.y, hi.y),
+        coarse_above(c.z, lo.z, hi.z),
     );
     let span = vec3<f32>(max(c1 - c0, vec3<i32>(1)));
-    let f = vec3<f32>(t - c0) / span;
+    let f = vec3<f32>(c - c0) / span;
     var sum = 0.0;
     var weight = 0.0;
-    for (var c = 0; c < 8; c++) {
-        let pick = vec3<i32>(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+    for (var k = 0; k < 8; k++) {
+        let pick = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1);
         let q = select(c0, c1, pick == vec3<i32>(1));
         let w3 = select(vec3<f32>(1.0) - f, f, pick == vec3<i32>(1));
         let w = w3.x * w3.y * w3.z + 1e-6;
-        let at = vec3<i32>(lattice_index(q.x), i32(wrap_row(q.y, cfg.dims.y)), lattice_index(q.z));
-        let v = textureLoad(occlusion_tex, at, 0).x;
+        let v = tile_lattice(origin, q);
         if v >= 0.0 {
             sum += w * v;
             weight += w;
@@ -97,47 +156,58 @@ fn coarse_occlusion(x: i32, slice: i32, z: i32) -> f32 {
     return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
 }
 
-// The normal at texel c: minus the density gradient, normalised (straight up where it is 0).
-fn texel_normal(c: vec3<i32>) -> vec3<f32> {
-    let g = window_gradient(density_tex, c, cfg.dims, cfg.window_first);
+// The normal at texel c: minus the density gradient (central differences, as
+// `window_gradient`), normalised (straight up where it is 0).
+fn texel_normal(origin: vec3<i32>, c: vec3<i32>) -> vec3<f32> {
+    let dx = vec3<i32>(1, 0, 0);
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    let g = vec3<f32>(
+        tile_density(origin, c + dx) - tile_density(origin, c - dx),
+        tile_density(origin, c + dy) - tile_density(origin, c - dy),
+        tile_density(origin, c + dz) - tile_density(origin, c - dz),
+    );
     let len = length(g);
     return select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
 }
 
 // Stores texel c (thread id) with its occlusion.
-fn store_texel(id: vec3<u32>, c: vec3<i32>, occlusion: f32) {
+fn store_texel(origin: vec3<i32>, id: vec3<u32>, c: vec3<i32>, occlusion: f32) {
     let row = wrap_row(c.y, cfg.dims.y);
-    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(texel_normal(c) * 0.5 + 0.5, occlusion));
+    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(texel_normal(origin, c) * 0.5 + 0.5, occlusion));
 }
 
 fn texel_of(id: vec3<u32>) -> vec3<i32> {
     return vec3<i32>(i32(id.x), cfg.first + i32(id.y), i32(id.z));
 }
 
-// Each texel interpolates its occlusion, or is listed to march it (shared/march_list); then the
-// first threads march the listed texels.
+// The tiles are loaded; each texel interpolates its occlusion, or is listed to march it
+// (shared/march_list); then the first threads march the listed texels.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    let origin = group_origin(group);
+    load_tiles(origin, local);
+    // Its barrier also makes the tiles visible to the whole workgroup.
     march_list_begin(local);
     let id = volume_thread(group, local);
     if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
         let c = texel_of(id);
-        if load_window(density_tex, c, cfg.dims, cfg.window_first) > 0.0 {
-            store_texel(id, c, 0.0);
-        } else if cfg.march_surface == 1u && next_to_rock(c) {
+        if tile_density(origin, c) > 0.0 {
+            store_texel(origin, id, c, 0.0);
+        } else if cfg.march_surface == 1u && next_to_rock(origin, c) {
             march_list_add(local);
         } else {
-            var occlusion = interpolated_occlusion(c.x, c.y, c.z);
+            var occlusion = interpolated_occlusion(origin, c);
             if occlusion < -1.5 {
-                occlusion = coarse_occlusion(c.x, c.y, c.z);
+                occlusion = coarse_occlusion(origin, c);
             }
-            store_texel(id, c, occlusion);
+            store_texel(origin, id, c, occlusion);
         }
     }
     let listed = march_list_take(local);
     if listed >= 0 {
         let id = volume_thread(group, u32(listed));
         let c = texel_of(id);
-        store_texel(id, c, march_occlusion(vec3<f32>(c)));
+        store_texel(origin, id, c, march_occlusion(vec3<f32>(c)));
     }
 }
