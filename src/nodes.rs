@@ -78,6 +78,11 @@ pub enum ParamType {
     Vec3,
     /// Linear RGB in [0, 1].
     Color,
+    /// An orientation: Euler angles about X, Y and Z in degrees (three `f32` in files and the
+    /// editor). The body sees its rotation matrix, `mat3x3<f32>` (Z * Y * X, as
+    /// `rotation_euler` in shared/math builds it), which the parameter buffer holds as a unit
+    /// quaternion worked out once on the CPU: no trigonometry per sample.
+    Rotation,
 }
 
 impl ParamType {
@@ -86,8 +91,26 @@ impl ParamType {
         match self {
             ParamType::Scalar | ParamType::Int => 1,
             ParamType::Vec2 => 2,
-            ParamType::Vec3 | ParamType::Color => 3,
+            ParamType::Vec3 | ParamType::Color | ParamType::Rotation => 3,
         }
+    }
+
+    /// The parameter-buffer slot of a value of this type (its components, zero-padded; a
+    /// rotation's unit quaternion x, y, z, w).
+    pub fn slot(self, components: &[f32]) -> [f32; 4] {
+        let mut slot = [0.0; 4];
+        if self == ParamType::Rotation {
+            let [x, y, z] =
+                [0, 1, 2].map(|i| components.get(i).copied().unwrap_or(0.0).to_radians());
+            let q = glam::Quat::from_rotation_z(z)
+                * glam::Quat::from_rotation_y(y)
+                * glam::Quat::from_rotation_x(x);
+            return q.normalize().to_array();
+        }
+        for (dst, src) in slot.iter_mut().zip(components) {
+            *dst = *src;
+        }
+        slot
     }
 
     /// The WGSL type the body sees.
@@ -97,6 +120,7 @@ impl ParamType {
             ParamType::Int => "i32",
             ParamType::Vec2 => "vec2<f32>",
             ParamType::Vec3 | ParamType::Color => "vec3<f32>",
+            ParamType::Rotation => "mat3x3<f32>",
         }
     }
 }
@@ -1148,6 +1172,53 @@ impl NodeRegistry {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `rotation_euler` of shared/math: Z * Y * X of the angles in degrees.
+    fn euler_matrix(degrees: [f32; 3]) -> glam::Mat3 {
+        let [x, y, z] = degrees.map(f32::to_radians);
+        glam::Mat3::from_rotation_z(z)
+            * glam::Mat3::from_rotation_y(y)
+            * glam::Mat3::from_rotation_x(x)
+    }
+
+    /// `rotation_matrix` of shared/math: the rotation of a unit quaternion, column by column.
+    fn quaternion_matrix([x, y, z, w]: [f32; 4]) -> glam::Mat3 {
+        glam::Mat3::from_cols_array(&[
+            1.0 - 2.0 * (y * y + z * z),
+            2.0 * (x * y + w * z),
+            2.0 * (x * z - w * y),
+            2.0 * (x * y - w * z),
+            1.0 - 2.0 * (x * x + z * z),
+            2.0 * (y * z + w * x),
+            2.0 * (x * z + w * y),
+            2.0 * (y * z - w * x),
+            1.0 - 2.0 * (x * x + y * y),
+        ])
+    }
+
+    #[test]
+    fn a_rotation_params_slot_is_the_quaternion_of_its_euler_angles() {
+        for degrees in [
+            [0.0, 0.0, 0.0],
+            [90.0, 0.0, 0.0],
+            [0.0, -45.0, 0.0],
+            [0.0, 0.0, 180.0],
+            [12.0, 47.0, 33.0],
+            [-310.0, 271.5, 359.0],
+        ] {
+            let slot = ParamType::Rotation.slot(&degrees);
+            let norm = slot.iter().map(|c| c * c).sum::<f32>().sqrt();
+            assert!((norm - 1.0).abs() < 1e-6, "{degrees:?}: |q| = {norm}");
+            let (got, want) = (quaternion_matrix(slot), euler_matrix(degrees));
+            assert!(
+                got.abs_diff_eq(want, 1e-6),
+                "{degrees:?}: {got:?} against {want:?}"
+            );
+        }
+        // Other types keep their components, zero-padded.
+        assert_eq!(ParamType::Vec3.slot(&[1.0, 2.0, 3.0]), [1.0, 2.0, 3.0, 0.0]);
+        assert_eq!(ParamType::Scalar.slot(&[4.0]), [4.0, 0.0, 0.0, 0.0]);
+    }
 
     const SCALE: &str = r#"(
         id: "scale", title: "Scale", category: "math", doc: "a * factor",

@@ -13,10 +13,14 @@ use std::collections::BTreeSet;
 
 /// The density volume `g` makes, as raw samples.
 fn density(g: &Graph) -> Vec<f32> {
-    let reg = registry();
+    density_with(&registry(), g)
+}
+
+/// [`density`] with the node types of `reg`.
+fn density_with(reg: &cascades::nodes::NodeRegistry, g: &Graph) -> Vec<f32> {
     let lib = shaders();
-    let c = compile::compile(g, &reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", g.name));
-    let params = c.layout.fill(g, &reg, 0.0);
+    let c = compile::compile(g, reg, &lib).unwrap_or_else(|e| panic!("{}: {e}", g.name));
+    let params = c.layout.fill(g, reg, 0.0);
     let s = Scene::new(ctx(), &c, &lib, SceneConfig::new(g.settings.dims), &params).unwrap();
     s.read_density(ctx()).unwrap().data
 }
@@ -350,5 +354,118 @@ proptest! {
             }
         }
         prop_assert_eq!(density_reusing_scene(&grouped), density_reusing_scene(&g));
+    }
+}
+
+/// Noise Octave and Transform as they were before `Rotation` params: Euler angles handed to
+/// the body, which builds the matrix itself (`rotation_euler`) at every sample.
+const EULER_NODES: [(&str, &str); 2] = [
+    (
+        "nodes/noise/euler_octave.ron",
+        r#"(id: "euler_octave", title: "Euler Octave", category: "noise", doc: "",
+            inputs: [(name: "p", ty: Vec3, default: Some(Position))],
+            params: [
+                (name: "freq", ty: Scalar, default: 0.5, min: 0.0, max: 64.0),
+                (name: "amp", ty: Scalar, default: 1.0, min: -10.0, max: 10.0),
+                (name: "rotation", ty: Vec3, default: [0.0, 0.0, 0.0], min: -360.0, max: 360.0),
+                (name: "volume", ty: Int, default: 0.0, min: 0.0, max: 15.0),
+            ],
+            outputs: [(name: "d", ty: Scalar)],
+            imports: ["noise", "math"],
+            body: "return amp * noise_volume(rotation_euler(rotation) * p * freq, u32(volume));")"#,
+    ),
+    (
+        "nodes/warp/euler_transform.ron",
+        r#"(id: "euler_transform", title: "Euler Transform", category: "warp", doc: "",
+            inputs: [(name: "p", ty: Vec3, default: Some(Position))],
+            params: [
+                (name: "translate", ty: Vec3, default: [0.0, 0.0, 0.0], min: -20.0, max: 20.0),
+                (name: "rotate", ty: Vec3, default: [0.0, 0.0, 0.0], min: -360.0, max: 360.0),
+                (name: "scale", ty: Scalar, default: 1.0, min: 0.01, max: 100.0),
+            ],
+            outputs: [(name: "p", ty: Vec3)],
+            imports: ["math"],
+            body: "return transpose(rotation_euler(rotate)) * (p - translate) / scale;")"#,
+    ),
+];
+
+/// A rotated box plus a rotated noise octave, with `octave` and `transform` node types.
+fn rotated(
+    octave: &str,
+    transform: &str,
+    box_rotation: [f32; 3],
+    noise_rotation: [f32; 3],
+) -> Graph {
+    let mut g = Graph::new("rotated");
+    g.settings.dims = [32, 48, 32];
+    let out = g.add("density_output");
+    let t = g.add(transform);
+    let b = g.add("box");
+    let n = g.add(octave);
+    let sum = g.add("sum");
+    let params = &mut g.nodes.get_mut(&t).unwrap().params;
+    params.insert("rotate".into(), ParamValue::Vector(box_rotation.to_vec()));
+    params.insert(
+        "translate".into(),
+        ParamValue::Vector(vec![0.1, -0.2, 0.05]),
+    );
+    let params = &mut g.nodes.get_mut(&n).unwrap().params;
+    params.insert(
+        "rotation".into(),
+        ParamValue::Vector(noise_rotation.to_vec()),
+    );
+    params.insert("freq".into(), ParamValue::Scalar(2.0));
+    params.insert("amp".into(), ParamValue::Scalar(0.4));
+    g.connect(port(t, "p"), port(b, "p"));
+    g.connect(port(b, "d"), port(sum, "a"));
+    g.connect(port(n, "d"), port(sum, "b"));
+    g.connect(port(sum, "sum"), port(out, "density"));
+    g
+}
+
+/// A `Rotation` param reaches the body as the matrix of a quaternion worked out on the CPU:
+/// the same rock as building the matrix from the Euler angles on the GPU, to rounding.
+#[test]
+fn rotation_params_give_the_rock_of_euler_angles() {
+    let mut reg = registry();
+    for (path, text) in EULER_NODES {
+        let def = cascades::nodes::NodeRegistry::parse_def(std::path::Path::new(path), text)
+            .unwrap_or_else(|e| panic!("{path}: {e}"));
+        reg.insert(def).unwrap();
+    }
+    for (box_rotation, noise_rotation) in [
+        ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+        ([30.0, 0.0, 0.0], [0.0, 75.0, 0.0]),
+        ([12.0, -47.0, 133.0], [-200.0, 33.0, 310.0]),
+    ] {
+        let quaternion = density_with(
+            &reg,
+            &rotated("noise_octave", "transform", box_rotation, noise_rotation),
+        );
+        let euler = density_with(
+            &reg,
+            &rotated(
+                "euler_octave",
+                "euler_transform",
+                box_rotation,
+                noise_rotation,
+            ),
+        );
+        let worst = quaternion
+            .iter()
+            .zip(&euler)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            worst < 1e-4,
+            "{box_rotation:?} / {noise_rotation:?}: off by {worst}"
+        );
+        let unrotated = density_with(
+            &reg,
+            &rotated("noise_octave", "transform", [0.0; 3], [0.0; 3]),
+        );
+        if box_rotation != [0.0; 3] {
+            assert_ne!(quaternion, unrotated, "the rotations change the rock");
+        }
     }
 }

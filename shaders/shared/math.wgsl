@@ -1,5 +1,6 @@
-// Rotation helpers for node bodies: Euler rotations in degrees and the fixed pseudo-random
-// rotations the fBm octaves use (so octaves never line up, as the seed recommends).
+// Rotation helpers for node bodies: Euler rotations in degrees, the matrix of a unit quaternion
+// (how a `Rotation` param reaches a body) and the fixed pseudo-random rotations the fBm octaves
+// use (so octaves never line up, as the seed recommends).
 
 //#import shared/hash
 
@@ -13,18 +14,22 @@ fn rotation_euler(degrees: vec3<f32>) -> mat3x3<f32> {
     return rz * ry * rx;
 }
 
-// A rotation drawn from a unit quaternion hashed from `key`.
-fn random_rotation(key: u32) -> mat3x3<f32> {
-    let h = pcg3d(vec3<u32>(key, key ^ 0x9e3779b9u, 0x85ebca6bu));
-    let h2 = pcg3d(h);
-    let q0 = normalize(vec4<f32>(unorm24(h.x), unorm24(h.y), unorm24(h.z), unorm24(h2.x)) * 2.0 - 1.0 + vec4<f32>(1e-4));
-    let x = q0.x;
-    let y = q0.y;
-    let z = q0.z;
-    let w = q0.w;
+// The rotation of unit quaternion q = (x, y, z, w).
+fn rotation_matrix(q: vec4<f32>) -> mat3x3<f32> {
+    let x = q.x;
+    let y = q.y;
+    let z = q.z;
+    let w = q.w;
     return mat3x3<f32>(
         1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y),
         2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x),
         2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y),
     );
+}
+
+// A rotation drawn from a unit quaternion hashed from `key`.
+fn random_rotation(key: u32) -> mat3x3<f32> {
+    let h = pcg3d(vec3<u32>(key, key ^ 0x9e3779b9u, 0x85ebca6bu));
+    let h2 = pcg3d(h);
+    return rotation_matrix(normalize(vec4<f32>(unorm24(h.x), unorm24(h.y), unorm24(h.z), unorm24(h2.x)) * 2.0 - 1.0 + vec4<f32>(1e-4)));
 }

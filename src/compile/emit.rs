@@ -21,6 +21,7 @@ pub(super) fn param_read(slot: &str, ty: ParamType) -> String {
         ParamType::Int => format!("i32({base}.x)"),
         ParamType::Vec2 => format!("{base}.xy"),
         ParamType::Vec3 | ParamType::Color => format!("{base}.xyz"),
+        ParamType::Rotation => format!("rotation_matrix({base})"),
     }
 }
 

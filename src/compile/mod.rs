@@ -91,9 +91,7 @@ impl ParamLayout {
         let reg = &*graph.registry(reg);
         for s in &self.slots {
             if let Some(v) = param_value(graph, reg, &s.path, s.node, &s.param) {
-                for (dst, src) in out[s.slot as usize].iter_mut().zip(v.components()) {
-                    *dst = *src;
-                }
+                out[s.slot as usize] = s.ty.slot(v.components());
             }
         }
         out
@@ -517,6 +515,10 @@ pub fn compile_with(
     for k in &kinds {
         let def = reg.get(k).expect("validated");
         imports.extend(def.imports.iter().map(|i| format!("shared/{i}")));
+        // A rotation param is read through `rotation_matrix`.
+        if def.params.iter().any(|p| p.ty == ParamType::Rotation) {
+            imports.insert("shared/math".to_owned());
+        }
     }
     let imports: Vec<String> = imports.into_iter().collect();
 

@@ -55,8 +55,13 @@ pub fn param_editor(ui: &mut egui::Ui, p: &ParamDef, value: &mut Vec<f32>) -> bo
             }
             r
         }
-        ParamType::Vec2 | ParamType::Vec3 => {
+        ParamType::Vec2 | ParamType::Vec3 | ParamType::Rotation => {
             let names = ["x", "y", "z"];
+            let unit = if p.ty == ParamType::Rotation {
+                "°"
+            } else {
+                ""
+            };
             let inner = ui.horizontal(|ui| {
                 ui.spacing_mut().item_spacing.x = 2.0;
                 for (i, c) in value.iter_mut().enumerate() {
@@ -65,7 +70,8 @@ pub fn param_editor(ui: &mut egui::Ui, p: &ParamDef, value: &mut Vec<f32>) -> bo
                             .range(range.clone())
                             .speed(speed(p))
                             .max_decimals(3)
-                            .prefix(format!("{}: ", names[i])),
+                            .prefix(format!("{}: ", names[i]))
+                            .suffix(unit),
                     );
                     changed |= r.changed();
                 }
