@@ -1,8 +1,9 @@
-// Rock-block stage (the lighting stage's first pass): one flag per block of 4 x 4 x 4 texels
-// of the density volume (shared/rock_blocks), set when any density the block's trilinear
-// samples can reach is positive: the block's texels plus the next texel on each axis (clamped
-// on X and Z, rows wrapping on Y like the density sampler's). The whole volume each time the
-// lighting stage runs: 125 loads per block, far less than one ray per texel.
+// Rock-block stage (after the density stage): one flag per block of 4 x 4 x 4 texels of the
+// density volume (shared/rock_blocks), set when any density the block's trilinear samples can
+// reach is positive: the block's texels plus the next texel on each axis (clamped on X and Z,
+// rows wrapping on Y like the density sampler's). Dispatched over every block after density
+// was computed for world slices [first, first + count); a block whose rows hold none of them
+// keeps its flag. 125 loads per block, far less than one ray per texel.
 
 //#import shared/volume
 //#import shared/rock_blocks
@@ -11,10 +12,24 @@
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var<storage, read_write> rock_blocks: array<u32>;
 
+// Whether block row `b` reads a row of the slices just computed.
+fn sees_new_rows(b: u32) -> bool {
+    if cfg.count >= cfg.dims.y {
+        return true;
+    }
+    let start = wrap_row(cfg.first, cfg.dims.y);
+    var sees = false;
+    for (var k = 0u; k <= BLOCK; k++) {
+        let row = (b * BLOCK + k) % cfg.dims.y;
+        sees = sees || (row + cfg.dims.y - start) % cfg.dims.y < cfg.count;
+    }
+    return sees;
+}
+
 @compute @workgroup_size(4, 4, 4)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let n = block_dims(cfg.dims);
-    if any(id >= n) {
+    if any(id >= n) || !sees_new_rows(id.y) {
         return;
     }
     var rock = false;

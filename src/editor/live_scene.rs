@@ -157,11 +157,17 @@ impl Outcome {
 const DEVICE_RETRY_S: f64 = 2.0;
 
 /// Wall milliseconds of the window's own work (its UI, before the preview) and stage work
-/// together that one frame of a rebuild spread over frames aims at (software adapters): such a
-/// frame then costs about what an idle one does, which renders a picture and steps the water
-/// instead. The pieces get what the UI left (at least one band), so a large graph's longer UI
-/// frames take smaller pieces.
+/// together that one frame of a rebuild spread over frames (software adapters) aims at, at
+/// least. A frame of a rebuild neither steps the water nor renders a picture, so its pieces
+/// may also take what the last picture took (the step with it): such a frame costs about what
+/// an idle one does. Either way at least one band.
 const PIECE_BUDGET_MS: f64 = 40.0;
+
+/// Milliseconds the pieces of a rebuild may take in a frame whose UI took `ui_ms`, when the
+/// last picture took `picture_ms` (see [`PIECE_BUDGET_MS`]).
+fn piece_budget_ms(ui_ms: f64, picture_ms: f64) -> f64 {
+    (PIECE_BUDGET_MS - ui_ms).max(picture_ms)
+}
 
 /// Slices a band of density or lighting is a multiple of: the height of the stages' workgroups
 /// (shaders/density.wgsl, lighting.wgsl), so no band runs idle threads. Also the first band of
@@ -218,6 +224,9 @@ pub struct LiveScene {
     costs: PieceCosts,
     rebuild_started: Instant,
     stage_acc_ms: [f64; 3],
+    /// Wall milliseconds of the last frame that drew a picture, from its water and swarm step
+    /// to the drawn picture (0 before the first).
+    picture_ms: f64,
     /// Something changed that the last picture does not show.
     stale: bool,
     /// A rebuild spread over frames came in: its picture is the next frame's (a frame either
@@ -266,6 +275,7 @@ impl LiveScene {
             costs: PieceCosts::default(),
             rebuild_started: Instant::now(),
             stage_acc_ms: [0.0; 3],
+            picture_ms: 0.0,
             stale: true,
             picture_due: false,
             rendered: None,
@@ -550,11 +560,16 @@ impl LiveScene {
         if frame.reset_water {
             self.reset_water();
         }
+        let t = Instant::now();
+        let renders = self.stats.renders;
         if let Some(dt_s) = frame.step_dt_s {
             self.step(dt_s, frame.show_swarm);
         }
         self.follow(&frame.camera);
         self.render(&frame.camera, frame.show_swarm, frame.cut);
+        if self.stats.renders != renders {
+            self.picture_ms = t.elapsed().as_secs_f64() * 1e3;
+        }
     }
 
     /// A new scene for `g.config`; on failure what is on screen stays.
@@ -714,16 +729,17 @@ impl LiveScene {
     }
 
     /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), on a
-    /// software adapter pieces of about [`PIECE_BUDGET_MS`] together, less the `ui_ms` the
-    /// frame's UI took, so the window keeps answering while the rock is rebuilt.
+    /// software adapter pieces of about [`piece_budget_ms`] together, so the window keeps
+    /// answering while the rock is rebuilt.
     fn run_pending(&mut self, ui_ms: f64) {
         if self.scene.is_none() || self.pending.is_empty() {
             return;
         }
         let frame = Instant::now();
+        let budget_ms = piece_budget_ms(ui_ms, self.picture_ms);
         let mut first = true;
         loop {
-            let left_ms = PIECE_BUDGET_MS - ui_ms - frame.elapsed().as_secs_f64() * 1e3;
+            let left_ms = budget_ms - frame.elapsed().as_secs_f64() * 1e3;
             let piece = if self.progressive {
                 self.next_piece(left_ms, first)
             } else {
@@ -910,7 +926,10 @@ impl LiveScene {
         let Some(scene) = self.scene.as_mut() else {
             return;
         };
-        if !self.pending.is_empty() || (self.progressive && self.building.is_some()) {
+        // Nor in the frame a rebuild spread over frames ends: its picture is the next frame's.
+        if !self.pending.is_empty()
+            || (self.progressive && (self.building.is_some() || self.picture_due))
+        {
             return;
         }
         if let Some(water) = self.water.as_mut() {

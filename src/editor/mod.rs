@@ -228,17 +228,17 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     app.preview.playing = false;
     let (paused_ms, paused_orbit_ms) = still_and_orbiting(app);
     app.preview.playing = playing;
-    // The first param of the first emitted node, nudged back and forth.
-    let param = app
-        .state
-        .compiled
-        .as_ref()
-        .and_then(|c| c.layout.slots.first().cloned());
+    // The first param of the first emitted node of the graph itself, nudged back and forth.
+    let param = app.state.compiled.as_ref().and_then(|c| {
+        let slot = c.layout.slots.iter().find(|s| s.path.is_empty())?;
+        let node = app.state.graph.nodes.get(&slot.node)?;
+        let value = node.param(app.state.registry.get(&node.kind)?, &slot.param)?;
+        Some((slot.clone(), value.components().to_vec()))
+    });
     let mut param_runs = Vec::new();
-    if let Some(slot) = param {
-        let base = app.state.params[slot.slot as usize];
+    if let Some((slot, base)) = param {
         for i in 0..n {
-            let mut v: Vec<f32> = base[..slot.ty.components()].to_vec();
+            let mut v = base.clone();
             v[0] += if i % 2 == 0 { 1e-3 } else { 0.0 };
             let value = crate::nodes::ParamValue::from_components(&v);
             let _ = app.state.set_param(slot.node, &slot.param, value);

@@ -340,6 +340,16 @@ impl Edits {
 
     /// One frame showing `r`.
     fn frame(&self, live: &mut LiveScene, r: &Revision) -> live_scene::Outcome {
+        self.frame_at(live, r, [32, 24])
+    }
+
+    /// [`Self::frame`] with a picture of `size_px`.
+    fn frame_at(
+        &self,
+        live: &mut LiveScene,
+        r: &Revision,
+        size_px: [u32; 2],
+    ) -> live_scene::Outcome {
         let graph = self.inputs(r);
         let layers = LayerInputs {
             shaders: &self.lib,
@@ -359,7 +369,7 @@ impl Edits {
             reset_water: false,
             cut: None,
         };
-        live.update(&graph, &layers, &frame, [32, 24])
+        live.update(&graph, &layers, &frame, size_px)
     }
 
     /// Frames showing `r` until the live scene is idle, `each` looking at it after every frame;
@@ -418,10 +428,12 @@ fn set(g: &mut Graph, node: NodeId, name: &str, value: f32) {
 }
 
 /// On a software adapter a rebuild is spread over frames, each frame's pieces fitted in what
-/// its UI left of the frame's budget: frames whose UI took all of it run one piece each, so the
-/// same rebuild takes more of them, and ends with the same density.
+/// its UI left of the frame's budget, or in what the last picture took (a frame of a rebuild
+/// draws none): before any picture, frames whose UI took all of the budget run one piece each,
+/// so the same rebuild takes more of them; after a costly picture they run more again. Each
+/// way it ends with the same density.
 #[test]
-fn frames_whose_ui_took_their_budget_run_one_piece_of_a_rebuild_each() {
+fn frames_of_a_rebuild_fit_what_the_ui_left_or_the_last_picture_took() {
     let edits = Edits::new();
     let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
     let sphere = edits.revision(&small_graph(), 1, 1);
@@ -432,12 +444,22 @@ fn frames_whose_ui_took_their_budget_run_one_piece_of_a_rebuild_each() {
         params_revision: 2,
         ..edits.revision(&small_graph(), 1, 1)
     };
-    // Frames of the param edit's rebuild, each after a UI that took `ui_ms`.
-    let rebuild = |ui_ms: f64| {
+    // Frames of the param edit's rebuild, each after a UI that took `ui_ms`, once the scene is
+    // made and, with `picture`, a picture of that size drawn.
+    let rebuild = |ui_ms: f64, picture: Option<[u32; 2]>| {
         let mut live = LiveScene::new(ctx.clone());
         live.progressive = true;
-        let out = edits.frame(&mut live, &sphere);
+        let mut out = live_scene::Outcome::default();
+        live.sync_graph(&edits.inputs(&sphere), 0.0, &mut out);
         assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+        while live.busy() {
+            live.sync_graph(&edits.inputs(&sphere), 0.0, &mut out);
+        }
+        if let Some(size) = picture {
+            let out = edits.frame_at(&mut live, &sphere, size);
+            assert!(out.errors.is_empty(), "{:?}", out.errors);
+            assert!(live.stats.renders > 0);
+        }
         let mut frames = 0;
         loop {
             let mut out = live_scene::Outcome::default();
@@ -450,12 +472,18 @@ fn frames_whose_ui_took_their_budget_run_one_piece_of_a_rebuild_each() {
             assert!(frames < 1000, "the rebuild never ended");
         }
     };
-    let (roomy, roomy_density) = rebuild(0.0);
-    let (full, full_density) = rebuild(1e3);
+    let (roomy, roomy_density) = rebuild(0.0, None);
+    let (full, full_density) = rebuild(1e3, None);
+    let (pictured, pictured_density) = rebuild(1e3, Some([640, 360]));
     // 33 slices in bands of 4: at least 9 density and 9 lighting pieces, and the mesh.
     assert!(full >= 19, "one piece a frame: {full} frames");
     assert!(roomy < full, "{roomy} frames with room, {full} without");
+    assert!(
+        pictured < full,
+        "{pictured} frames after a 640 x 360 picture, {full} before any"
+    );
     assert_eq!(roomy_density, full_density);
+    assert_eq!(pictured_density, full_density);
     assert_eq!(full_density, edits.fresh_density(&ctx, &edited));
 }
 

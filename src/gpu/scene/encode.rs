@@ -98,9 +98,18 @@ impl Scene {
             pass.set_bind_group(1, &self.params_bg, &[]);
             let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
             pass.dispatch_workgroups(x, y, z);
+            if self.staging.is_none() {
+                self.dispatch_rock_blocks(&mut pass);
+            }
         }
         if let (Some(s), Some(_)) = (&self.staging, &work.density) {
+            // The density reaches its texture only now: the flags come after the copy.
             s.density.copy_to(enc, &self.density_tex);
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("rock blocks"),
+                timestamp_writes: None,
+            });
+            self.dispatch_rock_blocks(&mut pass);
         }
         if !work.lighting.is_empty() {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -109,11 +118,6 @@ impl Scene {
             });
             let window = self.window.range();
             let [lx, _, lz] = lattice_dims(self.cfg.dims);
-            // The rock-block flags of the whole volume, which the rays read.
-            let [bx, by, bz] = block_dims(self.cfg.dims);
-            pass.set_pipeline(&self.fixed.rock_blocks);
-            pass.set_bind_group(0, &self.rock_blocks_bg, &[ring(1)]);
-            pass.dispatch_workgroups(bx.div_ceil(4), by.div_ceil(4), bz.div_ceil(4));
             pass.set_pipeline(&self.fixed.occlusion);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 // The lattice slices, fine and coarse, that the slices of `r` interpolate (see
@@ -173,6 +177,16 @@ impl Scene {
                 t.resolve(enc, LIGHTING..LIGHTING + 1);
             }
         }
+    }
+
+    /// The rock-block flags that see the slices the density stage just computed (the config at
+    /// ring slot 0), which the occlusion rays read: part of the density stage. Every block is
+    /// dispatched; those clear of the slices return at once.
+    fn dispatch_rock_blocks(&self, pass: &mut wgpu::ComputePass) {
+        let [bx, by, bz] = block_dims(self.cfg.dims);
+        pass.set_pipeline(&self.fixed.rock_blocks);
+        pass.set_bind_group(0, &self.rock_blocks_bg, &[0]);
+        pass.dispatch_workgroups(bx.div_ceil(4), by.div_ceil(4), bz.div_ceil(4));
     }
 
     /// Clears the wetness rows of world slices `slices` (see [`wetness_runs`]).
