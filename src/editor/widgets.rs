@@ -15,8 +15,12 @@ pub fn port_color(ty: PortType) -> egui::Color32 {
     }
 }
 
-/// Drag speed that crosses the param's range in about 300 pixels.
+/// Drag speed that crosses the param's range in about 300 pixels; half a degree a pixel for a
+/// rotation (whose range is two turns).
 fn speed(p: &ParamDef) -> f64 {
+    if p.ty == ParamType::Rotation {
+        return 0.5;
+    }
     let span = (p.max - p.min) as f64;
     if span.is_finite() && span > 0.0 {
         span / 300.0
