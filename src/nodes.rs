@@ -98,7 +98,6 @@ impl ParamType {
     /// The parameter-buffer slot of a value of this type (its components, zero-padded; a
     /// rotation's unit quaternion x, y, z, w).
     pub fn slot(self, components: &[f32]) -> [f32; 4] {
-        let mut slot = [0.0; 4];
         if self == ParamType::Rotation {
             let [x, y, z] =
                 [0, 1, 2].map(|i| components.get(i).copied().unwrap_or(0.0).to_radians());
@@ -107,6 +106,7 @@ impl ParamType {
                 * glam::Quat::from_rotation_x(x);
             return q.normalize().to_array();
         }
+        let mut slot = [0.0; 4];
         for (dst, src) in slot.iter_mut().zip(components) {
             *dst = *src;
         }
@@ -1181,21 +1181,6 @@ mod tests {
             * glam::Mat3::from_rotation_x(x)
     }
 
-    /// `rotation_matrix` of shared/math: the rotation of a unit quaternion, column by column.
-    fn quaternion_matrix([x, y, z, w]: [f32; 4]) -> glam::Mat3 {
-        glam::Mat3::from_cols_array(&[
-            1.0 - 2.0 * (y * y + z * z),
-            2.0 * (x * y + w * z),
-            2.0 * (x * z - w * y),
-            2.0 * (x * y - w * z),
-            1.0 - 2.0 * (x * x + z * z),
-            2.0 * (y * z + w * x),
-            2.0 * (x * z + w * y),
-            2.0 * (y * z - w * x),
-            1.0 - 2.0 * (x * x + y * y),
-        ])
-    }
-
     #[test]
     fn a_rotation_params_slot_is_the_quaternion_of_its_euler_angles() {
         for degrees in [
@@ -1209,7 +1194,8 @@ mod tests {
             let slot = ParamType::Rotation.slot(&degrees);
             let norm = slot.iter().map(|c| c * c).sum::<f32>().sqrt();
             assert!((norm - 1.0).abs() < 1e-6, "{degrees:?}: |q| = {norm}");
-            let (got, want) = (quaternion_matrix(slot), euler_matrix(degrees));
+            let got = glam::Mat3::from_quat(glam::Quat::from_array(slot));
+            let want = euler_matrix(degrees);
             assert!(
                 got.abs_diff_eq(want, 1e-6),
                 "{degrees:?}: {got:?} against {want:?}"

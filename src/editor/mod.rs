@@ -241,7 +241,11 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
             let mut v = base.clone();
             v[0] += if i % 2 == 0 { 1e-3 } else { 0.0 };
             let value = crate::nodes::ParamValue::from_components(&v);
-            let _ = app.state.set_param(slot.node, &slot.param, value);
+            // A refused edit would measure frames without a rebuild: say so and stop.
+            if let Err(e) = app.state.set_param(slot.node, &slot.param, value) {
+                log::warn!("bench: the param edit was refused: {e}");
+                break;
+            }
             param_runs.push(settle(app, 0.0));
         }
     }
