@@ -51,6 +51,7 @@ pub fn editor_frames(
                 paused_orbit_ms: round3(t.paused_orbit_ms),
                 param_frame_ms: round3(t.param_frame_ms),
                 param_to_mesh_ms: round3(t.param_to_mesh_ms),
+                param_to_first_mesh_ms: round3(t.param_to_first_mesh_ms),
                 topology_frame_ms: round3(t.topology_frame_ms),
                 topology_to_mesh_ms: round3(t.topology_to_mesh_ms),
             },

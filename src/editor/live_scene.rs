@@ -20,6 +20,14 @@
 //! a rebuild of the volume and mesh. Until then the params of the new layout are held back (the
 //! old pipelines' buffer has the old layout). One build runs at a time; a build that a newer
 //! recompile overtook is dropped when it is done, and the newest is built next.
+//!
+//! On a software adapter, where a rebuild of the preview volume takes several frames, a param
+//! edit first rebuilds a coarse twin of the rock (the same world at an eighth of the samples,
+//! [`coarse_config`], a sibling sharing the scene's pipelines) in the frame of the edit, and the
+//! picture shows that mesh until the full rebuild is in: a dragged slider moves the rock every
+//! frame, and the full rock follows once the drag rests. A graph whose coarse rock took longer
+//! than [`coarse_budget_ms`] goes without it until its next recompile (which tries again): its
+//! edits' frames stay as short as the pieces'.
 
 use super::error::EditorError;
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -41,6 +49,8 @@ type Drawn = (Camera, bool, Option<(usize, f32)>);
 /// Timings and counts the status bar shows.
 #[derive(Debug, Clone, Default)]
 pub struct PreviewStats {
+    /// Wall milliseconds of the last rebuild of the coarse rock (see the module doc).
+    pub coarse_ms: f64,
     /// Triangles in the mesh.
     pub triangles: u64,
     /// GPU milliseconds of density, lighting and mesher in the last rebuild (when the adapter
@@ -67,6 +77,29 @@ pub struct PreviewStats {
 
 /// Samples of a draft preview volume, at most: the seed's 96 x 256 x 96 box at 64 x 170 x 64.
 pub const DRAFT_SAMPLES: u64 = 64 * 171 * 64;
+
+/// Milliseconds the coarse rock's rebuild may take in the frame of an edit, when the last picture
+/// took `picture_ms`: four times [`PIECE_BUDGET_MS`], or two pictures if more (the frame of the
+/// edit then takes at most about three idle ones; the coarse rock of the default graph takes
+/// about half a picture on lavapipe, that of a 292-node graph four).
+fn coarse_budget_ms(picture_ms: f64) -> f64 {
+    (4.0 * PIECE_BUDGET_MS).max(2.0 * picture_ms)
+}
+
+/// A preview volume of fewer samples has no coarse rock: it is rebuilt in about a frame.
+const COARSE_MIN_SAMPLES: u64 = 128 * 1024;
+
+/// The coarse rock a software preview of `cfg` shows while a param is edited (see the module
+/// doc): the same world box at half the resolution along each axis (an eighth of the samples);
+/// `None` for a volume small enough not to need one.
+pub fn coarse_config(cfg: &SceneConfig) -> Option<SceneConfig> {
+    let samples: u64 = cfg.dims.iter().map(|d| u64::from(*d)).product();
+    (samples >= COARSE_MIN_SAMPLES).then(|| SceneConfig {
+        window_first: None,
+        vertex_capacity: None,
+        ..cfg.clone().with_resolution(samples / 8)
+    })
+}
 
 /// The scene configuration of a draft preview of a graph whose own dims are `graph_dims`: the
 /// same world box at a lower resolution (cubic cells, about [`DRAFT_SAMPLES`] samples) with
@@ -204,6 +237,22 @@ pub struct LiveScene {
     /// tried again every frame.
     failed: Option<(SceneConfig, u64, u64)>,
     scene: Option<Scene>,
+    /// The coarse rock (software adapters; see the module doc).
+    coarse: Option<Scene>,
+    /// Whether the picture shows the coarse rock: a rebuild of the scene is under way.
+    coarse_shown: bool,
+    /// This frame's param edit rebuilt the coarse rock: the scene's rebuild waits a frame.
+    coarse_rebuilt: bool,
+    /// The coarse rock's last rebuild took more than [`coarse_budget_ms`]: not used until the
+    /// next recompile.
+    coarse_too_slow: bool,
+    /// The params revision of the rock the last picture showed, and of the scene's and the
+    /// coarse rock's last finished rebuilds.
+    drawn_params: u64,
+    built_params: u64,
+    coarse_params: u64,
+    /// The params revision the scene's rebuild under way is for.
+    rebuilding_params: u64,
     target: Option<RenderTarget>,
     config: Option<SceneConfig>,
     water: Option<Water>,
@@ -261,6 +310,14 @@ impl LiveScene {
             device_failed_at: None,
             failed: None,
             scene: None,
+            coarse: None,
+            coarse_shown: false,
+            coarse_rebuilt: false,
+            coarse_too_slow: false,
+            drawn_params: u64::MAX,
+            built_params: u64::MAX,
+            coarse_params: u64::MAX,
+            rebuilding_params: u64::MAX,
             target: None,
             config: None,
             water: None,
@@ -295,6 +352,21 @@ impl LiveScene {
     /// The scene, once one was made.
     pub fn scene(&self) -> Option<&Scene> {
         self.scene.as_ref()
+    }
+
+    /// The coarse rock, where the preview has one (see the module doc).
+    pub fn coarse(&self) -> Option<&Scene> {
+        self.coarse.as_ref()
+    }
+
+    /// Whether the picture shows the coarse rock (a rebuild of the scene is under way).
+    pub fn shows_coarse(&self) -> bool {
+        self.coarse_shown
+    }
+
+    /// The params revision of the rock in the last picture (the coarse rock's while it shows).
+    pub fn drawn_params(&self) -> u64 {
+        self.drawn_params
     }
 
     /// The render target the picture is drawn into, once there is one.
@@ -428,6 +500,8 @@ impl LiveScene {
     /// allocation's scene is not to be trusted.
     fn drop_gpu_state(&mut self) {
         self.scene = None;
+        self.coarse = None;
+        self.coarse_shown = false;
         self.water = None;
         self.swarm = None;
         self.target = None;
@@ -567,7 +641,8 @@ impl LiveScene {
         }
         self.follow(&frame.camera);
         self.render(&frame.camera, frame.show_swarm, frame.cut);
-        if self.stats.renders != renders {
+        // The coarse rock's pictures are cheaper: they say nothing of the frames to come.
+        if self.stats.renders != renders && !self.coarse_shown {
             self.picture_ms = t.elapsed().as_secs_f64() * 1e3;
         }
     }
@@ -592,6 +667,12 @@ impl LiveScene {
                 if let Ok(m) = scene.mesh_stats(&self.ctx) {
                     self.stats.triangles = m.triangles();
                 }
+                self.coarse = self.make_coarse(&scene, g);
+                // Its first edit tells (making it also allocated it).
+                self.coarse_too_slow = false;
+                self.coarse_shown = false;
+                self.built_params = g.params_revision;
+                self.coarse_params = g.params_revision;
                 self.scene = Some(scene);
                 self.seen_compiled = g.compiled_revision;
                 self.drawn_compiled = g.compiled_revision;
@@ -611,6 +692,26 @@ impl LiveScene {
             Err(e) => {
                 self.failed = Some((g.config.clone(), g.compiled_revision, g.params_revision));
                 out.gpu("preview", e);
+            }
+        }
+    }
+
+    /// The coarse rock of `scene` on a software adapter, if its volume needs one; a failure is
+    /// logged and leaves the preview without one.
+    fn make_coarse(&self, scene: &Scene, g: &GraphInputs) -> Option<Scene> {
+        let cfg = coarse_config(&g.config).filter(|_| self.progressive)?;
+        let made = self.ctx.guarded("the preview's coarse rock", || {
+            scene.sibling(&self.ctx, cfg, g.params)
+        });
+        match made {
+            Ok(mut coarse) => {
+                coarse.quality = self.quality;
+                coarse.cull_back_faces = self.cull_back_faces;
+                Some(coarse)
+            }
+            Err(e) => {
+                log::warn!("no coarse rock while params are edited: {e}");
+                None
             }
         }
     }
@@ -696,6 +797,11 @@ impl LiveScene {
         });
         match installed {
             Ok(build_ms) => {
+                if let Some(coarse) = self.coarse.as_mut() {
+                    coarse.share_graph(&self.ctx, scene);
+                    // Another graph, another cost: tried again.
+                    self.coarse_too_slow = false;
+                }
                 self.stats.pipelines_ms = build_ms;
                 self.stats.pipeline_builds += 1;
                 self.drawn_compiled = revision;
@@ -724,15 +830,38 @@ impl LiveScene {
         } else {
             vec![full].into()
         };
+        self.rebuilding_params = g.params_revision;
         self.rebuild_started = Instant::now();
         self.stage_acc_ms = [0.0; 3];
+        if let Some(coarse) = self.coarse.as_mut().filter(|_| !self.coarse_too_slow) {
+            let t = Instant::now();
+            // Over the scene's window, then all of it with the new params (the graph's
+            // pipelines are the scene's: see `install`).
+            let first = centred_like(scene, coarse);
+            if first != coarse.window_first() {
+                coarse.scroll_to(&self.ctx, first);
+            }
+            coarse.write_params(&self.ctx, g.params);
+            coarse.rebuild(&self.ctx);
+            self.ctx.wait();
+            self.stats.coarse_ms = t.elapsed().as_secs_f64() * 1e3;
+            self.coarse_too_slow = self.stats.coarse_ms > coarse_budget_ms(self.picture_ms);
+            self.coarse_params = g.params_revision;
+            self.coarse_shown = true;
+            self.coarse_rebuilt = true;
+            self.stale = true;
+        }
     }
 
     /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), on a
     /// software adapter pieces of about [`piece_budget_ms`] together, so the window keeps
     /// answering while the rock is rebuilt.
     fn run_pending(&mut self, ui_ms: f64) {
-        if self.scene.is_none() || self.pending.is_empty() {
+        // A frame that rebuilt the coarse rock shows it; the scene's pieces start in the next.
+        if std::mem::take(&mut self.coarse_rebuilt)
+            || self.scene.is_none()
+            || self.pending.is_empty()
+        {
             return;
         }
         let frame = Instant::now();
@@ -768,6 +897,8 @@ impl LiveScene {
             if let Ok(m) = mesh {
                 self.stats.triangles = m.triangles();
             }
+            self.built_params = self.rebuilding_params;
+            self.coarse_shown = false;
             // Draw once the whole rebuild is in (not after every piece of it).
             if self.progressive {
                 self.picture_due = true;
@@ -981,13 +1112,20 @@ impl LiveScene {
         };
         let t = Instant::now();
         let mut enc = self.ctx.device.create_command_encoder(&Default::default());
-        scene.render_layers(
+        let rock = self.coarse.as_ref().filter(|_| self.coarse_shown);
+        scene.render_with_rock(
             &self.ctx,
             &mut enc,
             target,
             camera,
             &self.layers(show_swarm),
+            rock.unwrap_or(scene),
         );
+        self.drawn_params = if rock.is_some() {
+            self.coarse_params
+        } else {
+            self.built_params
+        };
         self.ctx.queue.submit([enc.finish()]);
         self.ctx.wait();
         self.stats.render_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -1009,6 +1147,13 @@ impl LiveScene {
             target.render_image_layers(&self.ctx, scene, camera, &self.layers(show_swarm))
         }))
     }
+}
+
+/// The first world slice of a window of `coarse`'s rows centred where `scene`'s window is.
+fn centred_like(scene: &Scene, coarse: &Scene) -> i32 {
+    let rows = |s: &Scene| s.config().dims[1] as i32;
+    let centre = (scene.window_first() as f32 + rows(scene) as f32 / 2.0) * scene.voxel_size();
+    (centre / coarse.voxel_size()).round() as i32 - rows(coarse) / 2
 }
 
 /// A rebuild in the entries a software adapter runs it from, one stage each: the density, the

@@ -166,6 +166,9 @@ pub struct FrameTimes {
     /// A param changes: from the edit until the new mesh is drawn (one frame on a GPU; several
     /// on a software adapter, which rebuilds in pieces).
     pub param_to_mesh_ms: f64,
+    /// A param changes: from the edit until a picture first shows the edited rock (on a
+    /// software adapter the coarse rock, in the frame of the edit; else the new mesh).
+    pub param_to_first_mesh_ms: f64,
     /// The compiled graph changes (the preview switches between the Density Output and the node
     /// feeding it: codegen and naga in the frame of the edit, the new pipelines on a thread of
     /// their own while frames go on, then the rebuild): the longest frame until the new mesh is
@@ -195,13 +198,23 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     // Frames until the preview is idle (new pipelines built on their thread, every piece of the
     // rebuild run), the first `edit_ms` longer: the edit's own work, done here before the first
     // frame, which in the window is part of it. (Longest frame, total.)
+    // Also when a picture first showed the params of the state (0 if none did).
     let settle = |app: &mut EditorApp, edit_ms: f64| {
         let t = std::time::Instant::now();
+        let shown = |app: &EditorApp| {
+            let drawn = app.preview.live().map(|l| l.drawn_params());
+            drawn == Some(app.state.params_revision)
+        };
         let mut longest = frame(app) + edit_ms;
+        let mut first_ms = shown(app).then(|| t.elapsed().as_secs_f64() * 1e3 + edit_ms);
         while app.busy() {
             longest = longest.max(frame(app));
+            if first_ms.is_none() && shown(app) {
+                first_ms = Some(t.elapsed().as_secs_f64() * 1e3 + edit_ms);
+            }
         }
-        (longest, t.elapsed().as_secs_f64() * 1e3 + edit_ms)
+        let total_ms = t.elapsed().as_secs_f64() * 1e3 + edit_ms;
+        (longest, total_ms, first_ms.unwrap_or(total_ms))
     };
     app.view.request_frame_all();
     for _ in 0..3 {
@@ -273,18 +286,19 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         }
         app.state.set_preview(None);
     }
-    let pick = |v: &[(f64, f64)], first: bool| {
-        median(v.iter().map(|(a, b)| if first { *a } else { *b }).collect())
+    let pick = |v: &[(f64, f64, f64)], field: usize| {
+        median(v.iter().map(|r| [r.0, r.1, r.2][field]).collect())
     };
     FrameTimes {
         idle_ms,
         orbit_ms,
         paused_ms,
         paused_orbit_ms,
-        param_frame_ms: pick(&param_runs, true),
-        param_to_mesh_ms: pick(&param_runs, false),
-        topology_frame_ms: pick(&topo_runs, true),
-        topology_to_mesh_ms: pick(&topo_runs, false),
+        param_frame_ms: pick(&param_runs, 0),
+        param_to_mesh_ms: pick(&param_runs, 1),
+        param_to_first_mesh_ms: pick(&param_runs, 2),
+        topology_frame_ms: pick(&topo_runs, 0),
+        topology_to_mesh_ms: pick(&topo_runs, 1),
     }
 }
 

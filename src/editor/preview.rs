@@ -580,13 +580,19 @@ impl Preview {
             Some([d, l, m]) => format!("density {d:.1} · lighting {l:.1} · mesh {m:.1} ms"),
             None => format!("rebuild {:.1} ms", stats.rebuild_ms),
         };
+        // While a param is edited on a software adapter (see `live_scene`).
+        let coarse = if self.live().is_some_and(LiveScene::shows_coarse) {
+            format!(" · coarse rock {:.1} ms", stats.coarse_ms)
+        } else {
+            String::new()
+        };
         let resets = match stats.device_resets {
             0 => String::new(),
             1 => " · device recreated once".into(),
             n => format!(" · device recreated {n} times"),
         };
         format!(
-            "{} · {} triangles · {stages} · draw {:.1} ms{resets}",
+            "{} · {} triangles · {stages}{coarse} · draw {:.1} ms{resets}",
             self.adapter, stats.triangles, stats.render_ms
         )
     }

@@ -24,6 +24,7 @@ pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub const BUMP_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// The baked texture sets and the bind group (group 3 of the rock renderer) that samples them.
+#[derive(Clone)]
 pub struct RockTextures {
     color: wgpu::Texture,
     bump: wgpu::Texture,

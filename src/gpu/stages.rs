@@ -254,6 +254,7 @@ pub(super) fn compute_pipeline(
 }
 
 /// The graph-independent pipelines.
+#[derive(Clone)]
 pub struct FixedPipelines {
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
@@ -272,10 +273,10 @@ pub struct GraphPipelines {
     /// At high quality, with displacement mapping compiled in (`DISPLACEMENT` in
     /// shaders/rock.wgsl); built on first use. Without it the displacement code would cost
     /// software adapters, which run both sides of a branch, at every quality.
-    rock_high: std::cell::OnceCell<Option<wgpu::RenderPipeline>>,
+    rock_high: std::sync::OnceLock<Option<wgpu::RenderPipeline>>,
     /// At low and medium quality with back faces culled (the software preview's: about half
     /// the triangles set up); built on first use.
-    rock_culled: std::cell::OnceCell<Option<wgpu::RenderPipeline>>,
+    rock_culled: std::sync::OnceLock<Option<wgpu::RenderPipeline>>,
     rock_source: String,
 }
 

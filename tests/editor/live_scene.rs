@@ -326,6 +326,16 @@ impl Edits {
         }
     }
 
+    /// The small graph (compiled revision 1) with the sphere's radius set: a param edit.
+    fn radius_edit(&self, radius: f32, params_revision: u64) -> Revision {
+        let mut g = small_graph();
+        set(&mut g, SPHERE, "radius", radius);
+        Revision {
+            params_revision,
+            ..self.revision(&g, 1, 1)
+        }
+    }
+
     /// What a live scene showing `r` is given.
     fn inputs<'a>(&'a self, r: &'a Revision) -> GraphInputs<'a> {
         GraphInputs {
@@ -437,13 +447,7 @@ fn frames_of_a_rebuild_fit_what_the_ui_left_or_the_last_picture_took() {
     let edits = Edits::new();
     let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
     let sphere = edits.revision(&small_graph(), 1, 1);
-    let mut g = small_graph();
-    set(&mut g, SPHERE, "radius", 0.5);
-    let edited = Revision {
-        params: sphere.compiled.layout.fill(&g, &edits.reg, 0.0),
-        params_revision: 2,
-        ..edits.revision(&small_graph(), 1, 1)
-    };
+    let edited = edits.radius_edit(0.5, 2);
     // Frames of the param edit's rebuild, each after a UI that took `ui_ms`, once the scene is
     // made and, with `picture`, a picture of that size drawn.
     let rebuild = |ui_ms: f64, picture: Option<[u32; 2]>| {
@@ -485,6 +489,83 @@ fn frames_of_a_rebuild_fit_what_the_ui_left_or_the_last_picture_took() {
     assert_eq!(roomy_density, full_density);
     assert_eq!(pictured_density, full_density);
     assert_eq!(full_density, edits.fresh_density(&ctx, &edited));
+}
+
+/// The density of a fresh scene of `cfg` showing `r`.
+fn fresh_scene_density(
+    ctx: &GpuContext,
+    edits: &Edits,
+    r: &Revision,
+    cfg: SceneConfig,
+) -> Vec<f32> {
+    let scene = Scene::new(ctx, &r.compiled, &edits.lib, cfg, &r.params).unwrap();
+    scene.read_density(ctx).unwrap().data
+}
+
+fn coarse_density(live: &LiveScene) -> Vec<f32> {
+    let coarse = live.coarse().expect("a coarse rock");
+    coarse.read_density(live.ctx()).unwrap().data
+}
+
+/// On a software adapter a param edit rebuilds the coarse rock (the same world at half the
+/// resolution) in its own frame, whose picture shows it; the full volume follows over the
+/// next frames and takes its place. Each ends up as a fresh scene of its volume computes it,
+/// and after a recompile the coarse rock draws with the new graph's pipelines too.
+#[test]
+fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_full_one() {
+    let edits = Edits {
+        config: SceneConfig::new([65, 65, 65]),
+        ..Edits::new()
+    };
+    let coarse_config = live_scene::coarse_config(&edits.config).expect("a coarse rock");
+    assert_eq!(coarse_config.dims, [33, 33, 33]);
+    assert_eq!(coarse_config.world_box(), edits.config.world_box());
+    assert!(live_scene::coarse_config(&SceneConfig::new([33, 33, 33])).is_none());
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = LiveScene::new(ctx.clone());
+    live.progressive = true;
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let out = edits.frame(&mut live, &sphere);
+    assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.coarse().map(|c| c.config().dims), Some([33, 33, 33]));
+    assert_eq!(live.drawn_params(), 1);
+    assert!(!live.shows_coarse());
+
+    let edited = edits.radius_edit(0.5, 2);
+    let renders = live.stats.renders;
+    let out = edits.frame(&mut live, &edited);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(live.busy(), "the full rebuild is still to come");
+    assert!(live.shows_coarse());
+    assert_eq!(live.stats.renders, renders + 1);
+    assert_eq!(live.drawn_params(), 2, "the frame of the edit shows it");
+    assert!(
+        coarse_density(&live) == fresh_scene_density(&ctx, &edits, &edited, coarse_config.clone()),
+        "the coarse rock shows the edit"
+    );
+    let errors = edits.until_idle(&mut live, &edited, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    edits.frame(&mut live, &edited);
+    assert!(!live.shows_coarse(), "the full rock took its place");
+    assert_eq!(live.drawn_params(), 2);
+    assert!(
+        density(&live) == edits.fresh_density(&ctx, &edited),
+        "the full rock shows the edit"
+    );
+
+    // A recompile (another param layout): the coarse rock takes the new pipelines.
+    let boxed = edits.revision(&boxed(small_graph()), 2, 3);
+    let errors = edits.until_idle(&mut live, &boxed, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.pipelines_revision(), Some(2));
+    assert!(
+        coarse_density(&live) == fresh_scene_density(&ctx, &edits, &boxed, coarse_config),
+        "the coarse rock has the recompiled graph"
+    );
+    assert!(
+        density(&live) == edits.fresh_density(&ctx, &boxed),
+        "the full rock has the recompiled graph"
+    );
 }
 
 #[test]

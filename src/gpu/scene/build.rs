@@ -16,6 +16,7 @@ use crate::gpu::timestamps::Timestamps;
 use crate::gpu::volume_staging::{Staged, VolumeStaging};
 use crate::gpu::{GpuContext, GpuError};
 use crate::volume::mc;
+use std::sync::Arc;
 use wgpu::util::DeviceExt;
 
 fn texture_3d(
@@ -250,11 +251,73 @@ impl Scene {
             footprint.total_bytes() >> 20
         );
         let mut scene = ctx.guarded(&what, || {
-            Self::allocate(ctx, compiled, lib, cfg, &footprint)
+            let shared = Shared::new(ctx, compiled, lib)?;
+            Self::allocate(
+                ctx,
+                shared,
+                compiled.layout.slot_count,
+                cfg,
+                &footprint,
+                None,
+            )
         })?;
+        scene.first_rebuild(ctx, params)?;
+        Ok(scene)
+    }
+
+    /// A scene of another volume (`cfg`) on the same device, sharing this one's pipelines,
+    /// rock textures and wetness volume (the same world, so the same wetness: a sibling never
+    /// clears it), built with `params`: the software preview's coarse rock while a param is
+    /// dragged. [`Self::share_graph`] gives it this scene's newer pipelines.
+    pub fn sibling(
+        &self,
+        ctx: &GpuContext,
+        cfg: SceneConfig,
+        params: &[[f32; 4]],
+    ) -> Result<Self, GpuError> {
+        let budget = cfg.budget(&ctx.info)?;
+        let footprint = cfg.check_adapter(&ctx.device.limits(), &budget)?;
+        let shared = Shared {
+            layouts: self.layouts.clone(),
+            fixed: self.fixed.clone(),
+            graph: self.graph.clone(),
+            rock_textures: self.rock_textures.clone(),
+        };
+        let wetness = Wetness {
+            dims: self.wet_dims,
+            buf: self.wet_buf.clone(),
+            bg: self.wet_bg.clone(),
+        };
+        let mut scene = ctx.guarded("a sibling scene", || {
+            Self::allocate(
+                ctx,
+                shared,
+                self.params_slots,
+                cfg,
+                &footprint,
+                Some(wetness),
+            )
+        })?;
+        scene.first_rebuild(ctx, params)?;
+        Ok(scene)
+    }
+
+    /// Uses `other`'s pipelines (a sibling's, after a topology change), with a parameter buffer
+    /// of their layout's size (write the params next).
+    pub fn share_graph(&mut self, ctx: &GpuContext, other: &Scene) {
+        self.graph = other.graph.clone();
+        if other.params_slots != self.params_slots {
+            let (buf, bg) = params_buffer(ctx, &self.layouts, other.params_slots);
+            self.params_buf = buf;
+            self.params_bg = bg;
+            self.params_slots = other.params_slots;
+        }
+    }
+
+    fn first_rebuild(&mut self, ctx: &GpuContext, params: &[[f32; 4]]) -> Result<(), GpuError> {
         ctx.guarded("the first rebuild", || {
-            scene.write_params(ctx, params);
-            scene.rebuild(ctx);
+            self.write_params(ctx, params);
+            self.rebuild(ctx);
             Ok(())
         })?;
         if log::log_enabled!(log::Level::Debug) {
@@ -262,16 +325,17 @@ impl Scene {
             ctx.wait();
             log::debug!("first rebuild done");
         }
-        Ok(scene)
+        Ok(())
     }
 
     /// Every texture, buffer and bind group of a scene whose `footprint` was checked.
     fn allocate(
         ctx: &GpuContext,
-        compiled: &CompiledGraph,
-        lib: &ShaderLibrary,
+        shared: Shared,
+        params_slots: u32,
         cfg: SceneConfig,
         footprint: &Footprint,
+        wetness: Option<Wetness>,
     ) -> Result<Self, GpuError> {
         let window = Window {
             first: cfg.first_slice(),
@@ -286,11 +350,12 @@ impl Scene {
             ))
         })?;
         let d = &ctx.device;
-        let layouts = Layouts::new(ctx);
-        let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
-        let graph = GraphPipelines::new(ctx, lib, &layouts, compiled)?;
-
-        let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;
+        let Shared {
+            layouts,
+            fixed,
+            graph,
+            rock_textures,
+        } = shared;
         let density_tex = texture_3d(ctx, "density", cfg.dims, DENSITY_FORMAT);
         let occlusion_dims = lattice_dims(cfg.dims);
         let occlusion_tex = texture_3d(ctx, "occlusion lattice", occlusion_dims, OCCLUSION_FORMAT);
@@ -430,30 +495,13 @@ impl Scene {
             &layouts.frame,
             &[frame_buf.as_entire_binding()],
         );
-        let (params_buf, params_bg) = params_buffer(ctx, &layouts, compiled.layout.slot_count);
+        let (params_buf, params_bg) = params_buffer(ctx, &layouts, params_slots);
         let voxel_size = cfg.cell_size();
-        let wet_dims = wetness_dims(cfg.dims);
-        // Created zeroed: dry rock until a water stage splats into it.
-        let wet_buf = buffer(
-            ctx,
-            "wetness",
-            footprint.wetness_bytes,
-            readable | wgpu::BufferUsages::COPY_DST,
-        );
-        let wet_uniform = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("wetness volume"),
-            contents: bytemuck::bytes_of(&WetVolumeUniform {
-                dims: wet_dims,
-                cell: 2.0 * voxel_size,
-            }),
-            usage: wgpu::BufferUsages::UNIFORM,
-        });
-        let wet_bg = bind::group(
-            ctx,
-            "wetness",
-            &layouts.wetness,
-            &[wet_uniform.as_entire_binding(), wet_buf.as_entire_binding()],
-        );
+        let owns_wetness = wetness.is_none();
+        let wetness = match wetness {
+            Some(w) => w,
+            None => Wetness::new(ctx, &layouts, cfg.dims, voxel_size, footprint.wetness_bytes),
+        };
         // One pair per stage: density, lighting, mesher.
         let timestamps = Timestamps::new(ctx, "stage timestamps", 3);
         // What was allocated, counted from the resources themselves (the parameter buffer
@@ -472,14 +520,19 @@ impl Scene {
                     &draw_args_buf,
                     &slot_ranges_buf,
                     &frame_buf,
-                    &wet_buf,
-                    &wet_uniform,
                 ]
                 .into_iter()
                 .map(wgpu::Buffer::size),
             )
             .sum::<u64>()
-            + rock_textures.memory_bytes()
+            // A sibling's wetness and rock textures are the other scene's.
+            + if owns_wetness {
+                wetness.buf.size()
+                    + std::mem::size_of::<WetVolumeUniform>() as u64
+                    + rock_textures.memory_bytes()
+            } else {
+                0
+            }
             + staging.as_ref().map_or(0, VolumeStaging::bytes);
         let scene = Scene {
             voxel_size,
@@ -490,7 +543,7 @@ impl Scene {
             fixed,
             graph,
             params_buf,
-            params_slots: compiled.layout.slot_count,
+            params_slots,
             params_bg,
             density_tex,
             lighting_tex,
@@ -511,9 +564,10 @@ impl Scene {
             mesher_bg,
             frame_buf,
             frame_bg,
-            wet_dims,
-            wet_buf,
-            wet_bg,
+            wet_dims: wetness.dims,
+            wet_buf: wetness.buf,
+            wet_bg: wetness.bg,
+            owns_wetness,
             rock_textures,
             timestamps,
             memory_bytes,
@@ -524,5 +578,78 @@ impl Scene {
             cfg,
         };
         Ok(scene)
+    }
+}
+
+/// What the scenes of one device can share: bind group layouts, pipelines and the baked rock
+/// textures (handles; cloning shares them).
+struct Shared {
+    layouts: Layouts,
+    fixed: FixedPipelines,
+    graph: Arc<GraphPipelines>,
+    rock_textures: RockTextures,
+}
+
+impl Shared {
+    fn new(
+        ctx: &GpuContext,
+        compiled: &CompiledGraph,
+        lib: &ShaderLibrary,
+    ) -> Result<Self, GpuError> {
+        let layouts = Layouts::new(ctx);
+        let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
+        let graph = Arc::new(GraphPipelines::new(ctx, lib, &layouts, compiled)?);
+        let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;
+        Ok(Shared {
+            layouts,
+            fixed,
+            graph,
+            rock_textures,
+        })
+    }
+}
+
+/// The wetness volume the rock renderer reads, and the water stage writes.
+struct Wetness {
+    dims: [u32; 3],
+    buf: wgpu::Buffer,
+    bg: wgpu::BindGroup,
+}
+
+impl Wetness {
+    /// A dry wetness volume for a density volume of `dims` texels `voxel_size` apart.
+    fn new(
+        ctx: &GpuContext,
+        layouts: &Layouts,
+        dims: [u32; 3],
+        voxel_size: f32,
+        bytes: u64,
+    ) -> Self {
+        let dims = wetness_dims(dims);
+        let readable = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+        // Created zeroed: dry rock until a water stage splats into it.
+        let buf = buffer(
+            ctx,
+            "wetness",
+            bytes,
+            readable | wgpu::BufferUsages::COPY_DST,
+        );
+        let uniform = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("wetness volume"),
+                contents: bytemuck::bytes_of(&WetVolumeUniform {
+                    dims,
+                    cell: 2.0 * voxel_size,
+                }),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let bg = bind::group(
+            ctx,
+            "wetness",
+            &layouts.wetness,
+            &[uniform.as_entire_binding(), buf.as_entire_binding()],
+        );
+        Wetness { dims, buf, bg }
     }
 }

@@ -85,7 +85,8 @@ impl Scene {
         let [dx, _, dz] = self.cfg.dims;
         let ts = self.timestamps.as_ref().filter(|_| timed);
 
-        if let Some(r) = &work.dry {
+        // A sibling's wetness is the other scene's (see `Scene::sibling`).
+        if let Some(r) = work.dry.as_ref().filter(|_| self.owns_wetness) {
             self.clear_wetness(enc, r);
         }
         if let Some(r) = &work.density {

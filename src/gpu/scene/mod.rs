@@ -304,7 +304,8 @@ pub struct Scene {
     slot_ranges_buf: wgpu::Buffer,
     layouts: Layouts,
     fixed: FixedPipelines,
-    graph: GraphPipelines,
+    /// Shared with the scene's siblings ([`Scene::sibling`]).
+    graph: std::sync::Arc<GraphPipelines>,
     params_buf: wgpu::Buffer,
     params_slots: u32,
     params_bg: wgpu::BindGroup,
@@ -331,6 +332,9 @@ pub struct Scene {
     wet_dims: [u32; 3],
     wet_buf: wgpu::Buffer,
     wet_bg: wgpu::BindGroup,
+    /// Whether the wetness volume is the scene's own (not a sibling's, which the scene must
+    /// not clear).
+    owns_wetness: bool,
     rock_textures: RockTextures,
     timestamps: Option<Timestamps>,
     memory_bytes: u64,
@@ -426,7 +430,7 @@ impl Scene {
         lib: &ShaderLibrary,
     ) -> Result<(), GpuError> {
         let graph = GraphPipelines::new(ctx, lib, &self.layouts, compiled)?;
-        self.graph = graph;
+        self.graph = std::sync::Arc::new(graph);
         if compiled.layout.slot_count != self.params_slots {
             let (buf, bg) = build::params_buffer(ctx, &self.layouts, compiled.layout.slot_count);
             self.params_buf = buf;

@@ -170,7 +170,7 @@ impl Scene {
                 message: "built for another scene".into(),
             });
         }
-        self.graph = built.graph;
+        self.graph = std::sync::Arc::new(built.graph);
         if built.slot_count != self.params_slots {
             let (buf, bg) = build::params_buffer(ctx, &self.layouts, built.slot_count);
             self.params_buf = buf;

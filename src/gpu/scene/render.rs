@@ -103,6 +103,20 @@ impl Scene {
         camera: &Camera,
         layers: &[&dyn Layer],
     ) {
+        self.render_with_rock(ctx, enc, target, camera, layers, self);
+    }
+
+    /// [`Scene::render_layers`] with the mesh of `rock` (this scene or a sibling of it, see
+    /// [`Scene::sibling`]) in place of this scene's own.
+    pub fn render_with_rock(
+        &self,
+        ctx: &GpuContext,
+        enc: &mut wgpu::CommandEncoder,
+        target: &RenderTarget,
+        camera: &Camera,
+        layers: &[&dyn Layer],
+        rock: &Scene,
+    ) {
         let size = target.size;
         ctx.queue.write_buffer(
             &self.frame_buf,
@@ -146,11 +160,11 @@ impl Scene {
         pass.set_bind_group(1, &self.params_bg, &[]);
         pass.set_bind_group(2, &self.wet_bg, &[]);
         pass.set_bind_group(3, &self.rock_textures.bind_group, &[]);
-        pass.set_vertex_buffer(0, self.vertex_buf.slice(..));
-        for chunk in self.window.visible_chunks() {
+        pass.set_vertex_buffer(0, rock.vertex_buf.slice(..));
+        for chunk in rock.window.visible_chunks() {
             pass.draw_indirect(
-                &self.draw_args_buf,
-                u64::from(self.window.slot_of(chunk)) * 16,
+                &rock.draw_args_buf,
+                u64::from(rock.window.slot_of(chunk)) * 16,
             );
         }
         for layer in layers {
