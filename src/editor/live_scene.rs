@@ -246,13 +246,10 @@ pub struct LiveScene {
     /// The coarse rock's last rebuild took more than [`coarse_budget_ms`]: not used until the
     /// next recompile.
     coarse_too_slow: bool,
-    /// The params revision of the rock the last picture showed, and of the scene's and the
-    /// coarse rock's last finished rebuilds.
+    /// The params revision of the rock the last picture showed, and of the scene's last
+    /// finished rebuild (the coarse rock, while shown, has `seen_params`).
     drawn_params: u64,
     built_params: u64,
-    coarse_params: u64,
-    /// The params revision the scene's rebuild under way is for.
-    rebuilding_params: u64,
     target: Option<RenderTarget>,
     config: Option<SceneConfig>,
     water: Option<Water>,
@@ -316,8 +313,6 @@ impl LiveScene {
             coarse_too_slow: false,
             drawn_params: u64::MAX,
             built_params: u64::MAX,
-            coarse_params: u64::MAX,
-            rebuilding_params: u64::MAX,
             target: None,
             config: None,
             water: None,
@@ -672,7 +667,6 @@ impl LiveScene {
                 self.coarse_too_slow = false;
                 self.coarse_shown = false;
                 self.built_params = g.params_revision;
-                self.coarse_params = g.params_revision;
                 self.scene = Some(scene);
                 self.seen_compiled = g.compiled_revision;
                 self.drawn_compiled = g.compiled_revision;
@@ -830,23 +824,19 @@ impl LiveScene {
         } else {
             vec![full].into()
         };
-        self.rebuilding_params = g.params_revision;
         self.rebuild_started = Instant::now();
         self.stage_acc_ms = [0.0; 3];
+        // A coarse rock of an older edit is not shown over this one.
+        self.coarse_shown = false;
         if let Some(coarse) = self.coarse.as_mut().filter(|_| !self.coarse_too_slow) {
             let t = Instant::now();
-            // Over the scene's window, then all of it with the new params (the graph's
-            // pipelines are the scene's: see `install`).
-            let first = centred_like(scene, coarse);
-            if first != coarse.window_first() {
-                coarse.scroll_to(&self.ctx, first);
-            }
+            // All of it with the new params, over the scene's window (the graph's pipelines
+            // are the scene's: see `install`).
             coarse.write_params(&self.ctx, g.params);
-            coarse.rebuild(&self.ctx);
+            coarse.rebuild_at(&self.ctx, centred_like(scene, coarse));
             self.ctx.wait();
             self.stats.coarse_ms = t.elapsed().as_secs_f64() * 1e3;
             self.coarse_too_slow = self.stats.coarse_ms > coarse_budget_ms(self.picture_ms);
-            self.coarse_params = g.params_revision;
             self.coarse_shown = true;
             self.coarse_rebuilt = true;
             self.stale = true;
@@ -897,7 +887,7 @@ impl LiveScene {
             if let Ok(m) = mesh {
                 self.stats.triangles = m.triangles();
             }
-            self.built_params = self.rebuilding_params;
+            self.built_params = self.seen_params;
             self.coarse_shown = false;
             // Draw once the whole rebuild is in (not after every piece of it).
             if self.progressive {
@@ -1122,7 +1112,7 @@ impl LiveScene {
             rock.unwrap_or(scene),
         );
         self.drawn_params = if rock.is_some() {
-            self.coarse_params
+            self.seen_params
         } else {
             self.built_params
         };

@@ -305,13 +305,7 @@ impl Scene {
     /// Uses `other`'s pipelines (a sibling's, after a topology change), with a parameter buffer
     /// of their layout's size (write the params next).
     pub fn share_graph(&mut self, ctx: &GpuContext, other: &Scene) {
-        self.graph = other.graph.clone();
-        if other.params_slots != self.params_slots {
-            let (buf, bg) = params_buffer(ctx, &self.layouts, other.params_slots);
-            self.params_buf = buf;
-            self.params_bg = bg;
-            self.params_slots = other.params_slots;
-        }
+        self.use_graph(ctx, other.graph.clone(), other.params_slots);
     }
 
     fn first_rebuild(&mut self, ctx: &GpuContext, params: &[[f32; 4]]) -> Result<(), GpuError> {

@@ -430,14 +430,21 @@ impl Scene {
         lib: &ShaderLibrary,
     ) -> Result<(), GpuError> {
         let graph = GraphPipelines::new(ctx, lib, &self.layouts, compiled)?;
-        self.graph = std::sync::Arc::new(graph);
-        if compiled.layout.slot_count != self.params_slots {
-            let (buf, bg) = build::params_buffer(ctx, &self.layouts, compiled.layout.slot_count);
+        self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count);
+        Ok(())
+    }
+
+    /// Draws and computes with `graph`, whose parameter layout has `slots` slots: a parameter
+    /// buffer of that size when the current one differs (its contents are then undefined:
+    /// write the params next).
+    fn use_graph(&mut self, ctx: &GpuContext, graph: std::sync::Arc<GraphPipelines>, slots: u32) {
+        self.graph = graph;
+        if slots != self.params_slots {
+            let (buf, bg) = build::params_buffer(ctx, &self.layouts, slots);
             self.params_buf = buf;
             self.params_bg = bg;
-            self.params_slots = compiled.layout.slot_count;
+            self.params_slots = slots;
         }
-        Ok(())
     }
 
     /// Writes the parameter buffer (a param edit: no new WGSL, no new pipelines). Extra or
@@ -451,6 +458,19 @@ impl Scene {
     /// Everything: density, lighting and every visible chunk.
     pub fn full_work(&self) -> Work {
         self.window.full_work()
+    }
+
+    /// [`Self::rebuild`] over the window moved to start at world slice `first` (what a scroll
+    /// there would generate is part of the rebuild; the wetness of the slices that entered is
+    /// cleared all the same).
+    pub fn rebuild_at(&mut self, ctx: &GpuContext, first: i32) {
+        let dry = self.window.scroll(first, self.ray_length()).dry;
+        let work = Work {
+            dry,
+            ..self.full_work()
+        };
+        self.submit(ctx, &work, false);
+        self.fit_mesh_or_warn(ctx);
     }
 
     /// Regenerates the whole volume and mesh (after a param edit or a new graph), growing the

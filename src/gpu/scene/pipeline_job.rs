@@ -170,13 +170,7 @@ impl Scene {
                 message: "built for another scene".into(),
             });
         }
-        self.graph = std::sync::Arc::new(built.graph);
-        if built.slot_count != self.params_slots {
-            let (buf, bg) = build::params_buffer(ctx, &self.layouts, built.slot_count);
-            self.params_buf = buf;
-            self.params_bg = bg;
-            self.params_slots = built.slot_count;
-        }
+        self.use_graph(ctx, std::sync::Arc::new(built.graph), built.slot_count);
         Ok(())
     }
 
