@@ -4,8 +4,9 @@
 // mesh's vertices and the sliding water read the occlusion, and where it changes fastest) is
 // marched itself (shared/occlusion_march) when `cfg.march_surface` is set. Any other takes its
 // occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
-// slices): a lattice texel its own value, the others the mean of their 2, 4 or 8 lattice
-// neighbours that are air (trilinear at the midpoints); rock texels get 0.
+// slices, every texel of it marched or filled in from the coarse lattice): a lattice texel its
+// own value, the others the mean of their 2, 4 or 8 lattice neighbours that are air
+// (trilinear at the midpoints); rock texels get 0.
 // A workgroup first loads the density and lattice texels its texels read into workgroup
 // memory, a load or two per thread, where each texel would otherwise load 13 to 29: texture
 // loads are what the pass spends its time on where there is no march (CPU adapters).
@@ -31,12 +32,11 @@ const DENSITY_TILE_Z: u32 = VOLUME_WORKGROUP_Z + 2u;
 const DENSITY_TILE: u32 = DENSITY_TILE_X * DENSITY_TILE_Y * DENSITY_TILE_Z;
 var<workgroup> density_tile: array<f32, DENSITY_TILE>;
 
-// The lattice texels a workgroup's texels interpolate, fine and coarse: along X and Z the
-// lattice indices of texels origin to origin + size (the workgroup's origin is a multiple of
-// 4 there, so the coarse texels above it are at most that far), along Y the world slices from
-// 3 below to 3 above (the coarse lattice starts anew at the window's ends).
+// The lattice texels a workgroup's texels interpolate: along X and Z the lattice indices of
+// texels origin to origin + size (the workgroup's origin is even there), along Y the world
+// slices from 1 below to 1 above.
 const LATTICE_TILE_X: u32 = VOLUME_WORKGROUP_X / 2u + 1u;
-const LATTICE_TILE_Y: u32 = VOLUME_WORKGROUP_Y + 6u;
+const LATTICE_TILE_Y: u32 = VOLUME_WORKGROUP_Y + 2u;
 const LATTICE_TILE_Z: u32 = VOLUME_WORKGROUP_Z / 2u + 1u;
 const LATTICE_TILE: u32 = LATTICE_TILE_X * LATTICE_TILE_Y * LATTICE_TILE_Z;
 var<workgroup> lattice_tile: array<f32, LATTICE_TILE>;
@@ -60,7 +60,7 @@ fn load_tiles(origin: vec3<i32>, local: u32) {
     let lattice = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
     for (var t = local; t < LATTICE_TILE; t += VOLUME_WORKGROUP_THREADS) {
         let x = lattice_index(origin.x) + i32(t % LATTICE_TILE_X);
-        let slice = origin.y - 3 + i32((t / LATTICE_TILE_X) % LATTICE_TILE_Y);
+        let slice = origin.y - 1 + i32((t / LATTICE_TILE_X) % LATTICE_TILE_Y);
         let z = lattice_index(origin.z) + i32(t / (LATTICE_TILE_X * LATTICE_TILE_Y));
         let at = vec3<i32>(min(x, lattice.x), i32(wrap_row(slice, cfg.dims.y)), min(z, lattice.z));
         lattice_tile[t] = textureLoad(occlusion_tex, at, 0).x;
@@ -78,7 +78,7 @@ fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
 fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
     let t = vec3<u32>(
         u32(lattice_index(q.x) - lattice_index(origin.x)),
-        u32(q.y - origin.y + 3),
+        u32(q.y - origin.y + 1),
         u32(lattice_index(q.z) - lattice_index(origin.z)),
     );
     return lattice_tile[(t.z * LATTICE_TILE_Y + t.y) * LATTICE_TILE_X + t.x];
@@ -95,8 +95,7 @@ fn next_to_rock(origin: vec3<i32>, c: vec3<i32>) -> bool {
     return rock;
 }
 
-// Mean of the air lattice neighbours of air texel c; 0 when they are all rock; NOT_MARCHED
-// when one of them was not marched (away from the surface).
+// Mean of the air lattice neighbours of air texel c; 0 when they are all rock.
 fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let o = vec3<i32>(
@@ -106,54 +105,15 @@ fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     );
     var sum = 0.0;
     var n = 0.0;
-    var skipped = false;
     for (var k = 0; k < 8; k++) {
         let side = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1) * 2 - vec3<i32>(1);
         let v = tile_lattice(origin, c + side * o);
-        skipped = skipped || v < -1.5;
         if v >= 0.0 {
             sum += v;
             n += 1.0;
         }
     }
-    if skipped {
-        return NOT_MARCHED;
-    }
     return select(0.0, sum / max(n, 1.0), n > 0.0);
-}
-
-// Trilinear occlusion of the coarse lattice at air texel c, rock corners left out; 0 when
-// every corner is rock.
-fn coarse_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
-    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
-    let hi = vec3<i32>(last.x, cfg.window_first + last.y, last.z);
-    let lo = vec3<i32>(0, cfg.window_first, 0);
-    let c0 = vec3<i32>(
-        coarse_below(c.x, lo.x, hi.x),
-        coarse_below(c.y, lo.y, hi.y),
-        coarse_below(c.z, lo.z, hi.z),
-    );
-    let c1 = vec3<i32>(
-        coarse_above(c.x, lo.x, hi.x),
-        coarse_above(c.y, lo.y, hi.y),
-        coarse_above(c.z, lo.z, hi.z),
-    );
-    let span = vec3<f32>(max(c1 - c0, vec3<i32>(1)));
-    let f = vec3<f32>(c - c0) / span;
-    var sum = 0.0;
-    var weight = 0.0;
-    for (var k = 0; k < 8; k++) {
-        let pick = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-        let q = select(c0, c1, pick == vec3<i32>(1));
-        let w3 = select(vec3<f32>(1.0) - f, f, pick == vec3<i32>(1));
-        let w = w3.x * w3.y * w3.z + 1e-6;
-        let v = tile_lattice(origin, q);
-        if v >= 0.0 {
-            sum += w * v;
-            weight += w;
-        }
-    }
-    return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
 }
 
 // The normal at texel c: minus the density gradient (central differences, as
@@ -197,11 +157,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         } else if cfg.march_surface == 1u && next_to_rock(origin, c) {
             march_list_add(local);
         } else {
-            var occlusion = interpolated_occlusion(origin, c);
-            if occlusion < -1.5 {
-                occlusion = coarse_occlusion(origin, c);
-            }
-            store_texel(origin, id, c, occlusion);
+            store_texel(origin, id, c, interpolated_occlusion(origin, c));
         }
     }
     let listed = march_list_take(local);

@@ -1,12 +1,16 @@
-// Occlusion stage (the lighting stage's first pass): ambient occlusion at the texels of the
+// Occlusion stage (the lighting stage's first passes): ambient occlusion at the texels of the
 // occlusion lattice (see shared/volume), the seed's ray march (shared/occlusion_march). Occlusion changes over the
 // ray length (about 19 texels by default), so marching one texel in eight loses no detail the
 // lighting pass's interpolation cannot rebuild, and costs an eighth of the rays.
-// A dispatch covers lighting slices [first, first + count) and so marches the lattice slices
-// from first - 1 to first + count (clamped to the window): the ones those slices interpolate.
-// Rock texels store -1 (the lighting pass leaves them out) without marching; air texels whose
-// distance estimate |d| / |grad d| is well beyond the ray length store 1 (no ray could reach
-// rock), which skips most of the open air.
+// `main` covers lighting slices [first, first + count) and so marches the lattice slices from
+// first - 4 to first + count + 3 (clamped to the window): the ones those slices interpolate
+// and the coarse ones around them. Rock texels store -1 (the lighting pass leaves them out)
+// without marching; air texels whose distance estimate |d| / |grad d| is well beyond the ray
+// length store 1 (no ray could reach rock), which skips most of the open air. Away from the
+// surface only the coarse lattice is marched: `fill`, dispatched next over the lattice slices
+// from first - 1 to first + count (the ones the lighting pass reads), gives each fine texel
+// left NOT_MARCHED the trilinear occlusion of the coarse texels around it, once per lattice
+// texel rather than at each of the eight texels around it.
 
 //#import shared/volume
 //#import shared/occlusion_out
@@ -20,20 +24,30 @@
 // @binding(4): occlusion_out, in shared/occlusion_out.
 @group(0) @binding(5) var<storage, read> rock_blocks: array<u32>;
 
-// Lattice texel `id` of this dispatch: its texel (x, world slice, z); .w = 1 where id is one.
-fn lattice_texel(id: vec3<u32>) -> vec4<i32> {
+// Lattice slices below and above the dispatch's slices that `main` and `fill` cover. Keep in
+// sync with src/gpu/scene/encode.rs.
+const MARCH_MARGIN: i32 = 4;
+const FILL_MARGIN: i32 = 1;
+
+// Lattice texel `id` of a dispatch over the lattice slices from first - margin to
+// first + count - 1 + margin: its texel (x, world slice, z); .w = 1 where id is one.
+fn lattice_texel(id: vec3<u32>, margin: i32) -> vec4<i32> {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let window_last = cfg.window_first + last.y;
-    let lo = max(cfg.first - 4, cfg.window_first);
-    let hi = min(cfg.first + i32(cfg.count) + 3, window_last);
+    let lo = max(cfg.first - margin, cfg.window_first);
+    let hi = min(cfg.first + i32(cfg.count) - 1 + margin, window_last);
     let n = vec3<u32>(lattice_count(0, last.x), lattice_count(lo, hi), lattice_count(0, last.z));
     let c = vec3<i32>(lattice_coord(id.x, 0, last.x), lattice_coord(id.y, lo, hi), lattice_coord(id.z, 0, last.z));
     return vec4<i32>(c, select(0, 1, all(id < n)));
 }
 
+// Where lattice texel c (x, world slice, z) lives in the lattice's texture.
+fn lattice_at(c: vec3<i32>) -> vec3<u32> {
+    return vec3<u32>(u32(lattice_index(c.x)), wrap_row(c.y, cfg.dims.y), u32(lattice_index(c.z)));
+}
+
 fn store_lattice(c: vec3<i32>, occlusion: f32) {
-    let at = vec3<u32>(u32(lattice_index(c.x)), wrap_row(c.y, cfg.dims.y), u32(lattice_index(c.z)));
-    store_occlusion(at, lattice_dims(cfg.dims), occlusion);
+    store_occlusion(lattice_at(c), lattice_dims(cfg.dims), occlusion);
 }
 
 // Each lattice texel stores what needs no rays, or is listed to march them (shared/march_list);
@@ -41,7 +55,7 @@ fn store_lattice(c: vec3<i32>, occlusion: f32) {
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     march_list_begin(local);
-    let t = lattice_texel(volume_thread(group, local));
+    let t = lattice_texel(volume_thread(group, local), MARCH_MARGIN);
     if t.w == 1 {
         let c = t.xyz;
         let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
@@ -67,7 +81,55 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     }
     let listed = march_list_take(local);
     if listed >= 0 {
-        let c = lattice_texel(volume_thread(group, u32(listed))).xyz;
+        let c = lattice_texel(volume_thread(group, u32(listed)), MARCH_MARGIN).xyz;
         store_lattice(c, march_occlusion(vec3<f32>(c)));
+    }
+}
+
+// Trilinear occlusion of the coarse lattice at fine lattice texel c, rock corners left out;
+// 0 when every corner is rock. The coarse texels hold no NOT_MARCHED.
+fn coarse_occlusion(c: vec3<i32>) -> f32 {
+    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
+    let hi = vec3<i32>(last.x, cfg.window_first + last.y, last.z);
+    let lo = vec3<i32>(0, cfg.window_first, 0);
+    let c0 = vec3<i32>(
+        coarse_below(c.x, lo.x, hi.x),
+        coarse_below(c.y, lo.y, hi.y),
+        coarse_below(c.z, lo.z, hi.z),
+    );
+    let c1 = vec3<i32>(
+        coarse_above(c.x, lo.x, hi.x),
+        coarse_above(c.y, lo.y, hi.y),
+        coarse_above(c.z, lo.z, hi.z),
+    );
+    let span = vec3<f32>(max(c1 - c0, vec3<i32>(1)));
+    let f = vec3<f32>(c - c0) / span;
+    let dims = lattice_dims(cfg.dims);
+    var sum = 0.0;
+    var weight = 0.0;
+    for (var k = 0; k < 8; k++) {
+        let pick = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1);
+        let q = select(c0, c1, pick == vec3<i32>(1));
+        let w3 = select(vec3<f32>(1.0) - f, f, pick == vec3<i32>(1));
+        let w = w3.x * w3.y * w3.z + 1e-6;
+        let v = load_occlusion(lattice_at(q), dims);
+        if v >= 0.0 {
+            sum += w * v;
+            weight += w;
+        }
+    }
+    return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
+}
+
+// After `main`: the fine lattice texels it left NOT_MARCHED get the coarse lattice's
+// occlusion. Only texels off the coarse lattice are written, only coarse ones read.
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
+fn fill(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    let t = lattice_texel(volume_thread(group, local), FILL_MARGIN);
+    if t.w == 1 {
+        let c = t.xyz;
+        if load_occlusion(lattice_at(c), lattice_dims(cfg.dims)) < -1.5 {
+            store_lattice(c, coarse_occlusion(c));
+        }
     }
 }

@@ -7,3 +7,7 @@
 fn store_occlusion(at: vec3<u32>, dims: vec3<u32>, occlusion: f32) {
     occlusion_out[staging_index(at, dims)] = occlusion;
 }
+
+fn load_occlusion(at: vec3<u32>, dims: vec3<u32>) -> f32 {
+    return occlusion_out[staging_index(at, dims)];
+}

@@ -154,8 +154,8 @@ fn between_lattice(c: i32, lo: i32, hi: i32) -> bool {
 
 // The coarse lattice, within the lattice: every fourth texel along each axis plus both ends.
 // Away from the surface (beyond about NEAR_TEXELS), occlusion is smooth enough that only the
-// coarse lattice is marched; the fine lattice texels there hold NOT_MARCHED and every texel
-// around them interpolates the coarse lattice (shaders/lighting.wgsl).
+// coarse lattice is marched; the fine lattice texels there hold NOT_MARCHED until the
+// occlusion stage's fill pass interpolates the coarse lattice at them (shaders/occlusion.wgsl).
 const NEAR_TEXELS: f32 = 4.0;
 const NOT_MARCHED: f32 = -2.0;
 

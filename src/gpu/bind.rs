@@ -67,9 +67,18 @@ pub(super) fn write_only(
     format: wgpu::TextureFormat,
     dimension: wgpu::TextureViewDimension,
 ) -> Slot {
+    storage_texture(wgpu::StorageTextureAccess::WriteOnly, format, dimension)
+}
+
+/// A storage texture of a compute stage, written only or read and written.
+pub(super) fn storage_texture(
+    access: wgpu::StorageTextureAccess,
+    format: wgpu::TextureFormat,
+    dimension: wgpu::TextureViewDimension,
+) -> Slot {
     Slot {
         ty: wgpu::BindingType::StorageTexture {
-            access: wgpu::StorageTextureAccess::WriteOnly,
+            access,
             format,
             view_dimension: dimension,
         },

@@ -99,13 +99,18 @@ pub(super) fn stage_texture(
     })
 }
 
-/// Where a volume stage writes: a 3D storage texture, or its staging buffer where the device
-/// needs one (see [`super::volume_staging`]).
-fn volume_out(ctx: &GpuContext, format: wgpu::TextureFormat) -> bind::Slot {
+/// Where a volume stage writes (and, with `access` ReadWrite, reads back what it wrote): a 3D
+/// storage texture, or its staging buffer where the device needs one (see
+/// [`super::volume_staging`]).
+fn volume_out(
+    ctx: &GpuContext,
+    access: wgpu::StorageTextureAccess,
+    format: wgpu::TextureFormat,
+) -> bind::Slot {
     if volume_staging::needed(ctx) {
         bind::storage(false, wgpu::ShaderStages::COMPUTE)
     } else {
-        bind::write_only(format, wgpu::TextureViewDimension::D3)
+        bind::storage_texture(access, format, wgpu::TextureViewDimension::D3)
     }
 }
 
@@ -144,13 +149,17 @@ impl Layouts {
             wgpu::SamplerBindingType::NonFiltering
         };
         let layout = |label: &str, slots: &[bind::Slot]| bind::layout(ctx, label, slots);
+        let write = wgpu::StorageTextureAccess::WriteOnly;
         Layouts {
             // A storage buffer rather than a uniform one: a graph may need more than the
             // 64 KiB of a uniform (its subgraphs used many times, each use its own params).
             params: layout("graph params", &[storage(true, compute | fragment)]),
             density: layout(
                 "density",
-                &[uniform_dynamic(compute), volume_out(ctx, DENSITY_FORMAT)],
+                &[
+                    uniform_dynamic(compute),
+                    volume_out(ctx, write, DENSITY_FORMAT),
+                ],
             ),
             rock_blocks: layout(
                 "rock blocks",
@@ -167,7 +176,8 @@ impl Layouts {
                     bind::texture(d3, ctx.float32_filterable, compute),
                     bind::sampler(density_sampler, compute),
                     uniform(compute),
-                    volume_out(ctx, OCCLUSION_FORMAT),
+                    // Read back by the fill pass (shaders/occlusion.wgsl).
+                    volume_out(ctx, wgpu::StorageTextureAccess::ReadWrite, OCCLUSION_FORMAT),
                     storage(true, compute),
                 ],
             ),
@@ -178,7 +188,7 @@ impl Layouts {
                     uniform_dynamic(compute),
                     bind::texture(d3, ctx.float32_filterable, compute),
                     volume(compute),
-                    volume_out(ctx, LIGHTING_FORMAT),
+                    volume_out(ctx, write, LIGHTING_FORMAT),
                     bind::sampler(density_sampler, compute),
                     uniform(compute),
                     storage(true, compute),
@@ -258,6 +268,8 @@ pub(super) fn compute_pipeline(
 pub struct FixedPipelines {
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
+    /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
+    pub occlusion_fill: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
     pub mesher: wgpu::ComputePipeline,
     pub finalize: wgpu::ComputePipeline,
@@ -404,6 +416,13 @@ impl FixedPipelines {
                 &occlusion,
                 &[Some(&l.occlusion)],
                 "main",
+            )?,
+            occlusion_fill: compute_pipeline(
+                ctx,
+                "occlusion fill",
+                &occlusion,
+                &[Some(&l.occlusion)],
+                "fill",
             )?,
             lighting: compute_pipeline(ctx, "lighting", &lighting, &[Some(&l.lighting)], "main")?,
             mesher: compute_pipeline(ctx, "mesher", &mesher, &[Some(&l.mesher)], "main")?,

@@ -119,15 +119,21 @@ impl Scene {
             });
             let window = self.window.range();
             let [lx, _, lz] = lattice_dims(self.cfg.dims);
-            pass.set_pipeline(&self.fixed.occlusion);
-            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
-                // The lattice slices, fine and coarse, that the slices of `r` interpolate (see
-                // occlusion.wgsl).
-                let lo = (r.start - COARSE_STRIDE).max(window.start);
-                let hi = (r.end + COARSE_STRIDE - 1).min(window.end - 1);
-                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
-                let [x, y, z] = volume_workgroups([lx, lattice_count(lo, hi), lz]);
-                pass.dispatch_workgroups(x, y, z);
+            // The march over the lattice slices, fine and coarse, that the slices of `r`
+            // interpolate, then the fill of the fine ones they read (`MARCH_MARGIN` and
+            // `FILL_MARGIN` in occlusion.wgsl).
+            for (pipeline, margin) in [
+                (&self.fixed.occlusion, COARSE_STRIDE),
+                (&self.fixed.occlusion_fill, 1),
+            ] {
+                pass.set_pipeline(pipeline);
+                for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                    let lo = (r.start - margin).max(window.start);
+                    let hi = (r.end + margin - 1).min(window.end - 1);
+                    pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                    let [x, y, z] = volume_workgroups([lx, lattice_count(lo, hi), lz]);
+                    pass.dispatch_workgroups(x, y, z);
+                }
             }
             if let Some(s) = &self.staging {
                 // The lighting pass reads the lattice from its texture: copy it in between.
