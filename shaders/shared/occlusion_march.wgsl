@@ -22,37 +22,49 @@ fn sample_density(q: vec3<f32>) -> f32 {
     return sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
 }
 
-// The occlusion at texel-space point p (an air texel).
+// The occlusion at texel-space point p (an air texel). The rays are marched one after the
+// other in a single loop, each pass of which takes one step of the ray at hand: a clear block
+// crossed, or one sample (with a look at its block first where it enters one). Threads that
+// march side by side in a warp (or a CPU adapter's vector) then wait only for the longest
+// total of all rays among them, not for the longest ray of each ray in turn.
 fn march_occlusion(p: vec3<f32>) -> f32 {
     let step = cfg.ray_length / f32(cfg.samples);
     let lo = f32(cfg.window_first);
     let hi = lo + f32(cfg.dims.y - 1u);
     var escaped = 0u;
-    for (var r = 0u; r < cfg.rays; r++) {
-        let ray_step = rays.dirs[r].xyz * step;
+    var r = 0u;
+    var ray_step = rays.dirs[0].xyz * step;
+    // The ray's next sample, and the first one past the rock block it is in (samples before
+    // `end` are taken without looking the block up again).
+    var i = 1u;
+    var end = 0u;
+    while r < cfg.rays {
+        var done = i > cfg.samples;
         var hit = false;
-        var i = 1u;
-        // Block by block: a clear block is crossed without sampling, the others sampled at
-        // every step inside them.
-        while i <= cfg.samples && !hit {
+        if !done {
             let q = p + ray_step * f32(i);
             if q.y < lo || q.y > hi {
-                break;
-            }
-            let block = ray_block(p, ray_step, q, i);
-            if block.x == 1u {
-                i = block.y;
-                continue;
-            }
-            let end = min(block.y, cfg.samples + 1u);
-            for (; i < end; i++) {
-                if sample_density(p + ray_step * f32(i)) > 0.0 {
-                    hit = true;
-                    break;
+                done = true;
+            } else {
+                if i >= end {
+                    let block = ray_block(p, ray_step, q, i);
+                    end = select(block.y, 0u, block.x == 1u);
+                    i = select(i, block.y, block.x == 1u);
+                }
+                if i < end {
+                    hit = sample_density(q) > 0.0;
+                    done = hit;
+                    i++;
                 }
             }
         }
-        escaped += select(1u, 0u, hit);
+        if done {
+            escaped += select(1u, 0u, hit);
+            r++;
+            ray_step = rays.dirs[min(r, 63u)].xyz * step;
+            i = 1u;
+            end = 0u;
+        }
     }
     return f32(escaped) / f32(max(cfg.rays, 1u));
 }
