@@ -173,17 +173,21 @@ impl EditorApp {
         egui::CentralPanel::no_frame().show(ui, |ui| {
             self.view.ui(ui, &mut self.state);
             // Every edit of this frame is in: bring the GPU up to date and redraw the picture
-            // before egui paints the frame.
+            // before egui paints the frame. On a software adapter the preview and the node
+            // thumbnails take turns with the cores: a new thumbnail stage is built once the
+            // preview has its new rock, and the preview's water and swarm wait meanwhile.
+            let progressive = self.preview.progressive();
+            self.preview.others_building = self.view.thumbnails.building();
             self.preview
                 .update(&mut self.state, t0.elapsed().as_secs_f64() * 1e3);
             let gpu = self
                 .preview
                 .gpu_context()
                 .map(|c| (c, self.preview.stats.device_resets));
-            let progressive = self.preview.progressive();
+            let defer_builds = progressive && self.preview.busy();
             self.view
                 .thumbnails
-                .update(ui.ctx(), &mut self.state, gpu, progressive);
+                .update(ui.ctx(), &mut self.state, gpu, progressive, defer_builds);
             if self.busy() || self.preview.animating() {
                 ui.ctx().request_repaint();
             }

@@ -15,7 +15,9 @@
 //! backend, whose devices cannot be shared between threads doing long work, on a device of
 //! their own, left alone by the frame while a stage is built for it). A topology edit, or
 //! another set of shown nodes, compiles and builds that stage on a thread of its own (the
-//! last pictures stay meanwhile); a param edit only rewrites its parameter buffer and runs the
+//! last pictures stay meanwhile; on a software adapter only once the preview has its new rock,
+//! and the preview's water and swarm wait while it is built: the two would share the cores);
+//! a param edit only rewrites its parameter buffer and runs the
 //! grid again. On a software adapter the grid runs a band of rows at a time within
 //! [`BUDGET_MS`] a frame (bands sized by what a row cost so far); the values come back through
 //! a mapped buffer polled without waiting, so no frame waits for them.
@@ -168,20 +170,27 @@ impl Thumbnails {
                 .is_some_and(|p| self.rows_done < PROBE_GRID || self.read_due || p.reading())
     }
 
+    /// Whether a stage is being built on its thread.
+    pub fn building(&self) -> bool {
+        self.building.is_some()
+    }
+
     /// Brings the pictures up to date: a new stage after a topology edit or another set of
-    /// shown nodes (built on a thread), new params after a param edit, this frame's share of
-    /// the grid, and a finished read-back into textures. `gpu` is the preview's device with
-    /// its count of device resets (a new device drops the stage); `progressive` spreads the
-    /// grid over frames within [`BUDGET_MS`].
+    /// shown nodes (built on a thread; not started while `defer_builds`, the last stage and
+    /// pictures staying meanwhile), new params after a param edit, this frame's share of the
+    /// grid, and a finished read-back into textures. `gpu` is the preview's device with its
+    /// count of device resets (a new device drops the stage); `progressive` spreads the grid
+    /// over frames within [`BUDGET_MS`].
     pub fn update(
         &mut self,
         ui: &egui::Context,
         st: &mut EditorState,
         gpu: Option<(&GpuContext, u64)>,
         progressive: bool,
+        defer_builds: bool,
     ) {
         let t = Instant::now();
-        self.update_inner(ui, st, gpu, progressive);
+        self.update_inner(ui, st, gpu, progressive, defer_builds);
         let ms = t.elapsed().as_secs_f64() * 1e3;
         self.stats.longest_update_ms = self.stats.longest_update_ms.max(ms);
     }
@@ -192,6 +201,7 @@ impl Thumbnails {
         st: &mut EditorState,
         gpu: Option<(&GpuContext, u64)>,
         progressive: bool,
+        defer_builds: bool,
     ) {
         let shown = self.shown_nodes(st);
         if shown.is_empty() {
@@ -219,7 +229,7 @@ impl Thumbnails {
             return;
         }
         let key: Key = (st.compiled_revision, shown, st.graph.settings.dims);
-        self.sync_build(st, &ctx, key);
+        self.sync_build(st, &ctx, key, defer_builds);
         if on_own && self.building.is_some() {
             // The build's thread has the device; the last pictures stay.
             return;
@@ -300,8 +310,8 @@ impl Thumbnails {
     }
 
     /// Puts a finished build in use if it is still wanted, and starts one for `key` if the
-    /// stage in use (or being built) is for another.
-    fn sync_build(&mut self, st: &mut EditorState, ctx: &GpuContext, key: Key) {
+    /// stage in use (or being built) is for another, unless `defer`.
+    fn sync_build(&mut self, st: &mut EditorState, ctx: &GpuContext, key: Key, defer: bool) {
         let done = match self.building.as_ref().map(|b| b.done.try_recv()) {
             None | Some(Err(mpsc::TryRecvError::Empty)) => None,
             Some(Ok(r)) => Some(r),
@@ -332,7 +342,7 @@ impl Thumbnails {
             }
         }
         let current = self.built.as_ref() == Some(&key) || self.failed.as_ref() == Some(&key);
-        if self.building.is_none() && !current {
+        if self.building.is_none() && !current && !defer {
             self.start_build(st, ctx, key);
         }
     }

@@ -121,3 +121,61 @@ fn thumbnails_toggle_per_node_and_for_all_and_follow_a_param_edit() {
         .is_empty());
     assert!(h.state().view.thumbnails.picture(BOX).is_none());
 }
+
+#[test]
+fn on_a_software_adapter_thumbnails_and_preview_take_turns_after_a_topology_edit() {
+    let mut h = gpu_harness(
+        state_with("thumbnail-turns", small_graph()),
+        egui::vec2(1000.0, 600.0),
+    );
+    h.state_mut().view.thumbnails.set_all(true);
+    h.step();
+    settle_all(&mut h);
+    let builds = h.state().view.thumbnails.stats.builds;
+    assert!(builds >= 1);
+    let progressive = h.state().preview.progressive();
+
+    // A topology edit (the preview switches to the sphere) while the preview plays.
+    h.state_mut().preview.playing = true;
+    h.state_mut()
+        .state
+        .set_preview(Some(PortRef::new(SPHERE, "d")));
+    let start = std::time::Instant::now();
+    let (mut preview_first, mut held_frames) = (false, 0);
+    // The frame of the edit, then frames until nothing is under way.
+    let mut first = true;
+    while std::mem::take(&mut first) || h.state().busy() {
+        assert!(start.elapsed().as_secs() < 300, "the edit never settled");
+        let thumbs_building = h.state().view.thumbnails.building();
+        let renders = h.state().preview.stats.renders;
+        h.step();
+        let app = h.state();
+        if progressive {
+            // The thumbnails' stage is built only once the preview has its new rock...
+            if app.preview.busy() {
+                assert!(
+                    !app.view.thumbnails.building(),
+                    "the thumbnails' build started while the preview was rebuilding"
+                );
+                preview_first = true;
+            }
+            // ...and while it is, the water and the swarm wait: no new picture.
+            if thumbs_building {
+                assert_eq!(
+                    app.preview.stats.renders, renders,
+                    "a picture during the build"
+                );
+                held_frames += 1;
+            }
+        }
+    }
+    assert_eq!(h.state().view.thumbnails.stats.builds, builds + 1);
+    if progressive {
+        assert!(preview_first && held_frames > 0);
+        // Once the stage is in, the playing preview draws again.
+        let renders = h.state().preview.stats.renders;
+        h.step();
+        h.step();
+        assert!(h.state().preview.stats.renders > renders);
+    }
+}
