@@ -29,9 +29,14 @@ impl SplitMix {
     }
 }
 
+/// How far the random nodes' sum moves the surface of [`random_graph`]'s sphere.
+const ROUGHNESS: f32 = 0.25;
+
 /// A graph of `function_nodes` random function nodes, wired with matching types only, whose
-/// dangling scalar outputs are summed into the Density Output (so nearly every node is live),
-/// plus a Material Output fed by the last colour, if any. Params are random within range.
+/// dangling scalar outputs are summed (so nearly every node is live), the sum clamped to
+/// +-[`ROUGHNESS`] and added to a Sphere's density in the Density Output (so the graph has a
+/// surface), plus a Material Output fed by the last colour, if any. Params are random within
+/// range.
 pub fn random_graph(reg: &NodeRegistry, function_nodes: usize, seed: u64) -> Graph {
     let mut rng = SplitMix(seed);
     let kinds: Vec<_> = reg
@@ -101,12 +106,25 @@ pub fn random_graph(reg: &NodeRegistry, function_nodes: usize, seed: u64) -> Gra
             }
         });
     }
-    let out = g.add("density_output");
     let src = total.unwrap_or_else(|| {
         let c = g.add("constant");
         PortRef::new(c, "value_out")
     });
-    g.connect(src, PortRef::new(out, "density"));
+    // The sum, clamped, roughens a sphere: random params often take the sum far out of range
+    // (to infinity, even) everywhere, and a graph without a surface would draw no rock.
+    let clamp = g.add("clamp");
+    if let Some(n) = g.nodes.get_mut(&clamp) {
+        for (name, v) in [("low", -ROUGHNESS), ("high", ROUGHNESS)] {
+            n.params.insert(name.into(), ParamValue::Scalar(v));
+        }
+    }
+    g.connect(src, PortRef::new(clamp, "a"));
+    let sphere = g.add("sphere");
+    let rough = g.add("add");
+    g.connect(PortRef::new(sphere, "d"), PortRef::new(rough, "a"));
+    g.connect(PortRef::new(clamp, "clamped"), PortRef::new(rough, "b"));
+    let out = g.add("density_output");
+    g.connect(PortRef::new(rough, "sum"), PortRef::new(out, "density"));
     if let Some((color, _)) = outputs.iter().rev().find(|(_, t)| *t == PortType::Color) {
         let m = g.add("material_output");
         g.connect(color.clone(), PortRef::new(m, "albedo"));
