@@ -100,9 +100,8 @@ pub struct Preview {
     pub playing: bool,
     /// Whether the swarm is drawn and stepped (the header's Swarm toggle).
     pub show_swarm: bool,
-    /// Whether other pipelines of the window's (the node thumbnails') are being built: on a
-    /// software adapter the water and the swarm then wait, as they do while the preview's own
-    /// are built, and leave the build the cores a new picture every frame would take.
+    /// Whether other pipelines of the window's (the node thumbnails') are being built (see
+    /// [`FrameInputs::others_building`]).
     pub others_building: bool,
     /// "Add waterfall" mode: a click on the rock adds a waterfall (holding W does the same).
     pub placing: bool,
@@ -487,9 +486,9 @@ impl Preview {
             self.apply_rays(st, &mut out);
             let frame = FrameInputs {
                 camera: self.camera,
-                step_dt_s: (self.playing && !(self.others_building && self.progressive()))
-                    .then_some(crate::gpu::STEP_S),
+                step_dt_s: self.playing.then_some(crate::gpu::STEP_S),
                 show_swarm: self.show_swarm,
+                others_building: self.others_building,
                 reset_water: std::mem::take(&mut self.reset_water),
                 cut: (self.slice.open && self.slice.cut)
                     .then(|| (self.slice.axis.index(), self.slice.position)),
