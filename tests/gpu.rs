@@ -970,3 +970,42 @@ fn culling_back_faces_keeps_a_closed_rock_and_opens_one_cut_by_the_volume() {
     let (drawn, culled) = pictures(&basis_graph([40, 40, 40]));
     assert!(mean_abs_error(&drawn, &culled) > 0.0);
 }
+
+#[test]
+fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
+    let lib = cascades::Library {
+        nodes: registry(),
+        shaders: shaders(),
+    };
+    let g = basis_graph([32, 48, 32]);
+    let opts = cascades::bench::Options {
+        graphs: Vec::new(),
+        dims: Vec::new(),
+        size: [8, 8],
+        runs: 1,
+        quality: cascades::gpu::Quality::Low,
+        compile: false,
+        editor: false,
+        load: false,
+    };
+    let mut lines: Vec<cascades::bench::Line> = Vec::new();
+    let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)
+        .expect("the stages run");
+    assert!(triangles > 0);
+    let lines: Vec<serde_json::Value> = lines
+        .iter()
+        .map(|l| serde_json::to_value(l).unwrap())
+        .collect();
+    let stages: Vec<&str> = lines.iter().map(|l| l["stage"].as_str().unwrap()).collect();
+    let mut expected = vec!["density", "lighting", "mesh", "rebuild"];
+    let software = ctx().info.device_type == wgpu::DeviceType::Cpu;
+    if software {
+        expected.push("preview_rebuild");
+    }
+    assert_eq!(stages, expected, "on {}", ctx().adapter_name());
+    for l in &lines {
+        assert_eq!(l["dims"], serde_json::json!([32, 48, 32]), "{l}");
+        assert_eq!(l["triangles"], triangles, "{l}");
+        assert!(l["ms"].as_f64().unwrap() > 0.0, "{l}");
+    }
+}

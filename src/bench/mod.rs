@@ -14,7 +14,7 @@ mod water;
 pub use compile::{compile, graphs};
 pub use editor::editor_frames;
 pub use load::load;
-pub use stages::gpu;
+pub use stages::{gpu, rock_stages};
 
 use crate::gpu::{GpuContext, Quality};
 use crate::Library;
@@ -81,6 +81,8 @@ pub enum Line {
     Mesh(StageLine),
     /// All three.
     Rebuild(StageLine),
+    /// All three in the config the editor's preview uses on a software adapter.
+    PreviewRebuild(StageLine),
     /// A frame of sky and rock.
     Render(RenderLine),
     /// A water step.

@@ -5,6 +5,7 @@ use super::{
     gpu_or_wall, mib, quality_name, round3, time_frames, BenchError, Line, Options, RenderLine,
     Sink, StageLine, Timer,
 };
+use crate::editor::live_scene::software_preview_config;
 use crate::gpu::{GpuContext, RenderTarget, Scene, SceneConfig, StageTimes, Work};
 use crate::Library;
 use std::time::Instant;
@@ -20,13 +21,120 @@ pub(super) struct Case<'a> {
     pub opts: &'a Options,
 }
 
+/// The rock's stage lines of graph `g` at its dims (`density`, `lighting`, `mesh`, `rebuild`,
+/// and on a software adapter `preview_rebuild`: a rebuild in the config the editor's preview
+/// uses there, [`software_preview_config`]); the scene and its triangles for the benches after.
+pub fn rock_stages(
+    ctx: &GpuContext,
+    lib: &Library,
+    g: &crate::graph::Graph,
+    name: &str,
+    opts: &Options,
+    sink: &mut dyn Sink,
+) -> Result<(Scene, u64), BenchError> {
+    let compiled = crate::compile::compile(g, &lib.nodes, &lib.shaders)?;
+    let params = compiled.layout.fill(g, &lib.nodes, 0.0);
+    let dims = g.settings.dims;
+    let mut scene = Scene::new(
+        ctx,
+        &compiled,
+        &lib.shaders,
+        SceneConfig::new(dims),
+        &params,
+    )?;
+    scene.quality = opts.quality;
+    let triangles = scene.mesh_stats(ctx)?.triangles();
+    let full = scene.full_work();
+    let stages: [(Wrap, Work, Pick); 4] = [
+        (
+            Line::Density,
+            Work {
+                density: full.density.clone(),
+                ..Default::default()
+            },
+            |t| t.density_ms,
+        ),
+        (
+            Line::Lighting,
+            Work {
+                lighting: full.lighting.clone(),
+                ..Default::default()
+            },
+            |t| t.lighting_ms,
+        ),
+        (
+            Line::Mesh,
+            Work {
+                chunks: full.chunks.clone(),
+                ..Default::default()
+            },
+            |t| t.mesh_ms,
+        ),
+        (Line::Rebuild, full.clone(), |t| t.total_ms),
+    ];
+    let line_of = |ms: f64, timer, wall: f64, scene: &Scene| StageLine {
+        graph: name.to_string(),
+        dims,
+        ms: round3(ms),
+        timer,
+        wall_ms: round3(wall),
+        triangles,
+        adapter: ctx.adapter_name(),
+        gpu_memory_mb: mib(scene.memory_bytes()),
+        gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels(dims)),
+    };
+    for (line, work, pick) in &stages {
+        let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);
+        sink.line(&line(line_of(ms, timer, wall, &scene)));
+    }
+    if ctx.info.device_type == wgpu::DeviceType::Cpu {
+        // What the editor's preview of this volume rebuilds on this adapter.
+        let cfg = software_preview_config(SceneConfig::new(dims));
+        let preview = scene.sibling(ctx, cfg, &params)?;
+        let (ms, timer, wall) = time_work(ctx, &preview, &full, |t| t.total_ms, opts.runs);
+        sink.line(&Line::PreviewRebuild(line_of(ms, timer, wall, &preview)));
+    }
+    Ok((scene, triangles))
+}
+
+/// Samples of a volume.
+fn voxels(dims: [u32; 3]) -> f64 {
+    dims.iter().map(|d| f64::from(*d)).product()
+}
+
+/// `work` submitted three times to warm up, then `runs` times (at least once), each waited
+/// for: the median of `pick` of the GPU timestamps where the scene has them (else of the wall
+/// time), how it was timed, and the median wall time.
+fn time_work(
+    ctx: &GpuContext,
+    scene: &Scene,
+    work: &Work,
+    pick: Pick,
+    runs: usize,
+) -> (f64, Timer, f64) {
+    for _ in 0..3 {
+        scene.submit(ctx, work, false);
+    }
+    ctx.wait();
+    let timed = scene.has_timestamps();
+    let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let times = scene.submit(ctx, work, timed);
+        ctx.wait();
+        wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        gpu_ms.extend(times.as_ref().map(pick));
+    }
+    gpu_or_wall(gpu_ms, wall_ms)
+}
+
 /// Makes a stage's line from its measurement.
 type Wrap = fn(StageLine) -> Line;
 /// Picks a stage's GPU time out of the scene's timestamps.
 type Pick = fn(&StageTimes) -> f64;
 
-/// Runs the GPU bench: for each graph and dims, the `density`, `lighting`, `mesh`, `rebuild`
-/// and `render` lines, then `water` (twice), `frame_with_water` and `swarm` (at the graph's
+/// Runs the GPU bench: for each graph and dims, the rock's stage lines ([`rock_stages`]) and
+/// `render`, then `water` (twice), `frame_with_water` and `swarm` (at the graph's
 /// count and at 10 k).
 pub fn gpu(
     ctx: &GpuContext,
@@ -49,74 +157,8 @@ pub fn gpu(
         let mut g = crate::load_graph(path)?;
         for &dims in &dims_list {
             g.settings.dims = dims;
-            let compiled = crate::compile::compile(&g, &lib.nodes, &lib.shaders)?;
-            let params = compiled.layout.fill(&g, &lib.nodes, 0.0);
-            let mut scene = Scene::new(
-                ctx,
-                &compiled,
-                &lib.shaders,
-                SceneConfig::new(dims),
-                &params,
-            )?;
-            scene.quality = opts.quality;
-            let triangles = scene.mesh_stats(ctx)?.triangles();
             let name = path.display().to_string();
-            let full = scene.full_work();
-            let stages: [(Wrap, Work, Pick); 4] = [
-                (
-                    Line::Density,
-                    Work {
-                        density: full.density.clone(),
-                        ..Default::default()
-                    },
-                    |t| t.density_ms,
-                ),
-                (
-                    Line::Lighting,
-                    Work {
-                        lighting: full.lighting.clone(),
-                        ..Default::default()
-                    },
-                    |t| t.lighting_ms,
-                ),
-                (
-                    Line::Mesh,
-                    Work {
-                        chunks: full.chunks.clone(),
-                        ..Default::default()
-                    },
-                    |t| t.mesh_ms,
-                ),
-                (Line::Rebuild, full.clone(), |t| t.total_ms),
-            ];
-            let timed = scene.has_timestamps();
-            let voxels: f64 = dims.iter().map(|d| f64::from(*d)).product();
-            for (line, work, pick) in &stages {
-                for _ in 0..3 {
-                    scene.submit(ctx, work, false);
-                }
-                ctx.wait();
-                let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
-                for _ in 0..opts.runs.max(1) {
-                    let t = Instant::now();
-                    let times = scene.submit(ctx, work, timed);
-                    ctx.wait();
-                    wall_ms.push(t.elapsed().as_secs_f64() * 1e3);
-                    gpu_ms.extend(times.as_ref().map(pick));
-                }
-                let (ms, timer, wall) = gpu_or_wall(gpu_ms, wall_ms);
-                sink.line(&line(StageLine {
-                    graph: name.clone(),
-                    dims,
-                    ms: round3(ms),
-                    timer,
-                    wall_ms: round3(wall),
-                    triangles,
-                    adapter: adapter.clone(),
-                    gpu_memory_mb: mib(scene.memory_bytes()),
-                    gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels),
-                }));
-            }
+            let (scene, triangles) = rock_stages(ctx, lib, &g, &name, opts, sink)?;
             let target = RenderTarget::new(ctx, opts.size)?;
             let camera = scene.framing_camera();
             let (ms, fps) = time_frames(ctx, opts.runs, |enc| {

@@ -101,6 +101,17 @@ pub fn coarse_config(cfg: &SceneConfig) -> Option<SceneConfig> {
     })
 }
 
+/// What the preview computes for `cfg` on a software adapter, at any volume: the air texels
+/// beside rock take their occlusion from the lattice around them instead of marching their
+/// own rays, which would make each rebuild of the graph's own volume 2.5 times longer there.
+/// `cascades bench` measures a rebuild of this config too (`preview_rebuild`).
+pub fn software_preview_config(cfg: SceneConfig) -> SceneConfig {
+    SceneConfig {
+        march_surface: false,
+        ..cfg
+    }
+}
+
 /// The scene configuration of a draft preview of a graph whose own dims are `graph_dims`: the
 /// same world box at a lower resolution (cubic cells, about [`DRAFT_SAMPLES`] samples) with
 /// fewer occlusion rays and the texels next to rock interpolated rather than marched,

@@ -447,9 +447,7 @@ impl Preview {
         self.check_window(st);
         let mut config = self.volume.config(st.graph.settings.dims);
         if self.progressive() {
-            // On a software adapter the texels beside rock are interpolated at any volume:
-            // their march would make each rebuild of the graph's volume 2.5 times longer.
-            config.march_surface = false;
+            config = super::live_scene::software_preview_config(config);
         }
         let Some(gpu) = self.gpu.as_mut() else {
             return;
