@@ -84,15 +84,25 @@ fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
     return lattice_tile[(t.z * LATTICE_TILE_Y + t.y) * LATTICE_TILE_X + t.x];
 }
 
-// Whether one of the 6 face neighbours of texel c is rock.
-fn next_to_rock(origin: vec3<i32>, c: vec3<i32>) -> bool {
-    var rock = false;
-    for (var k = 0; k < 6; k++) {
-        let axis = vec3<i32>(select(0, 1, k / 2 == 0), select(0, 1, k / 2 == 1), select(0, 1, k / 2 == 2));
-        let o = axis * select(-1, 1, (k & 1) == 1);
-        rock = rock || tile_density(origin, c + o) > 0.0;
-    }
-    return rock;
+// The densities of the 6 face neighbours of texel c: at c minus and plus each axis.
+struct FaceNeighbours {
+    lo: vec3<f32>,
+    hi: vec3<f32>,
+}
+
+fn face_neighbours(origin: vec3<i32>, c: vec3<i32>) -> FaceNeighbours {
+    let dx = vec3<i32>(1, 0, 0);
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    return FaceNeighbours(
+        vec3<f32>(tile_density(origin, c - dx), tile_density(origin, c - dy), tile_density(origin, c - dz)),
+        vec3<f32>(tile_density(origin, c + dx), tile_density(origin, c + dy), tile_density(origin, c + dz)),
+    );
+}
+
+// Whether one of the face neighbours is rock.
+fn next_to_rock(n: FaceNeighbours) -> bool {
+    return any(max(n.lo, n.hi) > vec3<f32>(0.0));
 }
 
 // Mean of the air lattice neighbours of air texel c; 0 when they are all rock.
@@ -116,25 +126,18 @@ fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     return select(0.0, sum / max(n, 1.0), n > 0.0);
 }
 
-// The normal at texel c: minus the density gradient (central differences, as
-// `window_gradient`), normalised (straight up where it is 0).
-fn texel_normal(origin: vec3<i32>, c: vec3<i32>) -> vec3<f32> {
-    let dx = vec3<i32>(1, 0, 0);
-    let dy = vec3<i32>(0, 1, 0);
-    let dz = vec3<i32>(0, 0, 1);
-    let g = vec3<f32>(
-        tile_density(origin, c + dx) - tile_density(origin, c - dx),
-        tile_density(origin, c + dy) - tile_density(origin, c - dy),
-        tile_density(origin, c + dz) - tile_density(origin, c - dz),
-    );
+// The normal from a texel's face neighbours: minus the density gradient (central
+// differences, as `window_gradient`), normalised (straight up where it is 0).
+fn texel_normal(n: FaceNeighbours) -> vec3<f32> {
+    let g = n.hi - n.lo;
     let len = length(g);
     return select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
 }
 
-// Stores texel c (thread id) with its occlusion.
-fn store_texel(origin: vec3<i32>, id: vec3<u32>, c: vec3<i32>, occlusion: f32) {
+// Stores texel c (thread id) with the normal from its face neighbours `n` and its occlusion.
+fn store_texel(id: vec3<u32>, c: vec3<i32>, n: FaceNeighbours, occlusion: f32) {
     let row = wrap_row(c.y, cfg.dims.y);
-    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(texel_normal(origin, c) * 0.5 + 0.5, occlusion));
+    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(texel_normal(n) * 0.5 + 0.5, occlusion));
 }
 
 fn texel_of(id: vec3<u32>) -> vec3<i32> {
@@ -152,18 +155,19 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let id = volume_thread(group, local);
     if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
         let c = texel_of(id);
+        let n = face_neighbours(origin, c);
         if tile_density(origin, c) > 0.0 {
-            store_texel(origin, id, c, 0.0);
-        } else if cfg.march_surface == 1u && next_to_rock(origin, c) {
+            store_texel(id, c, n, 0.0);
+        } else if cfg.march_surface == 1u && next_to_rock(n) {
             march_list_add(local);
         } else {
-            store_texel(origin, id, c, interpolated_occlusion(origin, c));
+            store_texel(id, c, n, interpolated_occlusion(origin, c));
         }
     }
     let listed = march_list_take(local);
     if listed >= 0 {
         let id = volume_thread(group, u32(listed));
         let c = texel_of(id);
-        store_texel(origin, id, c, march_occlusion(vec3<f32>(c)));
+        store_texel(id, c, face_neighbours(origin, c), march_occlusion(vec3<f32>(c)));
     }
 }
