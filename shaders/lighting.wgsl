@@ -2,7 +2,8 @@
 // gradient, central differences) and the ambient occlusion, baked into an RGBA8 volume:
 // xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock (where the
 // mesh's vertices and the sliding water read the occlusion, and where it changes fastest) is
-// marched itself (shared/occlusion_march) when `cfg.march_surface` is set. Any other takes its
+// marched itself (shared/occlusion_march) when `cfg.march_surface` is set, unless it is a
+// lattice texel that the occlusion stage marched already (the same march). Any other takes its
 // occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
 // slices, every texel of it marched or filled in from the coarse lattice): a lattice texel its
 // own value, the others the mean of their 2, 4 or 8 lattice neighbours that are air
@@ -105,6 +106,19 @@ fn next_to_rock(n: FaceNeighbours) -> bool {
     return any(max(n.lo, n.hi) > vec3<f32>(0.0));
 }
 
+// Whether air texel c is a lattice texel that the occlusion stage marched (its value there is
+// this texel's march: the same rays from the same point), as `lattice_marched` decides there
+// from the same density and central differences.
+fn marched_on_lattice(origin: vec3<i32>, c: vec3<i32>, n: FaceNeighbours) -> bool {
+    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
+    let on_lattice = !between_lattice(c.x, 0, last.x)
+        && !between_lattice(c.y, cfg.window_first, cfg.window_first + last.y)
+        && !between_lattice(c.z, 0, last.z);
+    let d = tile_density(origin, c);
+    let g = n.hi - n.lo;
+    return on_lattice && !beyond_rays(d, g) && lattice_marched(d, g, c);
+}
+
 // Mean of the air lattice neighbours of air texel c; 0 when they are all rock.
 fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
@@ -158,7 +172,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
         let n = face_neighbours(origin, c);
         if tile_density(origin, c) > 0.0 {
             store_texel(id, c, n, 0.0);
-        } else if cfg.march_surface == 1u && next_to_rock(n) {
+        } else if cfg.march_surface == 1u && next_to_rock(n) && !marched_on_lattice(origin, c, n) {
             march_list_add(local);
         } else {
             store_texel(id, c, n, interpolated_occlusion(origin, c));

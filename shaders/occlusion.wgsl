@@ -58,22 +58,13 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let t = lattice_texel(volume_thread(group, local), MARCH_MARGIN);
     if t.w == 1 {
         let c = t.xyz;
-        let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
-        let window_last = cfg.window_first + last.y;
         let d = load_window(density_tex, c, cfg.dims, cfg.window_first);
         let g = window_gradient(density_tex, c, cfg.dims, cfg.window_first);
-        // Central differences span two texels, so |grad d| per texel is |g| / 2.
-        let far = -d > 0.75 * length(g) * cfg.ray_length;
-        // Within about NEAR_TEXELS of the surface the fine lattice is marched; further out
-        // only the coarse one, the rest is left to the lighting pass to interpolate from it.
-        let near = -d < 0.5 * length(g) * NEAR_TEXELS;
-        let coarse = on_coarse(c.x, 0, last.x) && on_coarse(c.y, cfg.window_first, window_last)
-            && on_coarse(c.z, 0, last.z);
         if d > 0.0 {
             store_lattice(c, -1.0);
-        } else if far {
+        } else if beyond_rays(d, g) {
             store_lattice(c, 1.0);
-        } else if !near && !coarse {
+        } else if !lattice_marched(d, g, c) {
             store_lattice(c, NOT_MARCHED);
         } else {
             march_list_add(local);

@@ -22,6 +22,26 @@ fn sample_density(q: vec3<f32>) -> f32 {
     return sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
 }
 
+// Whether an air texel of density d and central-difference gradient g (spanning two texels,
+// so |grad d| per texel is |g| / 2) is, by the distance estimate, beyond the reach of every
+// ray: its occlusion is 1.
+fn beyond_rays(d: f32, g: vec3<f32>) -> bool {
+    return -d > 0.75 * length(g) * cfg.ray_length;
+}
+
+// Whether the occlusion stage marches the air lattice texel c (x, world slice, z) of density d
+// and gradient g that is not beyond the rays: within about NEAR_TEXELS of the surface every
+// lattice texel is marched, further out only the coarse lattice's (the lighting pass
+// interpolates the rest). The lighting pass takes such a texel's value where it would march
+// the texel itself.
+fn lattice_marched(d: f32, g: vec3<f32>, c: vec3<i32>) -> bool {
+    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
+    let near = -d < 0.5 * length(g) * NEAR_TEXELS;
+    let coarse = on_coarse(c.x, 0, last.x) && on_coarse(c.y, cfg.window_first, cfg.window_first + last.y)
+        && on_coarse(c.z, 0, last.z);
+    return near || coarse;
+}
+
 // The occlusion at texel-space point p (an air texel). The rays are marched one after the
 // other in a single loop, each pass of which takes one step of the ray at hand: a clear block
 // crossed, or one sample (with a look at its block first where it enters one). Threads that
