@@ -106,15 +106,14 @@ fn next_to_rock(n: FaceNeighbours) -> bool {
     return any(max(n.lo, n.hi) > vec3<f32>(0.0));
 }
 
-// Whether air texel c is a lattice texel that the occlusion stage marched (its value there is
-// this texel's march: the same rays from the same point), as `lattice_marched` decides there
-// from the same density and central differences.
-fn marched_on_lattice(origin: vec3<i32>, c: vec3<i32>, n: FaceNeighbours) -> bool {
+// Whether air texel c (density d, face neighbours n) is a lattice texel that the occlusion
+// stage marched (its value there is this texel's march: the same rays from the same point),
+// as `lattice_marched` decides there from the same density and central differences.
+fn marched_on_lattice(c: vec3<i32>, d: f32, n: FaceNeighbours) -> bool {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
     let on_lattice = !between_lattice(c.x, 0, last.x)
         && !between_lattice(c.y, cfg.window_first, cfg.window_first + last.y)
         && !between_lattice(c.z, 0, last.z);
-    let d = tile_density(origin, c);
     let g = n.hi - n.lo;
     return on_lattice && !beyond_rays(d, g) && lattice_marched(d, g, c);
 }
@@ -169,10 +168,11 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let id = volume_thread(group, local);
     if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
         let c = texel_of(id);
+        let d = tile_density(origin, c);
         let n = face_neighbours(origin, c);
-        if tile_density(origin, c) > 0.0 {
+        if d > 0.0 {
             store_texel(id, c, n, 0.0);
-        } else if cfg.march_surface == 1u && next_to_rock(n) && !marched_on_lattice(origin, c, n) {
+        } else if cfg.march_surface == 1u && next_to_rock(n) && !marched_on_lattice(c, d, n) {
             march_list_add(local);
         } else {
             store_texel(id, c, n, interpolated_occlusion(origin, c));

@@ -998,8 +998,7 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         .collect();
     let stages: Vec<&str> = lines.iter().map(|l| l["stage"].as_str().unwrap()).collect();
     let mut expected = vec!["density", "lighting", "mesh", "rebuild"];
-    let software = ctx().info.device_type == wgpu::DeviceType::Cpu;
-    if software {
+    if ctx().is_software() {
         expected.push("preview_rebuild");
     }
     assert_eq!(stages, expected, "on {}", ctx().adapter_name());

@@ -87,7 +87,7 @@ pub fn rock_stages(
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);
         sink.line(&line(line_of(ms, timer, wall, &scene)));
     }
-    if ctx.info.device_type == wgpu::DeviceType::Cpu {
+    if ctx.is_software() {
         // What the editor's preview of this volume rebuilds on this adapter.
         let cfg = software_preview_config(SceneConfig::new(dims));
         let preview = scene.sibling(ctx, cfg, &params)?;

@@ -153,7 +153,7 @@ impl Preview {
                 }
             };
             p.adapter = format!("{} ({:?})", ctx.info.name, ctx.info.backend);
-            let software = ctx.info.device_type == wgpu::DeviceType::Cpu;
+            let software = ctx.is_software();
             let mut live = LiveScene::new(ctx);
             if software {
                 // Interactive on a software adapter: a small volume, half-resolution pictures

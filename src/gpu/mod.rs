@@ -285,6 +285,12 @@ impl GpuContext {
         }
     }
 
+    /// Whether the adapter is a software one (lavapipe, llvmpipe through GL): the editor's
+    /// preview then works in draft and in pieces, and `cascades bench` measures that too.
+    pub fn is_software(&self) -> bool {
+        self.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// "name (backend, driver)".
     pub fn adapter_name(&self) -> String {
         adapter_label(&self.info)

@@ -148,11 +148,7 @@ impl RockTextures {
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
             // Anisotropic filtering keeps grazing rock sharp; a software adapter filters it
             // texel by texel, many times slower, and gets trilinear.
-            anisotropy_clamp: if ctx.info.device_type == wgpu::DeviceType::Cpu {
-                1
-            } else {
-                4
-            },
+            anisotropy_clamp: if ctx.is_software() { 1 } else { 4 },
             ..Default::default()
         });
         let (color_view, bump_view) = (levels(&color, 0, MIP_LEVELS), levels(&bump, 0, MIP_LEVELS));
