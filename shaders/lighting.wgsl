@@ -158,7 +158,7 @@ fn texel_of(id: vec3<u32>) -> vec3<i32> {
 }
 
 // The tiles are loaded; each texel interpolates its occlusion, or is listed to march it
-// (shared/march_list); then the first threads march the listed texels.
+// (shared/march_list); then the workgroup marches the listed texels.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     let origin = group_origin(group);
@@ -178,10 +178,13 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             store_texel(id, c, n, interpolated_occlusion(origin, c));
         }
     }
-    let listed = march_list_take(local);
-    if listed >= 0 {
-        let id = volume_thread(group, u32(listed));
+    let items = march_list_items();
+    for (var j = local; j < items; j += VOLUME_WORKGROUP_THREADS) {
+        let id = volume_thread(group, march_item_texel(j));
         let c = texel_of(id);
-        store_texel(id, c, face_neighbours(origin, c), march_occlusion(vec3<f32>(c)));
+        let total = march_item_done(j, march_escaped(vec3<f32>(c), march_item_lane(j), march_lanes()));
+        if total >= 0 {
+            store_texel(id, c, face_neighbours(origin, c), f32(total) / f32(max(cfg.rays, 1u)));
+        }
     }
 }

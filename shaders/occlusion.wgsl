@@ -51,7 +51,7 @@ fn store_lattice(c: vec3<i32>, occlusion: f32) {
 }
 
 // Each lattice texel stores what needs no rays, or is listed to march them (shared/march_list);
-// then the first threads march the listed texels.
+// then the workgroup marches the listed texels.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     march_list_begin(local);
@@ -70,10 +70,13 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             march_list_add(local);
         }
     }
-    let listed = march_list_take(local);
-    if listed >= 0 {
-        let c = lattice_texel(volume_thread(group, u32(listed)), MARCH_MARGIN).xyz;
-        store_lattice(c, march_occlusion(vec3<f32>(c)));
+    let items = march_list_items();
+    for (var j = local; j < items; j += VOLUME_WORKGROUP_THREADS) {
+        let c = lattice_texel(volume_thread(group, march_item_texel(j)), MARCH_MARGIN).xyz;
+        let total = march_item_done(j, march_escaped(vec3<f32>(c), march_item_lane(j), march_lanes()));
+        if total >= 0 {
+            store_lattice(c, f32(total) / f32(max(cfg.rays, 1u)));
+        }
     }
 }
 

@@ -248,6 +248,38 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
     occlusion_within_the_seeds_by_class(&mut g, [48, 64, 48]);
 }
 
+#[test]
+fn the_occlusion_is_the_same_however_many_threads_march_a_texel() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [40, 96, 40];
+    let cfg = |lanes| SceneConfig {
+        ray_lanes: Some(lanes),
+        ..SceneConfig::new(g.settings.dims)
+    };
+    let want = scene_at(&g, cfg(1)).read_lighting(ctx()).unwrap();
+    let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
+    assert!(shaded > 5000, "only {shaded} texels partly occluded");
+    // 64 is more lanes than rays.
+    for lanes in [2, 3, 4, 8, 64] {
+        let got = scene_at(&g, cfg(lanes)).read_lighting(ctx()).unwrap();
+        let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differ, 0,
+            "{lanes} lanes a texel: {differ} texels differ from one lane's"
+        );
+    }
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    for lanes in [0, 257] {
+        let e = Scene::new(ctx(), &c, &lib, cfg(lanes), &c.layout.fill(&g, &reg, 0.0))
+            .err()
+            .expect("a lane count out of range is refused")
+            .to_string();
+        assert!(e.contains("1..=256 threads a texel"), "{e}");
+    }
+}
+
 fn quantised_triangles(verts: &[Vertex]) -> Vec<[[i64; 3]; 3]> {
     let q = |v: &Vertex| v.position.map(|c| (c * 1e4).round() as i64);
     let mut tris: Vec<[[i64; 3]; 3]> = verts

@@ -42,18 +42,20 @@ fn lattice_marched(d: f32, g: vec3<f32>, c: vec3<i32>) -> bool {
     return near || coarse;
 }
 
-// The occlusion at texel-space point p (an air texel). The rays are marched one after the
-// other in a single loop, each pass of which takes one step of the ray at hand: a clear block
-// crossed, or one sample (with a look at its block first where it enters one). Threads that
-// march side by side in a warp (or a CPU adapter's vector) then wait only for the longest
-// total of all rays among them, not for the longest ray of each ray in turn.
-fn march_occlusion(p: vec3<f32>) -> f32 {
+// How many of the rays `first_ray`, `first_ray + ray_stride`, ... (of `cfg.rays`) escape from
+// texel-space point p (an air texel): the whole march of a texel with (0, 1), or one thread's
+// share of it where several threads march a texel together (shared/march_list). The rays are
+// marched one after the other in a single loop, each pass of which takes one step of the ray
+// at hand: a clear block crossed, or one sample (with a look at its block first where it
+// enters one). Threads that march side by side in a warp (or a CPU adapter's vector) then wait
+// only for the longest total of all rays among them, not for the longest ray of each in turn.
+fn march_escaped(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
     let step = cfg.ray_length / f32(cfg.samples);
     let lo = f32(cfg.window_first);
     let hi = lo + f32(cfg.dims.y - 1u);
     var escaped = 0u;
-    var r = 0u;
-    var ray_step = rays.dirs[0].xyz * step;
+    var r = first_ray;
+    var ray_step = rays.dirs[min(r, 63u)].xyz * step;
     // The ray's next sample, and the first one past the rock block it is in (samples before
     // `end` are taken without looking the block up again).
     var i = 1u;
@@ -80,11 +82,11 @@ fn march_occlusion(p: vec3<f32>) -> f32 {
         }
         if done {
             escaped += select(1u, 0u, hit);
-            r++;
+            r += ray_stride;
             ray_step = rays.dirs[min(r, 63u)].xyz * step;
             i = 1u;
             end = 0u;
         }
     }
-    return f32(escaped) / f32(max(cfg.rays, 1u));
+    return escaped;
 }

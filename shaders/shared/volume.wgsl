@@ -30,6 +30,8 @@ struct VolumeConfig {
     // Lighting: 1 to march the air texels face to face with rock, 0 to interpolate them from
     // the occlusion lattice like the rest.
     march_surface: u32,
+    // Lighting: threads that march one texel's rays together (shared/march_list).
+    ray_lanes: u32,
 }
 
 // Threads of a workgroup of the volume stages (density, occlusion, lighting) along X, world

@@ -23,8 +23,8 @@ pub struct VolumeConfig {
     pub slots: u32,
     pub rows_per_thread: u32,
     pub march_surface: u32,
-    /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
-    pub _pad: u32,
+    /// Threads that march one texel's occlusion rays together ([`ray_lanes`]).
+    pub ray_lanes: u32,
 }
 
 /// Mirror of `Frame` in shaders/shared/frame.wgsl.
@@ -63,6 +63,21 @@ pub const VOLUME_WORKGROUP: [u32; 3] = [8, 4, 8];
 pub fn volume_workgroups(texels: [u32; 3]) -> [u32; 3] {
     std::array::from_fn(|i| texels[i].div_ceil(VOLUME_WORKGROUP[i]))
 }
+
+/// Threads that march one texel's occlusion rays together (`march_lanes` in
+/// shaders/shared/march_list.wgsl). On a GPU a workgroup's texels each marching all 32 rays
+/// leave too few threads at work to hide the samples' latency: four lanes a texel (each taking
+/// every fourth ray) took the lighting stage on an H200 from 0.70 to 0.49 ms at 96 x 256 x 96
+/// and from 11.9 to 10.4 ms at 512^3 (two lanes 0.58 and 11.2 ms, eight 0.50 and 11.1 ms). A
+/// CPU adapter's vectors gain nothing from shorter marches: one lane, the plain march.
+pub fn ray_lanes(software: bool) -> u32 {
+    if software {
+        1
+    } else {
+        4
+    }
+}
+
 /// Formats of the volumes.
 pub const DENSITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// See [`DENSITY_FORMAT`]. The occlusion lattice (shaders/occlusion.wgsl); -1 marks rock.

@@ -569,6 +569,9 @@ impl Scene {
             cull_back_faces: false,
             cut: None,
             time_s: 0.0,
+            ray_lanes: cfg
+                .ray_lanes
+                .unwrap_or_else(|| crate::gpu::stages::ray_lanes(ctx.is_software())),
             cfg,
         };
         Ok(scene)

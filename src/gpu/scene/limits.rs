@@ -383,6 +383,11 @@ impl SceneConfig {
                 self.rays, self.samples
             )));
         }
+        if let Some(lanes) = self.ray_lanes.filter(|l| !(1..=256).contains(l)) {
+            return Err(GpuError::Limits(format!(
+                "occlusion rays are marched by 1..=256 threads a texel (got {lanes})"
+            )));
+        }
         let fp = self.footprint(limits)?;
         let max_buf = max_storage_buffer(limits);
         if fp.vertex_bytes > max_buf {
