@@ -9,7 +9,7 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::{poisson_directions, RenderTarget, Scene, SceneConfig};
+use cascades::gpu::{poisson_directions, RenderTarget, Scene, SceneConfig, StageTuning};
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
 use cascades::volume::mc::{cpu_marching_cubes, Vertex};
@@ -249,33 +249,49 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
 }
 
 #[test]
-fn the_occlusion_is_the_same_however_many_threads_march_a_texel() {
+fn the_lighting_is_the_same_however_the_stage_is_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let cfg = |lanes| SceneConfig {
-        ray_lanes: Some(lanes),
+    let cfg = |ray_lanes, density_tile| SceneConfig {
+        tuning: Some(StageTuning {
+            ray_lanes,
+            density_tile,
+        }),
         ..SceneConfig::new(g.settings.dims)
     };
-    let want = scene_at(&g, cfg(1)).read_lighting(ctx()).unwrap();
+    let want = scene_at(&g, cfg(1, true)).read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // 64 is more lanes than rays.
-    for lanes in [2, 3, 4, 8, 64] {
-        let got = scene_at(&g, cfg(lanes)).read_lighting(ctx()).unwrap();
+    for (lanes, tile) in [
+        (1, false),
+        (2, true),
+        (3, false),
+        (4, false),
+        (8, true),
+        (64, false),
+    ] {
+        let got = scene_at(&g, cfg(lanes, tile)).read_lighting(ctx()).unwrap();
         let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
         assert_eq!(
             differ, 0,
-            "{lanes} lanes a texel: {differ} texels differ from one lane's"
+            "{lanes} lanes a texel, density tile {tile}: {differ} texels differ"
         );
     }
     let reg = registry();
     let lib = shaders();
     let c = compile::compile(&g, &reg, &lib).unwrap();
     for lanes in [0, 257] {
-        let e = Scene::new(ctx(), &c, &lib, cfg(lanes), &c.layout.fill(&g, &reg, 0.0))
-            .err()
-            .expect("a lane count out of range is refused")
-            .to_string();
+        let e = Scene::new(
+            ctx(),
+            &c,
+            &lib,
+            cfg(lanes, true),
+            &c.layout.fill(&g, &reg, 0.0),
+        )
+        .err()
+        .expect("a lane count out of range is refused")
+        .to_string();
         assert!(e.contains("1..=256 threads a texel"), "{e}");
     }
 }

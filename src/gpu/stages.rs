@@ -23,8 +23,13 @@ pub struct VolumeConfig {
     pub slots: u32,
     pub rows_per_thread: u32,
     pub march_surface: u32,
-    /// Threads that march one texel's occlusion rays together ([`ray_lanes`]).
+    /// Threads that march one texel's occlusion rays together ([`StageTuning::ray_lanes`]).
     pub ray_lanes: u32,
+    /// 1 where the lighting pass loads its density texels into workgroup memory first
+    /// ([`StageTuning::density_tile`]).
+    pub density_tile: u32,
+    /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
+    pub _pad: [u32; 3],
 }
 
 /// Mirror of `Frame` in shaders/shared/frame.wgsl.
@@ -64,17 +69,41 @@ pub fn volume_workgroups(texels: [u32; 3]) -> [u32; 3] {
     std::array::from_fn(|i| texels[i].div_ceil(VOLUME_WORKGROUP[i]))
 }
 
-/// Threads that march one texel's occlusion rays together (`march_lanes` in
-/// shaders/shared/march_list.wgsl). On a GPU a workgroup's texels each marching all 32 rays
-/// leave too few threads at work to hide the samples' latency: four lanes a texel (each taking
-/// every fourth ray) took the lighting stage on an H200 from 0.70 to 0.49 ms at 96 x 256 x 96
-/// and from 11.9 to 10.4 ms at 512^3 (two lanes 0.58 and 11.2 ms, eight 0.50 and 11.1 ms). A
-/// CPU adapter's vectors gain nothing from shorter marches: one lane, the plain march.
-pub fn ray_lanes(software: bool) -> u32 {
-    if software {
-        1
-    } else {
-        4
+/// How the lighting stage spreads its work over an adapter's threads and memory: the same
+/// texels whatever the choice (a GPU test holds them to it), only the time differs, and what
+/// is fastest differs between GPUs and CPU adapters.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StageTuning {
+    /// Threads that march one texel's occlusion rays together, 1 to 256 (`march_lanes` in
+    /// shaders/shared/march_list.wgsl). On a GPU a workgroup's texels each marching all 32 rays
+    /// leave too few threads at work to hide the samples' latency: four lanes a texel (each
+    /// taking every fourth ray) took the lighting stage on an H100 from 0.70 to 0.49 ms at
+    /// 96 x 256 x 96 and from 11.9 to 10.4 ms at 512^3 (on an H200 two lanes gave 0.58 and
+    /// 11.2 ms, eight 0.50 and 11.1 ms). A CPU adapter's vectors gain nothing from shorter
+    /// marches: one lane, the plain march.
+    pub ray_lanes: u32,
+    /// Whether the lighting pass first loads the density texels its workgroup reads into
+    /// workgroup memory (shaders/lighting.wgsl), rather than each texel loading its own seven
+    /// from the texture. On llvmpipe every texture load is a loop over the vector's lanes, so
+    /// the tile saves time; on a GPU the texture cache already serves the neighbours, and
+    /// loading them directly took the lighting stage on an H100 from 10.4 to 9.8 ms at 512^3.
+    pub density_tile: bool,
+}
+
+impl StageTuning {
+    /// The fastest measured on this kind of adapter.
+    pub fn for_adapter(software: bool) -> Self {
+        if software {
+            StageTuning {
+                ray_lanes: 1,
+                density_tile: true,
+            }
+        } else {
+            StageTuning {
+                ray_lanes: 4,
+                density_tile: false,
+            }
+        }
     }
 }
 

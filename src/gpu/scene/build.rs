@@ -9,8 +9,8 @@ use crate::gpu::bind::{self, view};
 use crate::gpu::rock_textures::RockTextures;
 use crate::gpu::stages::{
     poisson_directions, stage_texture, FixedPipelines, FrameUniform, GraphPipelines, Layouts,
-    VolumeConfig, WetVolumeUniform, CONFIG_STRIDE, DENSITY_FORMAT, LIGHTING_FORMAT, MAX_RAYS,
-    OCCLUSION_FORMAT,
+    StageTuning, VolumeConfig, WetVolumeUniform, CONFIG_STRIDE, DENSITY_FORMAT, LIGHTING_FORMAT,
+    MAX_RAYS, OCCLUSION_FORMAT,
 };
 use crate::gpu::timestamps::Timestamps;
 use crate::gpu::volume_staging::{Staged, VolumeStaging};
@@ -569,9 +569,9 @@ impl Scene {
             cull_back_faces: false,
             cut: None,
             time_s: 0.0,
-            ray_lanes: cfg
-                .ray_lanes
-                .unwrap_or_else(|| crate::gpu::stages::ray_lanes(ctx.is_software())),
+            tuning: cfg
+                .tuning
+                .unwrap_or_else(|| StageTuning::for_adapter(ctx.is_software())),
             cfg,
         };
         Ok(scene)

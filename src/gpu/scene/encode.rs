@@ -33,7 +33,8 @@ impl Scene {
             slots: self.window.slots,
             rows_per_thread: self.window.rows_per_thread(),
             march_surface: u32::from(self.cfg.march_surface),
-            ray_lanes: self.ray_lanes,
+            ray_lanes: self.tuning.ray_lanes,
+            density_tile: u32::from(self.tuning.density_tile),
             ..Default::default()
         }
     }

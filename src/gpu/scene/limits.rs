@@ -383,7 +383,8 @@ impl SceneConfig {
                 self.rays, self.samples
             )));
         }
-        if let Some(lanes) = self.ray_lanes.filter(|l| !(1..=256).contains(l)) {
+        let lanes = self.tuning.map(|t| t.ray_lanes);
+        if let Some(lanes) = lanes.filter(|l| !(1..=256).contains(l)) {
             return Err(GpuError::Limits(format!(
                 "occlusion rays are marched by 1..=256 threads a texel (got {lanes})"
             )));

@@ -36,7 +36,7 @@ pub use render::{Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
 use super::rock_textures::RockTextures;
-use super::stages::{FixedPipelines, GraphPipelines, Layouts};
+use super::stages::{FixedPipelines, GraphPipelines, Layouts, StageTuning};
 use super::timestamps::Timestamps;
 use super::volume_staging::VolumeStaging;
 use super::{Camera, GpuContext, GpuError};
@@ -157,9 +157,9 @@ pub struct SceneConfig {
     /// The lowest world slice the window holds at the start; `None`: the window is centred on
     /// y = 0.
     pub window_first: Option<i32>,
-    /// Threads that march one texel's occlusion rays together (1 to 256), which changes the
-    /// time and not the occlusion; `None`: the adapter's choice ([`crate::gpu::stages::ray_lanes`]).
-    pub ray_lanes: Option<u32>,
+    /// How the lighting stage spreads its work, which changes its time and not its texels;
+    /// `None`: the adapter's ([`StageTuning::for_adapter`]).
+    pub tuning: Option<StageTuning>,
 }
 
 impl SceneConfig {
@@ -177,7 +177,7 @@ impl SceneConfig {
             vertex_capacity: None,
             memory_budget: None,
             window_first: None,
-            ray_lanes: None,
+            tuning: None,
         }
     }
 
@@ -352,8 +352,8 @@ pub struct Scene {
     pub cut: Option<Cut>,
     /// Seconds since the scene started (animates wetness noise and particles).
     pub time_s: f32,
-    /// Threads that march one texel's occlusion rays ([`crate::gpu::stages::ray_lanes`]).
-    ray_lanes: u32,
+    /// How the lighting stage spreads its work ([`SceneConfig::tuning`]).
+    tuning: StageTuning,
 }
 
 impl Scene {
