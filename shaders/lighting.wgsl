@@ -8,11 +8,9 @@
 // slices, every texel of it marched or filled in from the coarse lattice): a lattice texel its
 // own value, the others the mean of their 2, 4 or 8 lattice neighbours that are air
 // (trilinear at the midpoints); rock texels get 0.
-// A workgroup first loads the lattice texels its texels read into workgroup memory, and with
-// `cfg.density_tile` the density texels too: a load or two per thread, where each texel would
-// otherwise load 13 to 29. Texture loads are what the pass spends its time on where there is
-// no march on CPU adapters; a GPU's texture cache serves the neighbours' density faster than
-// the tile (gpu::StageTuning).
+// A workgroup first loads the density and lattice texels its texels read into workgroup
+// memory, a load or two per thread, where each texel would otherwise load 13 to 29: texture
+// loads are what the pass spends its time on where there is no march (CPU adapters).
 
 //#import shared/volume
 //#import shared/lighting_out
@@ -50,9 +48,9 @@ fn group_origin(group: vec3<u32>) -> vec3<i32> {
     return vec3<i32>(o.x, cfg.first + o.y, o.z);
 }
 
-// Fills the tiles of the workgroup at `origin` (every thread calls it; a barrier must follow).
+// Fills both tiles of the workgroup at `origin` (every thread calls it; a barrier must follow).
 fn load_tiles(origin: vec3<i32>, local: u32) {
-    for (var t = local; cfg.density_tile == 1u && t < DENSITY_TILE; t += VOLUME_WORKGROUP_THREADS) {
+    for (var t = local; t < DENSITY_TILE; t += VOLUME_WORKGROUP_THREADS) {
         let o = vec3<i32>(
             i32(t % DENSITY_TILE_X),
             i32((t / DENSITY_TILE_X) % DENSITY_TILE_Y),
@@ -72,9 +70,6 @@ fn load_tiles(origin: vec3<i32>, local: u32) {
 
 // The density at texel c of the workgroup at `origin` or a face neighbour of one of its texels.
 fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
-    if cfg.density_tile == 0u {
-        return load_window(density_tex, c, cfg.dims, cfg.window_first);
-    }
     let t = vec3<u32>(c - origin + vec3<i32>(1));
     return density_tile[(t.z * DENSITY_TILE_Y + t.y) * DENSITY_TILE_X + t.x];
 }

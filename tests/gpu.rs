@@ -249,34 +249,41 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
 }
 
 #[test]
-fn the_lighting_is_the_same_however_the_stage_is_tuned() {
+fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let cfg = |ray_lanes, density_tile| SceneConfig {
+    let cfg = |ray_lanes, noise_table| SceneConfig {
         tuning: Some(StageTuning {
             ray_lanes,
-            density_tile,
+            noise_table,
         }),
         ..SceneConfig::new(g.settings.dims)
     };
-    let want = scene_at(&g, cfg(1, true)).read_lighting(ctx()).unwrap();
+    let first = scene_at(&g, cfg(1, false));
+    let density = first.read_density(ctx()).unwrap().data;
+    let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // 64 is more lanes than rays.
-    for (lanes, tile) in [
-        (1, false),
-        (2, true),
-        (3, false),
-        (4, false),
-        (8, true),
-        (64, false),
+    for (lanes, table) in [
+        (1, true),
+        (2, false),
+        (3, true),
+        (4, true),
+        (8, false),
+        (64, true),
     ] {
-        let got = scene_at(&g, cfg(lanes, tile)).read_lighting(ctx()).unwrap();
+        let s = scene_at(&g, cfg(lanes, table));
+        let what = format!("{lanes} lanes a texel, noise table {table}");
+        let d = s.read_density(ctx()).unwrap().data;
+        let differ = d
+            .iter()
+            .zip(&density)
+            .filter(|(a, b)| a.to_bits() != b.to_bits());
+        assert_eq!(differ.count(), 0, "{what}: density texels differ");
+        let got = s.read_lighting(ctx()).unwrap();
         let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
-        assert_eq!(
-            differ, 0,
-            "{lanes} lanes a texel, density tile {tile}: {differ} texels differ"
-        );
+        assert_eq!(differ, 0, "{what}: {differ} lighting texels differ");
     }
     let reg = registry();
     let lib = shaders();
@@ -286,7 +293,7 @@ fn the_lighting_is_the_same_however_the_stage_is_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, true),
+            cfg(lanes, false),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()

@@ -3,16 +3,10 @@
 // the lattice point, the volume index and the graph seed, so volumes are generated
 // deterministically from the seed without any texture binding.
 
-//#import shared/hash
+//#import shared/noise_lattice
 
 fn graph_seed() -> u32 {
     return u32(graph_params.slots[0].x);
-}
-
-fn noise_lattice(i: vec3<i32>, volume: u32) -> f32 {
-    let w = bitcast<vec3<u32>>(i) & vec3<u32>(15u);
-    let h = pcg3d(vec3<u32>(w.x | (volume << 4u), w.y | (graph_seed() << 4u), w.z));
-    return unorm24(h.x) * 2.0 - 1.0;
 }
 
 // One trilinear sample of random volume `volume` at texture-space coordinate `uvw`.

@@ -25,9 +25,9 @@ pub struct VolumeConfig {
     pub march_surface: u32,
     /// Threads that march one texel's occlusion rays together ([`StageTuning::ray_lanes`]).
     pub ray_lanes: u32,
-    /// 1 where the lighting pass loads its density texels into workgroup memory first
-    /// ([`StageTuning::density_tile`]).
-    pub density_tile: u32,
+    /// 1 where the density stage reads the noise volumes from their table
+    /// ([`StageTuning::noise_table`]).
+    pub noise_table: u32,
     /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
     pub _pad: [u32; 3],
 }
@@ -69,7 +69,7 @@ pub fn volume_workgroups(texels: [u32; 3]) -> [u32; 3] {
     std::array::from_fn(|i| texels[i].div_ceil(VOLUME_WORKGROUP[i]))
 }
 
-/// How the lighting stage spreads its work over an adapter's threads and memory: the same
+/// How the volume stages spread their work over an adapter's threads and memory: the same
 /// texels whatever the choice (a GPU test holds them to it), only the time differs, and what
 /// is fastest differs between GPUs and CPU adapters.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,13 +82,20 @@ pub struct StageTuning {
     /// 11.2 ms, eight 0.50 and 11.1 ms). A CPU adapter's vectors gain nothing from shorter
     /// marches: one lane, the plain march.
     pub ray_lanes: u32,
-    /// Whether the lighting pass first loads the density texels its workgroup reads into
-    /// workgroup memory (shaders/lighting.wgsl), rather than each texel loading its own seven
-    /// from the texture. On llvmpipe every texture load is a loop over the vector's lanes, so
-    /// the tile saves time; on a GPU the texture cache already serves the neighbours, and
-    /// loading them directly took the lighting stage on an H100 from 10.4 to 9.8 ms at 512^3.
-    pub density_tile: bool,
+    /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
+    /// table of their values filled just before (shaders/noise_table.wgsl) rather than hashing
+    /// every lattice point it reads (eight a sample): the same values. On an H100 a noise
+    /// without hashes took the density at 512^3 from 5.34 to 4.18 ms; on llvmpipe it made no
+    /// difference.
+    pub noise_table: bool,
 }
+
+/// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
+/// shaders/shared/noise_hash.wgsl): the Noise Octave node's 16.
+pub const NOISE_TABLE_VOLUMES: u64 = 16;
+
+/// Bytes of the density stage's noise table: 16^3 values of 4 bytes a volume.
+pub const NOISE_TABLE_BYTES: u64 = NOISE_TABLE_VOLUMES * 4096 * 4;
 
 impl StageTuning {
     /// The fastest measured on this kind of adapter.
@@ -96,12 +103,12 @@ impl StageTuning {
         if software {
             StageTuning {
                 ray_lanes: 1,
-                density_tile: true,
+                noise_table: false,
             }
         } else {
             StageTuning {
                 ray_lanes: 4,
-                density_tile: false,
+                noise_table: true,
             }
         }
     }
@@ -163,6 +170,8 @@ fn volume_out(
 pub struct Layouts {
     pub params: wgpu::BindGroupLayout,
     pub density: wgpu::BindGroupLayout,
+    /// The density stage's noise table, written (shaders/noise_table.wgsl).
+    pub noise_table: wgpu::BindGroupLayout,
     /// The rock-block pass (shaders/rock_blocks.wgsl).
     pub rock_blocks: wgpu::BindGroupLayout,
     pub occlusion: wgpu::BindGroupLayout,
@@ -203,8 +212,10 @@ impl Layouts {
                 &[
                     uniform_dynamic(compute),
                     volume_out(ctx, write, DENSITY_FORMAT),
+                    storage(true, compute),
                 ],
             ),
+            noise_table: layout("noise table", &[storage(false, compute)]),
             rock_blocks: layout(
                 "rock blocks",
                 &[
@@ -310,6 +321,8 @@ pub(super) fn compute_pipeline(
 /// The graph-independent pipelines.
 #[derive(Clone)]
 pub struct FixedPipelines {
+    /// Fills the density stage's noise table (shaders/noise_table.wgsl).
+    pub noise_table: wgpu::ComputePipeline,
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
@@ -441,12 +454,20 @@ pub(super) fn reference_occlusion_pipeline(
 impl FixedPipelines {
     pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
+        let noise_table = lib.resolve("noise_table", &[])?;
         let rock_blocks = lib.resolve("rock_blocks", &[])?;
         let occlusion = lib.resolve("occlusion", &outputs)?;
         let lighting = lib.resolve("lighting", &outputs)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
+            noise_table: compute_pipeline(
+                ctx,
+                "noise table",
+                &noise_table,
+                &[Some(&l.noise_table), Some(&l.params)],
+                "main",
+            )?,
             rock_blocks: compute_pipeline(
                 ctx,
                 "rock blocks",
@@ -500,7 +521,9 @@ impl GraphPipelines {
         compiled: &CompiledGraph,
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
-        let density = compiled.stage_with(lib, "density", &volume_substitutes(ctx))?;
+        let mut subs = volume_substitutes(ctx);
+        subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
+        let density = compiled.stage_with(lib, "density", &subs)?;
         let rock_source =
             compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         Ok(GraphPipelines {

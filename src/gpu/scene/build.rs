@@ -10,7 +10,7 @@ use crate::gpu::rock_textures::RockTextures;
 use crate::gpu::stages::{
     poisson_directions, stage_texture, FixedPipelines, FrameUniform, GraphPipelines, Layouts,
     StageTuning, VolumeConfig, WetVolumeUniform, CONFIG_STRIDE, DENSITY_FORMAT, LIGHTING_FORMAT,
-    MAX_RAYS, OCCLUSION_FORMAT,
+    MAX_RAYS, NOISE_TABLE_BYTES, OCCLUSION_FORMAT,
 };
 use crate::gpu::timestamps::Timestamps;
 use crate::gpu::volume_staging::{Staged, VolumeStaging};
@@ -397,6 +397,12 @@ impl Scene {
             footprint.rock_block_bytes,
             wgpu::BufferUsages::STORAGE,
         );
+        let noise_table_buf = buffer(
+            ctx,
+            "noise table",
+            NOISE_TABLE_BYTES,
+            wgpu::BufferUsages::STORAGE,
+        );
         let counters_buf = buffer(
             ctx,
             "mesh counters",
@@ -419,7 +425,17 @@ impl Scene {
             ctx,
             "density",
             &layouts.density,
-            &[ring.clone(), output(&density_view, |s| &s.density)],
+            &[
+                ring.clone(),
+                output(&density_view, |s| &s.density),
+                noise_table_buf.as_entire_binding(),
+            ],
+        );
+        let noise_table_bg = bind::group(
+            ctx,
+            "noise table",
+            &layouts.noise_table,
+            &[noise_table_buf.as_entire_binding()],
         );
         let rock_blocks_bg = bind::group(
             ctx,
@@ -509,6 +525,7 @@ impl Scene {
                     &rays_buf,
                     &table_buf,
                     &rock_blocks_buf,
+                    &noise_table_buf,
                     &vertex_buf,
                     &counters_buf,
                     &draw_args_buf,
@@ -552,6 +569,7 @@ impl Scene {
             counters_buf,
             draw_args_buf,
             density_bg,
+            noise_table_bg,
             rock_blocks_bg,
             occlusion_bg,
             lighting_bg,

@@ -5,7 +5,7 @@ use super::work::{
     block_dims, lattice_count, lattice_dims, mesher_blocks, wetness_runs, Work, COARSE_STRIDE,
 };
 use super::{Scene, StageTimes};
-use crate::gpu::stages::{volume_workgroups, VolumeConfig, CONFIG_STRIDE};
+use crate::gpu::stages::{volume_workgroups, VolumeConfig, CONFIG_STRIDE, NOISE_TABLE_BYTES};
 use crate::gpu::GpuContext;
 use std::ops::Range;
 
@@ -34,7 +34,7 @@ impl Scene {
             rows_per_thread: self.window.rows_per_thread(),
             march_surface: u32::from(self.cfg.march_surface),
             ray_lanes: self.tuning.ray_lanes,
-            density_tile: u32::from(self.tuning.density_tile),
+            noise_table: u32::from(self.tuning.noise_table),
             ..Default::default()
         }
     }
@@ -96,6 +96,13 @@ impl Scene {
                 label: Some("density"),
                 timestamp_writes: ts.map(|t| t.pass(DENSITY)),
             });
+            if self.tuning.noise_table {
+                // Its values under the seed the params hold now.
+                pass.set_pipeline(&self.fixed.noise_table);
+                pass.set_bind_group(0, &self.noise_table_bg, &[]);
+                pass.set_bind_group(1, &self.params_bg, &[]);
+                pass.dispatch_workgroups((NOISE_TABLE_BYTES / 4).div_ceil(64) as u32, 1, 1);
+            }
             pass.set_pipeline(&self.graph.density);
             pass.set_bind_group(0, &self.density_bg, &[ring(0)]);
             pass.set_bind_group(1, &self.params_bg, &[]);

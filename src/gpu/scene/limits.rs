@@ -11,7 +11,7 @@ use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{
-    FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS, VOLUME_WORKGROUP,
+    FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS, NOISE_TABLE_BYTES, VOLUME_WORKGROUP,
 };
 use crate::gpu::GpuError;
 use crate::volume::mc::{self, PackedVertex};
@@ -272,6 +272,7 @@ impl SceneConfig {
         let ring_slots = 1 + LIGHTING_RANGES as u32 + slots + 1;
         let fixed_bytes = rock_texture_bytes()
             + mc::gpu_table().len() as u64 * 4
+            + NOISE_TABLE_BYTES
             + CONFIG_STRIDE * u64::from(ring_slots)
             + MAX_RAYS as u64 * 16
             + u64::from(slots) * (4 + 16 + 8)

@@ -327,6 +327,8 @@ pub struct Scene {
     counters_buf: wgpu::Buffer,
     draw_args_buf: wgpu::Buffer,
     density_bg: wgpu::BindGroup,
+    /// The density stage's noise table, for the pass that fills it.
+    noise_table_bg: wgpu::BindGroup,
     rock_blocks_bg: wgpu::BindGroup,
     occlusion_bg: wgpu::BindGroup,
     lighting_bg: wgpu::BindGroup,

@@ -1,0 +1,22 @@
+// The density stage's table of the noise volumes' values (shared/noise_lattice_table): the
+// first NOISE_TABLE_VOLUMES volumes of 16^3 values under the graph's seed, volume-major, then
+// Z, Y, X. Run before each density dispatch that reads it (the seed is a param).
+
+//#import shared/noise_hash
+
+struct Seed {
+    slots: array<vec4<f32>>,
+}
+
+@group(0) @binding(0) var<storage, read_write> noise_table: array<f32>;
+// The graph's parameter buffer: slot 0 holds the seed.
+@group(1) @binding(0) var<storage, read> graph_params: Seed;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= NOISE_TABLE_VOLUMES * 4096u {
+        return;
+    }
+    let w = vec3<u32>(id.x & 15u, (id.x >> 4u) & 15u, (id.x >> 8u) & 15u);
+    noise_table[id.x] = noise_value(w, id.x >> 12u, u32(graph_params.slots[0].x));
+}
