@@ -1,7 +1,8 @@
-// The density stage's stand-in for shared/noise_lattice: the first NOISE_TABLE_VOLUMES
-// volumes read from the table shaders/noise_table.wgsl fills just before from the same hash
-// (one load where a hash takes a dozen integer multiplies and shifts), when `cfg.noise_table`
-// is set; the other volumes hashed as everywhere else. The same values either way.
+// The density stage's stand-in for shared/noise_lattice where its pipeline reads the table
+// (gpu::StageTuning::noise_table): the first NOISE_TABLE_VOLUMES volumes read from the table
+// shaders/noise_table.wgsl fills just before from the same hash (one load where a hash takes
+// a dozen integer multiplies and shifts); the other volumes hashed as everywhere else. The
+// same values either way.
 
 //#import shared/noise_hash
 
@@ -9,7 +10,7 @@
 
 fn noise_lattice(i: vec3<i32>, volume: u32) -> f32 {
     let w = bitcast<vec3<u32>>(i) & vec3<u32>(15u);
-    if cfg.noise_table == 1u && volume < NOISE_TABLE_VOLUMES {
+    if volume < NOISE_TABLE_VOLUMES {
         return noise_table[((volume * 16u + w.z) * 16u + w.y) * 16u + w.x];
     }
     return noise_value(w, volume, graph_seed());

@@ -32,8 +32,6 @@ struct VolumeConfig {
     march_surface: u32,
     // Lighting: threads that march one texel's rays together (shared/march_list).
     ray_lanes: u32,
-    // Density: 1 to read the noise volumes from their table (shared/noise_lattice_table).
-    noise_table: u32,
 }
 
 // Threads of a workgroup of the volume stages (density, occlusion, lighting) along X, world

@@ -80,7 +80,7 @@ fn check(shader: &str, name: &str, size: usize, fields: &[(&str, usize)]) {
 fn volume_config_matches_shared_volume() {
     let fields = same!(VolumeConfig; dims, window_first, voxel_size, first, count, chunk_rows,
         ray_length, samples, rays, vertex_capacity, slots, rows_per_thread, march_surface,
-        ray_lanes, noise_table);
+        ray_lanes);
     check(
         "shared/volume",
         "VolumeConfig",

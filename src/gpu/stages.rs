@@ -25,11 +25,6 @@ pub struct VolumeConfig {
     pub march_surface: u32,
     /// Threads that march one texel's occlusion rays together ([`StageTuning::ray_lanes`]).
     pub ray_lanes: u32,
-    /// 1 where the density stage reads the noise volumes from their table
-    /// ([`StageTuning::noise_table`]).
-    pub noise_table: u32,
-    /// WGSL rounds the struct up to a multiple of its 16-byte alignment.
-    pub _pad: [u32; 3],
 }
 
 /// Mirror of `Frame` in shaders/shared/frame.wgsl.
@@ -84,9 +79,10 @@ pub struct StageTuning {
     pub ray_lanes: u32,
     /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
     /// table of their values filled just before (shaders/noise_table.wgsl) rather than hashing
-    /// every lattice point it reads (eight a sample): the same values. On an H100 a noise
-    /// without hashes took the density at 512^3 from 5.34 to 4.18 ms; on llvmpipe it made no
-    /// difference.
+    /// every lattice point it reads (eight a sample): the same values. On an H100 it took the
+    /// density at 512^3 from 5.34 to 3.89 ms; on llvmpipe hashes cost nothing measurable. A
+    /// choice of the density pipeline, so a scene's siblings ([`super::Scene::sibling`]) follow
+    /// the scene's.
     pub noise_table: bool,
 }
 
@@ -337,6 +333,9 @@ pub struct FixedPipelines {
 /// rock renderer. A failed build leaves the previous set in use.
 pub struct GraphPipelines {
     pub density: wgpu::ComputePipeline,
+    /// Whether `density` reads the noise table ([`StageTuning::noise_table`]), which must
+    /// then be filled before it runs.
+    pub noise_table: bool,
     /// The rock renderer at low and medium quality.
     rock: wgpu::RenderPipeline,
     /// At high quality, with displacement mapping compiled in (`DISPLACEMENT` in
@@ -519,10 +518,13 @@ impl GraphPipelines {
         lib: &ShaderLibrary,
         l: &Layouts,
         compiled: &CompiledGraph,
+        noise_table: bool,
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
         let mut subs = volume_substitutes(ctx);
-        subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
+        if noise_table {
+            subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
+        }
         let density = compiled.stage_with(lib, "density", &subs)?;
         let rock_source =
             compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
@@ -534,6 +536,7 @@ impl GraphPipelines {
                 &[Some(&l.density), Some(&l.params)],
                 "main",
             )?,
+            noise_table,
             rock: rock_pipeline(ctx, l, &rock_source, false, false)?,
             rock_high: Default::default(),
             rock_culled: Default::default(),

@@ -251,7 +251,7 @@ impl Scene {
             footprint.total_bytes() >> 20
         );
         let mut scene = ctx.guarded(&what, || {
-            let shared = Shared::new(ctx, compiled, lib)?;
+            let shared = Shared::new(ctx, compiled, lib, cfg.tuning_on(ctx))?;
             Self::allocate(
                 ctx,
                 shared,
@@ -587,9 +587,7 @@ impl Scene {
             cull_back_faces: false,
             cut: None,
             time_s: 0.0,
-            tuning: cfg
-                .tuning
-                .unwrap_or_else(|| StageTuning::for_adapter(ctx.is_software())),
+            tuning: cfg.tuning_on(ctx),
             cfg,
         };
         Ok(scene)
@@ -610,10 +608,12 @@ impl Shared {
         ctx: &GpuContext,
         compiled: &CompiledGraph,
         lib: &ShaderLibrary,
+        tuning: StageTuning,
     ) -> Result<Self, GpuError> {
         let layouts = Layouts::new(ctx);
         let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
-        let graph = Arc::new(GraphPipelines::new(ctx, lib, &layouts, compiled)?);
+        let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table)?;
+        let graph = Arc::new(graph);
         let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;
         Ok(Shared {
             layouts,

@@ -34,7 +34,6 @@ impl Scene {
             rows_per_thread: self.window.rows_per_thread(),
             march_surface: u32::from(self.cfg.march_surface),
             ray_lanes: self.tuning.ray_lanes,
-            noise_table: u32::from(self.tuning.noise_table),
             ..Default::default()
         }
     }
@@ -96,7 +95,7 @@ impl Scene {
                 label: Some("density"),
                 timestamp_writes: ts.map(|t| t.pass(DENSITY)),
             });
-            if self.tuning.noise_table {
+            if self.graph.noise_table {
                 // Its values under the seed the params hold now.
                 pass.set_pipeline(&self.fixed.noise_table);
                 pass.set_bind_group(0, &self.noise_table_bg, &[]);

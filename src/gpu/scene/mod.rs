@@ -163,6 +163,12 @@ pub struct SceneConfig {
 }
 
 impl SceneConfig {
+    /// [`Self::tuning`], or the adapter's where it is `None`.
+    pub fn tuning_on(&self, ctx: &GpuContext) -> StageTuning {
+        self.tuning
+            .unwrap_or_else(|| StageTuning::for_adapter(ctx.is_software()))
+    }
+
     /// The seed's lighting numbers at these dims, over their own box
     /// ([`VolumeBox::of_dims`]).
     pub fn new(dims: [u32; 3]) -> Self {
@@ -437,7 +443,8 @@ impl Scene {
         compiled: &CompiledGraph,
         lib: &ShaderLibrary,
     ) -> Result<(), GpuError> {
-        let graph = GraphPipelines::new(ctx, lib, &self.layouts, compiled)?;
+        let graph =
+            GraphPipelines::new(ctx, lib, &self.layouts, compiled, self.tuning.noise_table)?;
         self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count);
         Ok(())
     }

@@ -26,6 +26,8 @@ pub struct GraphJob {
     lib: ShaderLibrary,
     quality: Quality,
     cull_back_faces: bool,
+    /// Whether the density pipeline reads the noise table (the scene's tuning).
+    noise_table: bool,
     /// The scene's volume dims, for [`GraphJob::warmed`].
     dims: [u32; 3],
     warm: bool,
@@ -64,7 +66,13 @@ impl GraphJob {
     /// does not build it.
     pub fn build(self) -> Result<BuiltGraph, GpuError> {
         let t = Instant::now();
-        let graph = GraphPipelines::new(&self.ctx, &self.lib, &self.layouts, &self.compiled)?;
+        let graph = GraphPipelines::new(
+            &self.ctx,
+            &self.lib,
+            &self.layouts,
+            &self.compiled,
+            self.noise_table,
+        )?;
         if self.quality == Quality::High || self.cull_back_faces {
             graph.rock(&self.ctx, &self.layouts, self.quality, self.cull_back_faces);
         }
@@ -155,6 +163,7 @@ impl Scene {
             lib: lib.clone(),
             quality: self.quality,
             cull_back_faces: self.cull_back_faces,
+            noise_table: self.tuning.noise_table,
             dims: self.cfg.dims,
             warm: false,
         }
