@@ -1224,14 +1224,12 @@ fn native_pick(request: &DialogRequest) -> Option<PathBuf> {
 mod tests {
     use super::*;
 
-    fn temp(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!(
-            "cascades-file-dialog-{name}-{}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
+    /// A fresh folder in the system's temp folder, removed when dropped.
+    fn temp(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("cascades-file-dialog-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     fn touch(p: &Path) {
@@ -1244,7 +1242,8 @@ mod tests {
 
     #[test]
     fn listing_puts_folders_first_sorts_ignoring_case_and_filters() {
-        let d = temp("list");
+        let tmp = temp("list");
+        let d = tmp.path();
         for f in ["b.ron", "A.ron", "c.RON", "notes.txt", ".hidden.ron"] {
             touch(&d.join(f));
         }
@@ -1252,11 +1251,11 @@ mod tests {
             std::fs::create_dir(d.join(f)).unwrap();
         }
         let ron = Filter::new("Cascades graph", &["ron"]);
-        let e = list_dir(&d, Some(&ron), false).unwrap();
+        let e = list_dir(d, Some(&ron), false).unwrap();
         assert_eq!(names(&e), ["Alpha", "zeta", "A.ron", "b.ron", "c.RON"]);
         assert!(e[0].is_dir && e[0].size_bytes.is_none());
         assert_eq!(e[2].size_bytes, Some(1));
-        let all = list_dir(&d, Some(&ron), true).unwrap();
+        let all = list_dir(d, Some(&ron), true).unwrap();
         assert_eq!(
             names(&all),
             [
@@ -1269,7 +1268,7 @@ mod tests {
                 "c.RON"
             ]
         );
-        let unfiltered = list_dir(&d, None, false).unwrap();
+        let unfiltered = list_dir(d, None, false).unwrap();
         assert!(names(&unfiltered).contains(&"notes.txt"));
         assert!(list_dir(&d.join("missing"), None, false).is_err());
     }
@@ -1306,10 +1305,12 @@ mod tests {
 
     #[test]
     fn the_path_bar_navigates_and_refuses_missing_folders() {
-        let d = temp("nav");
+        let tmp = temp("nav");
+        let d = tmp.path();
         std::fs::create_dir_all(d.join("sub/deeper")).unwrap();
         touch(&d.join("sub/g.ron"));
-        let mut fd = FileDialog::new(DialogRequest::open("Open", d.clone()).filter("g", &["ron"]));
+        let mut fd =
+            FileDialog::new(DialogRequest::open("Open", d.to_path_buf()).filter("g", &["ron"]));
         assert_eq!(names(fd.entries()), ["sub"]);
         fd.set_path_text("sub");
         fd.submit_path_bar();
@@ -1337,11 +1338,13 @@ mod tests {
 
     #[test]
     fn the_arrow_keys_move_the_selection_within_the_list() {
-        let d = temp("arrows");
+        let tmp = temp("arrows");
+        let d = tmp.path();
         std::fs::create_dir(d.join("sub")).unwrap();
         touch(&d.join("a.ron"));
         touch(&d.join("b.ron"));
-        let mut fd = FileDialog::new(DialogRequest::open("Open", d.clone()).filter("g", &["ron"]));
+        let mut fd =
+            FileDialog::new(DialogRequest::open("Open", d.to_path_buf()).filter("g", &["ron"]));
         fd.move_selection(-1);
         assert_eq!(
             fd.selected().unwrap().name,
@@ -1366,7 +1369,8 @@ mod tests {
 
     #[test]
     fn an_unreadable_folder_is_a_message_not_a_panic() {
-        let d = temp("unreadable");
+        let tmp = temp("unreadable");
+        let d = tmp.path();
         let mut fd = FileDialog::new(DialogRequest::open("Open", d.join("gone")));
         assert!(fd.entries().is_empty());
         assert!(fd.list_error().unwrap().contains("cannot read"));
@@ -1377,9 +1381,10 @@ mod tests {
 
     #[test]
     fn saving_over_a_file_asks_first() {
-        let d = temp("save");
+        let tmp = temp("save");
+        let d = tmp.path();
         touch(&d.join("old.ron"));
-        let req = DialogRequest::save("Save", d.clone(), "new").filter("g", &["ron"]);
+        let req = DialogRequest::save("Save", d.to_path_buf(), "new").filter("g", &["ron"]);
         let mut fd = FileDialog::new(req);
         assert_eq!(fd.confirm(), Some(d.join("new.ron")), "extension added");
         fd.set_name("old");
@@ -1405,12 +1410,13 @@ mod tests {
 
     #[test]
     fn a_folder_dialog_chooses_the_selected_folder_or_the_one_shown() {
-        let d = temp("folder");
+        let tmp = temp("folder");
+        let d = tmp.path();
         std::fs::create_dir(d.join("out")).unwrap();
         touch(&d.join("file.ron"));
-        let mut fd = FileDialog::new(DialogRequest::folder("Export", d.clone()));
+        let mut fd = FileDialog::new(DialogRequest::folder("Export", d.to_path_buf()));
         assert_eq!(names(fd.entries()), ["out"], "only folders");
-        assert_eq!(fd.confirm(), Some(d.clone()));
+        assert_eq!(fd.confirm(), Some(d.to_path_buf()));
         fd.select_named("out");
         assert_eq!(fd.confirm(), Some(d.join("out")));
     }
@@ -1421,7 +1427,8 @@ mod tests {
         assert_eq!(DialogMode::parse("native"), Some(DialogMode::Native));
         assert_eq!(DialogMode::parse(""), Some(DialogMode::Auto));
         assert_eq!(DialogMode::parse("gtk"), None);
-        let d = temp("env");
+        let tmp = temp("env");
+        let d = tmp.path();
         let bin = d.join("bin");
         std::fs::create_dir(&bin).unwrap();
         let env = |vars: &'static [(&'static str, &'static str)], path: Option<PathBuf>| {

@@ -159,10 +159,12 @@ mod tests {
         }
     }
 
-    fn temp(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("cascades-folder-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        d
+    /// A fresh folder in the system's temp folder, removed when dropped.
+    fn temp(name: &str) -> tempfile::TempDir {
+        tempfile::Builder::new()
+            .prefix(&format!("cascades-folder-{name}-"))
+            .tempdir()
+            .unwrap()
     }
 
     fn names(dir: &Path) -> Vec<String> {
@@ -176,7 +178,8 @@ mod tests {
 
     #[test]
     fn writes_every_file_and_replaces_old_ones() {
-        let dir = temp("ok").join("a/b");
+        let tmp = temp("ok");
+        let dir = tmp.path().join("a/b");
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("x.wgsl"), "old").unwrap();
         let written = write_folder(&dir, &[file("x.wgsl", "new"), file("y.spv", "y")]).unwrap();
@@ -187,12 +190,13 @@ mod tests {
 
     #[test]
     fn a_folder_in_the_way_leaves_nothing_and_removes_what_it_made() {
-        let root = temp("made");
-        std::fs::create_dir_all(&root).unwrap();
+        let tmp = temp("made");
+        let root = tmp.path();
+        std::fs::create_dir_all(root).unwrap();
         // The folder does not exist yet: a failure must not leave it behind.
         let dir = root.join("out/deeper");
         assert!(write_folder(&dir, &[file("x", "x"), file("bad\0name", "y")]).is_err());
-        assert!(names(&root).is_empty(), "{:?}", names(&root));
+        assert!(names(root).is_empty(), "{:?}", names(root));
         std::fs::create_dir_all(dir.join("y")).unwrap();
         std::fs::write(dir.join("x"), "old").unwrap();
         let err = write_folder(&dir, &[file("x", "new"), file("y", "y")]).unwrap_err();
@@ -207,7 +211,8 @@ mod tests {
     #[test]
     fn a_failed_move_undoes_the_ones_before_it() {
         // A folder appearing after the check (a race): the commit itself must roll back.
-        let dir = temp("race");
+        let tmp = temp("race");
+        let dir = tmp.path();
         std::fs::create_dir_all(dir.join("c")).unwrap();
         std::fs::write(dir.join("a"), "old a").unwrap();
         let staging = dir.join(".staging");
@@ -216,7 +221,7 @@ mod tests {
         let dests: Vec<PathBuf> = files.iter().map(|f| dir.join(&f.name)).collect();
         assert!(stage_and_commit(&staging, &files, &dests).is_err());
         remove_staging(&staging, &files);
-        assert_eq!(names(&dir), ["a", "c"]);
+        assert_eq!(names(dir), ["a", "c"]);
         assert_eq!(std::fs::read_to_string(dir.join("a")).unwrap(), "old a");
     }
 }

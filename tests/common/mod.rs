@@ -57,9 +57,11 @@ pub fn ctx() -> &'static GpuContext {
     OWN.with(|own| *own.get_or_init(|| Box::leak(Box::new(new_device()))))
 }
 
-/// A fresh empty folder under the system temp dir.
+/// A fresh empty folder for one test's files, under the scratch folder Cargo gives integration
+/// tests (`target/tmp`): emptied when a test asks for it again and gone with `cargo clean`, so
+/// runs leave nothing in the system's temp folder.
 pub fn temp_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("cascades-test-{name}-{}", std::process::id()));
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("cascades-test-{name}"));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     d
