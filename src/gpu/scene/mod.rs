@@ -157,8 +157,8 @@ pub struct SceneConfig {
     /// The lowest world slice the window holds at the start; `None`: the window is centred on
     /// y = 0.
     pub window_first: Option<i32>,
-    /// How the lighting stage spreads its work, which changes its time and not its texels;
-    /// `None`: the adapter's ([`StageTuning::for_adapter`]).
+    /// How the volume stages spread their work, which changes their time and not their
+    /// texels; `None`: the adapter's ([`StageTuning::for_adapter`]).
     pub tuning: Option<StageTuning>,
 }
 
