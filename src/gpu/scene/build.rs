@@ -587,7 +587,7 @@ impl Scene {
             cull_back_faces: false,
             cut: None,
             time_s: 0.0,
-            tuning: cfg.tuning_on(ctx),
+            ray_lanes: cfg.tuning_on(ctx).ray_lanes,
             cfg,
         };
         Ok(scene)

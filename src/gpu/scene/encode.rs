@@ -33,7 +33,7 @@ impl Scene {
             slots: self.window.slots,
             rows_per_thread: self.window.rows_per_thread(),
             march_surface: u32::from(self.cfg.march_surface),
-            ray_lanes: self.tuning.ray_lanes,
+            ray_lanes: self.ray_lanes,
             ..Default::default()
         }
     }

@@ -360,8 +360,10 @@ pub struct Scene {
     pub cut: Option<Cut>,
     /// Seconds since the scene started (animates wetness noise and particles).
     pub time_s: f32,
-    /// How the lighting stage spreads its work ([`SceneConfig::tuning`]).
-    tuning: StageTuning,
+    /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]). The
+    /// tuning's other half, the noise table, is the pipelines' ([`GraphPipelines::noise_table`]):
+    /// chosen when the scene is built and kept by every rebuild of them.
+    ray_lanes: u32,
 }
 
 impl Scene {
@@ -443,8 +445,7 @@ impl Scene {
         compiled: &CompiledGraph,
         lib: &ShaderLibrary,
     ) -> Result<(), GpuError> {
-        let graph =
-            GraphPipelines::new(ctx, lib, &self.layouts, compiled, self.tuning.noise_table)?;
+        let graph = GraphPipelines::new(ctx, lib, &self.layouts, compiled, self.graph.noise_table)?;
         self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count);
         Ok(())
     }

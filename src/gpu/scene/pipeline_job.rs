@@ -26,7 +26,7 @@ pub struct GraphJob {
     lib: ShaderLibrary,
     quality: Quality,
     cull_back_faces: bool,
-    /// Whether the density pipeline reads the noise table (the scene's tuning).
+    /// Whether the density pipeline reads the noise table (as the scene's pipelines do).
     noise_table: bool,
     /// The scene's volume dims, for [`GraphJob::warmed`].
     dims: [u32; 3],
@@ -163,7 +163,7 @@ impl Scene {
             lib: lib.clone(),
             quality: self.quality,
             cull_back_faces: self.cull_back_faces,
-            noise_table: self.tuning.noise_table,
+            noise_table: self.graph.noise_table,
             dims: self.cfg.dims,
             warm: false,
         }
