@@ -414,6 +414,10 @@ struct BenchArgs {
     /// Shading quality of the render and frame stages.
     #[arg(long, value_enum, default_value_t = QualityArg::Medium)]
     quality: QualityArg,
+    /// Threads that march one texel's occlusion rays in the stage lines, 1 to 256 (default:
+    /// the adapter's, 4 on a GPU and 1 on a CPU adapter): the same volumes, other times.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
+    ray_lanes: Option<u32>,
 }
 
 /// Warnings and errors of every crate (wgpu's and naga's included) on stderr, `RUST_LOG`
@@ -856,6 +860,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         compile: args.compile,
         editor: args.editor,
         load: args.load,
+        ray_lanes: args.ray_lanes,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

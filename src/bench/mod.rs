@@ -131,6 +131,8 @@ pub struct StageLine {
     /// The rock's own GPU memory (volumes and mesh buffers, [`crate::gpu::Scene::rock_bytes`])
     /// per volume sample.
     pub gpu_bytes_per_voxel: f64,
+    /// Threads that marched one texel's occlusion rays ([`crate::gpu::StageTuning::ray_lanes`]).
+    pub ray_lanes: u32,
 }
 
 /// A render measurement.
@@ -294,6 +296,9 @@ pub struct Options {
     pub editor: bool,
     /// Measure graph loading (generated chains up to 200k nodes) instead of the GPU stages.
     pub load: bool,
+    /// Threads that march one texel's occlusion rays in the stage lines
+    /// ([`crate::gpu::StageTuning::ray_lanes`]; `None`: the adapter's).
+    pub ray_lanes: Option<u32>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

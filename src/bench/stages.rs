@@ -6,7 +6,7 @@ use super::{
     Sink, StageLine, Timer,
 };
 use crate::editor::live_scene::software_preview_config;
-use crate::gpu::{GpuContext, RenderTarget, Scene, SceneConfig, StageTimes, Work};
+use crate::gpu::{GpuContext, RenderTarget, Scene, SceneConfig, StageTimes, StageTuning, Work};
 use crate::Library;
 use std::time::Instant;
 
@@ -35,13 +35,15 @@ pub fn rock_stages(
     let compiled = crate::compile::compile(g, &lib.nodes, &lib.shaders)?;
     let params = compiled.layout.fill(g, &lib.nodes, 0.0);
     let dims = g.settings.dims;
-    let mut scene = Scene::new(
-        ctx,
-        &compiled,
-        &lib.shaders,
-        SceneConfig::new(dims),
-        &params,
-    )?;
+    let tuning = opts.ray_lanes.map(|ray_lanes| StageTuning {
+        ray_lanes,
+        ..StageTuning::for_adapter(ctx.is_software())
+    });
+    let cfg = SceneConfig {
+        tuning,
+        ..SceneConfig::new(dims)
+    };
+    let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
     scene.quality = opts.quality;
     let triangles = scene.mesh_stats(ctx)?.triangles();
     let full = scene.full_work();
@@ -82,6 +84,7 @@ pub fn rock_stages(
         adapter: ctx.adapter_name(),
         gpu_memory_mb: mib(scene.memory_bytes()),
         gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels(dims)),
+        ray_lanes: scene.ray_lanes(),
     };
     for (line, work, pick) in &stages {
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);

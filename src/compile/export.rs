@@ -150,14 +150,18 @@ pub fn export(
             Target::Spirv => {
                 for m in &modules {
                     let file_name = format!("{stem}.{}.wgsl ({head})", m.name);
+                    let defaults = naga::back::spv::Options::default();
                     let options = naga::back::spv::Options {
+                        // naga writes the debug info (with the header) only with DEBUG, which
+                        // its defaults set in debug builds alone.
+                        flags: defaults.flags | naga::back::spv::WriterFlags::DEBUG,
                         debug_info: Some(naga::back::spv::DebugInfo {
                             source_code: &m.wgsl,
                             file_name: &file_name,
                             language: // `Unknown`: older SPIR-V validators reject the WGSL language id.
                             naga::back::spv::SourceLanguage::Unknown,
                         }),
-                        ..Default::default()
+                        ..defaults
                     };
                     let words = naga::back::spv::write_vec(&m.naga, &m.info, &options, None)
                         .map_err(|e| export_err(m, target, e))?;
