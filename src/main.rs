@@ -7,7 +7,7 @@ use cascades::bake::{self, Bake, BakeKind, Baked, Output, Picture};
 use cascades::bench::{self, Line, Sink};
 use cascades::compile::{self, export::Target};
 use cascades::export;
-use cascades::gpu::{GpuContext, Quality, SceneConfig};
+use cascades::gpu::{GpuContext, OcclusionMarch, Quality, SceneConfig};
 use cascades::graph::Graph;
 use cascades::Library;
 use clap::{Args, Parser, Subcommand, ValueEnum};
@@ -381,6 +381,27 @@ impl From<QualityArg> for Quality {
     }
 }
 
+/// `--march`, mapped to [`OcclusionMarch`].
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum MarchArg {
+    /// One sample at a time, a clear 4^3 block crossed in one step.
+    BlockExits,
+    /// Four samples of a ray at once, every one taken.
+    Batches,
+    /// Four samples at once, those in clear blocks left out.
+    BatchesSkippingBlocks,
+}
+
+impl From<MarchArg> for OcclusionMarch {
+    fn from(m: MarchArg) -> Self {
+        match m {
+            MarchArg::BlockExits => OcclusionMarch::BlockExits,
+            MarchArg::Batches => OcclusionMarch::Batches,
+            MarchArg::BatchesSkippingBlocks => OcclusionMarch::BatchesSkippingBlocks,
+        }
+    }
+}
+
 #[derive(Args)]
 struct BenchArgs {
     /// Graph files (default: every graph in graphs/).
@@ -418,6 +439,10 @@ struct BenchArgs {
     /// the adapter's, 4 on a GPU and 1 on a CPU adapter): the same volumes, other times.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     ray_lanes: Option<u32>,
+    /// How occlusion rays take their samples in the stage lines (default: the adapter's and
+    /// the volume's, see `gpu::OcclusionMarch`): the same volumes, other times.
+    #[arg(long, value_enum)]
+    march: Option<MarchArg>,
 }
 
 /// Warnings and errors of every crate (wgpu's and naga's included) on stderr, `RUST_LOG`
@@ -861,6 +886,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         editor: args.editor,
         load: args.load,
         ray_lanes: args.ray_lanes,
+        march: args.march.map(Into::into),
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

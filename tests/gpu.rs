@@ -9,7 +9,9 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::{poisson_directions, RenderTarget, Scene, SceneConfig, StageTuning};
+use cascades::gpu::{
+    poisson_directions, OcclusionMarch, RenderTarget, Scene, SceneConfig, StageTuning,
+};
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
 use cascades::volume::mc::{cpu_marching_cubes, Vertex};
@@ -252,29 +254,38 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
 fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let cfg = |ray_lanes, noise_table| SceneConfig {
+    let cfg = |ray_lanes, noise_table, march| SceneConfig {
         tuning: Some(StageTuning {
             ray_lanes,
             noise_table,
+            march,
         }),
         ..SceneConfig::new(g.settings.dims)
     };
-    let first = scene_at(&g, cfg(1, false));
+    use OcclusionMarch::{Batches, BatchesSkippingBlocks, BlockExits};
+    let mut first = scene_at(&g, cfg(1, false, BlockExits));
     let density = first.read_density(ctx()).unwrap().data;
     let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // 64 is more lanes than rays.
-    for (lanes, table) in [
-        (1, true),
-        (2, false),
-        (3, true),
-        (4, true),
-        (8, false),
-        (64, true),
+    let mut tuned = Vec::new();
+    for (lanes, table, march) in [
+        (1, true, BlockExits),
+        (2, false, BlockExits),
+        (3, true, BlockExits),
+        (4, true, BlockExits),
+        (8, false, BlockExits),
+        (64, true, BlockExits),
+        (1, false, Batches),
+        (3, false, Batches),
+        (8, true, Batches),
+        (64, false, Batches),
+        (1, false, BatchesSkippingBlocks),
+        (8, true, BatchesSkippingBlocks),
     ] {
-        let s = scene_at(&g, cfg(lanes, table));
-        let what = format!("{lanes} lanes a texel, noise table {table}");
+        let s = scene_at(&g, cfg(lanes, table, march));
+        let what = format!("{lanes} lanes a texel, noise table {table}, {march:?}");
         let d = s.read_density(ctx()).unwrap().data;
         let differ = d
             .iter()
@@ -284,6 +295,24 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
         let got = s.read_lighting(ctx()).unwrap();
         let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
         assert_eq!(differ, 0, "{what}: {differ} lighting texels differ");
+        if lanes == 8 && march != BlockExits {
+            tuned.push((what, s));
+        }
+    }
+    // A scroll re-lights two ranges of slices in one submission, rays leaving the window.
+    let start = first.window_first();
+    for to in [start + 5, start - 7] {
+        first.scroll_to(ctx(), to);
+        let want = first.read_lighting(ctx()).unwrap();
+        for (what, s) in &mut tuned {
+            s.scroll_to(ctx(), to);
+            let got = s.read_lighting(ctx()).unwrap();
+            let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
+            assert_eq!(
+                differ, 0,
+                "{what}, scrolled to {to}: {differ} lighting texels differ"
+            );
+        }
     }
     let reg = registry();
     let lib = shaders();
@@ -293,7 +322,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, false),
+            cfg(lanes, false, BlockExits),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()
@@ -1042,6 +1071,8 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         compile: false,
         editor: false,
         load: false,
+        ray_lanes: None,
+        march: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();
     let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)

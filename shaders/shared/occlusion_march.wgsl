@@ -5,6 +5,22 @@
 // occlusion stage marches the lattice with it, the lighting stage the air texels next to rock.
 // The importing stage declares `cfg: VolumeConfig`, `density_tex`, `density_sampler`,
 // `rays: RayDirs` and `rock_blocks`.
+//
+// Three marches give the same counts (every sample in a clear block is air), at different
+// costs: MARCH_BLOCK_EXITS takes one sample at a time and crosses a clear block in one step
+// (a lookup per block entered); MARCH_BATCHES takes MARCH_BATCH samples of a ray at once and
+// looks up no block, so the samples' loads are in flight together rather than one after the
+// other; MARCH_BATCHES_SKIPPING_BLOCKS looks up the blocks of a batch's samples at once and
+// takes only the samples in blocks that may hold rock. The pipeline picks one (`MARCH`;
+// `gpu::OcclusionMarch` in src/gpu/stages.rs says which is fastest where).
+
+const MARCH_BLOCK_EXITS: u32 = 0u;
+const MARCH_BATCHES: u32 = 1u;
+const MARCH_BATCHES_SKIPPING_BLOCKS: u32 = 2u;
+override MARCH: u32 = MARCH_BLOCK_EXITS;
+
+// Samples of a ray the batched marches take at once.
+const MARCH_BATCH: u32 = 4u;
 
 //#import shared/density_sample
 //#import shared/rock_blocks
@@ -44,12 +60,21 @@ fn lattice_marched(d: f32, g: vec3<f32>, c: vec3<i32>) -> bool {
 
 // How many of the rays `first_ray`, `first_ray + ray_stride`, ... (of `cfg.rays`) escape from
 // texel-space point p (an air texel): the whole march of a texel with (0, 1), or one thread's
-// share of it where several threads march a texel together (shared/march_list). The rays are
-// marched one after the other in a single loop, each pass of which takes one step of the ray
-// at hand: a clear block crossed, or one sample (with a look at its block first where it
-// enters one). Threads that march side by side in a warp (or a CPU adapter's vector) then wait
-// only for the longest total of all rays among them, not for the longest ray of each in turn.
+// share of it where several threads march a texel together (shared/march_list), by the
+// pipeline's march. The rays are marched one after the other in a single loop, each pass of
+// which takes one step of the ray at hand. Threads that march side by side in a warp (or a CPU
+// adapter's vector) then wait only for the longest total of all rays among them, not for the
+// longest ray of each in turn.
 fn march_escaped(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
+    if MARCH == MARCH_BLOCK_EXITS {
+        return march_block_exits(p, first_ray, ray_stride);
+    }
+    return march_batches(p, first_ray, ray_stride);
+}
+
+// MARCH_BLOCK_EXITS: a step is a clear block crossed, or one sample (with a look at its block
+// first where it enters one).
+fn march_block_exits(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
     let step = cfg.ray_length / f32(cfg.samples);
     let lo = f32(cfg.window_first);
     let hi = lo + f32(cfg.dims.y - 1u);
@@ -86,6 +111,62 @@ fn march_escaped(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
             ray_step = rays.dirs[min(r, 63u)].xyz * step;
             i = 1u;
             end = 0u;
+        }
+    }
+    return escaped;
+}
+
+// Whether the rock block of sample point q (texel space, in the held window) may hold rock:
+// the block `ray_block` looks up for it.
+fn block_has_rock(q: vec3<f32>) -> bool {
+    let f = floor(q);
+    let c = vec3<i32>(
+        clamp(i32(f.x), 0, i32(cfg.dims.x) - 1),
+        i32(wrap_row(i32(f.y), cfg.dims.y)),
+        clamp(i32(f.z), 0, i32(cfg.dims.z) - 1),
+    );
+    let b = vec3<u32>(c) / BLOCK;
+    let n = block_dims(cfg.dims);
+    return rock_blocks[(b.z * n.y + b.y) * n.x + b.x] != 0u;
+}
+
+// MARCH_BATCHES and MARCH_BATCHES_SKIPPING_BLOCKS: a step is MARCH_BATCH samples of the ray
+// at hand, taken at once (past the ray's end or the window they count as air); the ray ends at
+// the first batch with a hit. Skipping blocks, a sample is taken only where its block may hold
+// rock (the lookups, independent of each other, are in flight together too).
+fn march_batches(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
+    let step = cfg.ray_length / f32(cfg.samples);
+    let lo = f32(cfg.window_first);
+    let hi = lo + f32(cfg.dims.y - 1u);
+    var escaped = 0u;
+    var r = first_ray;
+    var ray_step = rays.dirs[min(r, 63u)].xyz * step;
+    var i = 1u;
+    while r < cfg.rays {
+        var out = false;
+        var hit = false;
+        // Bitwise rather than short-circuit: no sample waits on the one before.
+        for (var k = 0u; k < MARCH_BATCH; k++) {
+            let q = p + ray_step * f32(i + k);
+            let inside = i + k <= cfg.samples && q.y >= lo && q.y <= hi;
+            out = out | !inside;
+            if MARCH == MARCH_BATCHES_SKIPPING_BLOCKS {
+                if inside && block_has_rock(q) {
+                    let d = sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
+                    hit = hit | (d > 0.0);
+                }
+            } else {
+                // Every sample taken, those not to count too: cheaper than a branch.
+                let d = sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
+                hit = hit | (inside & d > 0.0);
+            }
+        }
+        i += MARCH_BATCH;
+        if hit || out || i > cfg.samples {
+            escaped += select(1u, 0u, hit);
+            r += ray_stride;
+            ray_step = rays.dirs[min(r, 63u)].xyz * step;
+            i = 1u;
         }
     }
     return escaped;

@@ -133,6 +133,8 @@ pub struct StageLine {
     pub gpu_bytes_per_voxel: f64,
     /// Threads that marched one texel's occlusion rays ([`crate::gpu::StageTuning::ray_lanes`]).
     pub ray_lanes: u32,
+    /// How the occlusion rays took their samples ([`crate::gpu::OcclusionMarch::name`]).
+    pub march: &'static str,
 }
 
 /// A render measurement.
@@ -299,6 +301,9 @@ pub struct Options {
     /// Threads that march one texel's occlusion rays in the stage lines
     /// ([`crate::gpu::StageTuning::ray_lanes`]; `None`: the adapter's).
     pub ray_lanes: Option<u32>,
+    /// How occlusion rays take their samples in the stage lines
+    /// ([`crate::gpu::StageTuning::march`]; `None`: the adapter's and the volume's).
+    pub march: Option<crate::gpu::OcclusionMarch>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

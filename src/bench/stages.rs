@@ -35,14 +35,15 @@ pub fn rock_stages(
     let compiled = crate::compile::compile(g, &lib.nodes, &lib.shaders)?;
     let params = compiled.layout.fill(g, &lib.nodes, 0.0);
     let dims = g.settings.dims;
-    let tuning = opts.ray_lanes.map(|ray_lanes| StageTuning {
-        ray_lanes,
-        ..StageTuning::for_adapter(ctx.is_software())
-    });
-    let cfg = SceneConfig {
-        tuning,
-        ..SceneConfig::new(dims)
-    };
+    let mut cfg = SceneConfig::new(dims);
+    if opts.ray_lanes.is_some() || opts.march.is_some() {
+        let adapters = cfg.tuning_on(ctx);
+        cfg.tuning = Some(StageTuning {
+            ray_lanes: opts.ray_lanes.unwrap_or(adapters.ray_lanes),
+            march: opts.march.unwrap_or(adapters.march),
+            ..adapters
+        });
+    }
     let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
     scene.quality = opts.quality;
     let triangles = scene.mesh_stats(ctx)?.triangles();
@@ -85,6 +86,7 @@ pub fn rock_stages(
         gpu_memory_mb: mib(scene.memory_bytes()),
         gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels(dims)),
         ray_lanes: scene.ray_lanes(),
+        march: scene.march().name(),
     };
     for (line, work, pick) in &stages {
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);

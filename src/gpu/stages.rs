@@ -73,9 +73,9 @@ pub struct StageTuning {
     /// shaders/shared/march_list.wgsl). On a GPU a workgroup's texels each marching all 32 rays
     /// leave too few threads at work to hide the samples' latency: four lanes a texel (each
     /// taking every fourth ray) took the lighting stage on an H100 from 0.70 to 0.49 ms at
-    /// 96 x 256 x 96 and from 11.9 to 10.4 ms at 512^3 (on an H200 two lanes gave 0.58 and
-    /// 11.2 ms, eight 0.50 and 11.1 ms). A CPU adapter's vectors gain nothing from shorter
-    /// marches: one lane, the plain march.
+    /// 96 x 256 x 96 and from 11.9 to 10.4 ms at 512^3 with [`OcclusionMarch::BlockExits`];
+    /// with the batched marches eight do better (0.36 -> 0.34 ms, 9.70 -> 9.45 ms). A CPU
+    /// adapter's vectors gain nothing from shorter marches: one lane, the plain march.
     pub ray_lanes: u32,
     /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
     /// table of their values filled just before (shaders/noise_table.wgsl) rather than hashing
@@ -84,6 +84,62 @@ pub struct StageTuning {
     /// choice of the density pipeline, so a scene's siblings ([`super::Scene::sibling`]) follow
     /// the scene's.
     pub noise_table: bool,
+    /// How an occlusion ray takes its samples. A choice of the occlusion and lighting
+    /// pipelines, so a scene's siblings follow the scene's.
+    pub march: OcclusionMarch,
+}
+
+/// How an occlusion ray takes its samples (`MARCH` in shaders/shared/occlusion_march.wgsl):
+/// the same counts of escaping rays every way (a sample in a 4^3 block clear of rock is air),
+/// at costs that differ with the adapter and with how far apart a ray's samples are (its
+/// length over its samples: 1.19 texels at 96 x 256 x 96, 6.4 at 512^3). Lighting stage on an
+/// H100, `@cascades` (8 lanes a texel for the batched marches, 4 for block exits):
+///
+/// | | 96 x 256 x 96 | 128^3 | 160^3 | 192^3 | 256^3 | 320^3 | 384^3 | 512^3 |
+/// |---|---|---|---|---|---|---|---|---|
+/// | sample spacing (texels) | 1.19 | 1.59 | 1.99 | 2.39 | 3.19 | 3.99 | 4.79 | 6.39 |
+/// | `BlockExits` | 0.49 | 0.40 | 0.57 | 0.84 | 1.69 | 3.03 | 4.86 | 10.39 ms |
+/// | `Batches` | 0.34 | 0.31 | 0.54 | 0.88 | 1.99 | 3.78 | 6.45 | 17.26 ms |
+/// | `BatchesSkippingBlocks` | 0.55 | 0.45 | 0.62 | 0.89 | 1.63 | 2.79 | 4.41 | 9.45 ms |
+///
+/// Where samples are close a ray's are few blocks apart and the density is small enough to
+/// stay in the card's cache, so taking them all at once wins over waiting for each in turn;
+/// where they are far apart most fall in clear blocks, which are worth looking up first. On
+/// llvmpipe block exits are as fast as plain batches at 96 x 256 x 96 and the batches that skip
+/// blocks 30% slower.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum OcclusionMarch {
+    /// One sample at a time; a clear block is crossed in one step (a lookup per block entered).
+    BlockExits,
+    /// Four samples of a ray at once, every one taken; no block looked up.
+    Batches,
+    /// Four samples of a ray at once, their blocks looked up at once first and only the samples
+    /// in blocks that may hold rock taken.
+    BatchesSkippingBlocks,
+}
+
+/// Sample spacing (texels) from which GPUs march in [`OcclusionMarch::BatchesSkippingBlocks`]
+/// rather than [`OcclusionMarch::Batches`]: the two are level at 1.99 (160^3) on an H100.
+pub const SKIP_BLOCKS_FROM_SPACING: f32 = 2.0;
+
+impl OcclusionMarch {
+    /// Its name on the command line and in bench lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            OcclusionMarch::BlockExits => "block-exits",
+            OcclusionMarch::Batches => "batches",
+            OcclusionMarch::BatchesSkippingBlocks => "batches-skipping-blocks",
+        }
+    }
+
+    /// The value of `MARCH` in shaders/shared/occlusion_march.wgsl.
+    pub fn shader_value(self) -> f64 {
+        match self {
+            OcclusionMarch::BlockExits => 0.0,
+            OcclusionMarch::Batches => 1.0,
+            OcclusionMarch::BatchesSkippingBlocks => 2.0,
+        }
+    }
 }
 
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
@@ -94,17 +150,24 @@ pub const NOISE_TABLE_VOLUMES: u64 = 16;
 pub const NOISE_TABLE_BYTES: u64 = NOISE_TABLE_VOLUMES * 4096 * 4;
 
 impl StageTuning {
-    /// The fastest measured on this kind of adapter.
-    pub fn for_adapter(software: bool) -> Self {
+    /// The fastest measured on this kind of adapter, for occlusion rays whose samples are
+    /// `sample_spacing` texels apart.
+    pub fn for_adapter(software: bool, sample_spacing: f32) -> Self {
         if software {
             StageTuning {
                 ray_lanes: 1,
                 noise_table: false,
+                march: OcclusionMarch::BlockExits,
             }
         } else {
             StageTuning {
-                ray_lanes: 4,
+                ray_lanes: 8,
                 noise_table: true,
+                march: if sample_spacing < SKIP_BLOCKS_FROM_SPACING {
+                    OcclusionMarch::Batches
+                } else {
+                    OcclusionMarch::BatchesSkippingBlocks
+                },
             }
         }
     }
@@ -300,6 +363,18 @@ pub(super) fn compute_pipeline(
     layouts: &[Option<&wgpu::BindGroupLayout>],
     entry: &str,
 ) -> Result<wgpu::ComputePipeline, GpuError> {
+    compute_pipeline_with(ctx, label, source, layouts, entry, &[])
+}
+
+/// [`compute_pipeline`] with the shader's `override` constants set to `constants`.
+fn compute_pipeline_with(
+    ctx: &GpuContext,
+    label: &str,
+    source: &str,
+    layouts: &[Option<&wgpu::BindGroupLayout>],
+    entry: &str,
+    constants: &[(&str, f64)],
+) -> Result<wgpu::ComputePipeline, GpuError> {
     ctx.scoped(label, || {
         let (m, layout) = module_and_layout(ctx, label, source, layouts);
         ctx.device
@@ -308,7 +383,10 @@ pub(super) fn compute_pipeline(
                 layout: Some(&layout),
                 module: &m,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: None,
             })
     })
@@ -321,6 +399,8 @@ pub struct FixedPipelines {
     pub noise_table: wgpu::ComputePipeline,
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
+    /// How `occlusion` and `lighting` march their rays ([`StageTuning::march`]).
+    pub march: OcclusionMarch,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
@@ -451,8 +531,15 @@ pub(super) fn reference_occlusion_pipeline(
 }
 
 impl FixedPipelines {
-    pub fn new(ctx: &GpuContext, lib: &ShaderLibrary, l: &Layouts) -> Result<Self, GpuError> {
+    /// The pipelines, the occlusion and lighting stages marching their rays by `march`.
+    pub fn new(
+        ctx: &GpuContext,
+        lib: &ShaderLibrary,
+        l: &Layouts,
+        march: OcclusionMarch,
+    ) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
+        let constants = [("MARCH", march.shader_value())];
         let noise_table = lib.resolve("noise_table", &[])?;
         let rock_blocks = lib.resolve("rock_blocks", &[])?;
         let occlusion = lib.resolve("occlusion", &outputs)?;
@@ -474,13 +561,15 @@ impl FixedPipelines {
                 &[Some(&l.rock_blocks)],
                 "main",
             )?,
-            occlusion: compute_pipeline(
+            occlusion: compute_pipeline_with(
                 ctx,
                 "occlusion",
                 &occlusion,
                 &[Some(&l.occlusion)],
                 "main",
+                &constants,
             )?,
+            march,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",
@@ -488,7 +577,14 @@ impl FixedPipelines {
                 &[Some(&l.occlusion)],
                 "fill",
             )?,
-            lighting: compute_pipeline(ctx, "lighting", &lighting, &[Some(&l.lighting)], "main")?,
+            lighting: compute_pipeline_with(
+                ctx,
+                "lighting",
+                &lighting,
+                &[Some(&l.lighting)],
+                "main",
+                &constants,
+            )?,
             mesher: compute_pipeline(ctx, "mesher", &mesher, &[Some(&l.mesher)], "main")?,
             finalize: compute_pipeline(
                 ctx,

@@ -611,7 +611,7 @@ impl Shared {
         tuning: StageTuning,
     ) -> Result<Self, GpuError> {
         let layouts = Layouts::new(ctx);
-        let fixed = FixedPipelines::new(ctx, lib, &layouts)?;
+        let fixed = FixedPipelines::new(ctx, lib, &layouts, tuning.march)?;
         let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table)?;
         let graph = Arc::new(graph);
         let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;

@@ -165,8 +165,15 @@ pub struct SceneConfig {
 impl SceneConfig {
     /// [`Self::tuning`], or the adapter's where it is `None`.
     pub fn tuning_on(&self, ctx: &GpuContext) -> StageTuning {
-        self.tuning
-            .unwrap_or_else(|| StageTuning::for_adapter(ctx.is_software()))
+        self.tuning.unwrap_or_else(|| {
+            StageTuning::for_adapter(ctx.is_software(), self.occlusion_sample_spacing())
+        })
+    }
+
+    /// Texels between two samples of an occlusion ray: its length over its samples.
+    pub fn occlusion_sample_spacing(&self) -> f32 {
+        let ray = self.ray_fraction * self.dims[0].saturating_sub(1) as f32;
+        ray / self.samples.max(1) as f32
     }
 
     /// The seed's lighting numbers at these dims, over their own box
@@ -361,8 +368,9 @@ pub struct Scene {
     /// Seconds since the scene started (animates wetness noise and particles).
     pub time_s: f32,
     /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]). The
-    /// tuning's other half, the noise table, is the pipelines' ([`GraphPipelines::noise_table`]):
-    /// chosen when the scene is built and kept by every rebuild of them.
+    /// tuning's other parts are the pipelines': the noise table the graph's
+    /// ([`GraphPipelines::noise_table`], chosen when the scene is built and kept by every
+    /// rebuild of them), the march the fixed ones' ([`FixedPipelines::march`]).
     ray_lanes: u32,
 }
 
@@ -535,6 +543,16 @@ impl Scene {
             .map(wgpu::Buffer::size)
             .sum::<u64>()
             + self.staging_bytes()
+    }
+
+    /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]).
+    pub fn ray_lanes(&self) -> u32 {
+        self.ray_lanes
+    }
+
+    /// How the occlusion rays take their samples ([`StageTuning::march`]): the pipelines'.
+    pub fn march(&self) -> super::OcclusionMarch {
+        self.fixed.march
     }
 
     /// Occlusion ray length in texels.
