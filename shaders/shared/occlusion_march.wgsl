@@ -11,13 +11,15 @@
 // (a lookup per block entered); MARCH_BATCHES takes MARCH_BATCH samples of a ray at once and
 // looks up no block, so the samples' loads are in flight together rather than one after the
 // other; MARCH_BATCHES_SKIPPING_BLOCKS looks up the blocks of a batch's samples at once and
-// takes only the samples in blocks that may hold rock. The pipeline picks one (`MARCH`;
-// `gpu::OcclusionMarch` in src/gpu/stages.rs says which is fastest where).
+// takes only the samples in blocks that may hold rock. The pipeline picks one (`MARCH`, a
+// constant of shared/march_kind, which the host replaces; `gpu::OcclusionMarch` in
+// src/gpu/stages.rs says which is fastest where).
+
+//#import shared/march_kind
 
 const MARCH_BLOCK_EXITS: u32 = 0u;
 const MARCH_BATCHES: u32 = 1u;
 const MARCH_BATCHES_SKIPPING_BLOCKS: u32 = 2u;
-override MARCH: u32 = MARCH_BLOCK_EXITS;
 
 // Samples of a ray the batched marches take at once.
 const MARCH_BATCH: u32 = 4u;
@@ -29,10 +31,21 @@ struct RayDirs {
     dirs: array<vec4<f32>, 64>,
 }
 
+// Texel-space y of the held window's lowest and highest world slice.
+fn window_rows() -> vec2<f32> {
+    let lo = f32(cfg.window_first);
+    return vec2<f32>(lo, lo + f32(cfg.dims.y - 1u));
+}
+
+// Ray r's step from one sample to the next, in texels.
+fn ray_step_of(r: u32) -> vec3<f32> {
+    return rays.dirs[min(r, 63u)].xyz * (cfg.ray_length / f32(cfg.samples));
+}
+
 // Trilinear density at texel-space point q (x, world slice, z); air outside the held window.
 fn sample_density(q: vec3<f32>) -> f32 {
-    let lo = f32(cfg.window_first);
-    if q.y < lo || q.y > lo + f32(cfg.dims.y - 1u) {
+    let rows = window_rows();
+    if q.y < rows.x || q.y > rows.y {
         return -1.0;
     }
     return sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
@@ -75,12 +88,10 @@ fn march_escaped(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
 // MARCH_BLOCK_EXITS: a step is a clear block crossed, or one sample (with a look at its block
 // first where it enters one).
 fn march_block_exits(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
-    let step = cfg.ray_length / f32(cfg.samples);
-    let lo = f32(cfg.window_first);
-    let hi = lo + f32(cfg.dims.y - 1u);
+    let rows = window_rows();
     var escaped = 0u;
     var r = first_ray;
-    var ray_step = rays.dirs[min(r, 63u)].xyz * step;
+    var ray_step = ray_step_of(r);
     // The ray's next sample, and the first one past the rock block it is in (samples before
     // `end` are taken without looking the block up again).
     var i = 1u;
@@ -90,7 +101,7 @@ fn march_block_exits(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
         var hit = false;
         if !done {
             let q = p + ray_step * f32(i);
-            if q.y < lo || q.y > hi {
+            if q.y < rows.x || q.y > rows.y {
                 done = true;
             } else {
                 if i >= end {
@@ -108,7 +119,7 @@ fn march_block_exits(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
         if done {
             escaped += select(1u, 0u, hit);
             r += ray_stride;
-            ray_step = rays.dirs[min(r, 63u)].xyz * step;
+            ray_step = ray_step_of(r);
             i = 1u;
             end = 0u;
         }
@@ -116,31 +127,15 @@ fn march_block_exits(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
     return escaped;
 }
 
-// Whether the rock block of sample point q (texel space, in the held window) may hold rock:
-// the block `ray_block` looks up for it.
-fn block_has_rock(q: vec3<f32>) -> bool {
-    let f = floor(q);
-    let c = vec3<i32>(
-        clamp(i32(f.x), 0, i32(cfg.dims.x) - 1),
-        i32(wrap_row(i32(f.y), cfg.dims.y)),
-        clamp(i32(f.z), 0, i32(cfg.dims.z) - 1),
-    );
-    let b = vec3<u32>(c) / BLOCK;
-    let n = block_dims(cfg.dims);
-    return rock_blocks[(b.z * n.y + b.y) * n.x + b.x] != 0u;
-}
-
 // MARCH_BATCHES and MARCH_BATCHES_SKIPPING_BLOCKS: a step is MARCH_BATCH samples of the ray
 // at hand, taken at once (past the ray's end or the window they count as air); the ray ends at
 // the first batch with a hit. Skipping blocks, a sample is taken only where its block may hold
 // rock (the lookups, independent of each other, are in flight together too).
 fn march_batches(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
-    let step = cfg.ray_length / f32(cfg.samples);
-    let lo = f32(cfg.window_first);
-    let hi = lo + f32(cfg.dims.y - 1u);
+    let rows = window_rows();
     var escaped = 0u;
     var r = first_ray;
-    var ray_step = rays.dirs[min(r, 63u)].xyz * step;
+    var ray_step = ray_step_of(r);
     var i = 1u;
     while r < cfg.rays {
         var out = false;
@@ -148,10 +143,10 @@ fn march_batches(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
         // Bitwise rather than short-circuit: no sample waits on the one before.
         for (var k = 0u; k < MARCH_BATCH; k++) {
             let q = p + ray_step * f32(i + k);
-            let inside = i + k <= cfg.samples && q.y >= lo && q.y <= hi;
+            let inside = i + k <= cfg.samples && q.y >= rows.x && q.y <= rows.y;
             out = out | !inside;
             if MARCH == MARCH_BATCHES_SKIPPING_BLOCKS {
-                if inside && block_has_rock(q) {
+                if inside && sample_may_see_rock(q) {
                     let d = sample_density_trilinear(density_tex, density_sampler, q, cfg.dims, cfg.window_first);
                     hit = hit | (d > 0.0);
                 }
@@ -165,7 +160,7 @@ fn march_batches(p: vec3<f32>, first_ray: u32, ray_stride: u32) -> u32 {
         if hit || out || i > cfg.samples {
             escaped += select(1u, 0u, hit);
             r += ray_stride;
-            ray_step = rays.dirs[min(r, 63u)].xyz * step;
+            ray_step = ray_step_of(r);
             i = 1u;
         }
     }

@@ -11,20 +11,38 @@ fn block_dims(dims: vec3<u32>) -> vec3<u32> {
     return (dims + vec3<u32>(BLOCK - 1u)) / BLOCK;
 }
 
+// The texel (x, row, z) at the lower corner of the trilinear sample at texel-space point q
+// (x, world slice, z; in the held window), clamped on X and Z as the sampler clamps.
+fn sample_corner(q: vec3<f32>) -> vec3<i32> {
+    let f = floor(q);
+    return vec3<i32>(
+        clamp(i32(f.x), 0, i32(cfg.dims.x) - 1),
+        i32(wrap_row(i32(f.y), cfg.dims.y)),
+        clamp(i32(f.z), 0, i32(cfg.dims.z) - 1),
+    );
+}
+
+// Whether block b's flag is set: a sample whose lower corner lies in it may see rock.
+fn block_may_hold_rock(b: vec3<u32>) -> bool {
+    let n = block_dims(cfg.dims);
+    return rock_blocks[(b.z * n.y + b.y) * n.x + b.x] != 0u;
+}
+
+// Whether the trilinear sample at q may see rock: the flag of the block `ray_block` looks up.
+fn sample_may_see_rock(q: vec3<f32>) -> bool {
+    return block_may_hold_rock(vec3<u32>(sample_corner(q)) / BLOCK);
+}
+
 // Where a ray from p (texel space: x, world slice, z) in steps of `ray_step` stands at sample
 // i, whose position q lies in the held window: .x = whether q's block is clear of rock, .y =
 // the first sample index at or after which the ray may have left the block (at least i + 1,
 // never past the block's true exit).
 fn ray_block(p: vec3<f32>, ray_step: vec3<f32>, q: vec3<f32>, i: u32) -> vec2<u32> {
     let f = floor(q);
-    let c = vec3<i32>(
-        clamp(i32(f.x), 0, i32(cfg.dims.x) - 1),
-        i32(wrap_row(i32(f.y), cfg.dims.y)),
-        clamp(i32(f.z), 0, i32(cfg.dims.z) - 1),
-    );
+    let c = sample_corner(q);
     let b = vec3<u32>(c) / BLOCK;
     let n = block_dims(cfg.dims);
-    let clear = rock_blocks[(b.z * n.y + b.y) * n.x + b.x] == 0u;
+    let clear = !block_may_hold_rock(b);
     // The block's extent in texel space; the blocks on the X and Z faces reach on outwards
     // (the sampler clamps there), the rows' block is placed at q's world slice.
     let lo_c = vec3<f32>(b * BLOCK);

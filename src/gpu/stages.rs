@@ -74,8 +74,9 @@ pub struct StageTuning {
     /// leave too few threads at work to hide the samples' latency: four lanes a texel (each
     /// taking every fourth ray) took the lighting stage on an H100 from 0.70 to 0.49 ms at
     /// 96 x 256 x 96 and from 11.9 to 10.4 ms at 512^3 with [`OcclusionMarch::BlockExits`];
-    /// with the batched marches eight do better (0.36 -> 0.34 ms, 9.70 -> 9.45 ms). A CPU
-    /// adapter's vectors gain nothing from shorter marches: one lane, the plain march.
+    /// with the batched marches eight do best (H200: 0.354 / 0.335 / 0.352 ms for 4 / 8 / 16 at
+    /// 96 x 256 x 96, 8.36 / 8.14 / 8.26 ms at 512^3). A CPU adapter's vectors gain nothing
+    /// from shorter marches: one lane, the plain march.
     pub ray_lanes: u32,
     /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
     /// table of their values filled just before (shaders/noise_table.wgsl) rather than hashing
@@ -89,24 +90,28 @@ pub struct StageTuning {
     pub march: OcclusionMarch,
 }
 
-/// How an occlusion ray takes its samples (`MARCH` in shaders/shared/occlusion_march.wgsl):
+/// How an occlusion ray takes its samples (`MARCH` in shaders/shared/occlusion_march.wgsl,
+/// set through [`MARCH_KIND_IMPORT`]):
 /// the same counts of escaping rays every way (a sample in a 4^3 block clear of rock is air),
 /// at costs that differ with the adapter and with how far apart a ray's samples are (its
 /// length over its samples: 1.19 texels at 96 x 256 x 96, 6.4 at 512^3). Lighting stage on an
-/// H100, `@cascades` (8 lanes a texel for the batched marches, 4 for block exits):
+/// H200 (which gives an H100's figures), `@cascades`, lanes a texel in brackets:
 ///
 /// | | 96 x 256 x 96 | 128^3 | 160^3 | 192^3 | 256^3 | 320^3 | 384^3 | 512^3 |
 /// |---|---|---|---|---|---|---|---|---|
 /// | sample spacing (texels) | 1.19 | 1.59 | 1.99 | 2.39 | 3.19 | 3.99 | 4.79 | 6.39 |
-/// | `BlockExits` | 0.49 | 0.40 | 0.57 | 0.84 | 1.69 | 3.03 | 4.86 | 10.39 ms |
-/// | `Batches` | 0.34 | 0.31 | 0.54 | 0.88 | 1.99 | 3.78 | 6.45 | 17.26 ms |
-/// | `BatchesSkippingBlocks` | 0.55 | 0.45 | 0.62 | 0.89 | 1.63 | 2.79 | 4.41 | 9.45 ms |
+/// | `BlockExits` (4) | 0.49 | 0.39 | 0.58 | 0.84 | 1.70 | 3.05 | 4.89 | 10.38 ms |
+/// | `BlockExits` (8) | 0.50 | 0.41 | 0.60 | 0.90 | 1.82 | 3.28 | 5.26 | 11.11 ms |
+/// | `Batches` (8) | 0.34 | 0.31 | 0.50 | 0.80 | 1.77 | 3.33 | 5.71 | 14.43 ms |
+/// | `BatchesSkippingBlocks` (8) | 0.45 | 0.38 | 0.53 | 0.74 | 1.37 | 2.37 | 3.77 | 8.14 ms |
 ///
 /// Where samples are close a ray's are few blocks apart and the density is small enough to
 /// stay in the card's cache, so taking them all at once wins over waiting for each in turn;
 /// where they are far apart most fall in clear blocks, which are worth looking up first. On
-/// llvmpipe block exits are as fast as plain batches at 96 x 256 x 96 and the batches that skip
-/// blocks 30% slower.
+/// llvmpipe (the 2-core development machine, Mesa 22.3.6) at 96 x 256 x 96 block exits took
+/// the lighting stage 836 ms, batches 844 ms and the build before them 820 ms (one process
+/// each, taking turns), the batches that skip blocks about twice as long: CPU adapters keep
+/// block exits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum OcclusionMarch {
     /// One sample at a time; a clear block is crossed in one step (a lookup per block entered).
@@ -119,7 +124,8 @@ pub enum OcclusionMarch {
 }
 
 /// Sample spacing (texels) from which GPUs march in [`OcclusionMarch::BatchesSkippingBlocks`]
-/// rather than [`OcclusionMarch::Batches`]: the two are level at 1.99 (160^3) on an H100.
+/// rather than [`OcclusionMarch::Batches`]: on an H100 and an H200 batches are a little faster
+/// at 1.99 (160^3), the skipping ones at 2.39 (192^3).
 pub const SKIP_BLOCKS_FROM_SPACING: f32 = 2.0;
 
 impl OcclusionMarch {
@@ -132,15 +138,21 @@ impl OcclusionMarch {
         }
     }
 
-    /// The value of `MARCH` in shaders/shared/occlusion_march.wgsl.
-    pub fn shader_value(self) -> f64 {
+    /// The value of `MARCH` (shaders/shared/march_kind.wgsl, [`MARCH_KIND_IMPORT`]).
+    pub fn shader_value(self) -> u32 {
         match self {
-            OcclusionMarch::BlockExits => 0.0,
-            OcclusionMarch::Batches => 1.0,
-            OcclusionMarch::BatchesSkippingBlocks => 2.0,
+            OcclusionMarch::BlockExits => 0,
+            OcclusionMarch::Batches => 1,
+            OcclusionMarch::BatchesSkippingBlocks => 2,
         }
     }
 }
+
+/// The import that names the occlusion stages' march: its file holds the default (block
+/// exits), and the fixed pipelines resolve the stages with the tuning's in its place.
+pub const MARCH_KIND_IMPORT: &str = "shared/march_kind";
+
+impl OcclusionMarch {}
 
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
 /// shaders/shared/noise_hash.wgsl): the Noise Octave node's 16.
@@ -363,18 +375,6 @@ pub(super) fn compute_pipeline(
     layouts: &[Option<&wgpu::BindGroupLayout>],
     entry: &str,
 ) -> Result<wgpu::ComputePipeline, GpuError> {
-    compute_pipeline_with(ctx, label, source, layouts, entry, &[])
-}
-
-/// [`compute_pipeline`] with the shader's `override` constants set to `constants`.
-fn compute_pipeline_with(
-    ctx: &GpuContext,
-    label: &str,
-    source: &str,
-    layouts: &[Option<&wgpu::BindGroupLayout>],
-    entry: &str,
-    constants: &[(&str, f64)],
-) -> Result<wgpu::ComputePipeline, GpuError> {
     ctx.scoped(label, || {
         let (m, layout) = module_and_layout(ctx, label, source, layouts);
         ctx.device
@@ -383,10 +383,7 @@ fn compute_pipeline_with(
                 layout: Some(&layout),
                 module: &m,
                 entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants,
-                    ..Default::default()
-                },
+                compilation_options: Default::default(),
                 cache: None,
             })
     })
@@ -539,11 +536,14 @@ impl FixedPipelines {
         march: OcclusionMarch,
     ) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
-        let constants = [("MARCH", march.shader_value())];
+        // The march as a constant of the source, so that compilers drop the other marches (as
+        // an override constant it left llvmpipe's block exits at twice their time).
+        let kind = format!("const MARCH: u32 = {}u;\n", march.shader_value());
+        let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
         let noise_table = lib.resolve("noise_table", &[])?;
         let rock_blocks = lib.resolve("rock_blocks", &[])?;
-        let occlusion = lib.resolve("occlusion", &outputs)?;
-        let lighting = lib.resolve("lighting", &outputs)?;
+        let occlusion = lib.resolve("occlusion", &marching)?;
+        let lighting = lib.resolve("lighting", &marching)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
@@ -561,13 +561,12 @@ impl FixedPipelines {
                 &[Some(&l.rock_blocks)],
                 "main",
             )?,
-            occlusion: compute_pipeline_with(
+            occlusion: compute_pipeline(
                 ctx,
                 "occlusion",
                 &occlusion,
                 &[Some(&l.occlusion)],
                 "main",
-                &constants,
             )?,
             march,
             occlusion_fill: compute_pipeline(
@@ -577,14 +576,7 @@ impl FixedPipelines {
                 &[Some(&l.occlusion)],
                 "fill",
             )?,
-            lighting: compute_pipeline_with(
-                ctx,
-                "lighting",
-                &lighting,
-                &[Some(&l.lighting)],
-                "main",
-                &constants,
-            )?,
+            lighting: compute_pipeline(ctx, "lighting", &lighting, &[Some(&l.lighting)], "main")?,
             mesher: compute_pipeline(ctx, "mesher", &mesher, &[Some(&l.mesher)], "main")?,
             finalize: compute_pipeline(
                 ctx,
