@@ -152,8 +152,6 @@ impl OcclusionMarch {
 /// exits), and the fixed pipelines resolve the stages with the tuning's in its place.
 pub const MARCH_KIND_IMPORT: &str = "shared/march_kind";
 
-impl OcclusionMarch {}
-
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
 /// shaders/shared/noise_hash.wgsl): the Noise Octave node's 16.
 pub const NOISE_TABLE_VOLUMES: u64 = 16;

@@ -170,10 +170,14 @@ impl SceneConfig {
         })
     }
 
+    /// Occlusion ray length in texels: `ray_fraction` of the volume's width.
+    pub fn ray_length_texels(&self) -> f32 {
+        self.ray_fraction * self.dims[0].saturating_sub(1) as f32
+    }
+
     /// Texels between two samples of an occlusion ray: its length over its samples.
     pub fn occlusion_sample_spacing(&self) -> f32 {
-        let ray = self.ray_fraction * self.dims[0].saturating_sub(1) as f32;
-        ray / self.samples.max(1) as f32
+        self.ray_length_texels() / self.samples.max(1) as f32
     }
 
     /// The seed's lighting numbers at these dims, over their own box
@@ -234,8 +238,7 @@ impl SceneConfig {
     /// gradient one slice further. A window that holds this many slices on each side of a
     /// chunk meshes it as a window over the whole volume would.
     pub fn mesh_reach(&self) -> u32 {
-        let ray = self.ray_fraction * self.dims[0].saturating_sub(1) as f32;
-        (work::lighting_reach(ray) + 1).max(1) as u32
+        (work::lighting_reach(self.ray_length_texels()) + 1).max(1) as u32
     }
 
     /// The memory budget of a scene of this config on the adapter `info`: `memory_budget`
@@ -555,8 +558,8 @@ impl Scene {
         self.fixed.march
     }
 
-    /// Occlusion ray length in texels.
+    /// Occlusion ray length in texels ([`SceneConfig::ray_length_texels`]).
     fn ray_length(&self) -> f32 {
-        self.cfg.ray_fraction * (self.cfg.dims[0] - 1) as f32
+        self.cfg.ray_length_texels()
     }
 }
