@@ -193,7 +193,13 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         let t = std::time::Instant::now();
         let out = ctx.run_ui(input(), |ui| app.ui(ui));
         let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
-        t.elapsed().as_secs_f64() * 1e3
+        let ms = t.elapsed().as_secs_f64() * 1e3;
+        // Each frame on its own (`RUST_LOG=cascades=debug`), with the thumbnails' share.
+        log::debug!(
+            "editor frame: {ms:.2} ms (thumbnails {:.2} ms)",
+            app.view.thumbnails.stats.last_update_ms
+        );
+        ms
     };
     // Frames until the preview is idle (new pipelines built on their thread, every piece of the
     // rebuild run), the first `edit_ms` longer: the edit's own work, done here before the first
@@ -259,6 +265,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
                 log::warn!("bench: the param edit was refused: {e}");
                 break;
             }
+            log::debug!("editor frames: param edit {i}");
             param_runs.push(settle(app, 0.0));
         }
     }
@@ -282,6 +289,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
             let t = std::time::Instant::now();
             app.state.set_preview((i % 2 == 0).then(|| port.clone()));
             let compile_ms = t.elapsed().as_secs_f64() * 1e3;
+            log::debug!("editor frames: topology edit {i} (compiled in {compile_ms:.2} ms)");
             topo_runs.push(settle(app, compile_ms));
         }
         app.state.set_preview(None);

@@ -20,7 +20,9 @@
 //! a param edit only rewrites its parameter buffer and runs the
 //! grid again. On a software adapter the grid runs a band of rows at a time within
 //! [`BUDGET_MS`] a frame (bands sized by what a row cost so far); the values come back through
-//! a mapped buffer polled without waiting, so no frame waits for them.
+//! a mapped buffer polled without waiting, so no frame waits for them, and the pictures are
+//! made from them on a thread of their own (shared out over the cores: 295 of them took 15 ms
+//! on one core of an H200's host), one read-back's at a time.
 
 use super::error::EditorError;
 use super::preview::slice::SliceView;
@@ -32,7 +34,7 @@ use crate::graph::{Graph, NodeId};
 use crate::nodes::NodeRegistry;
 use eframe::egui;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::sync::mpsc;
+use std::sync::{mpsc, Arc};
 use std::time::Instant;
 
 /// Wall milliseconds of grid work one frame aims at on a software adapter (at least one row
@@ -51,6 +53,10 @@ struct Build {
     done: mpsc::Receiver<Result<NodeProbe, String>>,
 }
 
+/// The pictures of one read-back, being made on a thread of their own (a few hundred of them
+/// take longer than a frame may).
+type Making = mpsc::Receiver<Vec<(NodeId, egui::ColorImage)>>;
+
 /// Counts the tests and the bench read.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct ThumbnailStats {
@@ -63,6 +69,8 @@ pub struct ThumbnailStats {
     /// The longest [`Thumbnails::update`] so far, wall milliseconds: the thumbnails' share of
     /// the slowest frame (the grid's bands, the read-back's pictures, starting a build).
     pub longest_update_ms: f64,
+    /// The last [`Thumbnails::update`], wall milliseconds.
+    pub last_update_ms: f64,
 }
 
 /// The thumbnails' state; see the module doc.
@@ -93,10 +101,12 @@ pub struct Thumbnails {
     rows_done: u32,
     /// All rows ran: the values are to be read back.
     read_due: bool,
+    /// The last read-back's pictures, being made.
+    making: Option<Making>,
     ms_per_row: Option<f64>,
     textures: HashMap<NodeId, egui::TextureHandle>,
-    /// What each texture shows.
-    pictures: HashMap<NodeId, egui::ColorImage>,
+    /// What each texture shows (shared with the texture's upload).
+    pictures: HashMap<NodeId, Arc<egui::ColorImage>>,
     /// Counts and timings.
     pub stats: ThumbnailStats,
 }
@@ -158,12 +168,13 @@ impl Thumbnails {
 
     /// The picture of `node` as last made (what its texture shows).
     pub fn picture(&self, node: NodeId) -> Option<&egui::ColorImage> {
-        self.pictures.get(&node)
+        self.pictures.get(&node).map(Arc::as_ref)
     }
 
     /// Whether work is under way for thumbnails that are shown (more frames are needed).
     pub fn busy(&self) -> bool {
         self.building.is_some()
+            || self.making.is_some()
             || self
                 .probe
                 .as_ref()
@@ -192,6 +203,7 @@ impl Thumbnails {
         let t = Instant::now();
         self.update_inner(ui, st, gpu, progressive, defer_builds);
         let ms = t.elapsed().as_secs_f64() * 1e3;
+        self.stats.last_update_ms = ms;
         self.stats.longest_update_ms = self.stats.longest_update_ms.max(ms);
     }
 
@@ -207,6 +219,7 @@ impl Thumbnails {
         if shown.is_empty() {
             // Nothing to compute: the stage and the pictures go.
             self.drop_stage();
+            self.making = None;
             self.textures.clear();
             self.pictures.clear();
             return;
@@ -250,15 +263,25 @@ impl Thumbnails {
             self.rows_done = 0;
         }
         self.run_rows(progressive);
-        if self.read_due {
+        self.take_pictures(ui);
+        // One read-back's pictures at a time, so they come in the order of the edits.
+        if self.read_due && self.making.is_none() {
             if let Some(p) = self.probe.as_mut().filter(|p| !p.reading()) {
                 p.start_read();
                 self.read_due = false;
             }
         }
+        let t = Instant::now();
         let read = self.probe.as_mut().and_then(NodeProbe::try_read);
         match read {
-            Some(Ok(values)) => self.show(ui, &values),
+            Some(Ok(values)) => {
+                log::debug!(
+                    "thumbnails: {} values read back in {:.2} ms",
+                    values.len(),
+                    t.elapsed().as_secs_f64() * 1e3
+                );
+                self.make_pictures(values);
+            }
             Some(Err(e)) => st.report(thumbnail_error(e.to_string())),
             None => {}
         }
@@ -415,30 +438,101 @@ impl Thumbnails {
         }
     }
 
-    /// Turns read-back values into the pictures of the probed nodes.
-    fn show(&mut self, ui: &egui::Context, values: &[[f32; 4]]) {
+    /// Makes the pictures of the probed nodes from read-back values, on a thread of its own
+    /// (here if no thread can be had).
+    fn make_pictures(&mut self, values: Vec<[f32; 4]>) {
         let Some(probe) = self.probe.as_ref() else {
             return;
         };
-        let n = (PROBE_GRID * PROBE_GRID) as usize;
-        for (k, p) in probe.probes().iter().enumerate() {
-            let Some(grid) = values.get(k * n..(k + 1) * n) else {
-                continue;
-            };
-            let image = picture(p.kind, grid);
-            let options = egui::TextureOptions::LINEAR;
-            match self.textures.get_mut(&p.node) {
-                Some(t) => t.set(image.clone(), options),
-                None => {
-                    let name = format!("thumbnail {}", p.node);
-                    let t = ui.load_texture(name, image.clone(), options);
-                    self.textures.insert(p.node, t);
-                }
-            }
-            self.pictures.insert(p.node, image);
+        let job = Arc::new((probe.probes().to_vec(), values));
+        let (send, done) = mpsc::channel();
+        let (theirs, send_here) = (job.clone(), send.clone());
+        let spawned = std::thread::Builder::new()
+            .name("node thumbnail pictures".into())
+            .spawn(move || {
+                let t = Instant::now();
+                let made = pictures(&theirs.0, &theirs.1);
+                log::debug!(
+                    "thumbnails: {} pictures made in {:.2} ms",
+                    made.len(),
+                    t.elapsed().as_secs_f64() * 1e3
+                );
+                // Nobody listens when the thumbnails were switched off meanwhile.
+                let _ = send.send(made);
+            });
+        if let Err(e) = spawned {
+            log::warn!("node thumbnails: no thread for the pictures ({e}): made in the frame");
+            let _ = send_here.send(pictures(&job.0, &job.1));
+        }
+        self.making = Some(done);
+    }
+
+    /// Puts finished pictures into the textures of the nodes still shown by the stage in use.
+    fn take_pictures(&mut self, ui: &egui::Context) {
+        let Some(made) = self.making.as_ref().map(mpsc::Receiver::try_recv) else {
+            return;
+        };
+        let pictures = match made {
+            Err(mpsc::TryRecvError::Empty) => return,
+            Err(mpsc::TryRecvError::Disconnected) => Vec::new(),
+            Ok(pictures) => pictures,
+        };
+        self.making = None;
+        let shown = self.built.as_ref().map(|k| k.1.clone()).unwrap_or_default();
+        for (node, image) in pictures.into_iter().filter(|(n, _)| shown.contains(n)) {
+            self.show(ui, node, Arc::new(image));
         }
         self.stats.pictures += 1;
     }
+
+    /// Shows `image` as the picture of `node`.
+    fn show(&mut self, ui: &egui::Context, node: NodeId, image: Arc<egui::ColorImage>) {
+        let options = egui::TextureOptions::LINEAR;
+        match self.textures.get_mut(&node) {
+            // Written into the texture it has (every picture is PROBE_GRID square): a
+            // whole-texture `set` would make the renderer create a new texture and bind group
+            // for each node at every update.
+            Some(t) if t.size() == image.size => t.set_partial([0, 0], image.clone(), options),
+            _ => {
+                let name = format!("thumbnail {node}");
+                let t = ui.load_texture(name, image.clone(), options);
+                self.textures.insert(node, t);
+            }
+        }
+        self.pictures.insert(node, image);
+    }
+}
+
+/// The pictures of `probes` from read-back `values` (probe `k`'s grid at `k * PROBE_GRID²`),
+/// shared out over the machine's cores.
+fn pictures(probes: &[compile::Probe], values: &[[f32; 4]]) -> Vec<(NodeId, egui::ColorImage)> {
+    let n = (PROBE_GRID * PROBE_GRID) as usize;
+    let grids: Vec<_> = probes.iter().zip(values.chunks_exact(n)).collect();
+    let threads = std::thread::available_parallelism().map_or(1, |t| t.get());
+    let per_thread = grids.len().div_ceil(threads).max(1);
+    let make = |part: &[(&compile::Probe, &[[f32; 4]])]| -> Vec<(NodeId, egui::ColorImage)> {
+        part.iter()
+            .map(|(p, grid)| (p.node, picture(p.kind, grid)))
+            .collect()
+    };
+    std::thread::scope(|scope| {
+        // A part with no thread of its own is made here, in turn.
+        let parts: Vec<_> = grids
+            .chunks(per_thread)
+            .map(|part| {
+                std::thread::Builder::new()
+                    .spawn_scoped(scope, move || make(part))
+                    .map_err(|_| part)
+            })
+            .collect();
+        parts
+            .into_iter()
+            .flat_map(|part| match part {
+                Ok(thread) => thread.join().unwrap_or_default(),
+                Err(part) => make(part),
+            })
+            .collect()
+    })
 }
 
 fn thumbnail_error(message: String) -> EditorError {
@@ -564,6 +658,33 @@ mod tests {
         assert_eq!(img.pixels[side], egui::Color32::WHITE, "the zero contour");
         let below = img.pixels[side * side - 1];
         assert!(below.b() > below.r(), "air below");
+    }
+
+    #[test]
+    fn each_probe_gets_the_picture_of_its_own_grid() {
+        // More probes than most machines have cores, so the work is shared out.
+        let probes: Vec<compile::Probe> = (0..37)
+            .map(|i| compile::Probe {
+                node: NodeId(100 + i),
+                kind: [ProbeKind::Scalar, ProbeKind::Vector, ProbeKind::Colour][i as usize % 3],
+            })
+            .collect();
+        let values: Vec<[f32; 4]> = (0..probes.len())
+            .flat_map(|k| {
+                let v = k as f32 / 40.0;
+                grid([v - 0.5, v, 1.0 - v, 1.0], [0.5 - v, 0.3, v, 1.0])
+            })
+            .collect();
+        let made = pictures(&probes, &values);
+        assert_eq!(made.len(), probes.len());
+        let side = (PROBE_GRID * PROBE_GRID) as usize;
+        for (k, (p, (node, image))) in probes.iter().zip(&made).enumerate() {
+            assert_eq!(*node, p.node);
+            let own = picture(p.kind, &values[k * side..(k + 1) * side]);
+            assert_eq!(image.pixels, own.pixels, "probe {k}");
+        }
+        // A read-back short of a grid makes pictures of the whole grids only.
+        assert_eq!(pictures(&probes, &values[..side * 3 + 5]).len(), 3);
     }
 
     #[test]
