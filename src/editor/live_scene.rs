@@ -22,7 +22,7 @@
 //! recompile overtook is dropped when it is done, and the newest is built next.
 //!
 //! On a software adapter, where a rebuild of the preview volume takes several frames, a param
-//! edit first rebuilds a coarse twin of the rock (the same world at an eighth of the samples,
+//! edit first rebuilds a coarse twin of the rock (the same world at a 27th of the samples,
 //! [`coarse_config`], a sibling sharing the scene's pipelines) in the frame of the edit, and the
 //! picture shows that mesh until the full rebuild is in: a dragged slider moves the rock every
 //! frame, and the full rock follows once the drag rests. A graph whose coarse rock took longer
@@ -79,25 +79,35 @@ pub struct PreviewStats {
 pub const DRAFT_SAMPLES: u64 = 64 * 171 * 64;
 
 /// Milliseconds the coarse rock's rebuild may take in the frame of an edit, when the last picture
-/// took `picture_ms`: four times [`PIECE_BUDGET_MS`], or two pictures if more (the frame of the
-/// edit then takes at most about three idle ones; the coarse rock of the default graph takes
-/// about half a picture on lavapipe, that of a 292-node graph four).
+/// took `picture_ms`: [`COARSE_SHARE`] of it. With the coarse rock's own picture, cheaper than
+/// the full one's, the frame of an edit (a topology edit's too) then stays within about one
+/// and a half idle ones. On lavapipe the coarse rock of the default graph takes about a
+/// quarter of a picture; that of the generated 295-node graph about one and a third, so that
+/// graph goes without one.
 fn coarse_budget_ms(picture_ms: f64) -> f64 {
-    (4.0 * PIECE_BUDGET_MS).max(2.0 * picture_ms)
+    COARSE_SHARE * picture_ms
 }
+
+/// See [`coarse_budget_ms`].
+const COARSE_SHARE: f64 = 0.6;
+
+/// The coarse rock has this many times fewer samples than the preview (see [`coarse_config`]).
+const COARSE_DIVISOR: u64 = 27;
 
 /// A preview volume of fewer samples has no coarse rock: it is rebuilt in about a frame.
 const COARSE_MIN_SAMPLES: u64 = 128 * 1024;
 
 /// The coarse rock a software preview of `cfg` shows while a param is edited (see the module
-/// doc): the same world box at half the resolution along each axis (an eighth of the samples);
+/// doc): the same world box at a third of the resolution along each axis (a 27th of the
+/// samples: at half, an eighth, its rebuild alone took 55-65 ms of the frame of the edit on
+/// lavapipe for the default graph, at a third 17-26 ms);
 /// `None` for a volume small enough not to need one.
 pub fn coarse_config(cfg: &SceneConfig) -> Option<SceneConfig> {
     let samples: u64 = cfg.dims.iter().map(|d| u64::from(*d)).product();
     (samples >= COARSE_MIN_SAMPLES).then(|| SceneConfig {
         window_first: None,
         vertex_capacity: None,
-        ..cfg.clone().with_resolution(samples / 8)
+        ..cfg.clone().with_resolution(samples / COARSE_DIVISOR)
     })
 }
 
@@ -650,6 +660,17 @@ impl LiveScene {
         }
         self.follow(&frame.camera);
         self.render(&frame.camera, frame.show_swarm, frame.cut);
+        if self.stats.renders != renders {
+            log::debug!(
+                "preview: step and picture in {:.1} ms{}",
+                t.elapsed().as_secs_f64() * 1e3,
+                if self.coarse_shown {
+                    " (the coarse rock)"
+                } else {
+                    ""
+                }
+            );
+        }
         // The coarse rock's pictures are cheaper: they say nothing of the frames to come.
         if self.stats.renders != renders && !self.coarse_shown {
             self.picture_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -851,6 +872,11 @@ impl LiveScene {
             self.ctx.wait();
             self.stats.coarse_ms = t.elapsed().as_secs_f64() * 1e3;
             self.coarse_too_slow = self.stats.coarse_ms > coarse_budget_ms(self.picture_ms);
+            log::debug!(
+                "coarse rock rebuilt in {:.1} ms (may take {:.1} ms)",
+                self.stats.coarse_ms,
+                coarse_budget_ms(self.picture_ms)
+            );
             self.coarse_shown = true;
             self.coarse_rebuilt = true;
             self.stale = true;
@@ -1157,9 +1183,10 @@ impl LiveScene {
 
 /// The first world slice of a window of `coarse`'s rows centred where `scene`'s window is.
 fn centred_like(scene: &Scene, coarse: &Scene) -> i32 {
-    let rows = |s: &Scene| s.config().dims[1] as i32;
-    let centre = (scene.window_first() as f32 + rows(scene) as f32 / 2.0) * scene.voxel_size();
-    (centre / coarse.voxel_size()).round() as i32 - rows(coarse) / 2
+    // The middle row of each window, as a fresh scene's window is centred on world slice 0.
+    let middle = |s: &Scene| (s.config().dims[1] as i32 - 1) / 2;
+    let centre = (scene.window_first() + middle(scene)) as f32 * scene.voxel_size();
+    (centre / coarse.voxel_size()).round() as i32 - middle(coarse)
 }
 
 /// A rebuild in the entries a software adapter runs it from, one stage each: the density, the

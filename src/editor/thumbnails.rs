@@ -18,7 +18,8 @@
 //! last pictures stay meanwhile; on a software adapter only once the preview has its new rock,
 //! and the preview's water and swarm wait while it is built: the two would share the cores);
 //! a param edit only rewrites its parameter buffer and runs the
-//! grid again. On a software adapter the grid runs a band of rows at a time within
+//! grid again (on a software adapter from the frame after the edit, which is the preview's).
+//! On a software adapter the grid runs a band of rows at a time within
 //! [`BUDGET_MS`] a frame (bands sized by what a row cost so far); the values come back through
 //! a mapped buffer polled without waiting, so no frame waits for them, and the pictures are
 //! made from them on a thread of their own (shared out over the cores: 295 of them took 15 ms
@@ -251,7 +252,8 @@ impl Thumbnails {
         let Some(probe) = self.probe.as_mut() else {
             return;
         };
-        if self.seen_params != Some(st.params_revision) {
+        let edited = self.seen_params != Some(st.params_revision);
+        if edited {
             self.seen_params = Some(st.params_revision);
             let (doc, reg) = st.compile_input();
             let params = probe.compiled().layout.fill(&doc, reg, 0.0);
@@ -262,7 +264,11 @@ impl Thumbnails {
             }
             self.rows_done = 0;
         }
-        self.run_rows(progressive);
+        // On a software adapter the frame of a param edit is the preview's (its coarse rock):
+        // the grid starts in the next one.
+        if !(progressive && edited) {
+            self.run_rows(progressive);
+        }
         self.take_pictures(ui);
         // One read-back's pictures at a time, so they come in the order of the edits.
         if self.read_due && self.making.is_none() {

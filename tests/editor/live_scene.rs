@@ -510,7 +510,7 @@ fn coarse_density(live: &LiveScene) -> Vec<f32> {
     coarse.read_density(live.ctx()).unwrap().data
 }
 
-/// On a software adapter a param edit rebuilds the coarse rock (the same world at half the
+/// On a software adapter a param edit rebuilds the coarse rock (the same world at a third of the
 /// resolution) in its own frame, whose picture shows it; the full volume follows over the
 /// next frames and takes its place. Each ends up as a fresh scene of its volume computes it,
 /// and after a recompile the coarse rock draws with the new graph's pipelines too.
@@ -521,7 +521,7 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
         ..Edits::new()
     };
     let coarse_config = live_scene::coarse_config(&edits.config).expect("a coarse rock");
-    assert_eq!(coarse_config.dims, [33, 33, 33]);
+    assert_eq!(coarse_config.dims, [22, 22, 22]);
     assert_eq!(coarse_config.world_box(), edits.config.world_box());
     assert!(live_scene::coarse_config(&SceneConfig::new([33, 33, 33])).is_none());
     let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
@@ -530,7 +530,7 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
     let sphere = edits.revision(&small_graph(), 1, 1);
     let out = edits.frame(&mut live, &sphere);
     assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
-    assert_eq!(live.coarse().map(|c| c.config().dims), Some([33, 33, 33]));
+    assert_eq!(live.coarse().map(|c| c.config().dims), Some([22, 22, 22]));
     assert_eq!(live.drawn_params(), 1);
     assert!(!live.shows_coarse());
 
