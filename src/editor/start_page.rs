@@ -259,7 +259,9 @@ impl StartPage {
                         }
                     });
             });
-        self.open = open && picked.is_none();
+        // Escape closes it, as it does the other windows that ask something.
+        let escaped = ctx.input_mut(|i| i.consume_key(egui::Modifiers::NONE, egui::Key::Escape));
+        self.open = open && picked.is_none() && !escaped;
         picked
     }
 }

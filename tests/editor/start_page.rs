@@ -54,3 +54,16 @@ fn the_start_page_lists_the_presets_renders_their_thumbnails_and_opens_one() {
     assert_eq!(st.preset.as_deref(), Some("arches"));
     assert!(st.path.is_none(), "a new, unsaved document");
 }
+
+#[test]
+fn escape_closes_the_start_page_and_keeps_the_document() {
+    let mut h = harness(state_with("start-page-escape", small_graph()));
+    h.state_mut().start_page.show();
+    h.step();
+    assert!(h.query_by_label("New from preset").is_some());
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(!h.state().start_page.open, "the page closes");
+    assert!(h.query_by_label("New from preset").is_none());
+    assert_eq!(h.state().state.graph.name, "small", "the document stays");
+}
