@@ -660,7 +660,8 @@ impl LiveScene {
         }
         self.follow(&frame.camera);
         self.render(&frame.camera, frame.show_swarm, frame.cut);
-        if self.stats.renders != renders {
+        let rendered = self.stats.renders != renders;
+        if rendered {
             log::debug!(
                 "preview: step and picture in {:.1} ms{}",
                 t.elapsed().as_secs_f64() * 1e3,
@@ -672,7 +673,7 @@ impl LiveScene {
             );
         }
         // The coarse rock's pictures are cheaper: they say nothing of the frames to come.
-        if self.stats.renders != renders && !self.coarse_shown {
+        if rendered && !self.coarse_shown {
             self.picture_ms = t.elapsed().as_secs_f64() * 1e3;
         }
     }

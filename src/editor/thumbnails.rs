@@ -478,12 +478,15 @@ impl Thumbnails {
         let Some(made) = self.making.as_ref().map(mpsc::Receiver::try_recv) else {
             return;
         };
-        let pictures = match made {
-            Err(mpsc::TryRecvError::Empty) => return,
-            Err(mpsc::TryRecvError::Disconnected) => Vec::new(),
-            Ok(pictures) => pictures,
-        };
+        if matches!(made, Err(mpsc::TryRecvError::Empty)) {
+            return;
+        }
         self.making = None;
+        // A thread that stopped without its pictures leaves the last ones; the next read-back
+        // tries again.
+        let Ok(pictures) = made else {
+            return;
+        };
         let shown = self.built.as_ref().map(|k| k.1.clone()).unwrap_or_default();
         for (node, image) in pictures.into_iter().filter(|(n, _)| shown.contains(n)) {
             self.show(ui, node, Arc::new(image));
