@@ -1,10 +1,9 @@
 // Lighting stage: for `count` world slices from `first`, the normal (minus the density
 // gradient, central differences) and the ambient occlusion, baked into an RGBA8 volume:
-// xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock (where the
-// mesh's vertices and the sliding water read the occlusion, and where it changes fastest) is
-// marched itself (shared/occlusion_march) when `cfg.march_surface` is set, unless it is a
-// lattice texel that the occlusion stage marched already (the same march). Any other takes its
-// occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
+// xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock marches its own
+// rays (shared/surface_texel): here with SURFACE_IN_LIGHTING, before this pass, in the
+// occlusion stage's dispatch, with SURFACE_WITH_LATTICE (this pass then leaves the texel as
+// that stored it). Any other takes its occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
 // slices, every texel of it marched or filled in from the coarse lattice): a lattice texel its
 // own value, the others the mean of their 2, 4 or 8 lattice neighbours that are air
 // (trilinear at the midpoints); rock texels get 0.
@@ -13,8 +12,7 @@
 // loads are what the pass spends its time on where there is no march (CPU adapters).
 
 //#import shared/volume
-//#import shared/lighting_out
-//#import shared/occlusion_march
+//#import shared/surface_texel
 //#import shared/march_list
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
@@ -85,12 +83,7 @@ fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
     return lattice_tile[(t.z * LATTICE_TILE_Y + t.y) * LATTICE_TILE_X + t.x];
 }
 
-// The densities of the 6 face neighbours of texel c: at c minus and plus each axis.
-struct FaceNeighbours {
-    lo: vec3<f32>,
-    hi: vec3<f32>,
-}
-
+// The densities of the 6 face neighbours of texel c, from the workgroup's tile.
 fn face_neighbours(origin: vec3<i32>, c: vec3<i32>) -> FaceNeighbours {
     let dx = vec3<i32>(1, 0, 0);
     let dy = vec3<i32>(0, 1, 0);
@@ -99,23 +92,6 @@ fn face_neighbours(origin: vec3<i32>, c: vec3<i32>) -> FaceNeighbours {
         vec3<f32>(tile_density(origin, c - dx), tile_density(origin, c - dy), tile_density(origin, c - dz)),
         vec3<f32>(tile_density(origin, c + dx), tile_density(origin, c + dy), tile_density(origin, c + dz)),
     );
-}
-
-// Whether one of the face neighbours is rock.
-fn next_to_rock(n: FaceNeighbours) -> bool {
-    return any(max(n.lo, n.hi) > vec3<f32>(0.0));
-}
-
-// Whether air texel c (density d, face neighbours n) is a lattice texel that the occlusion
-// stage marched (its value there is this texel's march: the same rays from the same point),
-// as `lattice_marched` decides there from the same density and central differences.
-fn marched_on_lattice(c: vec3<i32>, d: f32, n: FaceNeighbours) -> bool {
-    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
-    let on_lattice = !between_lattice(c.x, 0, last.x)
-        && !between_lattice(c.y, cfg.window_first, cfg.window_first + last.y)
-        && !between_lattice(c.z, 0, last.z);
-    let g = n.hi - n.lo;
-    return on_lattice && !beyond_rays(d, g) && lattice_marched(d, g, c);
 }
 
 // Mean of the air lattice neighbours of air texel c; 0 when they are all rock.
@@ -139,24 +115,6 @@ fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     return select(0.0, sum / max(n, 1.0), n > 0.0);
 }
 
-// The normal from a texel's face neighbours: minus the density gradient (central
-// differences, as `window_gradient`), normalised (straight up where it is 0).
-fn texel_normal(n: FaceNeighbours) -> vec3<f32> {
-    let g = n.hi - n.lo;
-    let len = length(g);
-    return select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-12);
-}
-
-// Stores texel c (thread id) with the normal from its face neighbours `n` and its occlusion.
-fn store_texel(id: vec3<u32>, c: vec3<i32>, n: FaceNeighbours, occlusion: f32) {
-    let row = wrap_row(c.y, cfg.dims.y);
-    store_lighting(vec3<u32>(id.x, row, id.z), cfg.dims, vec4<f32>(texel_normal(n) * 0.5 + 0.5, occlusion));
-}
-
-fn texel_of(id: vec3<u32>) -> vec3<i32> {
-    return vec3<i32>(i32(id.x), cfg.first + i32(id.y), i32(id.z));
-}
-
 // The tiles are loaded; each texel interpolates its occlusion, or is listed to march it
 // (shared/march_list); then the workgroup marches the listed texels.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
@@ -167,13 +125,16 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     march_list_begin(local);
     let id = volume_thread(group, local);
     if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
-        let c = texel_of(id);
+        let c = lighting_texel(id);
         let d = tile_density(origin, c);
         let n = face_neighbours(origin, c);
         if d > 0.0 {
             store_texel(id, c, n, 0.0);
-        } else if cfg.march_surface == 1u && next_to_rock(n) && !marched_on_lattice(c, d, n) {
-            march_list_add(local);
+        } else if marches_itself(c, d, n) {
+            // With SURFACE_WITH_LATTICE the occlusion stage has stored it.
+            if cfg.march_surface == SURFACE_IN_LIGHTING {
+                march_list_add(local);
+            }
         } else {
             store_texel(id, c, n, interpolated_occlusion(origin, c));
         }
@@ -181,7 +142,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     let items = march_list_items();
     for (var j = local; j < items; j += VOLUME_WORKGROUP_THREADS) {
         let id = volume_thread(group, march_item_texel(j));
-        let c = texel_of(id);
+        let c = lighting_texel(id);
         let total = march_item_done(j, march_escaped(vec3<f32>(c), march_item_lane(j), march_lanes()));
         if total >= 0 {
             store_texel(id, c, face_neighbours(origin, c), f32(total) / f32(max(cfg.rays, 1u)));

@@ -1,6 +1,7 @@
 // The density stage's table of the noise volumes' values (shared/noise_lattice_table): the
 // first NOISE_TABLE_VOLUMES volumes of 16^3 values under the graph's seed, volume-major, then
-// Z, Y, X. Run before each density dispatch that reads it (the seed is a param).
+// Z, Y, X. Run before a density dispatch that reads it whenever the params' seed is not the
+// one it was last filled under (src/gpu/scene/encode.rs).
 
 //#import shared/noise_hash
 

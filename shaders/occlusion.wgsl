@@ -11,34 +11,51 @@
 // from first - 1 to first + count (the ones the lighting pass reads), gives each fine texel
 // left NOT_MARCHED the trilinear occlusion of the coarse texels around it, once per lattice
 // texel rather than at each of the eight texels around it.
+// With SURFACE_WITH_LATTICE (shared/surface_texel) the same dispatch of `main` also marches
+// the air texels face to face with rock of slices [first, first + count) and stores their
+// lighting texels, which the lighting pass then leaves as they are: its workgroups after the
+// lattice's take those slices' texels, so that both marches are in flight together.
 
 //#import shared/volume
 //#import shared/occlusion_out
-//#import shared/occlusion_march
+//#import shared/surface_texel
 //#import shared/march_list
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
 @group(0) @binding(2) var density_sampler: sampler;
-@group(0) @binding(3) var<uniform> rays: RayDirs;
+// @binding(3): lighting_out, in shared/lighting_out (shared/surface_texel).
 // @binding(4): occlusion_out, in shared/occlusion_out.
 @group(0) @binding(5) var<storage, read> rock_blocks: array<u32>;
+@group(0) @binding(6) var<uniform> rays: RayDirs;
 
 // Lattice slices below and above the dispatch's slices that `main` and `fill` cover. Keep in
 // sync with src/gpu/scene/encode.rs.
 const MARCH_MARGIN: i32 = 4;
 const FILL_MARGIN: i32 = 1;
 
-// Lattice texel `id` of a dispatch over the lattice slices from first - margin to
-// first + count - 1 + margin: its texel (x, world slice, z); .w = 1 where id is one.
+// The lattice slices from first - margin to first + count - 1 + margin (clamped to the
+// window) of a dispatch over them, and how many lattice texels it covers along X, slices, Z.
+struct LatticeSpan {
+    lo: i32,
+    hi: i32,
+    texels: vec3<u32>,
+}
+
+fn lattice_span(margin: i32) -> LatticeSpan {
+    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
+    let lo = max(cfg.first - margin, cfg.window_first);
+    let hi = min(cfg.first + i32(cfg.count) - 1 + margin, cfg.window_first + last.y);
+    return LatticeSpan(lo, hi, vec3<u32>(lattice_count(0, last.x), lattice_count(lo, hi), lattice_count(0, last.z)));
+}
+
+// Lattice texel `id` of a dispatch over the lattice slices of `lattice_span(margin)`: its
+// texel (x, world slice, z); .w = 1 where id is one.
 fn lattice_texel(id: vec3<u32>, margin: i32) -> vec4<i32> {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
-    let window_last = cfg.window_first + last.y;
-    let lo = max(cfg.first - margin, cfg.window_first);
-    let hi = min(cfg.first + i32(cfg.count) - 1 + margin, window_last);
-    let n = vec3<u32>(lattice_count(0, last.x), lattice_count(lo, hi), lattice_count(0, last.z));
-    let c = vec3<i32>(lattice_coord(id.x, 0, last.x), lattice_coord(id.y, lo, hi), lattice_coord(id.z, 0, last.z));
-    return vec4<i32>(c, select(0, 1, all(id < n)));
+    let span = lattice_span(margin);
+    let c = vec3<i32>(lattice_coord(id.x, 0, last.x), lattice_coord(id.y, span.lo, span.hi), lattice_coord(id.z, 0, last.z));
+    return vec4<i32>(c, select(0, 1, all(id < span.texels)));
 }
 
 // Where lattice texel c (x, world slice, z) lives in the lattice's texture.
@@ -50,11 +67,20 @@ fn store_lattice(c: vec3<i32>, occlusion: f32) {
     store_occlusion(lattice_at(c), lattice_dims(cfg.dims), occlusion);
 }
 
-// Each lattice texel stores what needs no rays, or is listed to march them (shared/march_list);
-// then the workgroup marches the listed texels.
-@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
-fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
-    march_list_begin(local);
+// Workgroups that cover `texels` (X, slices, Z).
+fn workgroups_of(texels: vec3<u32>) -> vec3<u32> {
+    let size = vec3<u32>(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z);
+    return (texels + size - vec3<u32>(1u)) / size;
+}
+
+// Workgroup g of a grid of n, counted along X, then Y, then Z.
+fn grid_group(g: u32, n: vec3<u32>) -> vec3<u32> {
+    return vec3<u32>(g % n.x, (g / n.x) % n.y, g / (n.x * n.y));
+}
+
+// Lists thread `local`'s lattice texel of lattice workgroup `group` if it marches; stores it
+// if it needs no rays.
+fn list_lattice_texel(group: vec3<u32>, local: u32) {
     let t = lattice_texel(volume_thread(group, local), MARCH_MARGIN);
     if t.w == 1 {
         let c = t.xyz;
@@ -70,12 +96,73 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             march_list_add(local);
         }
     }
+}
+
+// The densities of the 6 face neighbours of texel c, from the density texture (clamped as
+// the lighting pass's tile is, so the same values).
+fn face_neighbours(c: vec3<i32>) -> FaceNeighbours {
+    let dx = vec3<i32>(1, 0, 0);
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    return FaceNeighbours(
+        vec3<f32>(window_density(c - dx), window_density(c - dy), window_density(c - dz)),
+        vec3<f32>(window_density(c + dx), window_density(c + dy), window_density(c + dz)),
+    );
+}
+
+// The density at texel c (x, world slice, z), clamped as `load_window` clamps.
+fn window_density(c: vec3<i32>) -> f32 {
+    return load_window(density_tex, c, cfg.dims, cfg.window_first);
+}
+
+// Lists thread `local`'s texel of workgroup `group` of a dispatch over the lighting slices if
+// it is an air texel beside rock that marches itself (shared/surface_texel).
+fn list_surface_texel(group: vec3<u32>, local: u32) {
+    let id = volume_thread(group, local);
+    if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
+        let c = lighting_texel(id);
+        let d = window_density(c);
+        if d <= 0.0 && marches_itself(c, d, face_neighbours(c)) {
+            march_list_add(local);
+        }
+    }
+}
+
+// The dispatch's workgroups, counted along X then Y, are first the lattice's (over the lattice
+// slices of `lattice_span(MARCH_MARGIN)`), then with SURFACE_WITH_LATTICE the lighting
+// slices'. Each of its texels stores what needs no rays or is listed to march them
+// (shared/march_list); then the workgroup marches the listed texels.
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
+fn main(
+    @builtin(workgroup_id) id: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+) {
+    march_list_begin(local);
+    let g = id.x + id.y * groups.x;
+    let lattice = workgroups_of(lattice_span(MARCH_MARGIN).texels);
+    let lattice_groups = lattice.x * lattice.y * lattice.z;
+    // Without the texels beside rock (compiled out), every workgroup is the lattice's.
+    let on_lattice = !MARCH_SURFACE_WITH_LATTICE || g < lattice_groups;
+    let surface = vec3<u32>(cfg.dims.x, cfg.count, cfg.dims.z);
+    let group = select(grid_group(g - lattice_groups, workgroups_of(surface)), grid_group(g, lattice), on_lattice);
+    if on_lattice {
+        list_lattice_texel(group, local);
+    } else if cfg.march_surface == SURFACE_WITH_LATTICE {
+        list_surface_texel(group, local);
+    }
     let items = march_list_items();
     for (var j = local; j < items; j += VOLUME_WORKGROUP_THREADS) {
-        let c = lattice_texel(volume_thread(group, march_item_texel(j)), MARCH_MARGIN).xyz;
+        let texel = volume_thread(group, march_item_texel(j));
+        let c = select(lighting_texel(texel), lattice_texel(texel, MARCH_MARGIN).xyz, on_lattice);
         let total = march_item_done(j, march_escaped(vec3<f32>(c), march_item_lane(j), march_lanes()));
         if total >= 0 {
-            store_lattice(c, f32(total) / f32(max(cfg.rays, 1u)));
+            let occlusion = f32(total) / f32(max(cfg.rays, 1u));
+            if on_lattice {
+                store_lattice(c, occlusion);
+            } else {
+                store_texel(texel, c, face_neighbours(c), occlusion);
+            }
         }
     }
 }

@@ -443,6 +443,20 @@ struct BenchArgs {
     /// the volume's, see `gpu::OcclusionMarch`): the same volumes, other times.
     #[arg(long, value_enum)]
     march: Option<MarchArg>,
+    /// Where the air texels beside rock march their occlusion rays in the stage lines
+    /// (default: the adapter's, with the lattice on a GPU and in the lighting pass on a CPU
+    /// adapter): the same volumes, other times.
+    #[arg(long, value_enum)]
+    surface_march: Option<SurfaceMarchArg>,
+}
+
+/// `--surface-march`, mapped to [`cascades::gpu::StageTuning::surface_with_lattice`].
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum SurfaceMarchArg {
+    /// In the occlusion stage's dispatch, after the lattice's texels.
+    WithLattice,
+    /// In the lighting pass.
+    InLighting,
 }
 
 /// Warnings and errors of every crate (wgpu's and naga's included) on stderr, `RUST_LOG`
@@ -887,6 +901,9 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         load: args.load,
         ray_lanes: args.ray_lanes,
         march: args.march.map(Into::into),
+        surface_with_lattice: args
+            .surface_march
+            .map(|m| m == SurfaceMarchArg::WithLattice),
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

@@ -250,42 +250,85 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
     occlusion_within_the_seeds_by_class(&mut g, [48, 64, 48]);
 }
 
+/// The noise table is filled under the params' seed: again after a param edit of the seed,
+/// not after one that keeps it (the density is then the same as a fresh scene's).
+#[test]
+fn the_noise_table_follows_the_seed() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [32, 48, 32];
+    let cfg = SceneConfig {
+        tuning: Some(StageTuning {
+            noise_table: true,
+            ..StageTuning::for_adapter(false, 1.0)
+        }),
+        ..SceneConfig::new(g.settings.dims)
+    };
+    let mut reseeded = g.clone();
+    reseeded.settings.seed = g.settings.seed + 7;
+    let reg = registry();
+    let c = compile::compile(&g, &reg, &shaders()).unwrap();
+    let want = scene_at(&reseeded, cfg.clone())
+        .read_density(ctx())
+        .unwrap()
+        .data;
+    let mut s = scene_at(&g, cfg);
+    let first = s.read_density(ctx()).unwrap().data;
+    assert_ne!(first, want, "the seed changes the rock");
+    let bits = |d: &[f32]| d.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    for (what, graph, want) in [
+        ("the new seed", &reseeded, &want),
+        ("the same seed again", &reseeded, &want),
+        ("the first seed", &g, &first),
+    ] {
+        s.write_params(ctx(), &c.layout.fill(graph, &reg, 0.0));
+        s.rebuild(ctx());
+        let got = s.read_density(ctx()).unwrap().data;
+        assert!(bits(&got) == bits(want), "{what}: the density differs");
+    }
+}
+
 #[test]
 fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let cfg = |ray_lanes, noise_table, march| SceneConfig {
+    let cfg = |ray_lanes, noise_table, march, surface_with_lattice| SceneConfig {
         tuning: Some(StageTuning {
             ray_lanes,
             noise_table,
             march,
+            surface_with_lattice,
         }),
         ..SceneConfig::new(g.settings.dims)
     };
     use OcclusionMarch::{Batches, BatchesSkippingBlocks, BlockExits};
-    let mut first = scene_at(&g, cfg(1, false, BlockExits));
+    let mut first = scene_at(&g, cfg(1, false, BlockExits, false));
     let density = first.read_density(ctx()).unwrap().data;
     let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // 64 is more lanes than rays.
     let mut tuned = Vec::new();
-    for (lanes, table, march) in [
-        (1, true, BlockExits),
-        (2, false, BlockExits),
-        (3, true, BlockExits),
-        (4, true, BlockExits),
-        (8, false, BlockExits),
-        (64, true, BlockExits),
-        (1, false, Batches),
-        (3, false, Batches),
-        (8, true, Batches),
-        (64, false, Batches),
-        (1, false, BatchesSkippingBlocks),
-        (8, true, BatchesSkippingBlocks),
+    for (lanes, table, march, with_lattice) in [
+        (1, true, BlockExits, false),
+        (1, false, BlockExits, true),
+        (2, false, BlockExits, false),
+        (3, true, BlockExits, true),
+        (4, true, BlockExits, false),
+        (8, false, BlockExits, true),
+        (64, true, BlockExits, false),
+        (1, false, Batches, false),
+        (3, false, Batches, true),
+        (8, true, Batches, false),
+        (8, true, Batches, true),
+        (64, false, Batches, true),
+        (1, false, BatchesSkippingBlocks, false),
+        (8, true, BatchesSkippingBlocks, true),
     ] {
-        let s = scene_at(&g, cfg(lanes, table, march));
-        let what = format!("{lanes} lanes a texel, noise table {table}, {march:?}");
+        let s = scene_at(&g, cfg(lanes, table, march, with_lattice));
+        let what = format!(
+            "{lanes} lanes a texel, noise table {table}, {march:?}, texels beside rock \
+             marched with the lattice {with_lattice}"
+        );
         let d = s.read_density(ctx()).unwrap().data;
         let differ = d
             .iter()
@@ -322,7 +365,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, false, BlockExits),
+            cfg(lanes, false, BlockExits, false),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()
@@ -1073,6 +1116,7 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         load: false,
         ray_lanes: None,
         march: None,
+        surface_with_lattice: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();
     let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)

@@ -2,7 +2,8 @@
 // distribution that escape, `cfg.samples` samples each over `cfg.ray_length` texels, a hit being
 // a positive density. Rays that leave the held window on Y see air. A ray crosses a block clear
 // of rock (shared/rock_blocks) without sampling it: the same hits as sampling every step. The
-// occlusion stage marches the lattice with it, the lighting stage the air texels next to rock.
+// occlusion stage marches the lattice with it, and the air texels next to rock are marched with
+// it too (shared/surface_texel).
 // The importing stage declares `cfg: VolumeConfig`, `density_tex`, `density_sampler`,
 // `rays: RayDirs` and `rock_blocks`.
 //

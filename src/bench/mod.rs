@@ -135,6 +135,9 @@ pub struct StageLine {
     pub ray_lanes: u32,
     /// How the occlusion rays took their samples ([`crate::gpu::OcclusionMarch::name`]).
     pub march: &'static str,
+    /// Whether the texels beside rock marched in the occlusion stage's dispatch
+    /// ([`crate::gpu::StageTuning::surface_with_lattice`]).
+    pub surface_with_lattice: bool,
 }
 
 /// A render measurement.
@@ -304,6 +307,9 @@ pub struct Options {
     /// How occlusion rays take their samples in the stage lines
     /// ([`crate::gpu::StageTuning::march`]; `None`: the adapter's and the volume's).
     pub march: Option<crate::gpu::OcclusionMarch>,
+    /// Where the texels beside rock march in the stage lines
+    /// ([`crate::gpu::StageTuning::surface_with_lattice`]; `None`: the adapter's).
+    pub surface_with_lattice: Option<bool>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

@@ -36,11 +36,14 @@ pub fn rock_stages(
     let params = compiled.layout.fill(g, &lib.nodes, 0.0);
     let dims = g.settings.dims;
     let mut cfg = SceneConfig::new(dims);
-    if opts.ray_lanes.is_some() || opts.march.is_some() {
+    if opts.ray_lanes.is_some() || opts.march.is_some() || opts.surface_with_lattice.is_some() {
         let adapters = cfg.tuning_on(ctx);
         cfg.tuning = Some(StageTuning {
             ray_lanes: opts.ray_lanes.unwrap_or(adapters.ray_lanes),
             march: opts.march.unwrap_or(adapters.march),
+            surface_with_lattice: opts
+                .surface_with_lattice
+                .unwrap_or(adapters.surface_with_lattice),
             ..adapters
         });
     }
@@ -87,6 +90,7 @@ pub fn rock_stages(
         gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels(dims)),
         ray_lanes: scene.ray_lanes(),
         march: scene.march().name(),
+        surface_with_lattice: scene.surface_with_lattice(),
     };
     for (line, work, pick) in &stages {
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);
@@ -107,7 +111,14 @@ fn voxels(dims: [u32; 3]) -> f64 {
     dims.iter().map(|d| f64::from(*d)).product()
 }
 
-/// `work` submitted three times to warm up, then `runs` times (at least once), each waited
+/// Least time `work` is submitted over and over to warm up before it is timed (and at least
+/// three times). A card's driver lowers its clock while the card is idle or lightly loaded (an
+/// H200 went down to 345 of 1980 MHz during a two-second shader compile) and raises it again
+/// within about 0.25 s of full load: timed before that, the first stage measured after a long
+/// compile took four times as long.
+const WARM_UP: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// `work` submitted to warm up ([`WARM_UP`]), then `runs` times (at least once), each waited
 /// for: the median of `pick` of the GPU timestamps where the scene has them (else of the wall
 /// time), how it was timed, and the median wall time.
 fn time_work(
@@ -117,10 +128,14 @@ fn time_work(
     pick: Pick,
     runs: usize,
 ) -> (f64, Timer, f64) {
-    for _ in 0..3 {
+    let warming = Instant::now();
+    for i in 0.. {
+        if i >= 3 && warming.elapsed() >= WARM_UP {
+            break;
+        }
         scene.submit(ctx, work, false);
+        ctx.wait();
     }
-    ctx.wait();
     let timed = scene.has_timestamps();
     let (mut gpu_ms, mut wall_ms) = (Vec::new(), Vec::new());
     for _ in 0..runs.max(1) {

@@ -22,6 +22,7 @@ pub struct VolumeConfig {
     pub vertex_capacity: u32,
     pub slots: u32,
     pub rows_per_thread: u32,
+    /// Where the texels beside rock are marched: [`SURFACE_INTERPOLATED`] and after.
     pub march_surface: u32,
     /// Threads that march one texel's occlusion rays together ([`StageTuning::ray_lanes`]).
     pub ray_lanes: u32,
@@ -79,7 +80,8 @@ pub struct StageTuning {
     /// from shorter marches: one lane, the plain march.
     pub ray_lanes: u32,
     /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
-    /// table of their values filled just before (shaders/noise_table.wgsl) rather than hashing
+    /// table of their values (shaders/noise_table.wgsl, filled under the params' seed, again
+    /// only when that changes) rather than hashing
     /// every lattice point it reads (eight a sample): the same values. On an H100 it took the
     /// density at 512^3 from 5.34 to 3.89 ms; on llvmpipe hashes cost nothing measurable. A
     /// choice of the density pipeline, so a scene's siblings ([`super::Scene::sibling`]) follow
@@ -88,7 +90,34 @@ pub struct StageTuning {
     /// How an occlusion ray takes its samples. A choice of the occlusion and lighting
     /// pipelines, so a scene's siblings follow the scene's.
     pub march: OcclusionMarch,
+    /// Whether the air texels face to face with rock march their rays in the occlusion stage's
+    /// dispatch, after the lattice's texels ([`SURFACE_WITH_LATTICE`]), rather than in the
+    /// lighting pass ([`SURFACE_IN_LIGHTING`]). Where a volume is small each march alone leaves
+    /// a card waiting on its samples (too few threads to hide their latency), and together
+    /// they overlap; where it is large the card is busy either way and the occlusion stage's
+    /// own test of every texel near rock (the lighting pass has them in its tiles) costs more.
+    /// Rebuild on an H100, `@cascades`, with / without (the same volumes):
+    ///
+    /// | | 96 x 256 x 96 | 128^3 | 160^3 | 192^3 | 256^3 | 384^3 | 512^3 |
+    /// |---|---|---|---|---|---|---|---|
+    /// | sample spacing (texels) | 1.19 | 1.59 | 1.99 | 2.39 | 3.19 | 4.79 | 6.39 |
+    /// | with the lattice | 0.482 | 0.420 | 0.754 | 1.099 | 2.334 | 6.48 | 14.46 ms |
+    /// | in the lighting pass | 0.510 | 0.458 | 0.763 | 1.073 | 2.066 | 5.89 | 13.14 ms |
+    ///
+    /// So GPUs march them with the lattice below [`SKIP_BLOCKS_FROM_SPACING`], where they also
+    /// march in [`OcclusionMarch::Batches`]. A CPU adapter gains nothing from the overlap.
+    pub surface_with_lattice: bool,
 }
+
+/// Values of `VolumeConfig::march_surface` (`SURFACE_*` in shaders/shared/surface_texel.wgsl):
+/// the air texels face to face with rock not marched but interpolated from the lattice
+/// (the software preview's, see `live_scene::software_preview_config`).
+pub const SURFACE_INTERPOLATED: u32 = 0;
+/// See [`SURFACE_INTERPOLATED`]: marched by the lighting pass.
+pub const SURFACE_IN_LIGHTING: u32 = 1;
+/// See [`SURFACE_INTERPOLATED`]: marched by the occlusion stage, in the dispatch that marches
+/// the lattice.
+pub const SURFACE_WITH_LATTICE: u32 = 2;
 
 /// How an occlusion ray takes its samples (`MARCH` in shaders/shared/occlusion_march.wgsl,
 /// set through [`MARCH_KIND_IMPORT`]):
@@ -148,8 +177,9 @@ impl OcclusionMarch {
     }
 }
 
-/// The import that names the occlusion stages' march: its file holds the default (block
-/// exits), and the fixed pipelines resolve the stages with the tuning's in its place.
+/// The import that names the occlusion stages' march and whether the occlusion stage marches
+/// the texels beside rock: its file holds the defaults (block exits, and not), and the fixed
+/// pipelines resolve the stages with the tuning's in its place.
 pub const MARCH_KIND_IMPORT: &str = "shared/march_kind";
 
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
@@ -168,16 +198,19 @@ impl StageTuning {
                 ray_lanes: 1,
                 noise_table: false,
                 march: OcclusionMarch::BlockExits,
+                surface_with_lattice: false,
             }
         } else {
+            let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
             StageTuning {
                 ray_lanes: 8,
                 noise_table: true,
-                march: if sample_spacing < SKIP_BLOCKS_FROM_SPACING {
+                march: if close {
                     OcclusionMarch::Batches
                 } else {
                     OcclusionMarch::BatchesSkippingBlocks
                 },
+                surface_with_lattice: close,
             }
         }
     }
@@ -299,10 +332,12 @@ impl Layouts {
                     uniform_dynamic(compute),
                     bind::texture(d3, ctx.float32_filterable, compute),
                     bind::sampler(density_sampler, compute),
-                    uniform(compute),
+                    // The texels beside rock it marches ([`StageTuning::surface_with_lattice`]).
+                    volume_out(ctx, write, LIGHTING_FORMAT),
                     // Read back by the fill pass (shaders/occlusion.wgsl).
                     volume_out(ctx, wgpu::StorageTextureAccess::ReadWrite, OCCLUSION_FORMAT),
                     storage(true, compute),
+                    uniform(compute),
                 ],
             ),
             // The occlusion stage's bindings too: texels next to rock are marched here.
@@ -396,6 +431,9 @@ pub struct FixedPipelines {
     pub occlusion: wgpu::ComputePipeline,
     /// How `occlusion` and `lighting` march their rays ([`StageTuning::march`]).
     pub march: OcclusionMarch,
+    /// Whether `occlusion` marches the texels beside rock too
+    /// ([`StageTuning::surface_with_lattice`]).
+    pub surface_with_lattice: bool,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
@@ -526,17 +564,24 @@ pub(super) fn reference_occlusion_pipeline(
 }
 
 impl FixedPipelines {
-    /// The pipelines, the occlusion and lighting stages marching their rays by `march`.
+    /// The pipelines, the occlusion and lighting stages marching their rays by `march`, the
+    /// occlusion stage marching the texels beside rock too if `surface_with_lattice`.
     pub fn new(
         ctx: &GpuContext,
         lib: &ShaderLibrary,
         l: &Layouts,
         march: OcclusionMarch,
+        surface_with_lattice: bool,
     ) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
-        // The march as a constant of the source, so that compilers drop the other marches (as
-        // an override constant it left llvmpipe's block exits at twice their time).
-        let kind = format!("const MARCH: u32 = {}u;\n", march.shader_value());
+        // Constants of the source, so that compilers drop the other marches (as an override
+        // constant it left llvmpipe's block exits at twice their time), and the occlusion
+        // stage's march of the texels beside rock where it has none (with it, its march of
+        // the lattice alone took 2% longer on an H200).
+        let kind = format!(
+            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n",
+            march.shader_value()
+        );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
         let noise_table = lib.resolve("noise_table", &[])?;
         let rock_blocks = lib.resolve("rock_blocks", &[])?;
@@ -567,6 +612,7 @@ impl FixedPipelines {
                 "main",
             )?,
             march,
+            surface_with_lattice,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",

@@ -344,6 +344,7 @@ impl Scene {
             ))
         })?;
         let d = &ctx.device;
+        let tuning = cfg.tuning_on(ctx);
         let Shared {
             layouts,
             fixed,
@@ -455,9 +456,10 @@ impl Scene {
                 ring.clone(),
                 view(&density_view),
                 bind::sampler_resource(&sampler),
-                rays_buf.as_entire_binding(),
+                output(&lighting_view, |s| &s.lighting),
                 output(&occlusion_view, |s| &s.occlusion),
                 rock_blocks_buf.as_entire_binding(),
+                rays_buf.as_entire_binding(),
             ],
         );
         let lighting_bg = bind::group(
@@ -556,6 +558,8 @@ impl Scene {
             params_buf,
             params_slots,
             params_bg,
+            params_seed: Default::default(),
+            table_seed: Default::default(),
             density_tex,
             lighting_tex,
             occlusion_tex,
@@ -587,7 +591,7 @@ impl Scene {
             cull_back_faces: false,
             cut: None,
             time_s: 0.0,
-            ray_lanes: cfg.tuning_on(ctx).ray_lanes,
+            ray_lanes: tuning.ray_lanes,
             cfg,
         };
         Ok(scene)
@@ -611,7 +615,13 @@ impl Shared {
         tuning: StageTuning,
     ) -> Result<Self, GpuError> {
         let layouts = Layouts::new(ctx);
-        let fixed = FixedPipelines::new(ctx, lib, &layouts, tuning.march)?;
+        let fixed = FixedPipelines::new(
+            ctx,
+            lib,
+            &layouts,
+            tuning.march,
+            tuning.surface_with_lattice,
+        )?;
         let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table)?;
         let graph = Arc::new(graph);
         let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;

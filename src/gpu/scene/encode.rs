@@ -5,7 +5,10 @@ use super::work::{
     block_dims, lattice_count, lattice_dims, mesher_blocks, wetness_runs, Work, COARSE_STRIDE,
 };
 use super::{Scene, StageTimes};
-use crate::gpu::stages::{volume_workgroups, VolumeConfig, CONFIG_STRIDE, NOISE_TABLE_BYTES};
+use crate::gpu::stages::{
+    volume_workgroups, VolumeConfig, CONFIG_STRIDE, NOISE_TABLE_BYTES, SURFACE_INTERPOLATED,
+    SURFACE_IN_LIGHTING, SURFACE_WITH_LATTICE,
+};
 use crate::gpu::GpuContext;
 use std::ops::Range;
 
@@ -32,7 +35,11 @@ impl Scene {
             chunk_rows: self.cfg.chunk_rows,
             slots: self.window.slots,
             rows_per_thread: self.window.rows_per_thread(),
-            march_surface: u32::from(self.cfg.march_surface),
+            march_surface: match (self.cfg.march_surface, self.fixed.surface_with_lattice) {
+                (false, _) => SURFACE_INTERPOLATED,
+                (true, false) => SURFACE_IN_LIGHTING,
+                (true, true) => SURFACE_WITH_LATTICE,
+            },
             ray_lanes: self.ray_lanes,
             ..Default::default()
         }
@@ -95,8 +102,10 @@ impl Scene {
                 label: Some("density"),
                 timestamp_writes: ts.map(|t| t.pass(DENSITY)),
             });
-            if self.graph.noise_table {
+            let seed = self.params_seed.get();
+            if self.graph.noise_table && (seed.is_none() || seed != self.table_seed.get()) {
                 // Its values under the seed the params hold now.
+                self.table_seed.set(seed);
                 pass.set_pipeline(&self.fixed.noise_table);
                 pass.set_bind_group(0, &self.noise_table_bg, &[]);
                 pass.set_bind_group(1, &self.params_bg, &[]);
@@ -127,21 +136,30 @@ impl Scene {
             });
             let window = self.window.range();
             let [lx, _, lz] = lattice_dims(self.cfg.dims);
+            let lattice_groups = |r: &Range<i32>, margin: i32| {
+                let lo = (r.start - margin).max(window.start);
+                let hi = (r.end + margin - 1).min(window.end - 1);
+                volume_workgroups([lx, lattice_count(lo, hi), lz])
+            };
             // The march over the lattice slices, fine and coarse, that the slices of `r`
-            // interpolate, then the fill of the fine ones they read (`MARCH_MARGIN` and
-            // `FILL_MARGIN` in occlusion.wgsl).
-            for (pipeline, margin) in [
-                (&self.fixed.occlusion, COARSE_STRIDE),
-                (&self.fixed.occlusion_fill, 1),
-            ] {
-                pass.set_pipeline(pipeline);
-                for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
-                    let lo = (r.start - margin).max(window.start);
-                    let hi = (r.end + margin - 1).min(window.end - 1);
-                    pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
-                    let [x, y, z] = volume_workgroups([lx, lattice_count(lo, hi), lz]);
-                    pass.dispatch_workgroups(x, y, z);
+            // interpolate (`MARCH_MARGIN` in occlusion.wgsl), its workgroups in a row and
+            // then, marched there, those of the texels beside rock of `r` itself.
+            pass.set_pipeline(&self.fixed.occlusion);
+            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                let mut groups = count(lattice_groups(r, COARSE_STRIDE));
+                if self.fixed.surface_with_lattice && self.cfg.march_surface {
+                    groups += count(volume_workgroups([dx, (r.end - r.start) as u32, dz]));
                 }
+                let [x, y] = in_rows(groups);
+                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            // The fill of the fine lattice slices they read (`FILL_MARGIN`).
+            pass.set_pipeline(&self.fixed.occlusion_fill);
+            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                let [x, y, z] = lattice_groups(r, 1);
+                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                pass.dispatch_workgroups(x, y, z);
             }
             if let Some(s) = &self.staging {
                 // The lighting pass reads the lattice from its texture: copy it in between.
@@ -246,4 +264,16 @@ impl Scene {
     pub fn has_timestamps(&self) -> bool {
         self.timestamps.is_some()
     }
+}
+
+/// Workgroups of a grid.
+fn count(groups: [u32; 3]) -> u32 {
+    groups.iter().product()
+}
+
+/// `groups` workgroups as a dispatch of rows (X, Y) within the per-dimension limit every
+/// adapter allows; the last row may reach past `groups` (the shader leaves those out).
+fn in_rows(groups: u32) -> [u32; 2] {
+    const MOST: u32 = 65_535;
+    [groups.min(MOST), groups.div_ceil(MOST)]
 }

@@ -42,6 +42,7 @@ use super::volume_staging::VolumeStaging;
 use super::{Camera, GpuContext, GpuError};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use glam::Vec3;
+use std::cell::Cell;
 use work::Window;
 
 /// Rendering quality of the rock.
@@ -329,6 +330,12 @@ pub struct Scene {
     params_buf: wgpu::Buffer,
     params_slots: u32,
     params_bg: wgpu::BindGroup,
+    /// The seed (slot 0's first value, its bits) the parameter buffer holds; `None` while its
+    /// contents are undefined (a new buffer).
+    params_seed: Cell<Option<u32>>,
+    /// The seed the noise table was last filled under: it is filled again only when
+    /// `params_seed` differs (or is unknown), so a param edit that keeps the seed keeps it.
+    table_seed: Cell<Option<u32>>,
     density_tex: wgpu::Texture,
     lighting_tex: wgpu::Texture,
     occlusion_tex: wgpu::Texture,
@@ -373,7 +380,8 @@ pub struct Scene {
     /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]). The
     /// tuning's other parts are the pipelines': the noise table the graph's
     /// ([`GraphPipelines::noise_table`], chosen when the scene is built and kept by every
-    /// rebuild of them), the march the fixed ones' ([`FixedPipelines::march`]).
+    /// rebuild of them), the march and where the texels beside rock march the fixed ones'
+    /// ([`FixedPipelines::march`], [`FixedPipelines::surface_with_lattice`]).
     ray_lanes: u32,
 }
 
@@ -471,6 +479,7 @@ impl Scene {
             self.params_buf = buf;
             self.params_bg = bg;
             self.params_slots = slots;
+            self.params_seed.set(None);
         }
     }
 
@@ -480,6 +489,9 @@ impl Scene {
         let n = slots.len().min(self.params_slots as usize);
         ctx.queue
             .write_buffer(&self.params_buf, 0, bytemuck::cast_slice(&slots[..n]));
+        if n > 0 {
+            self.params_seed.set(Some(slots[0][0].to_bits()));
+        }
     }
 
     /// Everything: density, lighting and every visible chunk.
@@ -551,6 +563,12 @@ impl Scene {
     /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]).
     pub fn ray_lanes(&self) -> u32 {
         self.ray_lanes
+    }
+
+    /// Whether the texels beside rock march in the occlusion stage's dispatch
+    /// ([`StageTuning::surface_with_lattice`]): the pipelines'.
+    pub fn surface_with_lattice(&self) -> bool {
+        self.fixed.surface_with_lattice
     }
 
     /// How the occlusion rays take their samples ([`StageTuning::march`]): the pipelines'.
