@@ -7,9 +7,10 @@
 // slices, every texel of it marched or filled in from the coarse lattice): a lattice texel its
 // own value, the others the mean of their 2, 4 or 8 lattice neighbours that are air
 // (trilinear at the midpoints); rock texels get 0.
-// A workgroup first loads the density and lattice texels its texels read into workgroup
-// memory, a load or two per thread, where each texel would otherwise load 13 to 29: texture
-// loads are what the pass spends its time on where there is no march (CPU adapters).
+// With LIGHTING_TILES (CPU adapters) a workgroup first loads the density and lattice texels its
+// texels read into workgroup memory, a load or two per thread, where each texel would otherwise
+// load 7 to 15: texture loads are what the pass spends its time on there. A GPU's texture
+// cache does that better, without the barrier (`StageTuning::lighting_tiles`).
 
 //#import shared/volume
 //#import shared/surface_texel
@@ -66,8 +67,12 @@ fn load_tiles(origin: vec3<i32>, local: u32) {
     }
 }
 
-// The density at texel c of the workgroup at `origin` or a face neighbour of one of its texels.
+// The density at texel c of the workgroup at `origin` or a face neighbour of one of its texels:
+// from the tile, or without tiles (LIGHTING_TILES, shared/march_kind) from the texture.
 fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
+    if !LIGHTING_TILES {
+        return load_window(density_tex, c, cfg.dims, cfg.window_first);
+    }
     let t = vec3<u32>(c - origin + vec3<i32>(1));
     return density_tile[(t.z * DENSITY_TILE_Y + t.y) * DENSITY_TILE_X + t.x];
 }
@@ -75,6 +80,11 @@ fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
 // The lattice texel at lattice point q (x, world slice, z) that a texel of the workgroup at
 // `origin` interpolates.
 fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
+    if !LIGHTING_TILES {
+        let lattice = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
+        let at = vec3<i32>(min(lattice_index(q.x), lattice.x), i32(wrap_row(q.y, cfg.dims.y)), min(lattice_index(q.z), lattice.z));
+        return textureLoad(occlusion_tex, at, 0).x;
+    }
     let t = vec3<u32>(
         u32(lattice_index(q.x) - lattice_index(origin.x)),
         u32(q.y - origin.y + 1),
@@ -120,7 +130,9 @@ fn interpolated_occlusion(origin: vec3<i32>, c: vec3<i32>) -> f32 {
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     let origin = group_origin(group);
-    load_tiles(origin, local);
+    if LIGHTING_TILES {
+        load_tiles(origin, local);
+    }
     // Its barrier also makes the tiles visible to the whole workgroup.
     march_list_begin(local);
     let id = volume_thread(group, local);

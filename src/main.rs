@@ -448,6 +448,10 @@ struct BenchArgs {
     /// adapter): the same volumes, other times.
     #[arg(long, value_enum)]
     surface_march: Option<SurfaceMarchArg>,
+    /// Whether the lighting pass reads through workgroup tiles in the stage lines (default:
+    /// the adapter's): the same volumes, other times.
+    #[arg(long)]
+    lighting_tiles: Option<bool>,
 }
 
 /// `--surface-march`, mapped to [`cascades::gpu::StageTuning::surface_with_lattice`].
@@ -904,6 +908,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         surface_with_lattice: args
             .surface_march
             .map(|m| m == SurfaceMarchArg::WithLattice),
+        lighting_tiles: args.lighting_tiles,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

@@ -291,43 +291,45 @@ fn the_noise_table_follows_the_seed() {
 fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let cfg = |ray_lanes, noise_table, march, surface_with_lattice| SceneConfig {
+    let cfg = |ray_lanes, noise_table, march, (surface_with_lattice, lighting_tiles)| SceneConfig {
         tuning: Some(StageTuning {
             ray_lanes,
             noise_table,
             march,
             surface_with_lattice,
+            lighting_tiles,
         }),
         ..SceneConfig::new(g.settings.dims)
     };
     use OcclusionMarch::{Batches, BatchesSkippingBlocks, BlockExits};
-    let mut first = scene_at(&g, cfg(1, false, BlockExits, false));
+    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true)));
     let density = first.read_density(ctx()).unwrap().data;
     let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // 64 is more lanes than rays.
     let mut tuned = Vec::new();
-    for (lanes, table, march, with_lattice) in [
-        (1, true, BlockExits, false),
-        (1, false, BlockExits, true),
-        (2, false, BlockExits, false),
-        (3, true, BlockExits, true),
-        (4, true, BlockExits, false),
-        (8, false, BlockExits, true),
-        (64, true, BlockExits, false),
-        (1, false, Batches, false),
-        (3, false, Batches, true),
-        (8, true, Batches, false),
-        (8, true, Batches, true),
-        (64, false, Batches, true),
-        (1, false, BatchesSkippingBlocks, false),
-        (8, true, BatchesSkippingBlocks, true),
+    // (texels beside rock marched with the lattice, the lighting pass's tiles)
+    for (lanes, table, march, passes) in [
+        (1, true, BlockExits, (false, false)),
+        (1, false, BlockExits, (true, true)),
+        (2, false, BlockExits, (false, true)),
+        (3, true, BlockExits, (true, false)),
+        (4, true, BlockExits, (false, true)),
+        (8, false, BlockExits, (true, true)),
+        (64, true, BlockExits, (false, false)),
+        (1, false, Batches, (false, true)),
+        (3, false, Batches, (true, true)),
+        (8, true, Batches, (false, true)),
+        (8, true, Batches, (true, false)),
+        (64, false, Batches, (true, true)),
+        (1, false, BatchesSkippingBlocks, (false, true)),
+        (8, true, BatchesSkippingBlocks, (true, false)),
     ] {
-        let s = scene_at(&g, cfg(lanes, table, march, with_lattice));
+        let s = scene_at(&g, cfg(lanes, table, march, passes));
         let what = format!(
-            "{lanes} lanes a texel, noise table {table}, {march:?}, texels beside rock \
-             marched with the lattice {with_lattice}"
+            "{lanes} lanes a texel, noise table {table}, {march:?}, (texels beside rock marched \
+             with the lattice, lighting tiles) {passes:?}"
         );
         let d = s.read_density(ctx()).unwrap().data;
         let differ = d
@@ -365,7 +367,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, false, BlockExits, false),
+            cfg(lanes, false, BlockExits, (false, true)),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()
@@ -1117,6 +1119,7 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         ray_lanes: None,
         march: None,
         surface_with_lattice: None,
+        lighting_tiles: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();
     let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)

@@ -138,6 +138,9 @@ pub struct StageLine {
     /// Whether the texels beside rock marched in the occlusion stage's dispatch
     /// ([`crate::gpu::StageTuning::surface_with_lattice`]).
     pub surface_with_lattice: bool,
+    /// Whether the lighting pass read through workgroup tiles
+    /// ([`crate::gpu::StageTuning::lighting_tiles`]).
+    pub lighting_tiles: bool,
 }
 
 /// A render measurement.
@@ -310,6 +313,9 @@ pub struct Options {
     /// Where the texels beside rock march in the stage lines
     /// ([`crate::gpu::StageTuning::surface_with_lattice`]; `None`: the adapter's).
     pub surface_with_lattice: Option<bool>,
+    /// Whether the lighting pass reads through workgroup tiles in the stage lines
+    /// ([`crate::gpu::StageTuning::lighting_tiles`]; `None`: the adapter's).
+    pub lighting_tiles: Option<bool>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

@@ -36,7 +36,11 @@ pub fn rock_stages(
     let params = compiled.layout.fill(g, &lib.nodes, 0.0);
     let dims = g.settings.dims;
     let mut cfg = SceneConfig::new(dims);
-    if opts.ray_lanes.is_some() || opts.march.is_some() || opts.surface_with_lattice.is_some() {
+    if opts.ray_lanes.is_some()
+        || opts.march.is_some()
+        || opts.surface_with_lattice.is_some()
+        || opts.lighting_tiles.is_some()
+    {
         let adapters = cfg.tuning_on(ctx);
         cfg.tuning = Some(StageTuning {
             ray_lanes: opts.ray_lanes.unwrap_or(adapters.ray_lanes),
@@ -44,6 +48,7 @@ pub fn rock_stages(
             surface_with_lattice: opts
                 .surface_with_lattice
                 .unwrap_or(adapters.surface_with_lattice),
+            lighting_tiles: opts.lighting_tiles.unwrap_or(adapters.lighting_tiles),
             ..adapters
         });
     }
@@ -91,6 +96,7 @@ pub fn rock_stages(
         ray_lanes: scene.ray_lanes(),
         march: scene.march().name(),
         surface_with_lattice: scene.surface_with_lattice(),
+        lighting_tiles: scene.lighting_tiles(),
     };
     for (line, work, pick) in &stages {
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);

@@ -107,6 +107,16 @@ pub struct StageTuning {
     /// So GPUs march them with the lattice below [`SKIP_BLOCKS_FROM_SPACING`], where they also
     /// march in [`OcclusionMarch::Batches`]. A CPU adapter gains nothing from the overlap.
     pub surface_with_lattice: bool,
+    /// Whether the lighting pass first loads the density and lattice texels its workgroup
+    /// reads into workgroup memory (tiles, a load or two a thread) rather than each texel
+    /// loading its 7 densities and 1 to 8 lattice texels from the textures. On llvmpipe each
+    /// texture load is costly and the tiles halved the pass; a card's texture cache does the
+    /// tiles' work without their barrier: without them the rebuild on an H200 went from 0.473
+    /// to 0.465 ms at 96 x 256 x 96, 0.719 to 0.704 at 160^3, 2.06 to 2.00 at 256^3 and 12.95
+    /// to 12.33 ms at 512^3 (three runs each, taking turns). A choice of the lighting pipeline
+    /// (a constant of its source: as a choice at run time, the tiles' memory still declared,
+    /// it was slower than either), so a scene's siblings follow the scene's.
+    pub lighting_tiles: bool,
 }
 
 /// Values of `VolumeConfig::march_surface` (`SURFACE_*` in shaders/shared/surface_texel.wgsl):
@@ -177,9 +187,10 @@ impl OcclusionMarch {
     }
 }
 
-/// The import that names the occlusion stages' march and whether the occlusion stage marches
-/// the texels beside rock: its file holds the defaults (block exits, and not), and the fixed
-/// pipelines resolve the stages with the tuning's in its place.
+/// The import that names the occlusion stages' march, whether the occlusion stage marches the
+/// texels beside rock and whether the lighting pass reads through tiles: its file holds the
+/// defaults (block exits, not, and tiles), and the fixed pipelines resolve the stages with the
+/// tuning's in its place.
 pub const MARCH_KIND_IMPORT: &str = "shared/march_kind";
 
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
@@ -199,6 +210,7 @@ impl StageTuning {
                 noise_table: false,
                 march: OcclusionMarch::BlockExits,
                 surface_with_lattice: false,
+                lighting_tiles: true,
             }
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
@@ -211,6 +223,7 @@ impl StageTuning {
                     OcclusionMarch::BatchesSkippingBlocks
                 },
                 surface_with_lattice: close,
+                lighting_tiles: false,
             }
         }
     }
@@ -434,6 +447,8 @@ pub struct FixedPipelines {
     /// Whether `occlusion` marches the texels beside rock too
     /// ([`StageTuning::surface_with_lattice`]).
     pub surface_with_lattice: bool,
+    /// Whether `lighting` reads through workgroup tiles ([`StageTuning::lighting_tiles`]).
+    pub lighting_tiles: bool,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
@@ -572,6 +587,7 @@ impl FixedPipelines {
         l: &Layouts,
         march: OcclusionMarch,
         surface_with_lattice: bool,
+        lighting_tiles: bool,
     ) -> Result<Self, GpuError> {
         let outputs = volume_imports(ctx, lib)?;
         // Constants of the source, so that compilers drop the other marches (as an override
@@ -579,7 +595,8 @@ impl FixedPipelines {
         // stage's march of the texels beside rock where it has none (with it, its march of
         // the lattice alone took 2% longer on an H200).
         let kind = format!(
-            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n",
+            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n\
+             const LIGHTING_TILES: bool = {lighting_tiles};\n",
             march.shader_value()
         );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
@@ -613,6 +630,7 @@ impl FixedPipelines {
             )?,
             march,
             surface_with_lattice,
+            lighting_tiles,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",

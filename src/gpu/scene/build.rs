@@ -621,6 +621,7 @@ impl Shared {
             &layouts,
             tuning.march,
             tuning.surface_with_lattice,
+            tuning.lighting_tiles,
         )?;
         let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table)?;
         let graph = Arc::new(graph);

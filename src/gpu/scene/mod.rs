@@ -571,6 +571,12 @@ impl Scene {
         self.fixed.surface_with_lattice
     }
 
+    /// Whether the lighting pass reads through workgroup tiles
+    /// ([`StageTuning::lighting_tiles`]): the pipelines'.
+    pub fn lighting_tiles(&self) -> bool {
+        self.fixed.lighting_tiles
+    }
+
     /// How the occlusion rays take their samples ([`StageTuning::march`]): the pipelines'.
     pub fn march(&self) -> super::OcclusionMarch {
         self.fixed.march
