@@ -3,10 +3,11 @@
 // xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock marches its own
 // rays (shared/surface_texel): here with SURFACE_IN_LIGHTING, before this pass, in the
 // occlusion stage's dispatch, with SURFACE_WITH_LATTICE (this pass then leaves the texel as
-// that stored it). Any other takes its occlusion from the occlusion lattice (shaders/occlusion.wgsl, run just before over the same
-// slices, every texel of it marched or filled in from the coarse lattice): a lattice texel its
-// own value, the others the mean of their 2, 4 or 8 lattice neighbours that are air
-// (trilinear at the midpoints); rock texels get 0.
+// that stored it). Any other takes its occlusion from the occlusion lattice
+// (shaders/occlusion.wgsl, run just before over the same slices, every texel of it marched or
+// filled in from the coarse lattice): a lattice texel its own value, the others the mean of
+// their 2, 4 or 8 lattice neighbours that are air (trilinear at the midpoints); rock texels
+// get 0.
 // With LIGHTING_TILES (CPU adapters) a workgroup first loads the density and lattice texels its
 // texels read into workgroup memory, a load or two per thread, where each texel would otherwise
 // load 7 to 15: texture loads are what the pass spends its time on there. A GPU's texture
@@ -55,23 +56,28 @@ fn load_tiles(origin: vec3<i32>, local: u32) {
             i32((t / DENSITY_TILE_X) % DENSITY_TILE_Y),
             i32(t / (DENSITY_TILE_X * DENSITY_TILE_Y)),
         );
-        density_tile[t] = load_window(density_tex, origin - vec3<i32>(1) + o, cfg.dims, cfg.window_first);
+        density_tile[t] = window_density(origin - vec3<i32>(1) + o);
     }
-    let lattice = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
     for (var t = local; t < LATTICE_TILE; t += VOLUME_WORKGROUP_THREADS) {
         let x = lattice_index(origin.x) + i32(t % LATTICE_TILE_X);
         let slice = origin.y - 1 + i32((t / LATTICE_TILE_X) % LATTICE_TILE_Y);
         let z = lattice_index(origin.z) + i32(t / (LATTICE_TILE_X * LATTICE_TILE_Y));
-        let at = vec3<i32>(min(x, lattice.x), i32(wrap_row(slice, cfg.dims.y)), min(z, lattice.z));
-        lattice_tile[t] = textureLoad(occlusion_tex, at, 0).x;
+        lattice_tile[t] = load_lattice(x, slice, z);
     }
+}
+
+// The lattice texel of lattice indices x and z (clamped to the lattice) at world slice `slice`.
+fn load_lattice(x: i32, slice: i32, z: i32) -> f32 {
+    let last = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
+    let at = vec3<i32>(min(x, last.x), i32(wrap_row(slice, cfg.dims.y)), min(z, last.z));
+    return textureLoad(occlusion_tex, at, 0).x;
 }
 
 // The density at texel c of the workgroup at `origin` or a face neighbour of one of its texels:
 // from the tile, or without tiles (LIGHTING_TILES, shared/march_kind) from the texture.
 fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
     if !LIGHTING_TILES {
-        return load_window(density_tex, c, cfg.dims, cfg.window_first);
+        return window_density(c);
     }
     let t = vec3<u32>(c - origin + vec3<i32>(1));
     return density_tile[(t.z * DENSITY_TILE_Y + t.y) * DENSITY_TILE_X + t.x];
@@ -81,9 +87,7 @@ fn tile_density(origin: vec3<i32>, c: vec3<i32>) -> f32 {
 // `origin` interpolates.
 fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
     if !LIGHTING_TILES {
-        let lattice = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
-        let at = vec3<i32>(min(lattice_index(q.x), lattice.x), i32(wrap_row(q.y, cfg.dims.y)), min(lattice_index(q.z), lattice.z));
-        return textureLoad(occlusion_tex, at, 0).x;
+        return load_lattice(lattice_index(q.x), q.y, lattice_index(q.z));
     }
     let t = vec3<u32>(
         u32(lattice_index(q.x) - lattice_index(origin.x)),
@@ -93,8 +97,12 @@ fn tile_lattice(origin: vec3<i32>, q: vec3<i32>) -> f32 {
     return lattice_tile[(t.z * LATTICE_TILE_Y + t.y) * LATTICE_TILE_X + t.x];
 }
 
-// The densities of the 6 face neighbours of texel c, from the workgroup's tile.
+// The densities of the 6 face neighbours of texel c, from the workgroup's tile (or without
+// tiles from the texture).
 fn face_neighbours(origin: vec3<i32>, c: vec3<i32>) -> FaceNeighbours {
+    if !LIGHTING_TILES {
+        return window_face_neighbours(c);
+    }
     let dx = vec3<i32>(1, 0, 0);
     let dy = vec3<i32>(0, 1, 0);
     let dz = vec3<i32>(0, 0, 1);

@@ -98,23 +98,6 @@ fn list_lattice_texel(group: vec3<u32>, local: u32) {
     }
 }
 
-// The densities of the 6 face neighbours of texel c, from the density texture (clamped as
-// the lighting pass's tile is, so the same values).
-fn face_neighbours(c: vec3<i32>) -> FaceNeighbours {
-    let dx = vec3<i32>(1, 0, 0);
-    let dy = vec3<i32>(0, 1, 0);
-    let dz = vec3<i32>(0, 0, 1);
-    return FaceNeighbours(
-        vec3<f32>(window_density(c - dx), window_density(c - dy), window_density(c - dz)),
-        vec3<f32>(window_density(c + dx), window_density(c + dy), window_density(c + dz)),
-    );
-}
-
-// The density at texel c (x, world slice, z), clamped as `load_window` clamps.
-fn window_density(c: vec3<i32>) -> f32 {
-    return load_window(density_tex, c, cfg.dims, cfg.window_first);
-}
-
 // Lists thread `local`'s texel of workgroup `group` of a dispatch over the lighting slices if
 // it is an air texel beside rock that marches itself (shared/surface_texel).
 fn list_surface_texel(group: vec3<u32>, local: u32) {
@@ -122,7 +105,7 @@ fn list_surface_texel(group: vec3<u32>, local: u32) {
     if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
         let c = lighting_texel(id);
         let d = window_density(c);
-        if d <= 0.0 && marches_itself(c, d, face_neighbours(c)) {
+        if d <= 0.0 && marches_itself(c, d, window_face_neighbours(c)) {
             march_list_add(local);
         }
     }
@@ -161,7 +144,7 @@ fn main(
             if on_lattice {
                 store_lattice(c, occlusion);
             } else {
-                store_texel(texel, c, face_neighbours(c), occlusion);
+                store_texel(texel, c, window_face_neighbours(c), occlusion);
             }
         }
     }

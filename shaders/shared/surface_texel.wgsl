@@ -6,7 +6,7 @@
 // (shaders/lighting.wgsl), or by the occlusion stage (shaders/occlusion.wgsl) in the dispatch
 // that marches the lattice, so that a GPU has both marches in flight at once. Also what the
 // lighting volume stores at a texel. The importing stage declares `cfg: VolumeConfig` and what
-// shared/occlusion_march needs.
+// shared/occlusion_march needs (`density_tex` among it).
 
 //#import shared/volume
 //#import shared/lighting_out
@@ -22,6 +22,22 @@ const SURFACE_WITH_LATTICE: u32 = 2u;
 struct FaceNeighbours {
     lo: vec3<f32>,
     hi: vec3<f32>,
+}
+
+// The density at texel c (x, world slice, z), clamped as `load_window` clamps.
+fn window_density(c: vec3<i32>) -> f32 {
+    return load_window(density_tex, c, cfg.dims, cfg.window_first);
+}
+
+// The densities of the 6 face neighbours of texel c, from the density texture.
+fn window_face_neighbours(c: vec3<i32>) -> FaceNeighbours {
+    let dx = vec3<i32>(1, 0, 0);
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    return FaceNeighbours(
+        vec3<f32>(window_density(c - dx), window_density(c - dy), window_density(c - dz)),
+        vec3<f32>(window_density(c + dx), window_density(c + dy), window_density(c + dz)),
+    );
 }
 
 // Whether one of the face neighbours is rock.

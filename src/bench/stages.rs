@@ -36,22 +36,17 @@ pub fn rock_stages(
     let params = compiled.layout.fill(g, &lib.nodes, 0.0);
     let dims = g.settings.dims;
     let mut cfg = SceneConfig::new(dims);
-    if opts.ray_lanes.is_some()
-        || opts.march.is_some()
-        || opts.surface_with_lattice.is_some()
-        || opts.lighting_tiles.is_some()
-    {
-        let adapters = cfg.tuning_on(ctx);
-        cfg.tuning = Some(StageTuning {
-            ray_lanes: opts.ray_lanes.unwrap_or(adapters.ray_lanes),
-            march: opts.march.unwrap_or(adapters.march),
-            surface_with_lattice: opts
-                .surface_with_lattice
-                .unwrap_or(adapters.surface_with_lattice),
-            lighting_tiles: opts.lighting_tiles.unwrap_or(adapters.lighting_tiles),
-            ..adapters
-        });
-    }
+    // The adapter's tuning, with what the options say in its place.
+    let adapters = cfg.tuning_on(ctx);
+    cfg.tuning = Some(StageTuning {
+        ray_lanes: opts.ray_lanes.unwrap_or(adapters.ray_lanes),
+        march: opts.march.unwrap_or(adapters.march),
+        surface_with_lattice: opts
+            .surface_with_lattice
+            .unwrap_or(adapters.surface_with_lattice),
+        lighting_tiles: opts.lighting_tiles.unwrap_or(adapters.lighting_tiles),
+        ..adapters
+    });
     let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
     scene.quality = opts.quality;
     let triangles = scene.mesh_stats(ctx)?.triangles();

@@ -95,7 +95,7 @@ pub struct StageTuning {
     /// lighting pass ([`SURFACE_IN_LIGHTING`]). Where a volume is small each march alone leaves
     /// a card waiting on its samples (too few threads to hide their latency), and together
     /// they overlap; where it is large the card is busy either way and the occlusion stage's
-    /// own test of every texel near rock (the lighting pass has them in its tiles) costs more.
+    /// own test of every texel near rock (which the lighting pass makes anyway) costs more.
     /// Rebuild on an H100, `@cascades`, with / without (the same volumes):
     ///
     /// | | 96 x 256 x 96 | 128^3 | 160^3 | 192^3 | 256^3 | 384^3 | 512^3 |
@@ -579,21 +579,25 @@ pub(super) fn reference_occlusion_pipeline(
 }
 
 impl FixedPipelines {
-    /// The pipelines, the occlusion and lighting stages marching their rays by `march`, the
-    /// occlusion stage marching the texels beside rock too if `surface_with_lattice`.
+    /// The pipelines, their occlusion and lighting stages as `tuning` has them (its march, where
+    /// the texels beside rock march, the lighting pass's tiles).
     pub fn new(
         ctx: &GpuContext,
         lib: &ShaderLibrary,
         l: &Layouts,
-        march: OcclusionMarch,
-        surface_with_lattice: bool,
-        lighting_tiles: bool,
+        tuning: &StageTuning,
     ) -> Result<Self, GpuError> {
+        let StageTuning {
+            march,
+            surface_with_lattice,
+            lighting_tiles,
+            ..
+        } = *tuning;
         let outputs = volume_imports(ctx, lib)?;
         // Constants of the source, so that compilers drop the other marches (as an override
-        // constant it left llvmpipe's block exits at twice their time), and the occlusion
-        // stage's march of the texels beside rock where it has none (with it, its march of
-        // the lattice alone took 2% longer on an H200).
+        // constant it left llvmpipe's block exits at twice their time), the occlusion stage's
+        // march of the texels beside rock where it has none (compiled in but not run, it took
+        // the lighting stage at 512^3 from 8.05 to 8.12 ms on an H200) and the tiles' code.
         let kind = format!(
             "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n\
              const LIGHTING_TILES: bool = {lighting_tiles};\n",

@@ -615,14 +615,7 @@ impl Shared {
         tuning: StageTuning,
     ) -> Result<Self, GpuError> {
         let layouts = Layouts::new(ctx);
-        let fixed = FixedPipelines::new(
-            ctx,
-            lib,
-            &layouts,
-            tuning.march,
-            tuning.surface_with_lattice,
-            tuning.lighting_tiles,
-        )?;
+        let fixed = FixedPipelines::new(ctx, lib, &layouts, &tuning)?;
         let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table)?;
         let graph = Arc::new(graph);
         let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;

@@ -380,8 +380,8 @@ pub struct Scene {
     /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]). The
     /// tuning's other parts are the pipelines': the noise table the graph's
     /// ([`GraphPipelines::noise_table`], chosen when the scene is built and kept by every
-    /// rebuild of them), the march and where the texels beside rock march the fixed ones'
-    /// ([`FixedPipelines::march`], [`FixedPipelines::surface_with_lattice`]).
+    /// rebuild of them), the march, where the texels beside rock march and the lighting pass's
+    /// tiles the fixed ones' ([`FixedPipelines::new`]).
     ray_lanes: u32,
 }
 
