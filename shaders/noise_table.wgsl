@@ -4,14 +4,15 @@
 // one it was last filled under (src/gpu/scene/encode.rs).
 
 //#import shared/noise_hash
+//#import shared/graph_params
 
-struct Seed {
-    slots: array<vec4<f32>>,
+// The graph's parameter buffer, as far as this stage reads it: slot 0 holds the seed (the
+// pipeline is built with each graph's pipelines, its params bound as theirs are).
+struct GraphParams {
+    slots: array<vec4<f32>, 1>,
 }
 
 @group(0) @binding(0) var<storage, read_write> noise_table: array<f32>;
-// The graph's parameter buffer: slot 0 holds the seed.
-@group(1) @binding(0) var<storage, read> graph_params: Seed;
 
 @compute @workgroup_size(64)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {

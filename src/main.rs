@@ -452,6 +452,11 @@ struct BenchArgs {
     /// the adapter's): the same volumes, other times.
     #[arg(long)]
     lighting_tiles: Option<bool>,
+    /// Whether the graph's stages read its params from a uniform buffer where they fit, in the
+    /// stage lines (default: the adapter's, yes; `false`: a storage buffer always): the same
+    /// volumes, other times.
+    #[arg(long)]
+    uniform_params: Option<bool>,
 }
 
 /// `--surface-march`, mapped to [`cascades::gpu::StageTuning::surface_with_lattice`].
@@ -909,6 +914,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
             .surface_march
             .map(|m| m == SurfaceMarchArg::WithLattice),
         lighting_tiles: args.lighting_tiles,
+        uniform_params: args.uniform_params,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

@@ -141,6 +141,9 @@ pub struct StageLine {
     /// Whether the lighting pass read through workgroup tiles
     /// ([`crate::gpu::StageTuning::lighting_tiles`]).
     pub lighting_tiles: bool,
+    /// How the graph's stages bound the parameter buffer, `uniform` or `storage`
+    /// ([`crate::gpu::StageTuning::uniform_params`]).
+    pub params_binding: &'static str,
 }
 
 /// A render measurement.
@@ -316,6 +319,9 @@ pub struct Options {
     /// Whether the lighting pass reads through workgroup tiles in the stage lines
     /// ([`crate::gpu::StageTuning::lighting_tiles`]; `None`: the adapter's).
     pub lighting_tiles: Option<bool>,
+    /// Whether the graph's stages read the params as a uniform where they fit, in the stage
+    /// lines ([`crate::gpu::StageTuning::uniform_params`]; `None`: the adapter's).
+    pub uniform_params: Option<bool>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

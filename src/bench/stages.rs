@@ -45,6 +45,7 @@ pub fn rock_stages(
             .surface_with_lattice
             .unwrap_or(adapters.surface_with_lattice),
         lighting_tiles: opts.lighting_tiles.unwrap_or(adapters.lighting_tiles),
+        uniform_params: opts.uniform_params.unwrap_or(adapters.uniform_params),
         ..adapters
     });
     let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
@@ -92,6 +93,7 @@ pub fn rock_stages(
         march: scene.march().name(),
         surface_with_lattice: scene.surface_with_lattice(),
         lighting_tiles: scene.lighting_tiles(),
+        params_binding: scene.params_binding_name(),
     };
     for (line, work, pick) in &stages {
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);

@@ -21,10 +21,55 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::ops::Range;
 
-/// Bind group and binding of the `graph_params` storage buffer in every stage and export.
+/// Bind group and binding of the `graph_params` buffer in every stage and export (declared in
+/// shaders/shared/graph_params.wgsl and its uniform twin).
 pub const PARAMS_GROUP: u32 = 1;
 /// See [`PARAMS_GROUP`].
 pub const PARAMS_BINDING: u32 = 0;
+/// The import that declares `graph_params` (a storage buffer; see [`ParamsBinding`]).
+pub const PARAMS_IMPORT: &str = "shared/graph_params";
+
+/// How a stage binds the graph's parameter buffer. Exported shaders always read it as
+/// storage, which holds any graph; the app's own stages read it as a uniform where the graph's
+/// slots fit in the adapter's uniform binding (`GpuContext::params_binding`): on llvmpipe each
+/// storage read is a load per lane with its bounds test, and a uniform's one load for all of
+/// them took the density of graphs/cascades.ron from 570-590 ms to 97-158 ms.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ParamsBinding {
+    /// `var<uniform>` (shaders/shared/graph_params_uniform.wgsl).
+    Uniform,
+    /// `var<storage, read>` (shaders/shared/graph_params.wgsl).
+    Storage,
+}
+
+impl ParamsBinding {
+    /// The binding of a graph of `slots` slots where a uniform binding holds at most
+    /// `max_uniform_bytes`.
+    pub fn for_slots(slots: u32, max_uniform_bytes: u64) -> Self {
+        if u64::from(slots.max(1)) * 16 <= max_uniform_bytes {
+            ParamsBinding::Uniform
+        } else {
+            ParamsBinding::Storage
+        }
+    }
+
+    /// Its name in bench lines.
+    pub fn name(self) -> &'static str {
+        match self {
+            ParamsBinding::Uniform => "uniform",
+            ParamsBinding::Storage => "storage",
+        }
+    }
+
+    /// The `//#import` substitutes (import, library file) that make a stage read the params
+    /// this way, for [`CompiledGraph::stage_with`].
+    pub fn substitutes(self) -> &'static [(&'static str, &'static str)] {
+        match self {
+            ParamsBinding::Uniform => &[(PARAMS_IMPORT, "shared/graph_params_uniform")],
+            ParamsBinding::Storage => &[],
+        }
+    }
+}
 /// Most parameter slots one graph may use (1 MiB of `vec4<f32>`, well inside the smallest
 /// storage-buffer binding any adapter offers: a graph that uses its subgraphs many times has
 /// many params, each use its own).
@@ -511,7 +556,9 @@ pub fn compile_with(
         .map(|d| d.id.as_str())
         .collect();
     kinds.extend(subs.kinds.iter().map(String::as_str));
-    let mut imports: BTreeSet<String> = BTreeSet::from(["shared/types".to_owned()]);
+    // The buffer `GraphParams` is read from (see [`ParamsBinding`]).
+    let mut imports: BTreeSet<String> =
+        BTreeSet::from(["shared/types".to_owned(), PARAMS_IMPORT.to_owned()]);
     for k in &kinds {
         let def = reg.get(k).expect("validated");
         imports.extend(def.imports.iter().map(|i| format!("shared/{i}")));
@@ -540,10 +587,6 @@ pub fn compile_with(
         w.code,
         "\nstruct GraphParams {{\n    slots: array<vec4<f32>, {}>,\n}}\n",
         layout.slot_count
-    );
-    let _ = writeln!(
-        w.code,
-        "@group({PARAMS_GROUP}) @binding({PARAMS_BINDING}) var<storage, read> graph_params: GraphParams;\n"
     );
 
     for k in &kinds {
@@ -972,5 +1015,52 @@ fn with_line(source: &str, offset: Option<usize>, message: &str) -> String {
             format!("{message} (at `{line}`)")
         }
         _ => message.to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ParamsBinding;
+
+    #[test]
+    fn params_are_a_uniform_up_to_the_binding_size_and_storage_beyond() {
+        let kib64 = 64 << 10;
+        assert_eq!(ParamsBinding::for_slots(0, kib64), ParamsBinding::Uniform);
+        assert_eq!(
+            ParamsBinding::for_slots(4096, kib64),
+            ParamsBinding::Uniform
+        );
+        assert_eq!(
+            ParamsBinding::for_slots(4097, kib64),
+            ParamsBinding::Storage
+        );
+        assert_eq!(
+            ParamsBinding::for_slots(1024, 16 << 10),
+            ParamsBinding::Uniform
+        );
+        assert_eq!(
+            ParamsBinding::for_slots(1025, 16 << 10),
+            ParamsBinding::Storage
+        );
+        assert_eq!(
+            ParamsBinding::for_slots(super::MAX_SLOTS, u64::MAX),
+            ParamsBinding::Uniform
+        );
+        assert!(ParamsBinding::Storage.substitutes().is_empty());
+        // Both declarations bind where the layouts and exports say.
+        let lib = super::ShaderLibrary::embedded();
+        let at = format!(
+            "@group({}) @binding({}) var<",
+            super::PARAMS_GROUP,
+            super::PARAMS_BINDING
+        );
+        for file in [super::PARAMS_IMPORT, "shared/graph_params_uniform"] {
+            let text = lib.get(file).expect(file);
+            assert!(text.contains(&at), "{file} does not bind at `{at}`");
+        }
+        assert_eq!(
+            ParamsBinding::Uniform.substitutes(),
+            &[(super::PARAMS_IMPORT, "shared/graph_params_uniform")]
+        );
     }
 }

@@ -41,6 +41,21 @@ pub(super) fn storage(read_only: bool, visibility: wgpu::ShaderStages) -> Slot {
     )
 }
 
+/// A graph's parameter buffer bound as `binding` (read-only), and the usage its buffer needs.
+pub(super) fn params(
+    binding: crate::compile::ParamsBinding,
+    visibility: wgpu::ShaderStages,
+) -> (Slot, wgpu::BufferUsages) {
+    match binding {
+        crate::compile::ParamsBinding::Uniform => {
+            (uniform(visibility), wgpu::BufferUsages::UNIFORM)
+        }
+        crate::compile::ParamsBinding::Storage => {
+            (storage(true, visibility), wgpu::BufferUsages::STORAGE)
+        }
+    }
+}
+
 /// A sampled float texture.
 pub(super) fn texture(
     dimension: wgpu::TextureViewDimension,

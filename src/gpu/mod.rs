@@ -291,6 +291,13 @@ impl GpuContext {
         self.info.device_type == wgpu::DeviceType::Cpu
     }
 
+    /// How this device's stages bind the parameter buffer of a graph of `slots` slots: as a
+    /// uniform where it fits in the device's uniform binding.
+    pub fn params_binding(&self, slots: u32) -> crate::compile::ParamsBinding {
+        let max = self.device.limits().max_uniform_buffer_binding_size;
+        crate::compile::ParamsBinding::for_slots(slots, max)
+    }
+
     /// "name (backend, driver)".
     pub fn adapter_name(&self) -> String {
         adapter_label(&self.info)

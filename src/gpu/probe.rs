@@ -84,14 +84,18 @@ impl ProbeJob {
                 message: "the graph was compiled without probes".into(),
             });
         }
-        let source = self.compiled.stage(&self.lib, "probe")?;
+        let binding = ctx.params_binding(self.compiled.layout.slot_count);
+        let source = self
+            .compiled
+            .stage_with(&self.lib, "probe", binding.substitutes())?;
         let compute = wgpu::ShaderStages::COMPUTE;
         let grid_layout = bind::layout(
             ctx,
             "probe grid",
             &[bind::uniform(compute), bind::storage(false, compute)],
         );
-        let params_layout = bind::layout(ctx, "probe params", &[bind::storage(true, compute)]);
+        let (params_slot, params_usage) = bind::params(binding, compute);
+        let params_layout = bind::layout(ctx, "probe params", &[params_slot]);
         let pipeline = super::stages::compute_pipeline(
             ctx,
             "probe",
@@ -118,7 +122,7 @@ impl ProbeJob {
         let out = buffer("probe values", out_bytes, U::STORAGE | U::COPY_SRC);
         let staging = buffer("probe read-back", out_bytes, U::MAP_READ | U::COPY_DST);
         let slots = u64::from(self.compiled.layout.slot_count.max(1));
-        let params = buffer("probe params", slots * 16, U::STORAGE | U::COPY_DST);
+        let params = buffer("probe params", slots * 16, params_usage | U::COPY_DST);
         let grid_bg = bind::group(
             ctx,
             "probe grid",

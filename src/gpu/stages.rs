@@ -4,7 +4,7 @@
 
 use super::{bind, volume_staging, GpuContext, GpuError, Quality};
 use crate::compile::shaders::{ShaderError, ShaderLibrary};
-use crate::compile::{CompiledGraph, PARAMS_BINDING, PARAMS_GROUP};
+use crate::compile::{CompiledGraph, ParamsBinding, PARAMS_BINDING, PARAMS_GROUP};
 
 /// Mirror of `VolumeConfig` in shaders/shared/volume.wgsl.
 #[repr(C)]
@@ -117,6 +117,23 @@ pub struct StageTuning {
     /// (a constant of its source: as a choice at run time, the tiles' memory still declared,
     /// it was slower than either), so a scene's siblings follow the scene's.
     pub lighting_tiles: bool,
+    /// Whether the graph's stages read its parameter buffer as a uniform where the graph's
+    /// slots fit in one (`GpuContext::params_binding`) rather than always as storage
+    /// ([`ParamsBinding`]): the same values. On llvmpipe a uniform's read is one load for all
+    /// lanes, a storage read a load per lane with its bounds test (the density of
+    /// `cascades.ron` at 96 x 256 x 96 took 97-158 ms instead of 570-590 ms). A choice of the
+    /// graph's pipelines, so a scene's siblings follow the scene's.
+    pub uniform_params: bool,
+}
+
+/// How a scene tuned by `uniform_params` ([`StageTuning::uniform_params`]) binds the
+/// parameter buffer of a graph of `slots` slots.
+pub fn params_binding(ctx: &GpuContext, uniform_params: bool, slots: u32) -> ParamsBinding {
+    if uniform_params {
+        ctx.params_binding(slots)
+    } else {
+        ParamsBinding::Storage
+    }
 }
 
 /// Values of `VolumeConfig::march_surface` (`SURFACE_*` in shaders/shared/surface_texel.wgsl):
@@ -211,6 +228,7 @@ impl StageTuning {
                 march: OcclusionMarch::BlockExits,
                 surface_with_lattice: false,
                 lighting_tiles: true,
+                uniform_params: true,
             }
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
@@ -224,6 +242,7 @@ impl StageTuning {
                 },
                 surface_with_lattice: close,
                 lighting_tiles: false,
+                uniform_params: true,
             }
         }
     }
@@ -283,7 +302,10 @@ fn volume_out(
 /// The layouts every pipeline is built against (made once per device).
 #[derive(Clone)]
 pub struct Layouts {
-    pub params: wgpu::BindGroupLayout,
+    /// Group 1 of the graph's stages: its parameter buffer as a uniform and as storage (see
+    /// [`Layouts::params`]).
+    params_uniform: wgpu::BindGroupLayout,
+    params_storage: wgpu::BindGroupLayout,
     pub density: wgpu::BindGroupLayout,
     /// The density stage's noise table, written (shaders/noise_table.wgsl).
     pub noise_table: wgpu::BindGroupLayout,
@@ -303,11 +325,12 @@ pub struct Layouts {
 impl Layouts {
     /// Builds every layout on `ctx`'s device.
     pub fn new(ctx: &GpuContext) -> Self {
-        use bind::{storage, uniform, uniform_dynamic, volume};
+        use bind::{params, storage, uniform, uniform_dynamic, volume};
         // Every group of every stage numbers its bindings from 0.
         const _: () = assert!(PARAMS_BINDING == 0);
         let compute = wgpu::ShaderStages::COMPUTE;
         let fragment = wgpu::ShaderStages::FRAGMENT;
+        let graph = compute | fragment;
         let array = wgpu::TextureViewDimension::D2Array;
         let d3 = wgpu::TextureViewDimension::D3;
         let filtering = wgpu::SamplerBindingType::Filtering;
@@ -319,9 +342,10 @@ impl Layouts {
         let layout = |label: &str, slots: &[bind::Slot]| bind::layout(ctx, label, slots);
         let write = wgpu::StorageTextureAccess::WriteOnly;
         Layouts {
-            // A storage buffer rather than a uniform one: a graph may need more than the
-            // 64 KiB of a uniform (its subgraphs used many times, each use its own params).
-            params: layout("graph params", &[storage(true, compute | fragment)]),
+            params_uniform: layout("graph params", &[params(ParamsBinding::Uniform, graph).0]),
+            // A graph may need more than a uniform holds (its subgraphs used many times,
+            // each use its own params).
+            params_storage: layout("graph params", &[params(ParamsBinding::Storage, graph).0]),
             density: layout(
                 "density",
                 &[
@@ -391,6 +415,14 @@ impl Layouts {
             ),
         }
     }
+
+    /// The layout of a graph's parameter buffer bound as `binding`.
+    pub fn params(&self, binding: ParamsBinding) -> &wgpu::BindGroupLayout {
+        match binding {
+            ParamsBinding::Uniform => &self.params_uniform,
+            ParamsBinding::Storage => &self.params_storage,
+        }
+    }
 }
 
 /// The shader module of `source` and a pipeline layout of `layouts`, both named `label`.
@@ -438,8 +470,6 @@ pub(super) fn compute_pipeline(
 /// The graph-independent pipelines.
 #[derive(Clone)]
 pub struct FixedPipelines {
-    /// Fills the density stage's noise table (shaders/noise_table.wgsl).
-    pub noise_table: wgpu::ComputePipeline,
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
     /// How `occlusion` and `lighting` march their rays ([`StageTuning::march`]).
@@ -461,9 +491,12 @@ pub struct FixedPipelines {
 /// rock renderer. A failed build leaves the previous set in use.
 pub struct GraphPipelines {
     pub density: wgpu::ComputePipeline,
-    /// Whether `density` reads the noise table ([`StageTuning::noise_table`]), which must
-    /// then be filled before it runs.
-    pub noise_table: bool,
+    /// Where `density` reads the noise table ([`StageTuning::noise_table`]): the pass that
+    /// fills it (shaders/noise_table.wgsl), which must run before `density` does.
+    pub noise_table: Option<wgpu::ComputePipeline>,
+    /// How the compute stages among these pipelines bind the parameter buffer (group 1; the
+    /// rock renderer binds it as storage, see `rock_pipeline`).
+    pub params: ParamsBinding,
     /// The rock renderer at low and medium quality.
     rock: wgpu::RenderPipeline,
     /// At high quality, with displacement mapping compiled in (`DISPLACEMENT` in
@@ -484,6 +517,10 @@ pub(super) const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBu
     attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Uint32],
 };
 
+/// The rock renderer. It reads the params as storage whatever the compute stages do: on
+/// llvmpipe its pictures from a uniform differed from those from storage by up to 22 of 255
+/// at most of the rock's pixels (its own rounding, the values being the same), and took no less
+/// time.
 fn rock_pipeline(
     ctx: &GpuContext,
     l: &Layouts,
@@ -497,7 +534,7 @@ fn rock_pipeline(
         source,
         &[
             Some(&l.frame),
-            Some(&l.params),
+            Some(l.params(ParamsBinding::Storage)),
             Some(&l.wetness),
             Some(&l.rock_textures),
         ],
@@ -526,11 +563,19 @@ fn volume_imports<'a>(
     ctx: &GpuContext,
     lib: &'a ShaderLibrary,
 ) -> Result<Vec<(&'static str, &'a str)>, GpuError> {
-    volume_substitutes(ctx)
-        .into_iter()
-        .map(|(import, file)| {
+    substitute_texts(lib, &volume_substitutes(ctx))
+}
+
+/// Substitutes (import, library file) with the files' text, as `resolve` takes them.
+fn substitute_texts<'a>(
+    lib: &'a ShaderLibrary,
+    substitutes: &[(&'static str, &'static str)],
+) -> Result<Vec<(&'static str, &'a str)>, GpuError> {
+    substitutes
+        .iter()
+        .map(|&(import, file)| {
             let text = lib.get(file).ok_or_else(|| ShaderError::UnknownImport {
-                file: "(volume stages)".into(),
+                file: "(stages)".into(),
                 line: 0,
                 name: file.into(),
             })?;
@@ -604,20 +649,12 @@ impl FixedPipelines {
             march.shader_value()
         );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
-        let noise_table = lib.resolve("noise_table", &[])?;
         let rock_blocks = lib.resolve("rock_blocks", &[])?;
         let occlusion = lib.resolve("occlusion", &marching)?;
         let lighting = lib.resolve("lighting", &marching)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
-            noise_table: compute_pipeline(
-                ctx,
-                "noise table",
-                &noise_table,
-                &[Some(&l.noise_table), Some(&l.params)],
-                "main",
-            )?,
             rock_blocks: compute_pipeline(
                 ctx,
                 "rock blocks",
@@ -673,24 +710,41 @@ impl GraphPipelines {
         l: &Layouts,
         compiled: &CompiledGraph,
         noise_table: bool,
+        params: ParamsBinding,
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
         let mut subs = volume_substitutes(ctx);
+        subs.extend_from_slice(params.substitutes());
         if noise_table {
             subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
         }
         let density = compiled.stage_with(lib, "density", &subs)?;
         let rock_source =
             compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
+        let params_layout = l.params(params);
+        let noise_table = noise_table
+            .then(|| {
+                let imports = substitute_texts(lib, params.substitutes())?;
+                let source = lib.resolve("noise_table", &imports)?;
+                compute_pipeline(
+                    ctx,
+                    "noise table",
+                    &source,
+                    &[Some(&l.noise_table), Some(params_layout)],
+                    "main",
+                )
+            })
+            .transpose()?;
         Ok(GraphPipelines {
             density: compute_pipeline(
                 ctx,
                 "density",
                 &density,
-                &[Some(&l.density), Some(&l.params)],
+                &[Some(&l.density), Some(params_layout)],
                 "main",
             )?,
             noise_table,
+            params,
             rock: rock_pipeline(ctx, l, &rock_source, false, false)?,
             rock_high: Default::default(),
             rock_culled: Default::default(),

@@ -4,13 +4,13 @@
 use super::limits::{Footprint, VERTEX_BYTES};
 use super::work::{lattice_dims, wetness_dims, Window};
 use super::{Quality, Scene, SceneConfig, Work};
-use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind::{self, view};
 use crate::gpu::rock_textures::RockTextures;
 use crate::gpu::stages::{
-    poisson_directions, stage_texture, FixedPipelines, FrameUniform, GraphPipelines, Layouts,
-    StageTuning, VolumeConfig, WetVolumeUniform, CONFIG_STRIDE, DENSITY_FORMAT, LIGHTING_FORMAT,
-    MAX_RAYS, NOISE_TABLE_BYTES, OCCLUSION_FORMAT,
+    params_binding, poisson_directions, stage_texture, FixedPipelines, FrameUniform,
+    GraphPipelines, Layouts, StageTuning, VolumeConfig, WetVolumeUniform, CONFIG_STRIDE,
+    DENSITY_FORMAT, LIGHTING_FORMAT, MAX_RAYS, NOISE_TABLE_BYTES, OCCLUSION_FORMAT,
 };
 use crate::gpu::timestamps::Timestamps;
 use crate::gpu::volume_staging::{Staged, VolumeStaging};
@@ -42,25 +42,37 @@ fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -
     })
 }
 
-/// The graph's parameter buffer of `slots` and its bind group (group 1 of the graph stages).
-pub(super) fn params_buffer(
-    ctx: &GpuContext,
-    layouts: &Layouts,
-    slots: u32,
-) -> (wgpu::Buffer, wgpu::BindGroup) {
-    let buf = buffer(
-        ctx,
-        "graph params",
-        u64::from(slots.max(1)) * 16,
-        wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
-    );
-    let bg = bind::group(
-        ctx,
-        "graph params",
-        &layouts.params,
-        &[buf.as_entire_binding()],
-    );
-    (buf, bg)
+/// A graph's parameter buffer and its bind groups (group 1 of the graph's pipelines).
+pub(super) struct ParamsBuffer {
+    pub buf: wgpu::Buffer,
+    /// As the compute stages bind it ([`GraphPipelines::params`]).
+    pub stages_bg: wgpu::BindGroup,
+    /// As the rock renderer binds it: storage always (see [`GraphPipelines::new`]).
+    pub rock_bg: wgpu::BindGroup,
+}
+
+impl ParamsBuffer {
+    /// A buffer of `slots` slots, which the compute stages bind as `binding`.
+    pub fn new(ctx: &GpuContext, layouts: &Layouts, slots: u32, binding: ParamsBinding) -> Self {
+        let storage = ParamsBinding::Storage;
+        let (_, usage) = bind::params(binding, wgpu::ShaderStages::COMPUTE);
+        let (_, rock_usage) = bind::params(storage, wgpu::ShaderStages::FRAGMENT);
+        let buf = buffer(
+            ctx,
+            "graph params",
+            u64::from(slots.max(1)) * 16,
+            usage | rock_usage | wgpu::BufferUsages::COPY_DST,
+        );
+        let group = |binding| {
+            let layout = layouts.params(binding);
+            bind::group(ctx, "graph params", layout, &[buf.as_entire_binding()])
+        };
+        ParamsBuffer {
+            stages_bg: group(binding),
+            rock_bg: group(storage),
+            buf,
+        }
+    }
 }
 
 /// The mesher's bind group: the config ring, the density and lighting volumes, the marching
@@ -507,7 +519,7 @@ impl Scene {
             &layouts.frame,
             &[frame_buf.as_entire_binding()],
         );
-        let (params_buf, params_bg) = params_buffer(ctx, &layouts, params_slots);
+        let params = ParamsBuffer::new(ctx, &layouts, params_slots, graph.params);
         let voxel_size = cfg.cell_size();
         let owns_wetness = wetness.is_none();
         let wetness = match wetness {
@@ -555,9 +567,8 @@ impl Scene {
             layouts,
             fixed,
             graph,
-            params_buf,
+            params,
             params_slots,
-            params_bg,
             params_seed: Default::default(),
             table_seed: Default::default(),
             density_tex,
@@ -592,6 +603,7 @@ impl Scene {
             cut: None,
             time_s: 0.0,
             ray_lanes: tuning.ray_lanes,
+            uniform_params: tuning.uniform_params,
             cfg,
         };
         Ok(scene)
@@ -616,7 +628,8 @@ impl Shared {
     ) -> Result<Self, GpuError> {
         let layouts = Layouts::new(ctx);
         let fixed = FixedPipelines::new(ctx, lib, &layouts, &tuning)?;
-        let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table)?;
+        let params = params_binding(ctx, tuning.uniform_params, compiled.layout.slot_count);
+        let graph = GraphPipelines::new(ctx, lib, &layouts, compiled, tuning.noise_table, params)?;
         let graph = Arc::new(graph);
         let rock_textures = RockTextures::new(ctx, lib, &layouts.rock_textures)?;
         Ok(Shared {

@@ -103,17 +103,18 @@ impl Scene {
                 timestamp_writes: ts.map(|t| t.pass(DENSITY)),
             });
             let seed = self.params_seed.get();
-            if self.graph.noise_table && (seed.is_none() || seed != self.table_seed.get()) {
+            let fill = self.graph.noise_table.as_ref();
+            if let Some(fill) = fill.filter(|_| seed.is_none() || seed != self.table_seed.get()) {
                 // Its values under the seed the params hold now.
                 self.table_seed.set(seed);
-                pass.set_pipeline(&self.fixed.noise_table);
+                pass.set_pipeline(fill);
                 pass.set_bind_group(0, &self.noise_table_bg, &[]);
-                pass.set_bind_group(1, &self.params_bg, &[]);
+                pass.set_bind_group(1, &self.params.stages_bg, &[]);
                 pass.dispatch_workgroups((NOISE_TABLE_BYTES / 4).div_ceil(64) as u32, 1, 1);
             }
             pass.set_pipeline(&self.graph.density);
             pass.set_bind_group(0, &self.density_bg, &[ring(0)]);
-            pass.set_bind_group(1, &self.params_bg, &[]);
+            pass.set_bind_group(1, &self.params.stages_bg, &[]);
             let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
             pass.dispatch_workgroups(x, y, z);
             if self.staging.is_none() {

@@ -36,11 +36,11 @@ pub use render::{Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
 use super::rock_textures::RockTextures;
-use super::stages::{FixedPipelines, GraphPipelines, Layouts, StageTuning};
+use super::stages::{params_binding, FixedPipelines, GraphPipelines, Layouts, StageTuning};
 use super::timestamps::Timestamps;
 use super::volume_staging::VolumeStaging;
 use super::{Camera, GpuContext, GpuError};
-use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use glam::Vec3;
 use std::cell::Cell;
 use work::Window;
@@ -327,9 +327,8 @@ pub struct Scene {
     fixed: FixedPipelines,
     /// Shared with the scene's siblings ([`Scene::sibling`]).
     graph: std::sync::Arc<GraphPipelines>,
-    params_buf: wgpu::Buffer,
+    params: build::ParamsBuffer,
     params_slots: u32,
-    params_bg: wgpu::BindGroup,
     /// The seed (slot 0's first value, its bits) the parameter buffer holds; `None` while its
     /// contents are undefined (a new buffer).
     params_seed: Cell<Option<u32>>,
@@ -383,6 +382,10 @@ pub struct Scene {
     /// rebuild of them), the march, where the texels beside rock march and the lighting pass's
     /// tiles the fixed ones' ([`FixedPipelines::new`]).
     ray_lanes: u32,
+    /// Whether the graph's pipelines read the params as a uniform where they fit
+    /// ([`StageTuning::uniform_params`]); the binding itself is theirs
+    /// ([`GraphPipelines::params`]), and the parameter buffer's.
+    uniform_params: bool,
 }
 
 impl Scene {
@@ -464,20 +467,31 @@ impl Scene {
         compiled: &CompiledGraph,
         lib: &ShaderLibrary,
     ) -> Result<(), GpuError> {
-        let graph = GraphPipelines::new(ctx, lib, &self.layouts, compiled, self.graph.noise_table)?;
+        let graph = GraphPipelines::new(
+            ctx,
+            lib,
+            &self.layouts,
+            compiled,
+            self.graph.noise_table.is_some(),
+            self.params_binding(ctx, compiled),
+        )?;
         self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count);
         Ok(())
     }
 
+    /// How this scene's pipelines for `compiled` bind its parameter buffer.
+    fn params_binding(&self, ctx: &GpuContext, compiled: &CompiledGraph) -> ParamsBinding {
+        params_binding(ctx, self.uniform_params, compiled.layout.slot_count)
+    }
+
     /// Draws and computes with `graph`, whose parameter layout has `slots` slots: a parameter
-    /// buffer of that size when the current one differs (its contents are then undefined:
-    /// write the params next).
+    /// buffer of that size and binding when the current one differs (its contents are then
+    /// undefined: write the params next).
     fn use_graph(&mut self, ctx: &GpuContext, graph: std::sync::Arc<GraphPipelines>, slots: u32) {
+        let rebind = graph.params != self.graph.params;
         self.graph = graph;
-        if slots != self.params_slots {
-            let (buf, bg) = build::params_buffer(ctx, &self.layouts, slots);
-            self.params_buf = buf;
-            self.params_bg = bg;
+        if slots != self.params_slots || rebind {
+            self.params = build::ParamsBuffer::new(ctx, &self.layouts, slots, self.graph.params);
             self.params_slots = slots;
             self.params_seed.set(None);
         }
@@ -488,7 +502,7 @@ impl Scene {
     pub fn write_params(&self, ctx: &GpuContext, slots: &[[f32; 4]]) {
         let n = slots.len().min(self.params_slots as usize);
         ctx.queue
-            .write_buffer(&self.params_buf, 0, bytemuck::cast_slice(&slots[..n]));
+            .write_buffer(&self.params.buf, 0, bytemuck::cast_slice(&slots[..n]));
         if n > 0 {
             self.params_seed.set(Some(slots[0][0].to_bits()));
         }
@@ -575,6 +589,12 @@ impl Scene {
     /// ([`StageTuning::lighting_tiles`]): the pipelines'.
     pub fn lighting_tiles(&self) -> bool {
         self.fixed.lighting_tiles
+    }
+
+    /// How the graph's pipelines bind the parameter buffer ([`StageTuning::uniform_params`]):
+    /// `uniform` or `storage`.
+    pub fn params_binding_name(&self) -> &'static str {
+        self.graph.params.name()
     }
 
     /// How the occlusion rays take their samples ([`StageTuning::march`]): the pipelines'.

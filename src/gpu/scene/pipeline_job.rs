@@ -9,7 +9,7 @@
 //! untouched. [`Scene::set_graph`] does both in one step (the command line).
 
 use super::{build, Quality, Scene};
-use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
+use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind;
 use crate::gpu::stages::{
     stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
@@ -28,6 +28,8 @@ pub struct GraphJob {
     cull_back_faces: bool,
     /// Whether the density pipeline reads the noise table (as the scene's pipelines do).
     noise_table: bool,
+    /// How the pipelines bind the parameter buffer (as the scene binds the graph's).
+    params: ParamsBinding,
     /// The scene's volume dims, for [`GraphJob::warmed`].
     dims: [u32; 3],
     warm: bool,
@@ -72,6 +74,7 @@ impl GraphJob {
             &self.layouts,
             &self.compiled,
             self.noise_table,
+            self.params,
         )?;
         if self.quality == Quality::High || self.cull_back_faces {
             graph.rock(&self.ctx, &self.layouts, self.quality, self.cull_back_faces);
@@ -88,9 +91,9 @@ impl GraphJob {
             }
         }
         Ok(BuiltGraph {
-            graph,
             slot_count: self.compiled.layout.slot_count,
-            params_layout: self.layouts.params,
+            params_layout: self.layouts.params(graph.params).clone(),
+            graph,
             build_ms: t.elapsed().as_secs_f64() * 1e3,
         })
     }
@@ -130,13 +133,13 @@ impl GraphJob {
             &[ring, bind::view(&scratch_view)],
         );
         let slots = self.compiled.layout.slot_count;
-        let (_params, params_bg) = build::params_buffer(ctx, &self.layouts, slots);
+        let params = build::ParamsBuffer::new(ctx, &self.layouts, slots, graph.params);
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
             pass.set_pipeline(&graph.density);
             pass.set_bind_group(0, &density_bg, &[0]);
-            pass.set_bind_group(1, &params_bg, &[]);
+            pass.set_bind_group(1, &params.stages_bg, &[]);
             pass.dispatch_workgroups(1, 1, 1);
         }
         let index = ctx.queue.submit([enc.finish()]);
@@ -163,7 +166,8 @@ impl Scene {
             lib: lib.clone(),
             quality: self.quality,
             cull_back_faces: self.cull_back_faces,
-            noise_table: self.graph.noise_table,
+            noise_table: self.graph.noise_table.is_some(),
+            params: self.params_binding(ctx, compiled),
             dims: self.cfg.dims,
             warm: false,
         }
@@ -173,7 +177,7 @@ impl Scene {
     /// their layout's size when it differs (its contents are then undefined: write the
     /// params next). Pipelines built for another scene are refused and nothing changes.
     pub fn install_graph(&mut self, ctx: &GpuContext, built: BuiltGraph) -> Result<(), GpuError> {
-        if built.params_layout != self.layouts.params {
+        if built.params_layout != *self.layouts.params(built.graph.params) {
             return Err(GpuError::Pipeline {
                 stage: "graph pipelines".into(),
                 message: "built for another scene".into(),

@@ -157,7 +157,7 @@ impl Scene {
                 .rock(ctx, &self.layouts, self.quality, self.cull_back_faces),
         );
         pass.set_bind_group(0, &self.frame_bg, &[]);
-        pass.set_bind_group(1, &self.params_bg, &[]);
+        pass.set_bind_group(1, &self.params.rock_bg, &[]);
         pass.set_bind_group(2, &self.wet_bg, &[]);
         pass.set_bind_group(3, &self.rock_textures.bind_group, &[]);
         pass.set_vertex_buffer(0, rock.vertex_buf.slice(..));
