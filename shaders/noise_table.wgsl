@@ -6,8 +6,8 @@
 //#import shared/noise_hash
 //#import shared/graph_params
 
-// The graph's parameter buffer, as far as this stage reads it: slot 0 holds the seed (the
-// pipeline is built with each graph's pipelines, its params bound as theirs are).
+// The graph's parameter buffer, as far as this stage reads it: slot 0 holds the seed. The
+// pipeline is built for both bindings of it (`FixedPipelines::noise_table`).
 struct GraphParams {
     slots: array<vec4<f32>, 1>,
 }

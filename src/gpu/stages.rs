@@ -470,6 +470,10 @@ pub(super) fn compute_pipeline(
 /// The graph-independent pipelines.
 #[derive(Clone)]
 pub struct FixedPipelines {
+    /// Fill the density stage's noise table (shaders/noise_table.wgsl), reading the seed
+    /// from the params bound as a uniform and as storage ([`FixedPipelines::noise_table`]).
+    noise_table_uniform: wgpu::ComputePipeline,
+    noise_table_storage: wgpu::ComputePipeline,
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
     /// How `occlusion` and `lighting` march their rays ([`StageTuning::march`]).
@@ -491,9 +495,9 @@ pub struct FixedPipelines {
 /// rock renderer. A failed build leaves the previous set in use.
 pub struct GraphPipelines {
     pub density: wgpu::ComputePipeline,
-    /// Where `density` reads the noise table ([`StageTuning::noise_table`]): the pass that
-    /// fills it (shaders/noise_table.wgsl), which must run before `density` does.
-    pub noise_table: Option<wgpu::ComputePipeline>,
+    /// Whether `density` reads the noise table ([`StageTuning::noise_table`]), which must
+    /// then be filled before it runs ([`FixedPipelines::noise_table`]).
+    pub noise_table: bool,
     /// How the compute stages among these pipelines bind the parameter buffer (group 1; the
     /// rock renderer binds it as storage, see `rock_pipeline`).
     pub params: ParamsBinding,
@@ -626,6 +630,14 @@ pub(super) fn reference_occlusion_pipeline(
 impl FixedPipelines {
     /// The pipelines, their occlusion and lighting stages as `tuning` has them (its march, where
     /// the texels beside rock march, the lighting pass's tiles).
+    /// The noise table's fill for params bound as `binding` (a graph's [`GraphPipelines::params`]).
+    pub fn noise_table(&self, binding: ParamsBinding) -> &wgpu::ComputePipeline {
+        match binding {
+            ParamsBinding::Uniform => &self.noise_table_uniform,
+            ParamsBinding::Storage => &self.noise_table_storage,
+        }
+    }
+
     pub fn new(
         ctx: &GpuContext,
         lib: &ShaderLibrary,
@@ -649,12 +661,20 @@ impl FixedPipelines {
             march.shader_value()
         );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
+        let noise_table = |params: ParamsBinding| {
+            let imports = substitute_texts(lib, params.substitutes())?;
+            let source = lib.resolve("noise_table", &imports)?;
+            let layouts = [Some(&l.noise_table), Some(l.params(params))];
+            compute_pipeline(ctx, "noise table", &source, &layouts, "main")
+        };
         let rock_blocks = lib.resolve("rock_blocks", &[])?;
         let occlusion = lib.resolve("occlusion", &marching)?;
         let lighting = lib.resolve("lighting", &marching)?;
         let mesher = lib.resolve("mesher", &[])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
+            noise_table_uniform: noise_table(ParamsBinding::Uniform)?,
+            noise_table_storage: noise_table(ParamsBinding::Storage)?,
             rock_blocks: compute_pipeline(
                 ctx,
                 "rock blocks",
@@ -722,19 +742,6 @@ impl GraphPipelines {
         let rock_source =
             compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         let params_layout = l.params(params);
-        let noise_table = noise_table
-            .then(|| {
-                let imports = substitute_texts(lib, params.substitutes())?;
-                let source = lib.resolve("noise_table", &imports)?;
-                compute_pipeline(
-                    ctx,
-                    "noise table",
-                    &source,
-                    &[Some(&l.noise_table), Some(params_layout)],
-                    "main",
-                )
-            })
-            .transpose()?;
         Ok(GraphPipelines {
             density: compute_pipeline(
                 ctx,

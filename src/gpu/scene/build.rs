@@ -45,9 +45,13 @@ fn buffer(ctx: &GpuContext, label: &str, size: u64, usage: wgpu::BufferUsages) -
 /// A graph's parameter buffer and its bind groups (group 1 of the graph's pipelines).
 pub(super) struct ParamsBuffer {
     pub buf: wgpu::Buffer,
-    /// As the compute stages bind it ([`GraphPipelines::params`]).
+    /// The slots it holds (its graph's layout's).
+    pub slots: u32,
+    /// How the compute stages bind it ([`GraphPipelines::params`]).
+    pub binding: ParamsBinding,
+    /// As the compute stages bind it.
     pub stages_bg: wgpu::BindGroup,
-    /// As the rock renderer binds it: storage always (see [`GraphPipelines::new`]).
+    /// As the rock renderer binds it: storage always (see `stages::rock_pipeline`).
     pub rock_bg: wgpu::BindGroup,
 }
 
@@ -71,6 +75,8 @@ impl ParamsBuffer {
             stages_bg: group(binding),
             rock_bg: group(storage),
             buf,
+            slots,
+            binding,
         }
     }
 }
@@ -304,7 +310,7 @@ impl Scene {
             Self::allocate(
                 ctx,
                 shared,
-                self.params_slots,
+                self.params.slots,
                 cfg,
                 &footprint,
                 Some(wetness),
@@ -317,7 +323,7 @@ impl Scene {
     /// Uses `other`'s pipelines (a sibling's, after a topology change), with a parameter buffer
     /// of their layout's size (write the params next).
     pub fn share_graph(&mut self, ctx: &GpuContext, other: &Scene) {
-        self.use_graph(ctx, other.graph.clone(), other.params_slots);
+        self.use_graph(ctx, other.graph.clone(), other.params.slots);
     }
 
     fn first_rebuild(&mut self, ctx: &GpuContext, params: &[[f32; 4]]) -> Result<(), GpuError> {
@@ -568,7 +574,6 @@ impl Scene {
             fixed,
             graph,
             params,
-            params_slots,
             params_seed: Default::default(),
             table_seed: Default::default(),
             density_tex,

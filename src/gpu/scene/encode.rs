@@ -103,11 +103,10 @@ impl Scene {
                 timestamp_writes: ts.map(|t| t.pass(DENSITY)),
             });
             let seed = self.params_seed.get();
-            let fill = self.graph.noise_table.as_ref();
-            if let Some(fill) = fill.filter(|_| seed.is_none() || seed != self.table_seed.get()) {
+            if self.graph.noise_table && (seed.is_none() || seed != self.table_seed.get()) {
                 // Its values under the seed the params hold now.
                 self.table_seed.set(seed);
-                pass.set_pipeline(fill);
+                pass.set_pipeline(self.fixed.noise_table(self.graph.params));
                 pass.set_bind_group(0, &self.noise_table_bg, &[]);
                 pass.set_bind_group(1, &self.params.stages_bg, &[]);
                 pass.dispatch_workgroups((NOISE_TABLE_BYTES / 4).div_ceil(64) as u32, 1, 1);

@@ -328,7 +328,6 @@ pub struct Scene {
     /// Shared with the scene's siblings ([`Scene::sibling`]).
     graph: std::sync::Arc<GraphPipelines>,
     params: build::ParamsBuffer,
-    params_slots: u32,
     /// The seed (slot 0's first value, its bits) the parameter buffer holds; `None` while its
     /// contents are undefined (a new buffer).
     params_seed: Cell<Option<u32>>,
@@ -472,7 +471,7 @@ impl Scene {
             lib,
             &self.layouts,
             compiled,
-            self.graph.noise_table.is_some(),
+            self.graph.noise_table,
             self.params_binding(ctx, compiled),
         )?;
         self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count);
@@ -488,11 +487,9 @@ impl Scene {
     /// buffer of that size and binding when the current one differs (its contents are then
     /// undefined: write the params next).
     fn use_graph(&mut self, ctx: &GpuContext, graph: std::sync::Arc<GraphPipelines>, slots: u32) {
-        let rebind = graph.params != self.graph.params;
         self.graph = graph;
-        if slots != self.params_slots || rebind {
+        if slots != self.params.slots || self.graph.params != self.params.binding {
             self.params = build::ParamsBuffer::new(ctx, &self.layouts, slots, self.graph.params);
-            self.params_slots = slots;
             self.params_seed.set(None);
         }
     }
@@ -500,7 +497,7 @@ impl Scene {
     /// Writes the parameter buffer (a param edit: no new WGSL, no new pipelines). Extra or
     /// missing slots are ignored.
     pub fn write_params(&self, ctx: &GpuContext, slots: &[[f32; 4]]) {
-        let n = slots.len().min(self.params_slots as usize);
+        let n = slots.len().min(self.params.slots as usize);
         ctx.queue
             .write_buffer(&self.params.buf, 0, bytemuck::cast_slice(&slots[..n]));
         if n > 0 {

@@ -166,7 +166,7 @@ impl Scene {
             lib: lib.clone(),
             quality: self.quality,
             cull_back_faces: self.cull_back_faces,
-            noise_table: self.graph.noise_table.is_some(),
+            noise_table: self.graph.noise_table,
             params: self.params_binding(ctx, compiled),
             dims: self.cfg.dims,
             warm: false,
@@ -189,6 +189,6 @@ impl Scene {
 
     /// Parameter slots the scene's buffer holds (the installed graph's layout).
     pub fn params_slots(&self) -> u32 {
-        self.params_slots
+        self.params.slots
     }
 }
