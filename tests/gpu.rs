@@ -338,6 +338,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
         (3, false, Batches, (true, true, false)),
         (8, true, Batches, (false, true, true)),
         (8, true, Batches, (true, false, false)),
+        (16, true, Batches, (true, false, true)),
         (64, false, Batches, (true, true, true)),
         (1, false, BatchesSkippingBlocks, (false, true, false)),
         (8, true, BatchesSkippingBlocks, (true, false, true)),
@@ -358,7 +359,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
         let got = s.read_lighting(ctx()).unwrap();
         let differ = got.iter().zip(&want).filter(|(a, b)| a != b).count();
         assert_eq!(differ, 0, "{what}: {differ} lighting texels differ");
-        if lanes == 8 && march != BlockExits {
+        if (8..=16).contains(&lanes) && march != BlockExits {
             tuned.push((what, s));
         }
     }

@@ -75,9 +75,13 @@ pub struct StageTuning {
     /// leave too few threads at work to hide the samples' latency: four lanes a texel (each
     /// taking every fourth ray) took the lighting stage on an H100 from 0.70 to 0.49 ms at
     /// 96 x 256 x 96 and from 11.9 to 10.4 ms at 512^3 with [`OcclusionMarch::BlockExits`];
-    /// with the batched marches eight do best (H200: 0.354 / 0.335 / 0.352 ms for 4 / 8 / 16 at
-    /// 96 x 256 x 96, 8.36 / 8.14 / 8.26 ms at 512^3). A CPU adapter's vectors gain nothing
-    /// from shorter marches: one lane, the plain march.
+    /// with the batched marches eight did best while a texel's lanes sat on adjacent threads
+    /// (H200: 0.354 / 0.335 / 0.352 ms for 4 / 8 / 16 at 96 x 256 x 96, 8.36 / 8.14 / 8.26 ms
+    /// at 512^3). Since adjacent threads take the same lane of adjacent texels (one ray
+    /// direction a warp), sixteen do: lighting on an H200 0.265 / 0.247-0.248 / 0.243-0.244 /
+    /// 0.240 ms for 4 / 8 / 16 / 32 at 96 x 256 x 96, 7.15 / 6.80-6.81 / 6.73-6.74 / 6.81 ms at
+    /// 512^3. A CPU adapter's vectors gain nothing from shorter marches: one lane, the plain
+    /// march.
     pub ray_lanes: u32,
     /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
     /// table of their values (shaders/noise_table.wgsl, filled under the params' seed, again
@@ -233,7 +237,7 @@ impl StageTuning {
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
             StageTuning {
-                ray_lanes: 8,
+                ray_lanes: 16,
                 noise_table: true,
                 march: if close {
                     OcclusionMarch::Batches
