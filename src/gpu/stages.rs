@@ -632,8 +632,6 @@ pub(super) fn reference_occlusion_pipeline(
 }
 
 impl FixedPipelines {
-    /// The pipelines, their occlusion and lighting stages as `tuning` has them (its march, where
-    /// the texels beside rock march, the lighting pass's tiles).
     /// The noise table's fill for params bound as `binding` (a graph's [`GraphPipelines::params`]).
     pub fn noise_table(&self, binding: ParamsBinding) -> &wgpu::ComputePipeline {
         match binding {
@@ -642,6 +640,8 @@ impl FixedPipelines {
         }
     }
 
+    /// The pipelines, their occlusion and lighting stages as `tuning` has them (its march, where
+    /// the texels beside rock march, the lighting pass's tiles).
     pub fn new(
         ctx: &GpuContext,
         lib: &ShaderLibrary,
