@@ -423,6 +423,10 @@ struct BenchArgs {
     /// Print JSON lines (the default and only format; accepted for scripts).
     #[arg(long)]
     json: bool,
+    /// Only the rock's stage lines (density, lighting, mesh, rebuild), without the render,
+    /// water and swarm lines.
+    #[arg(long)]
+    rock: bool,
     /// Volume dims to measure (repeat for several; default 96,256,96).
     #[arg(long = "dims", value_parser = parse_dims)]
     dims: Vec<[u32; 3]>,
@@ -448,10 +452,6 @@ struct BenchArgs {
     /// adapter): the same volumes, other times.
     #[arg(long, value_enum)]
     surface_march: Option<SurfaceMarchArg>,
-    /// Whether the lighting pass reads through workgroup tiles in the stage lines (default:
-    /// the adapter's): the same volumes, other times.
-    #[arg(long)]
-    lighting_tiles: Option<bool>,
     /// Whether the graph's stages read its params from a uniform buffer where they fit, in the
     /// stage lines (default: the adapter's, yes; `false`: a storage buffer always): the same
     /// volumes, other times.
@@ -908,12 +908,12 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         compile: args.compile,
         editor: args.editor,
         load: args.load,
+        rock: args.rock,
         ray_lanes: args.ray_lanes,
         march: args.march.map(Into::into),
         surface_with_lattice: args
             .surface_march
             .map(|m| m == SurfaceMarchArg::WithLattice),
-        lighting_tiles: args.lighting_tiles,
         uniform_params: args.uniform_params,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;

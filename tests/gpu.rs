@@ -291,31 +291,26 @@ fn the_noise_table_follows_the_seed() {
 fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    // (texels beside rock marched with the lattice, the lighting pass's tiles, params read as a
-    // uniform)
-    let cfg = |ray_lanes,
-               noise_table,
-               march,
-               (surface_with_lattice, lighting_tiles, uniform_params)| SceneConfig {
+    // (texels beside rock marched with the lattice, params read as a uniform)
+    let cfg = |ray_lanes, noise_table, march, (surface_with_lattice, uniform_params)| SceneConfig {
         tuning: Some(StageTuning {
             ray_lanes,
             noise_table,
             march,
             surface_with_lattice,
-            lighting_tiles,
             uniform_params,
         }),
         ..SceneConfig::new(g.settings.dims)
     };
     use OcclusionMarch::{Batches, BatchesSkippingBlocks, BlockExits};
-    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true, true)));
+    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true)));
     assert_eq!(first.params_binding_name(), "uniform");
     let density = first.read_density(ctx()).unwrap().data;
     let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // The rock renderer reads the params too: the same picture from params read as storage.
-    let storage = scene_at(&g, cfg(1, false, BlockExits, (false, true, false)));
+    let storage = scene_at(&g, cfg(1, false, BlockExits, (false, false)));
     assert_eq!(storage.params_binding_name(), "storage");
     let target = RenderTarget::new(ctx(), [96, 128]).unwrap();
     let camera = first.framing_camera();
@@ -327,28 +322,28 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     // 64 is more lanes than rays.
     let mut tuned = Vec::new();
     for (lanes, table, march, passes) in [
-        (1, true, BlockExits, (false, false, true)),
-        (1, false, BlockExits, (true, true, false)),
-        (2, false, BlockExits, (false, true, true)),
-        (3, true, BlockExits, (true, false, false)),
-        (4, true, BlockExits, (false, true, true)),
-        (8, false, BlockExits, (true, true, true)),
-        (64, true, BlockExits, (false, false, false)),
-        (1, false, Batches, (false, true, true)),
-        (3, false, Batches, (true, true, false)),
-        (8, true, Batches, (false, true, true)),
-        (8, true, Batches, (true, false, false)),
-        (16, true, Batches, (true, false, true)),
-        (64, false, Batches, (true, true, true)),
-        (1, false, BatchesSkippingBlocks, (false, true, false)),
-        (8, true, BatchesSkippingBlocks, (true, false, true)),
+        (1, true, BlockExits, (false, true)),
+        (1, false, BlockExits, (true, false)),
+        (2, false, BlockExits, (false, true)),
+        (3, true, BlockExits, (true, false)),
+        (4, true, BlockExits, (false, true)),
+        (8, false, BlockExits, (true, true)),
+        (64, true, BlockExits, (false, false)),
+        (1, false, Batches, (false, true)),
+        (3, false, Batches, (true, false)),
+        (8, true, Batches, (false, true)),
+        (8, true, Batches, (true, false)),
+        (16, true, Batches, (true, true)),
+        (64, false, Batches, (true, true)),
+        (1, false, BatchesSkippingBlocks, (false, false)),
+        (8, true, BatchesSkippingBlocks, (true, true)),
     ] {
         let s = scene_at(&g, cfg(lanes, table, march, passes));
-        let binding = if passes.2 { "uniform" } else { "storage" };
+        let binding = if passes.1 { "uniform" } else { "storage" };
         assert_eq!(s.params_binding_name(), binding);
         let what = format!(
             "{lanes} lanes a texel, noise table {table}, {march:?}, (texels beside rock marched \
-             with the lattice, lighting tiles, params as a uniform) {passes:?}"
+             with the lattice, params as a uniform) {passes:?}"
         );
         let d = s.read_density(ctx()).unwrap().data;
         let differ = d
@@ -386,7 +381,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, false, BlockExits, (false, true, true)),
+            cfg(lanes, false, BlockExits, (false, true)),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()
@@ -1135,10 +1130,10 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         compile: false,
         editor: false,
         load: false,
+        rock: false,
         ray_lanes: None,
         march: None,
         surface_with_lattice: None,
-        lighting_tiles: None,
         uniform_params: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();

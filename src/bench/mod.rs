@@ -138,9 +138,6 @@ pub struct StageLine {
     /// Whether the texels beside rock marched in the occlusion stage's dispatch
     /// ([`crate::gpu::StageTuning::surface_with_lattice`]).
     pub surface_with_lattice: bool,
-    /// Whether the lighting pass read through workgroup tiles
-    /// ([`crate::gpu::StageTuning::lighting_tiles`]).
-    pub lighting_tiles: bool,
     /// How the graph's stages bound the parameter buffer, `uniform` or `storage`
     /// ([`crate::gpu::StageTuning::uniform_params`]).
     pub params_binding: &'static str,
@@ -307,6 +304,9 @@ pub struct Options {
     pub editor: bool,
     /// Measure graph loading (generated chains up to 200k nodes) instead of the GPU stages.
     pub load: bool,
+    /// Only the rock's stage lines of the GPU bench ([`rock_stages`]): no render, water or
+    /// swarm lines.
+    pub rock: bool,
     /// Threads that march one texel's occlusion rays in the stage lines
     /// ([`crate::gpu::StageTuning::ray_lanes`]; `None`: the adapter's).
     pub ray_lanes: Option<u32>,
@@ -316,9 +316,6 @@ pub struct Options {
     /// Where the texels beside rock march in the stage lines
     /// ([`crate::gpu::StageTuning::surface_with_lattice`]; `None`: the adapter's).
     pub surface_with_lattice: Option<bool>,
-    /// Whether the lighting pass reads through workgroup tiles in the stage lines
-    /// ([`crate::gpu::StageTuning::lighting_tiles`]; `None`: the adapter's).
-    pub lighting_tiles: Option<bool>,
     /// Whether the graph's stages read the params as a uniform where they fit, in the stage
     /// lines ([`crate::gpu::StageTuning::uniform_params`]; `None`: the adapter's).
     pub uniform_params: Option<bool>,

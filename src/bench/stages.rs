@@ -44,7 +44,6 @@ pub fn rock_stages(
         surface_with_lattice: opts
             .surface_with_lattice
             .unwrap_or(adapters.surface_with_lattice),
-        lighting_tiles: opts.lighting_tiles.unwrap_or(adapters.lighting_tiles),
         uniform_params: opts.uniform_params.unwrap_or(adapters.uniform_params),
         ..adapters
     });
@@ -92,7 +91,6 @@ pub fn rock_stages(
         ray_lanes: scene.ray_lanes(),
         march: scene.march().name(),
         surface_with_lattice: scene.surface_with_lattice(),
-        lighting_tiles: scene.lighting_tiles(),
         params_binding: scene.params_binding_name(),
     };
     for (line, work, pick) in &stages {
@@ -182,6 +180,9 @@ pub fn gpu(
             g.settings.dims = dims;
             let name = path.display().to_string();
             let (scene, triangles) = rock_stages(ctx, lib, &g, &name, opts, sink)?;
+            if opts.rock {
+                continue;
+            }
             let target = RenderTarget::new(ctx, opts.size)?;
             let camera = scene.framing_camera();
             let (ms, fps) = time_frames(ctx, opts.runs, |enc| {

@@ -111,16 +111,6 @@ pub struct StageTuning {
     /// So GPUs march them with the lattice below [`SKIP_BLOCKS_FROM_SPACING`], where they also
     /// march in [`OcclusionMarch::Batches`]. A CPU adapter gains nothing from the overlap.
     pub surface_with_lattice: bool,
-    /// Whether the lighting pass first loads the density and lattice texels its workgroup
-    /// reads into workgroup memory (tiles, a load or two a thread) rather than each texel
-    /// loading its 7 densities and 1 to 8 lattice texels from the textures. On llvmpipe each
-    /// texture load is costly and the tiles halved the pass; a card's texture cache does the
-    /// tiles' work without their barrier: without them the rebuild on an H200 went from 0.473
-    /// to 0.465 ms at 96 x 256 x 96, 0.719 to 0.704 at 160^3, 2.06 to 2.00 at 256^3 and 12.95
-    /// to 12.33 ms at 512^3 (three runs each, taking turns). A choice of the lighting pipeline
-    /// (a constant of its source: as a choice at run time, the tiles' memory still declared,
-    /// it was slower than either), so a scene's siblings follow the scene's.
-    pub lighting_tiles: bool,
     /// Whether the graph's stages read its parameter buffer as a uniform where the graph's
     /// slots fit in one (`GpuContext::params_binding`) rather than always as storage
     /// ([`ParamsBinding`]): the same values. On llvmpipe a uniform's read is one load for all
@@ -208,10 +198,9 @@ impl OcclusionMarch {
     }
 }
 
-/// The import that names the occlusion stages' march, whether the occlusion stage marches the
-/// texels beside rock and whether the lighting pass reads through tiles: its file holds the
-/// defaults (block exits, not, and tiles), and the fixed pipelines resolve the stages with the
-/// tuning's in its place.
+/// The import that names the occlusion stages' march and whether the occlusion stage marches
+/// the texels beside rock: its file holds the defaults (block exits, and not), and the fixed
+/// pipelines resolve the stages with the tuning's in its place.
 pub const MARCH_KIND_IMPORT: &str = "shared/march_kind";
 
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
@@ -231,7 +220,6 @@ impl StageTuning {
                 noise_table: false,
                 march: OcclusionMarch::BlockExits,
                 surface_with_lattice: false,
-                lighting_tiles: true,
                 uniform_params: true,
             }
         } else {
@@ -245,7 +233,6 @@ impl StageTuning {
                     OcclusionMarch::BatchesSkippingBlocks
                 },
                 surface_with_lattice: close,
-                lighting_tiles: false,
                 uniform_params: true,
             }
         }
@@ -485,8 +472,6 @@ pub struct FixedPipelines {
     /// Whether `occlusion` marches the texels beside rock too
     /// ([`StageTuning::surface_with_lattice`]).
     pub surface_with_lattice: bool,
-    /// Whether `lighting` reads through workgroup tiles ([`StageTuning::lighting_tiles`]).
-    pub lighting_tiles: bool,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     pub lighting: wgpu::ComputePipeline,
@@ -640,8 +625,8 @@ impl FixedPipelines {
         }
     }
 
-    /// The pipelines, their occlusion and lighting stages as `tuning` has them (its march, where
-    /// the texels beside rock march, the lighting pass's tiles).
+    /// The pipelines, their occlusion and lighting stages as `tuning` has them (its march, and
+    /// where the texels beside rock march).
     pub fn new(
         ctx: &GpuContext,
         lib: &ShaderLibrary,
@@ -651,17 +636,15 @@ impl FixedPipelines {
         let StageTuning {
             march,
             surface_with_lattice,
-            lighting_tiles,
             ..
         } = *tuning;
         let outputs = volume_imports(ctx, lib)?;
         // Constants of the source, so that compilers drop the other marches (as an override
         // constant it left llvmpipe's block exits at twice their time), the occlusion stage's
         // march of the texels beside rock where it has none (compiled in but not run, it took
-        // the lighting stage at 512^3 from 8.05 to 8.12 ms on an H200) and the tiles' code.
+        // the lighting stage at 512^3 from 8.05 to 8.12 ms on an H200).
         let kind = format!(
-            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n\
-             const LIGHTING_TILES: bool = {lighting_tiles};\n",
+            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n",
             march.shader_value()
         );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
@@ -695,7 +678,6 @@ impl FixedPipelines {
             )?,
             march,
             surface_with_lattice,
-            lighting_tiles,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",

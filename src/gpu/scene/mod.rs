@@ -378,8 +378,8 @@ pub struct Scene {
     /// Threads that march one texel's occlusion rays ([`StageTuning::ray_lanes`]). The
     /// tuning's other parts are the pipelines': the noise table the graph's
     /// ([`GraphPipelines::noise_table`], chosen when the scene is built and kept by every
-    /// rebuild of them), the march, where the texels beside rock march and the lighting pass's
-    /// tiles the fixed ones' ([`FixedPipelines::new`]).
+    /// rebuild of them), the march and where the texels beside rock march the fixed ones'
+    /// ([`FixedPipelines::new`]).
     ray_lanes: u32,
     /// Whether the graph's pipelines read the params as a uniform where they fit
     /// ([`StageTuning::uniform_params`]); the binding itself is theirs
@@ -580,12 +580,6 @@ impl Scene {
     /// ([`StageTuning::surface_with_lattice`]): the pipelines'.
     pub fn surface_with_lattice(&self) -> bool {
         self.fixed.surface_with_lattice
-    }
-
-    /// Whether the lighting pass reads through workgroup tiles
-    /// ([`StageTuning::lighting_tiles`]): the pipelines'.
-    pub fn lighting_tiles(&self) -> bool {
-        self.fixed.lighting_tiles
     }
 
     /// How the graph's pipelines bind the parameter buffer ([`StageTuning::uniform_params`]):
