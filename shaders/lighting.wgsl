@@ -24,7 +24,7 @@
 // @binding(3): lighting_out, in shared/lighting_out.
 @group(0) @binding(4) var density_sampler: sampler;
 @group(0) @binding(5) var<uniform> rays: RayDirs;
-@group(0) @binding(6) var<storage, read> rock_blocks: array<u32>;
+@group(0) @binding(6) var rock_blocks: texture_3d<u32>;
 
 // The lattice texel of lattice indices x and z (clamped to the lattice) at world slice `slice`.
 fn load_lattice(x: i32, slice: i32, z: i32) -> f32 {

@@ -26,7 +26,7 @@
 @group(0) @binding(2) var density_sampler: sampler;
 // @binding(3): lighting_out, in shared/lighting_out (shared/surface_texel).
 // @binding(4): occlusion_out, in shared/occlusion_out.
-@group(0) @binding(5) var<storage, read> rock_blocks: array<u32>;
+@group(0) @binding(5) var rock_blocks: texture_3d<u32>;
 @group(0) @binding(6) var<uniform> rays: RayDirs;
 
 // Lattice slices below and above the dispatch's slices that `main` and `fill` cover. Keep in

@@ -11,11 +11,11 @@
 // it reads all of every block with rock.
 
 //#import shared/volume
-//#import shared/rock_blocks
+//#import shared/rock_blocks_out
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
-@group(0) @binding(2) var<storage, read_write> rock_blocks: array<u32>;
+// @binding(2): rock_blocks_out, in shared/rock_blocks_out.
 
 // Whether block row `b` reads a row of the slices just computed.
 fn sees_new_rows(b: u32) -> bool {
@@ -47,5 +47,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             rock = rock | (textureLoad(density_tex, vec3<i32>(c), 0).x > 0.0);
         }
     }
-    rock_blocks[(id.z * n.y + id.y) * n.x + id.x] = select(0u, 1u, rock);
+    store_rock_block(id, n, select(0u, 1u, rock));
 }

@@ -2,14 +2,9 @@
 // slices wrap into them as they do into the rows), a block flagged when a trilinear sample whose
 // lower corner lies in it can see a positive density (shaders/rock_blocks.wgsl). An occlusion
 // ray crosses a clear block without sampling it: the same hits as sampling every step, at a
-// load per block. Index (z * n.y + y) * n.x + x for n = block_dims(dims). The importing stage
-// declares `cfg: VolumeConfig` and `rock_blocks: array<u32>`.
-
-const BLOCK: u32 = 4u;
-
-fn block_dims(dims: vec3<u32>) -> vec3<u32> {
-    return (dims + vec3<u32>(BLOCK - 1u)) / BLOCK;
-}
+// load per block. Block b is texel b of an r32uint volume of block_dims(dims) texels
+// (shared/volume). The importing stage declares `cfg: VolumeConfig` and
+// `rock_blocks: texture_3d<u32>`.
 
 // The texel (x, row, z) at the lower corner of the trilinear sample at texel-space point q
 // (x, world slice, z; in the held window), clamped on X and Z as the sampler clamps.
@@ -24,8 +19,7 @@ fn sample_corner(q: vec3<f32>) -> vec3<i32> {
 
 // Whether block b's flag is set: a sample whose lower corner lies in it may see rock.
 fn block_may_hold_rock(b: vec3<u32>) -> bool {
-    let n = block_dims(cfg.dims);
-    return rock_blocks[(b.z * n.y + b.y) * n.x + b.x] != 0u;
+    return textureLoad(rock_blocks, vec3<i32>(b), 0).x != 0u;
 }
 
 // Whether the trilinear sample at q may see rock: the flag of the block `ray_block` looks up.

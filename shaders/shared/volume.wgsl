@@ -154,6 +154,13 @@ fn between_lattice(c: i32, lo: i32, hi: i32) -> bool {
     return (c & 1) == 1 && c != lo && c != hi;
 }
 
+// The rock-block flags' blocks (shared/rock_blocks): BLOCK^3 texels each, so many per axis.
+const BLOCK: u32 = 4u;
+
+fn block_dims(dims: vec3<u32>) -> vec3<u32> {
+    return (dims + vec3<u32>(BLOCK - 1u)) / BLOCK;
+}
+
 // The coarse lattice, within the lattice: every fourth texel along each axis plus both ends.
 // Away from the surface (beyond about NEAR_TEXELS), occlusion is smooth enough that only the
 // coarse lattice is marched; the fine lattice texels there hold NOT_MARCHED until the

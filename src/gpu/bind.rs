@@ -77,6 +77,18 @@ pub(super) fn volume(visibility: wgpu::ShaderStages) -> Slot {
     texture(wgpu::TextureViewDimension::D3, false, visibility)
 }
 
+/// A volume of unsigned integers read with `textureLoad` (3D).
+pub(super) fn uint_volume(visibility: wgpu::ShaderStages) -> Slot {
+    Slot {
+        ty: wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Uint,
+            view_dimension: wgpu::TextureViewDimension::D3,
+            multisampled: false,
+        },
+        visibility,
+    }
+}
+
 /// A write-only storage texture of a compute stage.
 pub(super) fn write_only(
     format: wgpu::TextureFormat,

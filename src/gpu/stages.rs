@@ -245,6 +245,10 @@ pub const DENSITY_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 pub const OCCLUSION_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
 /// See [`DENSITY_FORMAT`].
 pub const LIGHTING_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
+/// See [`DENSITY_FORMAT`]. The rock-block flags (shaders/shared/rock_blocks.wgsl), a texel a
+/// block: a texture rather than a storage buffer, since llvmpipe loads a storage buffer a lane
+/// at a time and a texture in one vector gather.
+pub const ROCK_BLOCK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Uint;
 /// Colour target of the renderers.
 pub const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 /// Depth target of the renderers.
@@ -351,7 +355,7 @@ impl Layouts {
                 &[
                     uniform_dynamic(compute),
                     volume(compute),
-                    storage(false, compute),
+                    volume_out(ctx, write, ROCK_BLOCK_FORMAT),
                 ],
             ),
             occlusion: layout(
@@ -364,7 +368,7 @@ impl Layouts {
                     volume_out(ctx, write, LIGHTING_FORMAT),
                     // Read back by the fill pass (shaders/occlusion.wgsl).
                     volume_out(ctx, wgpu::StorageTextureAccess::ReadWrite, OCCLUSION_FORMAT),
-                    storage(true, compute),
+                    bind::uint_volume(compute),
                     uniform(compute),
                 ],
             ),
@@ -378,7 +382,7 @@ impl Layouts {
                     volume_out(ctx, write, LIGHTING_FORMAT),
                     bind::sampler(density_sampler, compute),
                     uniform(compute),
-                    storage(true, compute),
+                    bind::uint_volume(compute),
                 ],
             ),
             mesher: layout(
@@ -654,7 +658,7 @@ impl FixedPipelines {
             let layouts = [Some(&l.noise_table), Some(l.params(params))];
             compute_pipeline(ctx, "noise table", &source, &layouts, "main")
         };
-        let rock_blocks = lib.resolve("rock_blocks", &[])?;
+        let rock_blocks = lib.resolve("rock_blocks", &outputs)?;
         let occlusion = lib.resolve("occlusion", &marching)?;
         let lighting = lib.resolve("lighting", &marching)?;
         let mesher = lib.resolve("mesher", &[])?;

@@ -12,8 +12,9 @@ use super::GpuContext;
 pub const STAGING_ROW_TEXELS: u32 = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT / 4;
 
 /// The `//#import` substitutes that make the volume stages write buffers.
-pub const BUFFER_OUTPUTS: [(&str, &str); 3] = [
+pub const BUFFER_OUTPUTS: [(&str, &str); 4] = [
     ("shared/density_out", "shared/density_out_buffer"),
+    ("shared/rock_blocks_out", "shared/rock_blocks_out_buffer"),
     ("shared/occlusion_out", "shared/occlusion_out_buffer"),
     ("shared/lighting_out", "shared/lighting_out_buffer"),
 ];
@@ -40,11 +41,16 @@ fn staged_bytes(dims: [u32; 3]) -> u64 {
     row_bytes * u64::from(dims[1]) * u64::from(dims[2])
 }
 
-/// Bytes of the staging buffers a scene of `dims` (occlusion lattice `lattice_dims`) takes on
-/// this device: 0 where none are needed.
-pub fn staging_bytes(ctx: &GpuContext, dims: [u32; 3], lattice_dims: [u32; 3]) -> u64 {
+/// Bytes of the staging buffers a scene of `dims` (occlusion lattice `lattice_dims`, rock
+/// blocks `block_dims`) takes on this device: 0 where none are needed.
+pub fn staging_bytes(
+    ctx: &GpuContext,
+    dims: [u32; 3],
+    lattice_dims: [u32; 3],
+    block_dims: [u32; 3],
+) -> u64 {
     if needed(ctx) {
-        2 * staged_bytes(dims) + staged_bytes(lattice_dims)
+        2 * staged_bytes(dims) + staged_bytes(lattice_dims) + staged_bytes(block_dims)
     } else {
         0
     }
@@ -101,10 +107,12 @@ impl Staged {
     }
 }
 
-/// The staging buffers of the density, occlusion-lattice and lighting volumes.
+/// The staging buffers of the density, rock-block, occlusion-lattice and lighting volumes.
 pub struct VolumeStaging {
     /// Of the density volume.
     pub density: Staged,
+    /// Of the rock-block flags.
+    pub rock_blocks: Staged,
     /// Of the occlusion lattice.
     pub occlusion: Staged,
     /// Of the lighting volume.
@@ -112,22 +120,31 @@ pub struct VolumeStaging {
 }
 
 impl VolumeStaging {
-    /// The buffers for volumes of `dims` and a lattice of `lattice_dims`, where the device
-    /// needs them.
-    pub fn new(ctx: &GpuContext, dims: [u32; 3], lattice_dims: [u32; 3]) -> Option<Self> {
+    /// The buffers for volumes of `dims`, a lattice of `lattice_dims` and rock blocks of
+    /// `block_dims`, where the device needs them.
+    pub fn new(
+        ctx: &GpuContext,
+        dims: [u32; 3],
+        lattice_dims: [u32; 3],
+        block_dims: [u32; 3],
+    ) -> Option<Self> {
         needed(ctx).then(|| {
             log::debug!("volume stages write staging buffers (3D storage textures bind one slice)");
             VolumeStaging {
                 density: Staged::new(ctx, "density staging", dims),
+                rock_blocks: Staged::new(ctx, "rock blocks staging", block_dims),
                 occlusion: Staged::new(ctx, "occlusion staging", lattice_dims),
                 lighting: Staged::new(ctx, "lighting staging", dims),
             }
         })
     }
 
-    /// Bytes of GPU memory of all three.
+    /// Bytes of GPU memory of all four.
     pub fn bytes(&self) -> u64 {
-        self.density.bytes() + self.occlusion.bytes() + self.lighting.bytes()
+        self.density.bytes()
+            + self.rock_blocks.bytes()
+            + self.occlusion.bytes()
+            + self.lighting.bytes()
     }
 }
 
@@ -145,12 +162,19 @@ mod tests {
         let compiled = crate::compile::compile(&g, &reg, &lib).unwrap();
         let mut subs = BUFFER_OUTPUTS.to_vec();
         subs.push(("shared/density_sample", "shared/density_sample_loads"));
-        for stage in ["density", "occlusion", "lighting"] {
-            let source = compiled.stage_with(&lib, stage, &subs).unwrap();
+        let check = |stage: &str, source: String| {
             assert!(!source.contains("texture_storage_3d"), "{stage}");
             if let Err((_, msg)) = crate::compile::naga_check(&source) {
                 panic!("{stage} with buffer outputs: {msg}");
             }
+        };
+        for stage in ["density", "occlusion", "lighting"] {
+            check(stage, compiled.stage_with(&lib, stage, &subs).unwrap());
         }
+        let imports: Vec<_> = BUFFER_OUTPUTS
+            .iter()
+            .map(|&(import, file)| (import, lib.get(file).unwrap()))
+            .collect();
+        check("rock_blocks", lib.resolve("rock_blocks", &imports).unwrap());
     }
 }

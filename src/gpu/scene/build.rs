@@ -2,7 +2,7 @@
 //! of the volume stages and the rock renderer, then the first rebuild, each inside error scopes.
 
 use super::limits::{Footprint, VERTEX_BYTES};
-use super::work::{lattice_dims, wetness_dims, Window};
+use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::{Quality, Scene, SceneConfig, Work};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind::{self, view};
@@ -11,6 +11,7 @@ use crate::gpu::stages::{
     params_binding, poisson_directions, stage_texture, FixedPipelines, FrameUniform,
     GraphPipelines, Layouts, StageTuning, VolumeConfig, WetVolumeUniform, CONFIG_STRIDE,
     DENSITY_FORMAT, LIGHTING_FORMAT, MAX_RAYS, NOISE_TABLE_BYTES, OCCLUSION_FORMAT,
+    ROCK_BLOCK_FORMAT,
 };
 use crate::gpu::timestamps::Timestamps;
 use crate::gpu::volume_staging::{Staged, VolumeStaging};
@@ -376,7 +377,10 @@ impl Scene {
         let density_view = density_tex.create_view(&Default::default());
         let lighting_view = lighting_tex.create_view(&Default::default());
         let occlusion_view = occlusion_tex.create_view(&Default::default());
-        let staging = VolumeStaging::new(ctx, cfg.dims, occlusion_dims);
+        let blocks = block_dims(cfg.dims);
+        let rock_blocks_tex = texture_3d(ctx, "rock blocks", blocks, ROCK_BLOCK_FORMAT);
+        let rock_blocks_view = rock_blocks_tex.create_view(&Default::default());
+        let staging = VolumeStaging::new(ctx, cfg.dims, occlusion_dims, blocks);
         // What a volume stage writes: its texture, or its staging buffer.
         let output = |texture, staged: fn(&VolumeStaging) -> &Staged| match &staging {
             Some(s) => staged(s).binding(),
@@ -409,12 +413,6 @@ impl Scene {
             "mesh vertices",
             footprint.vertex_bytes,
             readable | wgpu::BufferUsages::VERTEX,
-        );
-        let rock_blocks_buf = buffer(
-            ctx,
-            "rock blocks",
-            footprint.rock_block_bytes,
-            wgpu::BufferUsages::STORAGE,
         );
         let noise_table_buf = buffer(
             ctx,
@@ -463,7 +461,7 @@ impl Scene {
             &[
                 ring.clone(),
                 view(&density_view),
-                rock_blocks_buf.as_entire_binding(),
+                output(&rock_blocks_view, |s| &s.rock_blocks),
             ],
         );
         let occlusion_bg = bind::group(
@@ -476,7 +474,7 @@ impl Scene {
                 bind::sampler_resource(&sampler),
                 output(&lighting_view, |s| &s.lighting),
                 output(&occlusion_view, |s| &s.occlusion),
-                rock_blocks_buf.as_entire_binding(),
+                view(&rock_blocks_view),
                 rays_buf.as_entire_binding(),
             ],
         );
@@ -491,7 +489,7 @@ impl Scene {
                 output(&lighting_view, |s| &s.lighting),
                 bind::sampler_resource(&sampler),
                 rays_buf.as_entire_binding(),
-                rock_blocks_buf.as_entire_binding(),
+                view(&rock_blocks_view),
             ],
         );
         let slot_ranges = slot_ranges(&vec![slot_capacity; slots as usize]);
@@ -536,7 +534,7 @@ impl Scene {
         let timestamps = Timestamps::new(ctx, "stage timestamps", 3);
         // What was allocated, counted from the resources themselves (the parameter buffer
         // aside, as in `Footprint`).
-        let memory_bytes = [&density_tex, &occlusion_tex, &lighting_tex]
+        let memory_bytes = [&density_tex, &occlusion_tex, &lighting_tex, &rock_blocks_tex]
             .into_iter()
             .map(texture_bytes)
             .chain(
@@ -544,7 +542,6 @@ impl Scene {
                     &config_ring,
                     &rays_buf,
                     &table_buf,
-                    &rock_blocks_buf,
                     &noise_table_buf,
                     &vertex_buf,
                     &counters_buf,
@@ -579,6 +576,7 @@ impl Scene {
             density_tex,
             lighting_tex,
             occlusion_tex,
+            rock_blocks_tex,
             staging,
             density_view,
             lighting_view,

@@ -128,6 +128,8 @@ impl Scene {
                 timestamp_writes: None,
             });
             self.dispatch_rock_blocks(&mut pass);
+            drop(pass);
+            s.rock_blocks.copy_to(enc, &self.rock_blocks_tex);
         }
         if !work.lighting.is_empty() {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {

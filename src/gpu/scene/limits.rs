@@ -295,8 +295,12 @@ impl SceneConfig {
     /// The bytes a scene of this config takes on `ctx`'s device: its footprint plus, where the
     /// device needs them, the volume stages' staging buffers.
     pub fn device_bytes(&self, ctx: &crate::gpu::GpuContext) -> Result<u64, GpuError> {
-        let staging =
-            crate::gpu::volume_staging::staging_bytes(ctx, self.dims, lattice_dims(self.dims));
+        let staging = crate::gpu::volume_staging::staging_bytes(
+            ctx,
+            self.dims,
+            lattice_dims(self.dims),
+            block_dims(self.dims),
+        );
         Ok(self
             .footprint(&ctx.device.limits())?
             .total_bytes()

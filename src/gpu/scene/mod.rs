@@ -337,6 +337,8 @@ pub struct Scene {
     density_tex: wgpu::Texture,
     lighting_tex: wgpu::Texture,
     occlusion_tex: wgpu::Texture,
+    /// The rock-block flags (shaders/shared/rock_blocks.wgsl), a texel a block.
+    rock_blocks_tex: wgpu::Texture,
     /// Where the volume stages write instead of the textures, on devices that need it.
     staging: Option<VolumeStaging>,
     density_view: wgpu::TextureView,

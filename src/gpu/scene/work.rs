@@ -206,7 +206,7 @@ pub(super) fn lattice_count(lo: i32, hi: i32) -> u32 {
     ((hi - g + 1) / 2 + 1) as u32
 }
 
-/// Blocks per axis of the rock-block flags (`block_dims` in shaders/shared/rock_blocks.wgsl:
+/// Blocks per axis of the rock-block flags (`block_dims` in shaders/shared/volume.wgsl:
 /// 4 x 4 x 4 texels a block).
 pub(super) fn block_dims(dims: [u32; 3]) -> [u32; 3] {
     dims.map(|d| d.div_ceil(4))
