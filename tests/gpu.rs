@@ -252,6 +252,35 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
 
 /// The noise table is filled under the params' seed: again after a param edit of the seed,
 /// not after one that keeps it (the density is then the same as a fresh scene's).
+/// A topology edit's pipelines, built away from the frame with the density stage run once
+/// (as the editor's software preview asks), are built and warmed without a validation error,
+/// the noise table bound either way; on GL (staging buffers) the warm-up is not run.
+#[test]
+fn new_pipelines_warm_up_their_density_stage() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [24, 40, 24];
+    let reg = registry();
+    let lib = shaders();
+    let compiled = compile::compile(&g, &reg, &lib).unwrap();
+    for noise_table in [false, true] {
+        let cfg = SceneConfig {
+            tuning: Some(StageTuning {
+                noise_table,
+                ..StageTuning::for_adapter(ctx().is_software(), 1.0)
+            }),
+            ..SceneConfig::new(g.settings.dims)
+        };
+        let s = scene_at(&g, cfg);
+        let built = s
+            .prepare_graph(ctx(), &compiled, &lib)
+            .warmed()
+            .build()
+            .unwrap();
+        let staging = ctx().info.backend == wgpu::Backend::Gl;
+        assert_eq!(built.warmed, !staging, "noise table {noise_table}");
+    }
+}
+
 #[test]
 fn the_noise_table_follows_the_seed() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();

@@ -13,6 +13,7 @@ use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind;
 use crate::gpu::stages::{
     stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
+    NOISE_TABLE_BYTES,
 };
 use crate::gpu::volume_staging;
 use crate::gpu::{GpuContext, GpuError};
@@ -44,6 +45,10 @@ pub struct BuiltGraph {
     params_layout: wgpu::BindGroupLayout,
     /// Wall milliseconds the build took.
     pub build_ms: f64,
+    /// Whether the density stage ran once as [`GraphJob::warmed`] asks (not on devices whose
+    /// volume stages write through staging buffers, nor where that dispatch failed: then the
+    /// first frame compiles what it would have).
+    pub warmed: bool,
 }
 
 // The point of a job is to cross to another thread and back.
@@ -81,13 +86,15 @@ impl GraphJob {
         }
         // Buffer outputs (GL) would need scratch buffers instead; the drivers this is for
         // write textures.
+        let mut warmed = false;
         if self.warm && !volume_staging::needed(&self.ctx) {
-            let warmed = self
+            match self
                 .ctx
-                .scoped("density warm-up", || self.run_density_once(&graph));
-            if let Err(e) = warmed {
+                .scoped("density warm-up", || self.run_density_once(&graph))
+            {
+                Ok(()) => warmed = true,
                 // The pipelines are fine; the first frame compiles what this did not.
-                log::warn!("{e}");
+                Err(e) => log::warn!("{e}"),
             }
         }
         Ok(BuiltGraph {
@@ -95,6 +102,7 @@ impl GraphJob {
             params_layout: self.layouts.params(graph.params).clone(),
             graph,
             build_ms: t.elapsed().as_secs_f64() * 1e3,
+            warmed,
         })
     }
 }
@@ -126,11 +134,23 @@ impl GraphJob {
             offset: 0,
             size: wgpu::BufferSize::new(std::mem::size_of::<VolumeConfig>() as u64),
         });
+        // Read only where the pipelines use the noise table, and then not by threads that
+        // return at once; bound since the layout has it.
+        let noise_table = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("density warm-up noise table"),
+            size: NOISE_TABLE_BYTES,
+            usage: wgpu::BufferUsages::STORAGE,
+            mapped_at_creation: false,
+        });
         let density_bg = bind::group(
             ctx,
             "density warm-up",
             &self.layouts.density,
-            &[ring, bind::view(&scratch_view)],
+            &[
+                ring,
+                bind::view(&scratch_view),
+                noise_table.as_entire_binding(),
+            ],
         );
         let slots = self.compiled.layout.slot_count;
         let params = build::ParamsBuffer::new(ctx, &self.layouts, slots, graph.params);
