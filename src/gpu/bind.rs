@@ -56,20 +56,32 @@ pub(super) fn params(
     }
 }
 
+fn sampled(
+    sample_type: wgpu::TextureSampleType,
+    view_dimension: wgpu::TextureViewDimension,
+    visibility: wgpu::ShaderStages,
+) -> Slot {
+    Slot {
+        ty: wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension,
+            multisampled: false,
+        },
+        visibility,
+    }
+}
+
 /// A sampled float texture.
 pub(super) fn texture(
     dimension: wgpu::TextureViewDimension,
     filterable: bool,
     visibility: wgpu::ShaderStages,
 ) -> Slot {
-    Slot {
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Float { filterable },
-            view_dimension: dimension,
-            multisampled: false,
-        },
+    sampled(
+        wgpu::TextureSampleType::Float { filterable },
+        dimension,
         visibility,
-    }
+    )
 }
 
 /// A volume read with `textureLoad` (3D, not filtered).
@@ -79,14 +91,11 @@ pub(super) fn volume(visibility: wgpu::ShaderStages) -> Slot {
 
 /// A volume of unsigned integers read with `textureLoad` (3D).
 pub(super) fn uint_volume(visibility: wgpu::ShaderStages) -> Slot {
-    Slot {
-        ty: wgpu::BindingType::Texture {
-            sample_type: wgpu::TextureSampleType::Uint,
-            view_dimension: wgpu::TextureViewDimension::D3,
-            multisampled: false,
-        },
+    sampled(
+        wgpu::TextureSampleType::Uint,
+        wgpu::TextureViewDimension::D3,
         visibility,
-    }
+    )
 }
 
 /// A write-only storage texture of a compute stage.

@@ -1,7 +1,7 @@
 //! Storage-buffer stand-ins for the volume stages' 3D storage textures, on adapters whose 3D
 //! storage textures show a shader only their first slice: wgpu's GL backend binds them with
 //! `glBindImageTexture(layered = false)`, so every store beyond slice z = 0 is dropped. There the
-//! density, occlusion and lighting stages write a buffer laid out as the texture (rows padded
+//! density, rock-block, occlusion and lighting stages write a buffer laid out as the texture (rows padded
 //! to the 256 bytes a copy needs: `staging_index` in shaders/shared/volume.wgsl), and the
 //! buffer is copied into the texture after the pass, so every reader still samples a texture.
 
