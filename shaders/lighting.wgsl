@@ -55,26 +55,32 @@ fn interpolated_occlusion(c: vec3<i32>) -> f32 {
     return select(0.0, sum / max(n, 1.0), n > 0.0);
 }
 
-// Each texel interpolates its occlusion, or is listed to march it (shared/march_list); then
-// the workgroup marches the listed texels.
+// Stores the lighting of thread `id`'s texel unless the texel marches itself; returns whether
+// it does (with SURFACE_WITH_LATTICE the occlusion stage has stored it).
+fn light_texel(id: vec3<u32>) -> bool {
+    if id.x >= cfg.dims.x || id.y >= cfg.count || id.z >= cfg.dims.z {
+        return false;
+    }
+    let c = lighting_texel(id);
+    let d = window_density(c);
+    let n = window_face_neighbours(c);
+    if d > 0.0 {
+        store_texel(id, c, n, 0.0);
+    } else if marches_itself(c, d, n) {
+        return true;
+    } else {
+        store_texel(id, c, n, interpolated_occlusion(c));
+    }
+    return false;
+}
+
+// With SURFACE_IN_LIGHTING: each texel interpolates its occlusion, or is listed to march it
+// (shared/march_list); then the workgroup marches the listed texels.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
     march_list_begin(local);
-    let id = volume_thread(group, local);
-    if id.x < cfg.dims.x && id.y < cfg.count && id.z < cfg.dims.z {
-        let c = lighting_texel(id);
-        let d = window_density(c);
-        let n = window_face_neighbours(c);
-        if d > 0.0 {
-            store_texel(id, c, n, 0.0);
-        } else if marches_itself(c, d, n) {
-            // With SURFACE_WITH_LATTICE the occlusion stage has stored it.
-            if cfg.march_surface == SURFACE_IN_LIGHTING {
-                march_list_add(local);
-            }
-        } else {
-            store_texel(id, c, n, interpolated_occlusion(c));
-        }
+    if light_texel(volume_thread(group, local)) && cfg.march_surface == SURFACE_IN_LIGHTING {
+        march_list_add(local);
     }
     let items = march_list_items();
     for (var j = local; j < items; j += VOLUME_WORKGROUP_THREADS) {
@@ -85,4 +91,13 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
             store_texel(id, c, window_face_neighbours(c), f32(total) / f32(max(cfg.rays, 1u)));
         }
     }
+}
+
+// Otherwise (the texels beside rock interpolated, or marched by the occlusion stage): the
+// same pass with no march list, so with no workgroup barrier. On llvmpipe a workgroup's
+// vectors take turns at every barrier, and the two of the march list took about a tenth of
+// the software preview's rebuild at 96 x 256 x 96 with nothing listed.
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
+fn interpolate(@builtin(global_invocation_id) id: vec3<u32>) {
+    _ = light_texel(id);
 }

@@ -316,6 +316,58 @@ fn the_noise_table_follows_the_seed() {
     }
 }
 
+/// The preview's lighting (`march_surface` off: the texels beside rock interpolated from the
+/// lattice, by the lighting pass without its march list) is the full one's everywhere but
+/// beside rock, on a CPU adapter's tuning and on a GPU's (whose occlusion stage marches those
+/// texels when they are marched, and whose march reads no rock-block flags).
+#[test]
+fn the_preview_interpolates_only_the_texels_beside_rock() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [40, 96, 40];
+    let gpu = StageTuning {
+        ray_lanes: 16,
+        noise_table: true,
+        march: OcclusionMarch::Batches,
+        surface_with_lattice: true,
+        uniform_params: true,
+    };
+    for tuning in [None, Some(gpu)] {
+        let cfg = |march_surface| SceneConfig {
+            tuning,
+            march_surface,
+            ..SceneConfig::new(g.settings.dims)
+        };
+        let full = scene_at(&g, cfg(true));
+        let preview = scene_at(&g, cfg(false));
+        let distance = rock_distance(&full.read_density(ctx()).unwrap(), 2);
+        let want = full.read_lighting(ctx()).unwrap();
+        let got = preview.read_lighting(ctx()).unwrap();
+        let mut beside = Vec::new();
+        for (i, ((w, p), d)) in want.iter().zip(&got).zip(&distance).enumerate() {
+            if *d == 1 {
+                beside.push((f32::from(w[3]) - f32::from(p[3])).abs() / 255.0);
+            } else {
+                assert_eq!(w, p, "{tuning:?}: texel {i} (rock distance {d}) differs");
+            }
+        }
+        let differ = beside.iter().filter(|e| **e > 0.0).count();
+        let mean = beside.iter().sum::<f32>() / beside.len() as f32;
+        eprintln!(
+            "{tuning:?}: {differ} of {} beside rock differ, mean {mean:.4}",
+            beside.len()
+        );
+        assert!(
+            differ > beside.len() / 4,
+            "{tuning:?}: only {differ} of {} texels beside rock interpolated",
+            beside.len()
+        );
+        assert!(
+            mean < 0.05,
+            "{tuning:?}: interpolated {mean} from the marched on average"
+        );
+    }
+}
+
 #[test]
 fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();

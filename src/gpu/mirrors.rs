@@ -94,14 +94,21 @@ fn volume_config_matches_shared_volume() {
 fn volume_stages_run_in_the_workgroups_their_dispatches_count() {
     // The density stage imports the graph's functions: a plane stands in for them.
     let graph = [("graph", "fn density(p: vec3<f32>) -> f32 { return -p.y; }")];
-    for stage in ["density", "occlusion", "lighting"] {
+    let stages = [
+        ("density", "main"),
+        ("occlusion", "main"),
+        ("occlusion", "fill"),
+        ("lighting", "main"),
+        ("lighting", "interpolate"),
+    ];
+    for (stage, entry) in stages {
         let module = parsed(stage, &graph);
-        let main = module
+        let found = module
             .entry_points
             .iter()
-            .find(|e| e.name == "main")
-            .unwrap_or_else(|| panic!("{stage} has no main"));
-        assert_eq!(main.workgroup_size, VOLUME_WORKGROUP, "{stage}");
+            .find(|e| e.name == entry)
+            .unwrap_or_else(|| panic!("{stage} has no {entry}"));
+        assert_eq!(found.workgroup_size, VOLUME_WORKGROUP, "{stage} {entry}");
     }
 }
 

@@ -92,6 +92,8 @@ impl Scene {
         let ring = |i: usize| (i as u64 * CONFIG_STRIDE) as u32;
         let [dx, _, dz] = self.cfg.dims;
         let ts = self.timestamps.as_ref().filter(|_| timed);
+        // Flags no ray reads are not worth a pass (a scene's march never changes).
+        let rock_blocks = self.fixed.march.reads_rock_blocks();
 
         // A sibling's wetness is the other scene's (see `Scene::sibling`).
         if let Some(r) = work.dry.as_ref().filter(|_| self.owns_wetness) {
@@ -116,20 +118,22 @@ impl Scene {
             pass.set_bind_group(1, &self.params.stages_bg, &[]);
             let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
             pass.dispatch_workgroups(x, y, z);
-            if self.staging.is_none() {
+            if self.staging.is_none() && rock_blocks {
                 self.dispatch_rock_blocks(&mut pass);
             }
         }
         if let (Some(s), Some(_)) = (&self.staging, &work.density) {
             // The density reaches its texture only now: the flags come after the copy.
             s.density.copy_to(enc, &self.density_tex);
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("rock blocks"),
-                timestamp_writes: None,
-            });
-            self.dispatch_rock_blocks(&mut pass);
-            drop(pass);
-            s.rock_blocks.copy_to(enc, &self.rock_blocks_tex);
+            if rock_blocks {
+                let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                    label: Some("rock blocks"),
+                    timestamp_writes: None,
+                });
+                self.dispatch_rock_blocks(&mut pass);
+                drop(pass);
+                s.rock_blocks.copy_to(enc, &self.rock_blocks_tex);
+            }
         }
         if !work.lighting.is_empty() {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -172,7 +176,7 @@ impl Scene {
                     timestamp_writes: None,
                 });
             }
-            pass.set_pipeline(&self.fixed.lighting);
+            pass.set_pipeline(self.fixed.lighting(self.base_config().march_surface));
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
                 let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
@@ -215,7 +219,8 @@ impl Scene {
     }
 
     /// The rock-block flags that see the slices the density stage just computed (the config at
-    /// ring slot 0), which the occlusion rays read: part of the density stage. Every block is
+    /// ring slot 0), which the occlusion rays read where the march looks them up
+    /// ([`crate::gpu::OcclusionMarch::reads_rock_blocks`]): part of the density stage. Every block is
     /// dispatched; those clear of the slices return at once.
     fn dispatch_rock_blocks(&self, pass: &mut wgpu::ComputePass) {
         let [bx, by, bz] = block_dims(self.cfg.dims);
