@@ -33,20 +33,52 @@ fn load_lattice(x: i32, slice: i32, z: i32) -> f32 {
     return textureLoad(occlusion_tex, at, 0).x;
 }
 
-// Mean of the air lattice neighbours of air texel c; 0 when they are all rock.
-fn interpolated_occlusion(c: vec3<i32>) -> f32 {
+// Which of its lattice neighbours texel c averages: per axis 1 where it lies between two
+// lattice texels, else 0 (the one it is on).
+fn lattice_between(c: vec3<i32>) -> vec3<i32> {
     let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
-    let o = vec3<i32>(
+    return vec3<i32>(
         select(0, 1, between_lattice(c.x, 0, last.x)),
         select(0, 1, between_lattice(c.y, cfg.window_first, cfg.window_first + last.y)),
         select(0, 1, between_lattice(c.z, 0, last.z)),
     );
+}
+
+// Texel c's lattice neighbour k (bits 0, 1, 2: the side along X, Y, Z) of those it averages
+// (`lattice_between(c)`): c, less or plus one on the axes it lies between.
+fn lattice_neighbour(c: vec3<i32>, between: vec3<i32>, k: i32) -> vec3<i32> {
+    let side = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1) * 2 - vec3<i32>(1);
+    return c + side * between;
+}
+
+// The mean of the values that are air (not negative) among the lattice neighbours 0 to 3 (a)
+// and 4 to 7 (b), summed in that order; 0 when every one is rock.
+fn air_mean(a: vec4<f32>, b: vec4<f32>) -> f32 {
     var sum = 0.0;
     var n = 0.0;
     for (var k = 0; k < 8; k++) {
-        let side = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1) * 2 - vec3<i32>(1);
-        let q = c + side * o;
-        let v = load_lattice(lattice_index(q.x), q.y, lattice_index(q.z));
+        let v = select(b[k & 3], a[k & 3], k < 4);
+        if v >= 0.0 {
+            sum += v;
+            n += 1.0;
+        }
+    }
+    return select(0.0, sum / max(n, 1.0), n > 0.0);
+}
+
+// The lattice texel of lattice neighbour q of a texel (`lattice_neighbour`).
+fn load_neighbour(q: vec3<i32>) -> f32 {
+    return load_lattice(lattice_index(q.x), q.y, lattice_index(q.z));
+}
+
+// Mean of the air lattice neighbours of air texel c; 0 when they are all rock. (`interpolate`
+// sums the same values in the same order, `air_mean`.)
+fn interpolated_occlusion(c: vec3<i32>) -> f32 {
+    let o = lattice_between(c);
+    var sum = 0.0;
+    var n = 0.0;
+    for (var k = 0; k < 8; k++) {
+        let v = load_neighbour(lattice_neighbour(c, o, k));
         if v >= 0.0 {
             sum += v;
             n += 1.0;
@@ -93,11 +125,66 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
     }
 }
 
+// Stores texel c (thread `id`'s, density d, face neighbours n) as `light_texel` does, the
+// values of its lattice neighbours 0 to 3 (a) and 4 to 7 (b) loaded already.
+fn store_interpolated(id: vec3<u32>, c: vec3<i32>, d: f32, n: FaceNeighbours, a: vec4<f32>, b: vec4<f32>) {
+    if d > 0.0 {
+        store_texel(id, c, n, 0.0);
+    } else if !marches_itself(c, d, n) {
+        store_texel(id, c, n, air_mean(a, b));
+    }
+}
+
+// Lattice neighbour k of the pair of texels from c0 (`interpolate`), at lattice X index
+// x + (k & 1).
+fn pair_neighbour(c0: vec3<i32>, between: vec3<i32>, k: i32, x: i32) -> f32 {
+    let q = lattice_neighbour(c0, between, k);
+    return load_lattice(x + (k & 1), q.y, lattice_index(q.z));
+}
+
 // Otherwise (the texels beside rock interpolated, or marched by the occlusion stage): the
-// same pass with no march list, so with no workgroup barrier. On llvmpipe a workgroup's
+// same pass with no march list, so with no workgroup barrier (on llvmpipe a workgroup's
 // vectors take turns at every barrier, and the two of the march list took about a tenth of
-// the software preview's rebuild at 96 x 256 x 96 with nothing listed.
+// the software preview's rebuild at 96 x 256 x 96 with nothing listed). A thread lights the
+// two texels x0 = 2 id.x and x0 + 1 of its row, which share their lattice neighbours (x0 is
+// even, so on the lattice along X, and x0 + 1 averages lattice X indices id.x and id.x + 1,
+// or is the last texel and on id.x + 1) and two densities: 8 lattice loads for the two
+// instead of 16, 12 density loads instead of 14; the same values as `main`'s.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn interpolate(@builtin(global_invocation_id) id: vec3<u32>) {
-    _ = light_texel(id);
+    let x0 = 2u * id.x;
+    if x0 >= cfg.dims.x || id.y >= cfg.count || id.z >= cfg.dims.z {
+        return;
+    }
+    let t0 = vec3<u32>(x0, id.y, id.z);
+    let t1 = t0 + vec3<u32>(1u, 0u, 0u);
+    let c0 = lighting_texel(t0);
+    let c1 = lighting_texel(t1);
+    let dx = vec3<i32>(1, 0, 0);
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    let d0 = window_density(c0);
+    // Clamped to the last texel as `window_face_neighbours` clamps (then not stored).
+    let d1 = window_density(c1);
+    let n0 = FaceNeighbours(
+        vec3<f32>(window_density(c0 - dx), window_density(c0 - dy), window_density(c0 - dz)),
+        vec3<f32>(d1, window_density(c0 + dy), window_density(c0 + dz)),
+    );
+    let n1 = FaceNeighbours(
+        vec3<f32>(d0, window_density(c1 - dy), window_density(c1 - dz)),
+        vec3<f32>(window_density(c1 + dx), window_density(c1 + dy), window_density(c1 + dz)),
+    );
+    // Lattice neighbours 0 to 3 (lo) and 4 to 7 (hi) of c0's row and column, at lattice X
+    // index id.x + (k & 1) (vectors, not arrays: a card keeps an indexed array in memory).
+    let o = lattice_between(c0);
+    let x = i32(id.x);
+    let lo = vec4<f32>(pair_neighbour(c0, o, 0, x), pair_neighbour(c0, o, 1, x), pair_neighbour(c0, o, 2, x), pair_neighbour(c0, o, 3, x));
+    let hi = vec4<f32>(pair_neighbour(c0, o, 4, x), pair_neighbour(c0, o, 5, x), pair_neighbour(c0, o, 6, x), pair_neighbour(c0, o, 7, x));
+    // x0 takes X index id.x at every corner; x0 + 1 between the two, or id.x + 1 where it is
+    // the last texel.
+    let between1 = lattice_between(c1).x == 1;
+    store_interpolated(t0, c0, d0, n0, lo.xxzz, hi.xxzz);
+    if t1.x < cfg.dims.x {
+        store_interpolated(t1, c1, d1, n1, select(lo.yyww, lo, between1), select(hi.yyww, hi, between1));
+    }
 }

@@ -13,6 +13,7 @@
 
 //#import shared/volume
 //#import shared/vertex
+//#import shared/mesher_rows
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
@@ -28,8 +29,6 @@
 const TRI_STRIDE: u32 = 24u;
 
 const WORKGROUP: u32 = 64u;
-// Most cell rows one thread classifies (cfg.rows_per_thread; src/gpu/scene.rs).
-const MAX_ROWS_PER_THREAD: u32 = 4u;
 
 // Active cells of the workgroup (low 16 bits) and their vertices (high 16 bits): one atomic
 // hands each cell its list entry and its first vertex, so entries are in vertex order.

@@ -11,6 +11,7 @@ mod common;
 use cascades::compile;
 use cascades::gpu::{
     poisson_directions, OcclusionMarch, RenderTarget, Scene, SceneConfig, StageTuning,
+    MAX_MESHER_ROWS,
 };
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
@@ -316,26 +317,97 @@ fn the_noise_table_follows_the_seed() {
     }
 }
 
+/// The mesh is the same triangles however many cell rows a mesher thread takes (CPU adapters
+/// take sixteen, GPUs four), also after a scroll remeshes the chunks it brings in; a count out
+/// of range is refused.
+#[test]
+fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [40, 96, 40];
+    let cfg = |mesher_rows| SceneConfig {
+        tuning: Some(StageTuning {
+            mesher_rows,
+            ..StageTuning::for_adapter(ctx().is_software(), 1.0)
+        }),
+        ..SceneConfig::new(g.settings.dims)
+    };
+    // Triangles as the bits of their vertices, in order (the order of a mesh's triangles is
+    // the order its workgroups reserved them in).
+    let triangles = |s: &Scene| {
+        let mesh = s.read_mesh(ctx()).unwrap();
+        let mut t: Vec<Vec<u32>> = mesh
+            .chunks(3)
+            .map(|tri| {
+                tri.iter()
+                    .flat_map(|v| v.position.iter().chain(&v.normal).chain([&v.occlusion]))
+                    .map(|f| f.to_bits())
+                    .collect()
+            })
+            .collect();
+        t.sort();
+        t
+    };
+    let mut scenes: Vec<(u32, Scene)> = [1, 2, 4, 8, MAX_MESHER_ROWS]
+        .into_iter()
+        .map(|rows| (rows, scene_at(&g, cfg(rows))))
+        .collect();
+    let to = scenes[0].1.window_first() + 5;
+    for scrolled in [false, true] {
+        if scrolled {
+            for (_, s) in &mut scenes {
+                s.scroll_to(ctx(), to);
+            }
+        }
+        let want = triangles(&scenes[0].1);
+        assert!(want.len() > 1000, "only {} triangles", want.len());
+        for (rows, s) in &scenes[1..] {
+            let got = triangles(s);
+            assert!(
+                got == want,
+                "{rows} rows a thread (scrolled {scrolled}): {} triangles against {}",
+                got.len(),
+                want.len()
+            );
+        }
+    }
+    let reg = registry();
+    let lib = shaders();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    for rows in [0, MAX_MESHER_ROWS + 1] {
+        let e = Scene::new(ctx(), &c, &lib, cfg(rows), &c.layout.fill(&g, &reg, 0.0))
+            .err()
+            .expect("a row count out of range is refused")
+            .to_string();
+        assert!(e.contains("cell rows"), "{e}");
+    }
+}
+
 /// The preview's lighting (`march_surface` off: the texels beside rock interpolated from the
 /// lattice, by the lighting pass without its march list) is the full one's everywhere but
 /// beside rock, on a CPU adapter's tuning and on a GPU's (whose occlusion stage marches those
-/// texels when they are marched, and whose march reads no rock-block flags).
+/// texels when they are marched, and whose march reads no rock-block flags); at an odd width
+/// too (the pass lights two texels a thread along X).
 #[test]
 fn the_preview_interpolates_only_the_texels_beside_rock() {
-    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
-    g.settings.dims = [40, 96, 40];
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     let gpu = StageTuning {
         ray_lanes: 16,
         noise_table: true,
         march: OcclusionMarch::Batches,
         surface_with_lattice: true,
         uniform_params: true,
+        mesher_rows: 4,
     };
-    for tuning in [None, Some(gpu)] {
+    for (tuning, dims) in [
+        (None, [40, 96, 40]),
+        (Some(gpu), [40, 96, 40]),
+        (None, [41, 80, 37]),
+        (Some(gpu), [37, 80, 41]),
+    ] {
         let cfg = |march_surface| SceneConfig {
             tuning,
             march_surface,
-            ..SceneConfig::new(g.settings.dims)
+            ..SceneConfig::new(dims)
         };
         let full = scene_at(&g, cfg(true));
         let preview = scene_at(&g, cfg(false));
@@ -380,6 +452,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             march,
             surface_with_lattice,
             uniform_params,
+            mesher_rows: 4,
         }),
         ..SceneConfig::new(g.settings.dims)
     };

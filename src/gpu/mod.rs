@@ -39,7 +39,9 @@ pub use scene::{
     MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
 pub use scene::{BuiltGraph, GraphJob};
-pub use stages::{poisson_directions, OcclusionMarch, StageTuning, VOLUME_WORKGROUP};
+pub use stages::{
+    poisson_directions, OcclusionMarch, StageTuning, MAX_MESHER_ROWS, VOLUME_WORKGROUP,
+};
 
 /// Seconds one simulation step advances the water, the swarm and the scene's clock: the
 /// command line, the bench and the editor's preview all step by it.

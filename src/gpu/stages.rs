@@ -118,7 +118,20 @@ pub struct StageTuning {
     /// `cascades.ron` at 96 x 256 x 96 took 97-158 ms instead of 570-590 ms). A choice of the
     /// graph's pipelines, so a scene's siblings follow the scene's.
     pub uniform_params: bool,
+    /// Most cell rows one mesher thread classifies, each row's top face the next one's bottom
+    /// (1 to [`MAX_MESHER_ROWS`]; a scene's threads take the most that divides its chunks' rows,
+    /// `MAX_ROWS_PER_THREAD` in shaders/mesher.wgsl, through [`MESHER_ROWS_IMPORT`]). On an
+    /// H100 four instead of one took the mesh at 96 x 256 x 96 from 0.069 to 0.053 ms (4 texel
+    /// loads a cell instead of 8). On llvmpipe every workgroup barrier makes a workgroup's
+    /// vectors take turns, and sixteen rows a thread (a quarter of the workgroups, so of the
+    /// turns) took the mesh line at 96 x 256 x 96 from 135 / 149 to 105 / 124 ms (least /
+    /// median of four runs each). GPUs keep four (sixteen is not measured on a card, where the
+    /// workgroup's list of cells would take four times the memory, 12 kB). A choice of the mesher pipeline, so a scene's siblings follow the scene's.
+    pub mesher_rows: u32,
 }
+
+/// Most cell rows a mesher thread can be tuned to ([`StageTuning::mesher_rows`]).
+pub const MAX_MESHER_ROWS: u32 = 16;
 
 /// How a scene tuned by `uniform_params` ([`StageTuning::uniform_params`]) binds the
 /// parameter buffer of a graph of `slots` slots.
@@ -210,6 +223,10 @@ impl OcclusionMarch {
 /// pipelines resolve the stages with the tuning's in its place.
 pub const MARCH_KIND_IMPORT: &str = "shared/march_kind";
 
+/// The import that bounds the cell rows of a mesher thread ([`StageTuning::mesher_rows`]): its
+/// file holds the default (four), and the fixed pipelines resolve the mesher with the tuning's.
+pub const MESHER_ROWS_IMPORT: &str = "shared/mesher_rows";
+
 /// Noise volumes in the density stage's table (`NOISE_TABLE_VOLUMES` in
 /// shaders/shared/noise_hash.wgsl): the Noise Octave node's 16.
 pub const NOISE_TABLE_VOLUMES: u64 = 16;
@@ -228,6 +245,7 @@ impl StageTuning {
                 march: OcclusionMarch::BlockExits,
                 surface_with_lattice: false,
                 uniform_params: true,
+                mesher_rows: 16,
             }
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
@@ -241,6 +259,7 @@ impl StageTuning {
                 },
                 surface_with_lattice: close,
                 uniform_params: true,
+                mesher_rows: 4,
             }
         }
     }
@@ -483,6 +502,8 @@ pub struct FixedPipelines {
     /// Whether `occlusion` marches the texels beside rock too
     /// ([`StageTuning::surface_with_lattice`]).
     pub surface_with_lattice: bool,
+    /// Most cell rows a `mesher` thread classifies ([`StageTuning::mesher_rows`]).
+    pub mesher_rows: u32,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     /// The lighting pass where it marches the texels beside rock (`main` in
@@ -651,6 +672,7 @@ impl FixedPipelines {
         let StageTuning {
             march,
             surface_with_lattice,
+            mesher_rows,
             ..
         } = *tuning;
         let outputs = volume_imports(ctx, lib)?;
@@ -672,7 +694,8 @@ impl FixedPipelines {
         let rock_blocks = lib.resolve("rock_blocks", &outputs)?;
         let occlusion = lib.resolve("occlusion", &marching)?;
         let lighting = lib.resolve("lighting", &marching)?;
-        let mesher = lib.resolve("mesher", &[])?;
+        let rows = format!("const MAX_ROWS_PER_THREAD: u32 = {mesher_rows}u;\n");
+        let mesher = lib.resolve("mesher", &[(MESHER_ROWS_IMPORT, rows.as_str())])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
             noise_table_uniform: noise_table(ParamsBinding::Uniform)?,
@@ -693,6 +716,7 @@ impl FixedPipelines {
             )?,
             march,
             surface_with_lattice,
+            mesher_rows,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",
@@ -736,12 +760,13 @@ impl FixedPipelines {
         })
     }
 
-    /// The lighting pass of a dispatch whose config has `march_surface` (`SURFACE_*`).
-    pub fn lighting(&self, march_surface: u32) -> &wgpu::ComputePipeline {
+    /// The lighting pass of a dispatch whose config has `march_surface` (`SURFACE_*`), and the
+    /// texels each of its threads lights along X (`interpolate` lights two).
+    pub fn lighting(&self, march_surface: u32) -> (&wgpu::ComputePipeline, u32) {
         if march_surface == SURFACE_IN_LIGHTING {
-            &self.lighting_marching
+            (&self.lighting_marching, 1)
         } else {
-            &self.lighting_interpolating
+            (&self.lighting_interpolating, 2)
         }
     }
 }

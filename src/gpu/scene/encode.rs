@@ -34,7 +34,7 @@ impl Scene {
             vertex_capacity: self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0),
             chunk_rows: self.cfg.chunk_rows,
             slots: self.window.slots,
-            rows_per_thread: self.window.rows_per_thread(),
+            rows_per_thread: self.window.rows_per_thread(self.fixed.mesher_rows),
             march_surface: match (self.cfg.march_surface, self.fixed.surface_with_lattice) {
                 (false, _) => SURFACE_INTERPOLATED,
                 (true, false) => SURFACE_IN_LIGHTING,
@@ -176,10 +176,12 @@ impl Scene {
                     timestamp_writes: None,
                 });
             }
-            pass.set_pipeline(self.fixed.lighting(self.base_config().march_surface));
+            let (lighting, texels_x) = self.fixed.lighting(self.base_config().march_surface);
+            pass.set_pipeline(lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
-                let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
+                let threads_x = dx.div_ceil(texels_x);
+                let [x, y, z] = volume_workgroups([threads_x, (r.end - r.start) as u32, dz]);
                 pass.dispatch_workgroups(x, y, z);
             }
             drop(pass);
@@ -198,7 +200,7 @@ impl Scene {
             });
             pass.set_pipeline(&self.fixed.mesher);
             let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
-            let k = self.window.rows_per_thread();
+            let k = self.window.rows_per_thread(self.fixed.mesher_rows);
             for (i, rows) in runs.iter().enumerate() {
                 pass.set_bind_group(0, &self.mesher_bg, &[ring(1 + LIGHTING_RANGES + i)]);
                 pass.dispatch_workgroups(plane, mesher_blocks(rows, k), 1);

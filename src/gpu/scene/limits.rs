@@ -11,7 +11,8 @@ use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{
-    FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_RAYS, NOISE_TABLE_BYTES, VOLUME_WORKGROUP,
+    FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_MESHER_ROWS, MAX_RAYS, NOISE_TABLE_BYTES,
+    VOLUME_WORKGROUP,
 };
 use crate::gpu::GpuError;
 use crate::volume::mc::{self, PackedVertex};
@@ -392,6 +393,12 @@ impl SceneConfig {
         if let Some(lanes) = lanes.filter(|l| !(1..=256).contains(l)) {
             return Err(GpuError::Limits(format!(
                 "occlusion rays are marched by 1..=256 threads a texel (got {lanes})"
+            )));
+        }
+        let rows = self.tuning.map(|t| t.mesher_rows);
+        if let Some(rows) = rows.filter(|r| !(1..=MAX_MESHER_ROWS).contains(r)) {
+            return Err(GpuError::Limits(format!(
+                "a mesher thread takes 1..={MAX_MESHER_ROWS} cell rows (got {rows})"
             )));
         }
         let fp = self.footprint(limits)?;

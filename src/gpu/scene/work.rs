@@ -89,12 +89,13 @@ impl Window {
         a as i32..b.max(a) as i32
     }
 
-    /// Cell rows one mesher thread classifies: up to 4 (`MAX_ROWS_PER_THREAD` in
-    /// shaders/mesher.wgsl), dividing the chunk rows so no thread's rows straddle two chunks.
-    pub fn rows_per_thread(&self) -> u32 {
-        [4, 2, 1]
+    /// Cell rows one mesher thread classifies: a power of two up to `most` (the tuning's,
+    /// `MAX_ROWS_PER_THREAD` in shaders/mesher.wgsl), dividing the chunk rows so no thread's
+    /// rows straddle two chunks.
+    pub fn rows_per_thread(&self, most: u32) -> u32 {
+        [16, 8, 4, 2, 1]
             .into_iter()
-            .find(|k| self.chunk_rows % k == 0)
+            .find(|k| *k <= most && self.chunk_rows % k == 0)
             .unwrap_or(1)
     }
 
@@ -300,11 +301,15 @@ mod tests {
 
     #[test]
     fn rows_per_thread_divides_the_chunk() {
-        let rows = |chunk_rows| Window::centred(256, chunk_rows).rows_per_thread();
-        assert_eq!(rows(16), 4);
-        assert_eq!(rows(6), 2);
-        assert_eq!(rows(7), 1);
-        assert_eq!(rows(1), 1);
+        let rows = |chunk_rows, most| Window::centred(256, chunk_rows).rows_per_thread(most);
+        assert_eq!(rows(16, 4), 4);
+        assert_eq!(rows(16, 16), 16);
+        assert_eq!(rows(32, 16), 16);
+        assert_eq!(rows(24, 16), 8);
+        assert_eq!(rows(6, 16), 2);
+        assert_eq!(rows(12, 3), 2);
+        assert_eq!(rows(7, 16), 1);
+        assert_eq!(rows(1, 4), 1);
     }
 
     #[test]
