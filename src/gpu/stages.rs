@@ -125,8 +125,8 @@ pub struct StageTuning {
     /// loads a cell instead of 8). On llvmpipe every workgroup barrier makes a workgroup's
     /// vectors take turns, and sixteen rows a thread (a quarter of the workgroups, so of the
     /// turns) took the mesh line at 96 x 256 x 96 from 135 / 149 to 105 / 124 ms (least /
-    /// median of four runs each). GPUs keep four (sixteen is not measured on a card, where the
-    /// workgroup's list of cells would take four times the memory, 12 kB). A choice of the mesher pipeline, so a scene's siblings follow the scene's.
+    /// median of four runs each). GPUs keep four: eight took the mesh on an H200 from 0.050 to
+    /// 0.073 ms at 96 x 256 x 96 and from 1.15 to 1.81 ms at 512^3. A choice of the mesher pipeline, so a scene's siblings follow the scene's.
     pub mesher_rows: u32,
 }
 
