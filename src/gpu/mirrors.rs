@@ -4,7 +4,8 @@
 //! dropped, retyped or reordered on either side fails here rather than on the GPU.
 
 use super::stages::{
-    FrameUniform, VolumeConfig, WetVolumeUniform, MAX_RAYS, ROCK_VERTEX, VOLUME_WORKGROUP,
+    mesher_rows_within, mesher_workgroup_bytes, FrameUniform, VolumeConfig, WetVolumeUniform,
+    MAX_RAYS, MESHER_ROWS_IMPORT, ROCK_VERTEX, VOLUME_WORKGROUP,
 };
 use super::swarm::{Dragonfly, MeshVertex, SwarmConfig};
 use super::water::{Control, Particle, WaterParams};
@@ -220,4 +221,27 @@ fn a_reordered_field_fails() {
         size_of::<Reordered>(),
         &fields,
     );
+}
+
+/// The mesher's workgroup memory at each row count is what `mesher_workgroup_bytes` says (the
+/// tuning halves the rows until it fits an adapter's limit).
+#[test]
+fn mesher_workgroup_memory_is_as_counted() {
+    for rows in [1, 2, 4, 8, 16] {
+        let text = format!("const MAX_ROWS_PER_THREAD: u32 = {rows}u;\n");
+        let module = parsed("mesher", &[(MESHER_ROWS_IMPORT, text.as_str())]);
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let bytes: u32 = module
+            .global_variables
+            .iter()
+            .filter(|(_, v)| v.space == naga::AddressSpace::WorkGroup)
+            .map(|(_, v)| layouter[v.ty].size)
+            .sum();
+        assert_eq!(bytes, mesher_workgroup_bytes(rows), "{rows} rows");
+    }
+    assert_eq!(mesher_rows_within(16, 16_384), 8);
+    assert_eq!(mesher_rows_within(16, 32_768), 16);
+    assert_eq!(mesher_rows_within(4, 16_384), 4);
+    assert_eq!(mesher_rows_within(16, 100), 1);
 }

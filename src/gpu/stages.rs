@@ -133,6 +133,23 @@ pub struct StageTuning {
 /// Most cell rows a mesher thread can be tuned to ([`StageTuning::mesher_rows`]).
 pub const MAX_MESHER_ROWS: u32 = 16;
 
+/// Workgroup memory of the mesher at `rows` cell rows a thread (shaders/mesher.wgsl: 16 bytes
+/// a cell of its list, 64 cells a row, and four words): 16 rows take 16,400 bytes, more than
+/// the 16,384 every adapter must allow.
+pub fn mesher_workgroup_bytes(rows: u32) -> u32 {
+    16 * 64 * rows + 16
+}
+
+/// `rows` ([`StageTuning::mesher_rows`]), halved until the mesher's workgroup memory fits an
+/// adapter's `limit` bytes.
+pub fn mesher_rows_within(rows: u32, limit: u32) -> u32 {
+    let mut rows = rows.max(1);
+    while rows > 1 && mesher_workgroup_bytes(rows) > limit {
+        rows /= 2;
+    }
+    rows
+}
+
 /// How a scene tuned by `uniform_params` ([`StageTuning::uniform_params`]) binds the
 /// parameter buffer of a graph of `slots` slots.
 pub fn params_binding(ctx: &GpuContext, uniform_params: bool, slots: u32) -> ParamsBinding {

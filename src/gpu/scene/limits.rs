@@ -11,8 +11,8 @@ use super::work::{block_dims, lattice_dims, wetness_dims, Window};
 use super::SceneConfig;
 use crate::gpu::rock_textures::{MIP_LEVELS, SETS, SIZE};
 use crate::gpu::stages::{
-    FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_MESHER_ROWS, MAX_RAYS, NOISE_TABLE_BYTES,
-    VOLUME_WORKGROUP,
+    mesher_workgroup_bytes, FrameUniform, WetVolumeUniform, CONFIG_STRIDE, MAX_MESHER_ROWS,
+    MAX_RAYS, NOISE_TABLE_BYTES, VOLUME_WORKGROUP,
 };
 use crate::gpu::GpuError;
 use crate::volume::mc::{self, PackedVertex};
@@ -401,6 +401,13 @@ impl SceneConfig {
                 "a mesher thread takes 1..={MAX_MESHER_ROWS} cell rows (got {rows})"
             )));
         }
+        let shared = limits.max_compute_workgroup_storage_size;
+        if let Some(rows) = rows.filter(|r| mesher_workgroup_bytes(*r) > shared) {
+            return Err(GpuError::Limits(format!(
+                "{rows} cell rows a mesher thread need {} bytes of workgroup memory; {whose} allows {shared}",
+                mesher_workgroup_bytes(rows)
+            )));
+        }
         let fp = self.footprint(limits)?;
         let max_buf = max_storage_buffer(limits);
         if fp.vertex_bytes > max_buf {
@@ -460,6 +467,7 @@ impl SceneConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::gpu::StageTuning;
 
     fn budget(bytes: u64) -> MemoryBudget {
         MemoryBudget {
@@ -551,6 +559,34 @@ mod tests {
             .expect("a warning");
         assert!(w.contains("wgpu's default limits: 2048 per axis"), "{w}");
         assert!(w.contains("does not know the adapter's own limits"), "{w}");
+    }
+
+    #[test]
+    fn mesher_rows_beyond_the_workgroup_memory_are_refused() {
+        let tuned = |mesher_rows| SceneConfig {
+            tuning: Some(StageTuning {
+                mesher_rows,
+                ..StageTuning::for_adapter(true, 1.0)
+            }),
+            ..SceneConfig::new([33, 33, 33])
+        };
+        // 16 rows need 16,400 bytes, 8 need 8,208; every adapter allows 16,384.
+        let e = tuned(16)
+            .check_adapter(&wgpu::Limits::default(), &budget(8 << 30))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("16400 bytes of workgroup memory") && e.contains("16384"),
+            "{e}"
+        );
+        assert!(tuned(8)
+            .check_adapter(&wgpu::Limits::default(), &budget(8 << 30))
+            .is_ok());
+        let roomy = wgpu::Limits {
+            max_compute_workgroup_storage_size: 32_768,
+            ..wgpu::Limits::default()
+        };
+        assert!(tuned(16).check_adapter(&roomy, &budget(8 << 30)).is_ok());
     }
 
     #[test]

@@ -36,7 +36,9 @@ pub use render::{Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
 use super::rock_textures::RockTextures;
-use super::stages::{params_binding, FixedPipelines, GraphPipelines, Layouts, StageTuning};
+use super::stages::{
+    mesher_rows_within, params_binding, FixedPipelines, GraphPipelines, Layouts, StageTuning,
+};
 use super::timestamps::Timestamps;
 use super::volume_staging::VolumeStaging;
 use super::{Camera, GpuContext, GpuError};
@@ -164,10 +166,16 @@ pub struct SceneConfig {
 }
 
 impl SceneConfig {
-    /// [`Self::tuning`], or the adapter's where it is `None`.
+    /// [`Self::tuning`], or the adapter's where it is `None` (its mesher rows as many as the
+    /// adapter's workgroup memory holds).
     pub fn tuning_on(&self, ctx: &GpuContext) -> StageTuning {
         self.tuning.unwrap_or_else(|| {
-            StageTuning::for_adapter(ctx.is_software(), self.occlusion_sample_spacing())
+            let t = StageTuning::for_adapter(ctx.is_software(), self.occlusion_sample_spacing());
+            let limit = ctx.device.limits().max_compute_workgroup_storage_size;
+            StageTuning {
+                mesher_rows: mesher_rows_within(t.mesher_rows, limit),
+                ..t
+            }
         })
     }
 
