@@ -126,7 +126,8 @@ pub struct StageTuning {
     /// vectors take turns, and sixteen rows a thread (a quarter of the workgroups, so of the
     /// turns) took the mesh line at 96 x 256 x 96 from 135 / 149 to 105 / 124 ms (least /
     /// median of four runs each). GPUs keep four: eight took the mesh on an H200 from 0.050 to
-    /// 0.073 ms at 96 x 256 x 96 and from 1.15 to 1.81 ms at 512^3. A choice of the mesher pipeline, so a scene's siblings follow the scene's.
+    /// 0.073 ms at 96 x 256 x 96 and from 1.15 to 1.81 ms at 512^3. A choice of the mesher
+    /// pipeline, so a scene's siblings follow the scene's.
     pub mesher_rows: u32,
 }
 
@@ -219,8 +220,8 @@ impl OcclusionMarch {
     }
 
     /// Whether its rays look the rock-block flags up (shaders/shared/rock_blocks.wgsl): where
-    /// they do not, the density stage leaves the flags pass out. On an H100 that pass took
-    /// 0.035 ms of the 96 x 256 x 96 rebuild, where GPUs march in [`OcclusionMarch::Batches`].
+    /// they do not, the density stage leaves the flags pass out: at 96 x 256 x 96, where GPUs march
+    /// in [`OcclusionMarch::Batches`], the density line went from 0.092 to 0.067 ms on an H200.
     pub fn reads_rock_blocks(self) -> bool {
         self != OcclusionMarch::Batches
     }
@@ -777,10 +778,11 @@ impl FixedPipelines {
         })
     }
 
-    /// The lighting pass of a dispatch whose config has `march_surface` (`SURFACE_*`), and the
-    /// texels each of its threads lights along X (`interpolate` lights two).
-    pub fn lighting(&self, march_surface: u32) -> (&wgpu::ComputePipeline, u32) {
-        if march_surface == SURFACE_IN_LIGHTING {
+    /// The lighting pass of a scene that marches the texels beside rock or not
+    /// (`SceneConfig::march_surface`), and the texels each of its threads lights along X: `main`
+    /// where the pass marches them itself, else `interpolate`, which lights two.
+    pub fn lighting(&self, march_surface: bool) -> (&wgpu::ComputePipeline, u32) {
+        if march_surface && !self.surface_with_lattice {
             (&self.lighting_marching, 1)
         } else {
             (&self.lighting_interpolating, 2)

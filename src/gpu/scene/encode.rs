@@ -176,7 +176,7 @@ impl Scene {
                     timestamp_writes: None,
                 });
             }
-            let (lighting, texels_x) = self.fixed.lighting(self.base_config().march_surface);
+            let (lighting, texels_x) = self.fixed.lighting(self.cfg.march_surface);
             pass.set_pipeline(lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
@@ -222,8 +222,8 @@ impl Scene {
 
     /// The rock-block flags that see the slices the density stage just computed (the config at
     /// ring slot 0), which the occlusion rays read where the march looks them up
-    /// ([`crate::gpu::OcclusionMarch::reads_rock_blocks`]): part of the density stage. Every block is
-    /// dispatched; those clear of the slices return at once.
+    /// ([`crate::gpu::OcclusionMarch::reads_rock_blocks`]): part of the density stage. Every
+    /// block is dispatched; those clear of the slices return at once.
     fn dispatch_rock_blocks(&self, pass: &mut wgpu::ComputePass) {
         let [bx, by, bz] = block_dims(self.cfg.dims);
         pass.set_pipeline(&self.fixed.rock_blocks);
