@@ -5,7 +5,8 @@
 // occlusion stage's dispatch, with SURFACE_WITH_LATTICE (this pass then leaves the texel as
 // that stored it). Any other takes its occlusion from the occlusion lattice
 // (shaders/occlusion.wgsl, run just before over the same slices, every texel of it marched or
-// filled in from the coarse lattice): a lattice texel its own value, the others the mean of
+// filled in from the coarse lattice, by the fill pass or here as it is read, see
+// `load_lattice`): a lattice texel its own value, the others the mean of
 // their 2, 4 or 8 lattice neighbours that are air (trilinear at the midpoints); rock texels
 // get 0.
 // Each texel loads its densities and lattice texels from the textures. (Workgroup tiles of
@@ -17,6 +18,7 @@
 //#import shared/volume
 //#import shared/surface_texel
 //#import shared/march_list
+//#import shared/coarse_occlusion
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
@@ -26,11 +28,23 @@
 @group(0) @binding(5) var<uniform> rays: RayDirs;
 @group(0) @binding(6) var rock_blocks: texture_3d<u32>;
 
-// The lattice texel of lattice indices x and z (clamped to the lattice) at world slice `slice`.
+// The lattice texel of lattice indices x and z (clamped to the lattice) at world slice `slice`;
+// with LATTICE_FILL_IN_LIGHTING, the coarse lattice's occlusion there where the occlusion
+// stage left it NOT_MARCHED (what its fill pass would have stored).
 fn load_lattice(x: i32, slice: i32, z: i32) -> f32 {
     let last = vec3<i32>(lattice_dims(cfg.dims)) - vec3<i32>(1);
     let at = vec3<i32>(min(x, last.x), i32(wrap_row(slice, cfg.dims.y)), min(z, last.z));
-    return textureLoad(occlusion_tex, at, 0).x;
+    let v = textureLoad(occlusion_tex, at, 0).x;
+    if LATTICE_FILL_IN_LIGHTING && v < -1.5 {
+        let end = vec3<i32>(cfg.dims) - vec3<i32>(1);
+        return coarse_occlusion(vec3<i32>(lattice_coord(u32(at.x), 0, end.x), slice, lattice_coord(u32(at.z), 0, end.z)));
+    }
+    return v;
+}
+
+// The lattice texel at q (x, world slice, z), for shared/coarse_occlusion.
+fn lattice_value(q: vec3<i32>) -> f32 {
+    return textureLoad(occlusion_tex, vec3<u32>(u32(lattice_index(q.x)), wrap_row(q.y, cfg.dims.y), u32(lattice_index(q.z))), 0).x;
 }
 
 // Which of its lattice neighbours texel c averages: per axis 1 where it lies between two

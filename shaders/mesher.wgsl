@@ -3,8 +3,9 @@
 // rebuild. A workgroup takes 64 cells of one row: each thread finds its cell's case from the 8
 // corner densities (inside = density > 0); the cells with triangles (only surface cells, a few
 // percent) are listed in workgroup memory, the workgroup reserves their vertices in its slot
-// with one atomic add, and then every thread writes vertices of the listed cells in turn, so
-// no thread idles while a neighbour loops over its triangles. A vertex is interpolated on its
+// with one atomic add, and then every thread writes vertices of the listed cells in turn (one
+// at a time, or a triangle's three: `VERTICES_PER_THREAD`, shared/mesher_rows), so no thread
+// idles while a neighbour loops over its triangles. A vertex is interpolated on its
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
 // lighting volume at the edge's air corner. The slot's counter keeps the true total, so
 // overflow past the slot's capacity is reported, never silent. `finalize` turns counters into
@@ -132,17 +133,16 @@ fn main(
 
     var edge_a = array<u32, 12>(0u, 2u, 4u, 6u, 0u, 1u, 4u, 5u, 0u, 1u, 2u, 3u);
     var edge_b = array<u32, 12>(1u, 3u, 5u, 7u, 2u, 3u, 6u, 7u, 4u, 5u, 6u, 7u);
-    for (var i = lid; i < total; i += WORKGROUP) {
-        let index = wg_first + i;
-        if index >= wg_slot_capacity {
-            break;
-        }
-        // The listed cell holding vertex i: the last entry whose first vertex is <= i.
+    // A thread takes VERTICES_PER_THREAD vertices at a time: one, or a triangle (three of one
+    // cell, since a cell's vertices start at a multiple of three), for one search of the list.
+    for (var item = lid; item * VERTICES_PER_THREAD < total; item += WORKGROUP) {
+        let first = item * VERTICES_PER_THREAD;
+        // The listed cell holding vertex `first`: the last entry whose first vertex is <= it.
         var lo = 0u;
         var hi = listed;
         while hi - lo > 1u {
             let mid = (lo + hi) / 2u;
-            if wg_cells[mid].z <= i {
+            if wg_cells[mid].z <= first {
                 lo = mid;
             } else {
                 hi = mid;
@@ -151,26 +151,33 @@ fn main(
         let cell = wg_cells[lo];
         let local = cell.x % WORKGROUP;
         let base = cell_base(wid.x * WORKGROUP + local, block + i32(cell.x / WORKGROUP));
-        let e = u32(mc_table[256u + cell.y * TRI_STRIDE + i - cell.z]);
-        let a = edge_a[e];
-        let b = edge_b[e];
-        let ta = corner_texel(base, a);
-        let tb = corner_texel(base, b);
-        let fa = textureLoad(density_tex, ta, 0).x;
-        let fb = textureLoad(density_tex, tb, 0).x;
-        let t = clamp(fa / (fa - fb), 0.0, 1.0);
-        let ca = base + corner_offset(a);
-        let cb = base + corner_offset(b);
-        let q = mix(vec3<f32>(ca), vec3<f32>(cb), t);
-        let ga = gradient(ca);
-        let g = ga + t * (gradient(cb) - ga);
-        let len = length(g);
-        let normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
-        let occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
-        vertices[wg_slot_start + index] = PackedVertex(
-            texel_world(q.x, q.y, q.z, cfg.voxel_size),
-            pack_normal_occlusion(normal, occlusion),
-        );
+        for (var v = 0u; v < VERTICES_PER_THREAD; v++) {
+            let i = first + v;
+            let index = wg_first + i;
+            if index >= wg_slot_capacity {
+                break;
+            }
+            let e = u32(mc_table[256u + cell.y * TRI_STRIDE + i - cell.z]);
+            let a = edge_a[e];
+            let b = edge_b[e];
+            let ta = corner_texel(base, a);
+            let tb = corner_texel(base, b);
+            let fa = textureLoad(density_tex, ta, 0).x;
+            let fb = textureLoad(density_tex, tb, 0).x;
+            let t = clamp(fa / (fa - fb), 0.0, 1.0);
+            let ca = base + corner_offset(a);
+            let cb = base + corner_offset(b);
+            let q = mix(vec3<f32>(ca), vec3<f32>(cb), t);
+            let ga = gradient(ca);
+            let g = ga + t * (gradient(cb) - ga);
+            let len = length(g);
+            let normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
+            let occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
+            vertices[wg_slot_start + index] = PackedVertex(
+                texel_world(q.x, q.y, q.z, cfg.voxel_size),
+                pack_normal_occlusion(normal, occlusion),
+            );
+        }
     }
 }
 

@@ -10,7 +10,9 @@
 // surface only the coarse lattice is marched: `fill`, dispatched next over the lattice slices
 // from first - 1 to first + count (the ones the lighting pass reads), gives each fine texel
 // left NOT_MARCHED the trilinear occlusion of the coarse texels around it, once per lattice
-// texel rather than at each of the eight texels around it.
+// texel rather than at each of the eight texels around it; or, with LATTICE_FILL_IN_LIGHTING
+// (shared/march_kind), the lighting pass takes it so as it reads such a texel, and `fill` is
+// not dispatched.
 // With SURFACE_WITH_LATTICE (shared/surface_texel) the same dispatch of `main` also marches
 // the air texels face to face with rock of slices [first, first + count) and stores their
 // lighting texels, which the lighting pass then leaves as they are: its workgroups after the
@@ -20,6 +22,7 @@
 //#import shared/occlusion_out
 //#import shared/surface_texel
 //#import shared/march_list
+//#import shared/coarse_occlusion
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
@@ -150,39 +153,9 @@ fn main(
     }
 }
 
-// Trilinear occlusion of the coarse lattice at fine lattice texel c, rock corners left out;
-// 0 when every corner is rock. The coarse texels hold no NOT_MARCHED.
-fn coarse_occlusion(c: vec3<i32>) -> f32 {
-    let last = vec3<i32>(cfg.dims) - vec3<i32>(1);
-    let hi = vec3<i32>(last.x, cfg.window_first + last.y, last.z);
-    let lo = vec3<i32>(0, cfg.window_first, 0);
-    let c0 = vec3<i32>(
-        coarse_below(c.x, lo.x, hi.x),
-        coarse_below(c.y, lo.y, hi.y),
-        coarse_below(c.z, lo.z, hi.z),
-    );
-    let c1 = vec3<i32>(
-        coarse_above(c.x, lo.x, hi.x),
-        coarse_above(c.y, lo.y, hi.y),
-        coarse_above(c.z, lo.z, hi.z),
-    );
-    let span = vec3<f32>(max(c1 - c0, vec3<i32>(1)));
-    let f = vec3<f32>(c - c0) / span;
-    let dims = lattice_dims(cfg.dims);
-    var sum = 0.0;
-    var weight = 0.0;
-    for (var k = 0; k < 8; k++) {
-        let pick = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1);
-        let q = select(c0, c1, pick == vec3<i32>(1));
-        let w3 = select(vec3<f32>(1.0) - f, f, pick == vec3<i32>(1));
-        let w = w3.x * w3.y * w3.z + 1e-6;
-        let v = load_occlusion(lattice_at(q), dims);
-        if v >= 0.0 {
-            sum += w * v;
-            weight += w;
-        }
-    }
-    return select(0.0, sum / max(weight, 1e-12), weight > 0.0);
+// The lattice texel at q, for shared/coarse_occlusion.
+fn lattice_value(q: vec3<i32>) -> f32 {
+    return load_occlusion(lattice_at(q), lattice_dims(cfg.dims));
 }
 
 // After `main`: the fine lattice texels it left NOT_MARCHED get the coarse lattice's

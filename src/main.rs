@@ -457,6 +457,25 @@ struct BenchArgs {
     /// volumes, other times.
     #[arg(long)]
     uniform_params: Option<bool>,
+    /// Where the occlusion lattice's unmarched texels get the coarse lattice's occlusion in the
+    /// stage lines (default: the adapter's, in the lighting pass on a GPU and in a pass of
+    /// their own on a CPU adapter): the same volumes, other times.
+    #[arg(long, value_enum)]
+    lattice_fill: Option<LatticeFillArg>,
+    /// Whether a mesher thread writes a triangle's three vertices at a time in the stage lines
+    /// (default: the adapter's, yes on a CPU adapter, one vertex on a GPU): the same mesh,
+    /// other times.
+    #[arg(long)]
+    mesher_triangles: Option<bool>,
+}
+
+/// `--lattice-fill`, mapped to [`cascades::gpu::StageTuning::fill_in_lighting`].
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum LatticeFillArg {
+    /// A pass of its own after the occlusion stage's march.
+    Pass,
+    /// The lighting pass, as it reads the lattice.
+    InLighting,
 }
 
 /// `--surface-march`, mapped to [`cascades::gpu::StageTuning::surface_with_lattice`].
@@ -915,6 +934,8 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
             .surface_march
             .map(|m| m == SurfaceMarchArg::WithLattice),
         uniform_params: args.uniform_params,
+        fill_in_lighting: args.lattice_fill.map(|f| f == LatticeFillArg::InLighting),
+        mesher_triangles: args.mesher_triangles,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

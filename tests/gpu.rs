@@ -318,19 +318,21 @@ fn the_noise_table_follows_the_seed() {
 }
 
 /// The mesh is the same triangles however many cell rows a mesher thread takes (CPU adapters
-/// take sixteen, GPUs four), also after a scroll remeshes the chunks it brings in; a count out
-/// of range is refused.
+/// take sixteen, GPUs four) and whether it writes a vertex or a triangle at a time, also after
+/// a scroll remeshes the chunks it brings in; a row count out of range is refused.
 #[test]
 fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let cfg = |mesher_rows| SceneConfig {
+    let tuned = |mesher_rows, mesher_triangles| SceneConfig {
         tuning: Some(StageTuning {
             mesher_rows,
+            mesher_triangles,
             ..StageTuning::for_adapter(ctx().is_software(), 1.0)
         }),
         ..SceneConfig::new(g.settings.dims)
     };
+    let cfg = |mesher_rows| tuned(mesher_rows, false);
     // Triangles as the bits of their vertices, in order (the order of a mesh's triangles is
     // the order its workgroups reserved them in).
     let triangles = |s: &Scene| {
@@ -347,10 +349,19 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
         t.sort();
         t
     };
-    let mut scenes: Vec<(u32, Scene)> = [1, 2, 4, 8, MAX_MESHER_ROWS]
-        .into_iter()
-        .map(|rows| (rows, scene_at(&g, cfg(rows))))
-        .collect();
+    let mut scenes: Vec<((u32, bool), Scene)> = [
+        (1, false),
+        (1, true),
+        (2, false),
+        (4, false),
+        (4, true),
+        (8, true),
+        (MAX_MESHER_ROWS, false),
+        (MAX_MESHER_ROWS, true),
+    ]
+    .into_iter()
+    .map(|(rows, triangles)| ((rows, triangles), scene_at(&g, tuned(rows, triangles))))
+    .collect();
     let to = scenes[0].1.window_first() + 5;
     for scrolled in [false, true] {
         if scrolled {
@@ -364,7 +375,7 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
             let got = triangles(s);
             assert!(
                 got == want,
-                "{rows} rows a thread (scrolled {scrolled}): {} triangles against {}",
+                "(rows, triangles) a thread {rows:?} (scrolled {scrolled}): {} triangles against {}",
                 got.len(),
                 want.len()
             );
@@ -397,6 +408,8 @@ fn the_preview_interpolates_only_the_texels_beside_rock() {
         surface_with_lattice: true,
         uniform_params: true,
         mesher_rows: 4,
+        mesher_triangles: false,
+        fill_in_lighting: true,
     };
     for (tuning, dims) in [
         (None, [40, 96, 40]),
@@ -444,27 +457,34 @@ fn the_preview_interpolates_only_the_texels_beside_rock() {
 fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    // (texels beside rock marched with the lattice, params read as a uniform)
-    let cfg = |ray_lanes, noise_table, march, (surface_with_lattice, uniform_params)| SceneConfig {
-        tuning: Some(StageTuning {
-            ray_lanes,
-            noise_table,
-            march,
-            surface_with_lattice,
-            uniform_params,
-            mesher_rows: 4,
-        }),
-        ..SceneConfig::new(g.settings.dims)
-    };
+    // (texels beside rock marched with the lattice, params read as a uniform, the lattice
+    // filled in by the lighting pass)
+    let cfg =
+        |ray_lanes,
+         noise_table,
+         march,
+         (surface_with_lattice, uniform_params, fill_in_lighting)| SceneConfig {
+            tuning: Some(StageTuning {
+                ray_lanes,
+                noise_table,
+                march,
+                surface_with_lattice,
+                uniform_params,
+                mesher_rows: 4,
+                mesher_triangles: false,
+                fill_in_lighting,
+            }),
+            ..SceneConfig::new(g.settings.dims)
+        };
     use OcclusionMarch::{Batches, BatchesSkippingBlocks, BlockExits};
-    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true)));
+    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true, false)));
     assert_eq!(first.params_binding_name(), "uniform");
     let density = first.read_density(ctx()).unwrap().data;
     let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // The rock renderer reads the params too: the same picture from params read as storage.
-    let storage = scene_at(&g, cfg(1, false, BlockExits, (false, false)));
+    let storage = scene_at(&g, cfg(1, false, BlockExits, (false, false, false)));
     assert_eq!(storage.params_binding_name(), "storage");
     let target = RenderTarget::new(ctx(), [96, 128]).unwrap();
     let camera = first.framing_camera();
@@ -476,28 +496,30 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     // 64 is more lanes than rays.
     let mut tuned = Vec::new();
     for (lanes, table, march, passes) in [
-        (1, true, BlockExits, (false, true)),
-        (1, false, BlockExits, (true, false)),
-        (2, false, BlockExits, (false, true)),
-        (3, true, BlockExits, (true, false)),
-        (4, true, BlockExits, (false, true)),
-        (8, false, BlockExits, (true, true)),
-        (64, true, BlockExits, (false, false)),
-        (1, false, Batches, (false, true)),
-        (3, false, Batches, (true, false)),
-        (8, true, Batches, (false, true)),
-        (8, true, Batches, (true, false)),
-        (16, true, Batches, (true, true)),
-        (64, false, Batches, (true, true)),
-        (1, false, BatchesSkippingBlocks, (false, false)),
-        (8, true, BatchesSkippingBlocks, (true, true)),
+        (1, true, BlockExits, (false, true, true)),
+        (1, false, BlockExits, (true, false, false)),
+        (2, false, BlockExits, (false, true, false)),
+        (3, true, BlockExits, (true, false, true)),
+        (4, true, BlockExits, (false, true, false)),
+        (8, false, BlockExits, (true, true, true)),
+        (64, true, BlockExits, (false, false, false)),
+        (1, false, Batches, (false, true, true)),
+        (3, false, Batches, (true, false, false)),
+        (8, true, Batches, (false, true, true)),
+        (8, true, Batches, (true, false, false)),
+        (16, true, Batches, (true, true, true)),
+        (16, true, Batches, (false, true, false)),
+        (64, false, Batches, (true, true, false)),
+        (1, false, BatchesSkippingBlocks, (false, false, true)),
+        (8, true, BatchesSkippingBlocks, (true, true, true)),
+        (16, true, BatchesSkippingBlocks, (false, true, false)),
     ] {
         let s = scene_at(&g, cfg(lanes, table, march, passes));
         let binding = if passes.1 { "uniform" } else { "storage" };
         assert_eq!(s.params_binding_name(), binding);
         let what = format!(
             "{lanes} lanes a texel, noise table {table}, {march:?}, (texels beside rock marched \
-             with the lattice, params as a uniform) {passes:?}"
+             with the lattice, params as a uniform, lattice filled in lighting) {passes:?}"
         );
         let d = s.read_density(ctx()).unwrap().data;
         let differ = d
@@ -535,7 +557,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, false, BlockExits, (false, true)),
+            cfg(lanes, false, BlockExits, (false, true, false)),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()
@@ -1289,6 +1311,8 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         march: None,
         surface_with_lattice: None,
         uniform_params: None,
+        fill_in_lighting: None,
+        mesher_triangles: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();
     let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)

@@ -1,8 +1,12 @@
 // The march of shared/occlusion_march: MARCH_BLOCK_EXITS (0), MARCH_BATCHES (1) or
 // MARCH_BATCHES_SKIPPING_BLOCKS (2); and whether the occlusion stage marches the air texels
-// beside rock in its dispatch (SURFACE_WITH_LATTICE, shared/surface_texel). The fixed
-// pipelines resolve the occlusion and lighting stages with the tuning's in place of this file
-// (`MARCH_KIND_IMPORT` in src/gpu/stages.rs); as it stands: block exits, and not.
+// beside rock in its dispatch (SURFACE_WITH_LATTICE, shared/surface_texel); and whether the
+// lighting pass takes the coarse lattice's occlusion at the fine lattice texels left
+// NOT_MARCHED as it reads them, with no fill pass (LATTICE_FILL_IN_LIGHTING,
+// shared/coarse_occlusion). The fixed pipelines resolve the occlusion and lighting stages with
+// the tuning's in place of this file (`MARCH_KIND_IMPORT` in src/gpu/stages.rs); as it stands:
+// block exits, not, and not.
 
 const MARCH: u32 = 0u;
 const MARCH_SURFACE_WITH_LATTICE: bool = false;
+const LATTICE_FILL_IN_LIGHTING: bool = false;

@@ -138,6 +138,12 @@ pub struct StageLine {
     /// Whether the texels beside rock marched in the occlusion stage's dispatch
     /// ([`crate::gpu::StageTuning::surface_with_lattice`]).
     pub surface_with_lattice: bool,
+    /// Whether the lighting pass filled in the lattice as it read it, with no fill pass
+    /// ([`crate::gpu::StageTuning::fill_in_lighting`]).
+    pub fill_in_lighting: bool,
+    /// Whether a mesher thread wrote a triangle at a time
+    /// ([`crate::gpu::StageTuning::mesher_triangles`]).
+    pub mesher_triangles: bool,
     /// How the graph's stages bound the parameter buffer, `uniform` or `storage`
     /// ([`crate::gpu::StageTuning::uniform_params`]).
     pub params_binding: &'static str,
@@ -319,6 +325,12 @@ pub struct Options {
     /// Whether the graph's stages read the params as a uniform where they fit, in the stage
     /// lines ([`crate::gpu::StageTuning::uniform_params`]; `None`: the adapter's).
     pub uniform_params: Option<bool>,
+    /// Whether the lighting pass fills in the lattice as it reads it, in the stage lines
+    /// ([`crate::gpu::StageTuning::fill_in_lighting`]; `None`: the adapter's).
+    pub fill_in_lighting: Option<bool>,
+    /// Whether a mesher thread writes a triangle at a time, in the stage lines
+    /// ([`crate::gpu::StageTuning::mesher_triangles`]; `None`: the adapter's).
+    pub mesher_triangles: Option<bool>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

@@ -45,6 +45,8 @@ pub fn rock_stages(
             .surface_with_lattice
             .unwrap_or(adapters.surface_with_lattice),
         uniform_params: opts.uniform_params.unwrap_or(adapters.uniform_params),
+        fill_in_lighting: opts.fill_in_lighting.unwrap_or(adapters.fill_in_lighting),
+        mesher_triangles: opts.mesher_triangles.unwrap_or(adapters.mesher_triangles),
         ..adapters
     });
     let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
@@ -91,6 +93,8 @@ pub fn rock_stages(
         ray_lanes: scene.ray_lanes(),
         march: scene.march().name(),
         surface_with_lattice: scene.surface_with_lattice(),
+        fill_in_lighting: scene.fill_in_lighting(),
+        mesher_triangles: scene.mesher_triangles(),
         params_binding: scene.params_binding_name(),
     };
     for (line, work, pick) in &stages {

@@ -4,8 +4,8 @@
 //! dropped, retyped or reordered on either side fails here rather than on the GPU.
 
 use super::stages::{
-    mesher_rows_within, mesher_workgroup_bytes, FrameUniform, VolumeConfig, WetVolumeUniform,
-    MAX_RAYS, MESHER_ROWS_IMPORT, ROCK_VERTEX, VOLUME_WORKGROUP,
+    mesher_rows_source, mesher_rows_within, mesher_workgroup_bytes, FrameUniform, VolumeConfig,
+    WetVolumeUniform, MAX_RAYS, MESHER_ROWS_IMPORT, ROCK_VERTEX, VOLUME_WORKGROUP,
 };
 use super::swarm::{Dragonfly, MeshVertex, SwarmConfig};
 use super::water::{Control, Particle, WaterParams};
@@ -227,8 +227,8 @@ fn a_reordered_field_fails() {
 /// tuning halves the rows until it fits an adapter's limit).
 #[test]
 fn mesher_workgroup_memory_is_as_counted() {
-    for rows in [1, 2, 4, 8, 16] {
-        let text = format!("const MAX_ROWS_PER_THREAD: u32 = {rows}u;\n");
+    for (rows, triangles) in [(1, false), (2, true), (4, false), (8, true), (16, true)] {
+        let text = mesher_rows_source(rows, triangles);
         let module = parsed("mesher", &[(MESHER_ROWS_IMPORT, text.as_str())]);
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();

@@ -129,6 +129,25 @@ pub struct StageTuning {
     /// 0.073 ms at 96 x 256 x 96 and from 1.15 to 1.81 ms at 512^3. A choice of the mesher
     /// pipeline, so a scene's siblings follow the scene's.
     pub mesher_rows: u32,
+    /// Whether a mesher thread writes a triangle's three vertices at a time rather than one
+    /// (`VERTICES_PER_THREAD` in shaders/mesher.wgsl, through [`MESHER_ROWS_IMPORT`]): a
+    /// third of the searches of the workgroup's cell list for the cell a vertex is of, which
+    /// llvmpipe loads a lane at a time. The same vertices in the same order. On llvmpipe at
+    /// 96 x 256 x 96 it took the mesh line from 98 / 98 to 82 / 83 ms and `preview_rebuild`
+    /// from 417 / 419 to 394 / 400 ms (least / median of three runs each, taking turns; the
+    /// whole emission of the vertices was 64 ms of those 98). A choice of the mesher
+    /// pipeline, so a scene's siblings follow the scene's.
+    pub mesher_triangles: bool,
+    /// Whether the lighting pass takes the coarse lattice's occlusion at the fine lattice texels
+    /// the occlusion stage left unmarched as it reads them (`LATTICE_FILL_IN_LIGHTING`,
+    /// shaders/shared/coarse_occlusion.wgsl) rather than after a fill pass has written them
+    /// (`fill` in shaders/occlusion.wgsl): the same values, one dispatch and the wait for it
+    /// fewer, the coarse lattice read again at each texel beside such a one instead of once
+    /// per lattice texel: on llvmpipe `preview_rebuild` at 96 x 256 x 96 took 559 / 628 ms
+    /// against 430 / 435 ms with the pass (least / median of three runs each, taking turns).
+    /// A choice of the occlusion and lighting pipelines, so a scene's siblings follow the
+    /// scene's.
+    pub fill_in_lighting: bool,
 }
 
 /// Most cell rows a mesher thread can be tuned to ([`StageTuning::mesher_rows`]).
@@ -139,6 +158,14 @@ pub const MAX_MESHER_ROWS: u32 = 16;
 /// the 16,384 every adapter must allow.
 pub fn mesher_workgroup_bytes(rows: u32) -> u32 {
     16 * 64 * rows + 16
+}
+
+/// The text in place of [`MESHER_ROWS_IMPORT`] for a mesher tuned to `rows` cell rows a thread
+/// ([`StageTuning::mesher_rows`]), writing a triangle at a time or not
+/// ([`StageTuning::mesher_triangles`]).
+pub fn mesher_rows_source(rows: u32, triangles: bool) -> String {
+    let vertices = if triangles { 3 } else { 1 };
+    format!("const MAX_ROWS_PER_THREAD: u32 = {rows}u;\nconst VERTICES_PER_THREAD: u32 = {vertices}u;\n")
 }
 
 /// `rows` ([`StageTuning::mesher_rows`]), halved until the mesher's workgroup memory fits an
@@ -264,6 +291,8 @@ impl StageTuning {
                 surface_with_lattice: false,
                 uniform_params: true,
                 mesher_rows: 16,
+                mesher_triangles: true,
+                fill_in_lighting: false,
             }
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
@@ -278,6 +307,8 @@ impl StageTuning {
                 surface_with_lattice: close,
                 uniform_params: true,
                 mesher_rows: 4,
+                mesher_triangles: false,
+                fill_in_lighting: false,
             }
         }
     }
@@ -522,6 +553,11 @@ pub struct FixedPipelines {
     pub surface_with_lattice: bool,
     /// Most cell rows a `mesher` thread classifies ([`StageTuning::mesher_rows`]).
     pub mesher_rows: u32,
+    /// Whether a `mesher` thread writes a triangle at a time ([`StageTuning::mesher_triangles`]).
+    pub mesher_triangles: bool,
+    /// Whether `lighting` fills in the lattice as it reads it, so that `occlusion_fill` is
+    /// not dispatched ([`StageTuning::fill_in_lighting`]).
+    pub fill_in_lighting: bool,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     /// The lighting pass where it marches the texels beside rock (`main` in
@@ -691,6 +727,8 @@ impl FixedPipelines {
             march,
             surface_with_lattice,
             mesher_rows,
+            mesher_triangles,
+            fill_in_lighting,
             ..
         } = *tuning;
         let outputs = volume_imports(ctx, lib)?;
@@ -699,7 +737,8 @@ impl FixedPipelines {
         // march of the texels beside rock where it has none (compiled in but not run, it took
         // the lighting stage at 512^3 from 8.05 to 8.12 ms on an H200).
         let kind = format!(
-            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n",
+            "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n\
+             const LATTICE_FILL_IN_LIGHTING: bool = {fill_in_lighting};\n",
             march.shader_value()
         );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
@@ -712,7 +751,7 @@ impl FixedPipelines {
         let rock_blocks = lib.resolve("rock_blocks", &outputs)?;
         let occlusion = lib.resolve("occlusion", &marching)?;
         let lighting = lib.resolve("lighting", &marching)?;
-        let rows = format!("const MAX_ROWS_PER_THREAD: u32 = {mesher_rows}u;\n");
+        let rows = mesher_rows_source(mesher_rows, mesher_triangles);
         let mesher = lib.resolve("mesher", &[(MESHER_ROWS_IMPORT, rows.as_str())])?;
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
@@ -735,6 +774,8 @@ impl FixedPipelines {
             march,
             surface_with_lattice,
             mesher_rows,
+            mesher_triangles,
+            fill_in_lighting,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",

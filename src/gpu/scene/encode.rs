@@ -160,12 +160,15 @@ impl Scene {
                 pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
                 pass.dispatch_workgroups(x, y, 1);
             }
-            // The fill of the fine lattice slices they read (`FILL_MARGIN`).
-            pass.set_pipeline(&self.fixed.occlusion_fill);
-            for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
-                let [x, y, z] = lattice_groups(r, 1);
-                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
-                pass.dispatch_workgroups(x, y, z);
+            // The fill of the fine lattice slices they read (`FILL_MARGIN`), unless the
+            // lighting pass fills them in as it reads them.
+            if !self.fixed.fill_in_lighting {
+                pass.set_pipeline(&self.fixed.occlusion_fill);
+                for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
+                    let [x, y, z] = lattice_groups(r, 1);
+                    pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                    pass.dispatch_workgroups(x, y, z);
+                }
             }
             if let Some(s) = &self.staging {
                 // The lighting pass reads the lattice from its texture: copy it in between.

@@ -592,6 +592,18 @@ impl Scene {
         self.fixed.surface_with_lattice
     }
 
+    /// Whether a mesher thread writes a triangle at a time ([`StageTuning::mesher_triangles`]):
+    /// the pipelines'.
+    pub fn mesher_triangles(&self) -> bool {
+        self.fixed.mesher_triangles
+    }
+
+    /// Whether the lighting pass fills in the lattice as it reads it
+    /// ([`StageTuning::fill_in_lighting`]): the pipelines'.
+    pub fn fill_in_lighting(&self) -> bool {
+        self.fixed.fill_in_lighting
+    }
+
     /// How the graph's pipelines bind the parameter buffer ([`StageTuning::uniform_params`]):
     /// `uniform` or `storage`.
     pub fn params_binding_name(&self) -> &'static str {
