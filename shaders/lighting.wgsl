@@ -149,56 +149,73 @@ fn store_interpolated(id: vec3<u32>, c: vec3<i32>, d: f32, n: FaceNeighbours, a:
     }
 }
 
-// Lattice neighbour k of the pair of texels from c0 (`interpolate`), at lattice X index
+// Lattice neighbour k of the texels of a row from c0 (`interpolate`), at lattice X index
 // x + (k & 1).
 fn pair_neighbour(c0: vec3<i32>, between: vec3<i32>, k: i32, x: i32) -> f32 {
     let q = lattice_neighbour(c0, between, k);
     return load_lattice(x + (k & 1), q.y, lattice_index(q.z));
 }
 
+// The lattice neighbours at lattice X index x of the texels of c0's row and column (Y side,
+// Z side: 00, 10, 01, 11).
+fn lattice_column(c0: vec3<i32>, between: vec3<i32>, x: i32) -> vec4<f32> {
+    return vec4<f32>(pair_neighbour(c0, between, 0, x), pair_neighbour(c0, between, 2, x), pair_neighbour(c0, between, 4, x), pair_neighbour(c0, between, 6, x));
+}
+
+// Stores texel t (at c, density d, its row neighbours along X `left` and `right`) if it is in
+// the volume, as `light_texel` does, from its lattice neighbours at the lattice X indices
+// whose columns are `a` and `b` (the same where it lies on the lattice along X).
+fn light_in_row(t: vec3<u32>, c: vec3<i32>, left: f32, d: f32, right: f32, a: vec4<f32>, b: vec4<f32>) {
+    if t.x >= cfg.dims.x {
+        return;
+    }
+    let dy = vec3<i32>(0, 1, 0);
+    let dz = vec3<i32>(0, 0, 1);
+    let n = FaceNeighbours(
+        vec3<f32>(left, window_density(c - dy), window_density(c - dz)),
+        vec3<f32>(right, window_density(c + dy), window_density(c + dz)),
+    );
+    store_interpolated(t, c, d, n, vec4<f32>(a.x, b.x, a.y, b.y), vec4<f32>(a.z, b.z, a.w, b.w));
+}
+
 // Otherwise (the texels beside rock interpolated, or marched by the occlusion stage): the
 // same pass with no march list, so with no workgroup barrier (on llvmpipe a workgroup's
 // vectors take turns at every barrier, and the two of the march list took about a tenth of
-// the software preview's rebuild at 96 x 256 x 96 with nothing listed). A thread lights the
-// two texels x0 = 2 id.x and x0 + 1 of its row, which share their lattice neighbours (x0 is
-// even, so on the lattice along X, and x0 + 1 averages lattice X indices id.x and id.x + 1,
-// or is the last texel and on id.x + 1) and two densities: 8 lattice loads for the two
-// instead of 16, 12 density loads instead of 14; the same values as `main`'s.
+// the software preview's rebuild at 96 x 256 x 96 with nothing listed). A thread lights
+// INTERPOLATE_TEXELS (2 or 4, shared/march_kind) texels x0 = INTERPOLATE_TEXELS id.x, x0 + 1,
+// ... of its row, which share their lattice neighbours and the densities along the row: x0 is
+// even, so on the lattice along X at index j = x0 / 2; x0 + 1 averages indices j and j + 1
+// (or is the last texel and on j + 1), x0 + 2 is on j + 1, x0 + 3 between j + 1 and j + 2. Two
+// texels load 8 lattice texels instead of 16 and 12 densities instead of 14, four 12 and 22
+// instead of 32 and 28; the same values as `main`'s.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn interpolate(@builtin(global_invocation_id) id: vec3<u32>) {
-    let x0 = 2u * id.x;
+    let x0 = INTERPOLATE_TEXELS * id.x;
     if x0 >= cfg.dims.x || id.y >= cfg.count || id.z >= cfg.dims.z {
         return;
     }
     let t0 = vec3<u32>(x0, id.y, id.z);
-    let t1 = t0 + vec3<u32>(1u, 0u, 0u);
     let c0 = lighting_texel(t0);
-    let c1 = lighting_texel(t1);
     let dx = vec3<i32>(1, 0, 0);
-    let dy = vec3<i32>(0, 1, 0);
-    let dz = vec3<i32>(0, 0, 1);
+    // Past the last texel clamped as `window_face_neighbours` clamps (then not stored).
+    let left = window_density(c0 - dx);
     let d0 = window_density(c0);
-    // Clamped to the last texel as `window_face_neighbours` clamps (then not stored).
-    let d1 = window_density(c1);
-    let n0 = FaceNeighbours(
-        vec3<f32>(window_density(c0 - dx), window_density(c0 - dy), window_density(c0 - dz)),
-        vec3<f32>(d1, window_density(c0 + dy), window_density(c0 + dz)),
-    );
-    let n1 = FaceNeighbours(
-        vec3<f32>(d0, window_density(c1 - dy), window_density(c1 - dz)),
-        vec3<f32>(window_density(c1 + dx), window_density(c1 + dy), window_density(c1 + dz)),
-    );
-    // Lattice neighbours 0 to 3 (lo) and 4 to 7 (hi) of c0's row and column, at lattice X
-    // index id.x + (k & 1) (vectors, not arrays: a card keeps an indexed array in memory).
+    let d1 = window_density(c0 + dx);
+    let d2 = window_density(c0 + 2 * dx);
+    // Vectors, not arrays: a card keeps an indexed array in memory.
     let o = lattice_between(c0);
-    let x = i32(id.x);
-    let lo = vec4<f32>(pair_neighbour(c0, o, 0, x), pair_neighbour(c0, o, 1, x), pair_neighbour(c0, o, 2, x), pair_neighbour(c0, o, 3, x));
-    let hi = vec4<f32>(pair_neighbour(c0, o, 4, x), pair_neighbour(c0, o, 5, x), pair_neighbour(c0, o, 6, x), pair_neighbour(c0, o, 7, x));
-    // x0 takes X index id.x at every corner; x0 + 1 between the two, or id.x + 1 where it is
-    // the last texel.
-    let between1 = lattice_between(c1).x == 1;
-    store_interpolated(t0, c0, d0, n0, lo.xxzz, hi.xxzz);
-    if t1.x < cfg.dims.x {
-        store_interpolated(t1, c1, d1, n1, select(lo.yyww, lo, between1), select(hi.yyww, hi, between1));
+    let j = i32(x0 / 2u);
+    let a = lattice_column(c0, o, j);
+    let b = lattice_column(c0, o, j + 1);
+    light_in_row(t0, c0, left, d0, d1, a, a);
+    let between1 = lattice_between(c0 + dx).x == 1;
+    light_in_row(t0 + vec3<u32>(1u, 0u, 0u), c0 + dx, d0, d1, d2, select(b, a, between1), b);
+    if INTERPOLATE_TEXELS == 4u && x0 + 2u < cfg.dims.x {
+        let d3 = window_density(c0 + 3 * dx);
+        let d4 = window_density(c0 + 4 * dx);
+        let e = lattice_column(c0, o, j + 2);
+        light_in_row(t0 + vec3<u32>(2u, 0u, 0u), c0 + 2 * dx, d1, d2, d3, b, b);
+        let between3 = lattice_between(c0 + 3 * dx).x == 1;
+        light_in_row(t0 + vec3<u32>(3u, 0u, 0u), c0 + 3 * dx, d2, d3, d4, select(e, b, between3), e);
     }
 }

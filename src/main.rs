@@ -467,6 +467,11 @@ struct BenchArgs {
     /// other times.
     #[arg(long)]
     mesher_triangles: Option<bool>,
+    /// Whether a thread of the interpolating lighting pass lights four texels along X rather
+    /// than two in the stage lines (default: the adapter's, four on a CPU adapter, two on a
+    /// GPU): the same volumes, other times.
+    #[arg(long)]
+    interpolate_quads: Option<bool>,
 }
 
 /// `--lattice-fill`, mapped to [`cascades::gpu::StageTuning::fill_in_lighting`].
@@ -936,6 +941,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         uniform_params: args.uniform_params,
         fill_in_lighting: args.lattice_fill.map(|f| f == LatticeFillArg::InLighting),
         mesher_triangles: args.mesher_triangles,
+        interpolate_quads: args.interpolate_quads,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

@@ -397,7 +397,8 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
 /// lattice, by the lighting pass without its march list) is the full one's everywhere but
 /// beside rock, on a CPU adapter's tuning and on a GPU's (whose occlusion stage marches those
 /// texels when they are marched, and whose march reads no rock-block flags); at an odd width
-/// too (the pass lights two texels a thread along X).
+/// too, and at widths of each remainder by four (the pass lights two or four texels a thread
+/// along X).
 #[test]
 fn the_preview_interpolates_only_the_texels_beside_rock() {
     let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
@@ -410,12 +411,21 @@ fn the_preview_interpolates_only_the_texels_beside_rock() {
         mesher_rows: 4,
         mesher_triangles: false,
         fill_in_lighting: true,
+        interpolate_quads: false,
     };
     for (tuning, dims) in [
         (None, [40, 96, 40]),
         (Some(gpu), [40, 96, 40]),
         (None, [41, 80, 37]),
+        (None, [39, 64, 38]),
         (Some(gpu), [37, 80, 41]),
+        (
+            Some(StageTuning {
+                interpolate_quads: true,
+                ..gpu
+            }),
+            [38, 64, 39],
+        ),
     ] {
         let cfg = |march_surface| SceneConfig {
             tuning,
@@ -458,33 +468,36 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
     // (texels beside rock marched with the lattice, params read as a uniform, the lattice
-    // filled in by the lighting pass)
+    // filled in by the lighting pass, four texels a thread where the lighting pass interpolates)
     let cfg =
         |ray_lanes,
          noise_table,
          march,
-         (surface_with_lattice, uniform_params, fill_in_lighting)| SceneConfig {
-            tuning: Some(StageTuning {
-                ray_lanes,
-                noise_table,
-                march,
-                surface_with_lattice,
-                uniform_params,
-                mesher_rows: 4,
-                mesher_triangles: false,
-                fill_in_lighting,
-            }),
-            ..SceneConfig::new(g.settings.dims)
+         (surface_with_lattice, uniform_params, fill_in_lighting, interpolate_quads)| {
+            SceneConfig {
+                tuning: Some(StageTuning {
+                    ray_lanes,
+                    noise_table,
+                    march,
+                    surface_with_lattice,
+                    uniform_params,
+                    mesher_rows: 4,
+                    mesher_triangles: false,
+                    fill_in_lighting,
+                    interpolate_quads,
+                }),
+                ..SceneConfig::new(g.settings.dims)
+            }
         };
     use OcclusionMarch::{Batches, BatchesSkippingBlocks, BlockExits};
-    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true, false)));
+    let mut first = scene_at(&g, cfg(1, false, BlockExits, (false, true, false, false)));
     assert_eq!(first.params_binding_name(), "uniform");
     let density = first.read_density(ctx()).unwrap().data;
     let want = first.read_lighting(ctx()).unwrap();
     let shaded = want.iter().filter(|l| l[3] > 0 && l[3] < 255).count();
     assert!(shaded > 5000, "only {shaded} texels partly occluded");
     // The rock renderer reads the params too: the same picture from params read as storage.
-    let storage = scene_at(&g, cfg(1, false, BlockExits, (false, false, false)));
+    let storage = scene_at(&g, cfg(1, false, BlockExits, (false, false, false, true)));
     assert_eq!(storage.params_binding_name(), "storage");
     let target = RenderTarget::new(ctx(), [96, 128]).unwrap();
     let camera = first.framing_camera();
@@ -496,30 +509,31 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
     // 64 is more lanes than rays.
     let mut tuned = Vec::new();
     for (lanes, table, march, passes) in [
-        (1, true, BlockExits, (false, true, true)),
-        (1, false, BlockExits, (true, false, false)),
-        (2, false, BlockExits, (false, true, false)),
-        (3, true, BlockExits, (true, false, true)),
-        (4, true, BlockExits, (false, true, false)),
-        (8, false, BlockExits, (true, true, true)),
-        (64, true, BlockExits, (false, false, false)),
-        (1, false, Batches, (false, true, true)),
-        (3, false, Batches, (true, false, false)),
-        (8, true, Batches, (false, true, true)),
-        (8, true, Batches, (true, false, false)),
-        (16, true, Batches, (true, true, true)),
-        (16, true, Batches, (false, true, false)),
-        (64, false, Batches, (true, true, false)),
-        (1, false, BatchesSkippingBlocks, (false, false, true)),
-        (8, true, BatchesSkippingBlocks, (true, true, true)),
-        (16, true, BatchesSkippingBlocks, (false, true, false)),
+        (1, true, BlockExits, (false, true, true, false)),
+        (1, false, BlockExits, (true, false, false, true)),
+        (2, false, BlockExits, (false, true, false, false)),
+        (3, true, BlockExits, (true, false, true, true)),
+        (4, true, BlockExits, (false, true, false, false)),
+        (8, false, BlockExits, (true, true, true, true)),
+        (64, true, BlockExits, (false, false, false, false)),
+        (1, false, Batches, (false, true, true, true)),
+        (3, false, Batches, (true, false, false, false)),
+        (8, true, Batches, (false, true, true, true)),
+        (8, true, Batches, (true, false, false, false)),
+        (16, true, Batches, (true, true, true, true)),
+        (16, true, Batches, (false, true, false, false)),
+        (64, false, Batches, (true, true, false, true)),
+        (1, false, BatchesSkippingBlocks, (false, false, true, false)),
+        (8, true, BatchesSkippingBlocks, (true, true, true, true)),
+        (16, true, BatchesSkippingBlocks, (false, true, false, false)),
     ] {
         let s = scene_at(&g, cfg(lanes, table, march, passes));
         let binding = if passes.1 { "uniform" } else { "storage" };
         assert_eq!(s.params_binding_name(), binding);
         let what = format!(
             "{lanes} lanes a texel, noise table {table}, {march:?}, (texels beside rock marched \
-             with the lattice, params as a uniform, lattice filled in lighting) {passes:?}"
+             with the lattice, params as a uniform, lattice filled in lighting, four texels a thread \
+             interpolating) {passes:?}"
         );
         let d = s.read_density(ctx()).unwrap().data;
         let differ = d
@@ -557,7 +571,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
             ctx(),
             &c,
             &lib,
-            cfg(lanes, false, BlockExits, (false, true, false)),
+            cfg(lanes, false, BlockExits, (false, true, false, true)),
             &c.layout.fill(&g, &reg, 0.0),
         )
         .err()
@@ -1313,6 +1327,7 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         uniform_params: None,
         fill_in_lighting: None,
         mesher_triangles: None,
+        interpolate_quads: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();
     let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)

@@ -144,6 +144,9 @@ pub struct StageLine {
     /// Whether a mesher thread wrote a triangle at a time
     /// ([`crate::gpu::StageTuning::mesher_triangles`]).
     pub mesher_triangles: bool,
+    /// Whether a thread of the interpolating lighting pass lit four texels
+    /// ([`crate::gpu::StageTuning::interpolate_quads`]).
+    pub interpolate_quads: bool,
     /// How the graph's stages bound the parameter buffer, `uniform` or `storage`
     /// ([`crate::gpu::StageTuning::uniform_params`]).
     pub params_binding: &'static str,
@@ -331,6 +334,9 @@ pub struct Options {
     /// Whether a mesher thread writes a triangle at a time, in the stage lines
     /// ([`crate::gpu::StageTuning::mesher_triangles`]; `None`: the adapter's).
     pub mesher_triangles: Option<bool>,
+    /// Whether a thread of the interpolating lighting pass lights four texels, in the stage
+    /// lines ([`crate::gpu::StageTuning::interpolate_quads`]; `None`: the adapter's).
+    pub interpolate_quads: Option<bool>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

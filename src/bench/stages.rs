@@ -47,6 +47,7 @@ pub fn rock_stages(
         uniform_params: opts.uniform_params.unwrap_or(adapters.uniform_params),
         fill_in_lighting: opts.fill_in_lighting.unwrap_or(adapters.fill_in_lighting),
         mesher_triangles: opts.mesher_triangles.unwrap_or(adapters.mesher_triangles),
+        interpolate_quads: opts.interpolate_quads.unwrap_or(adapters.interpolate_quads),
         ..adapters
     });
     let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
@@ -95,6 +96,7 @@ pub fn rock_stages(
         surface_with_lattice: scene.surface_with_lattice(),
         fill_in_lighting: scene.fill_in_lighting(),
         mesher_triangles: scene.mesher_triangles(),
+        interpolate_quads: scene.interpolate_quads(),
         params_binding: scene.params_binding_name(),
     };
     for (line, work, pick) in &stages {

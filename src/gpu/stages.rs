@@ -148,6 +148,13 @@ pub struct StageTuning {
     /// A choice of the occlusion and lighting pipelines, so a scene's siblings follow the
     /// scene's.
     pub fill_in_lighting: bool,
+    /// Whether a thread of the interpolating lighting pass (`interpolate` in
+    /// shaders/lighting.wgsl, where the pass marches nothing) lights four texels along X rather
+    /// than two (`INTERPOLATE_TEXELS`): 3 lattice loads a texel instead of 4 and 5.5 densities
+    /// instead of 6. The same values. On llvmpipe at 96 x 256 x 96 `preview_rebuild` took
+    /// 401 / 431 ms against 410 / 447 ms with two (least / median of eight runs each, taking
+    /// turns). A choice of the lighting pipeline, so a scene's siblings follow the scene's.
+    pub interpolate_quads: bool,
 }
 
 /// Most cell rows a mesher thread can be tuned to ([`StageTuning::mesher_rows`]).
@@ -158,6 +165,16 @@ pub const MAX_MESHER_ROWS: u32 = 16;
 /// the 16,384 every adapter must allow.
 pub fn mesher_workgroup_bytes(rows: u32) -> u32 {
     16 * 64 * rows + 16
+}
+
+/// Texels a thread of the interpolating lighting pass lights along X
+/// ([`StageTuning::interpolate_quads`]; `INTERPOLATE_TEXELS` in shaders/shared/march_kind.wgsl).
+fn interpolate_texels(quads: bool) -> u32 {
+    if quads {
+        4
+    } else {
+        2
+    }
 }
 
 /// The text in place of [`MESHER_ROWS_IMPORT`] for a mesher tuned to `rows` cell rows a thread
@@ -293,6 +310,7 @@ impl StageTuning {
                 mesher_rows: 16,
                 mesher_triangles: true,
                 fill_in_lighting: false,
+                interpolate_quads: true,
             }
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
@@ -309,6 +327,7 @@ impl StageTuning {
                 mesher_rows: 4,
                 mesher_triangles: false,
                 fill_in_lighting: false,
+                interpolate_quads: false,
             }
         }
     }
@@ -555,6 +574,9 @@ pub struct FixedPipelines {
     pub mesher_rows: u32,
     /// Whether a `mesher` thread writes a triangle at a time ([`StageTuning::mesher_triangles`]).
     pub mesher_triangles: bool,
+    /// Whether a thread of `lighting_interpolating` lights four texels along X rather than two
+    /// ([`StageTuning::interpolate_quads`]).
+    pub interpolate_quads: bool,
     /// Whether `lighting` fills in the lattice as it reads it, so that `occlusion_fill` is
     /// not dispatched ([`StageTuning::fill_in_lighting`]).
     pub fill_in_lighting: bool,
@@ -729,6 +751,7 @@ impl FixedPipelines {
             mesher_rows,
             mesher_triangles,
             fill_in_lighting,
+            interpolate_quads,
             ..
         } = *tuning;
         let outputs = volume_imports(ctx, lib)?;
@@ -738,8 +761,10 @@ impl FixedPipelines {
         // the lighting stage at 512^3 from 8.05 to 8.12 ms on an H200).
         let kind = format!(
             "const MARCH: u32 = {}u;\nconst MARCH_SURFACE_WITH_LATTICE: bool = {surface_with_lattice};\n\
-             const LATTICE_FILL_IN_LIGHTING: bool = {fill_in_lighting};\n",
-            march.shader_value()
+             const LATTICE_FILL_IN_LIGHTING: bool = {fill_in_lighting};\n\
+             const INTERPOLATE_TEXELS: u32 = {}u;\n",
+            march.shader_value(),
+            interpolate_texels(interpolate_quads)
         );
         let marching = [outputs.as_slice(), &[(MARCH_KIND_IMPORT, kind.as_str())]].concat();
         let noise_table = |params: ParamsBinding| {
@@ -776,6 +801,7 @@ impl FixedPipelines {
             mesher_rows,
             mesher_triangles,
             fill_in_lighting,
+            interpolate_quads,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",
@@ -821,12 +847,16 @@ impl FixedPipelines {
 
     /// The lighting pass of a scene that marches the texels beside rock or not
     /// (`SceneConfig::march_surface`), and the texels each of its threads lights along X: `main`
-    /// where the pass marches them itself, else `interpolate`, which lights two.
+    /// where the pass marches them itself, else `interpolate`, which lights two or four
+    /// ([`StageTuning::interpolate_quads`]).
     pub fn lighting(&self, march_surface: bool) -> (&wgpu::ComputePipeline, u32) {
         if march_surface && !self.surface_with_lattice {
             (&self.lighting_marching, 1)
         } else {
-            (&self.lighting_interpolating, 2)
+            (
+                &self.lighting_interpolating,
+                interpolate_texels(self.interpolate_quads),
+            )
         }
     }
 }

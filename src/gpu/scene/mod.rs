@@ -592,6 +592,12 @@ impl Scene {
         self.fixed.surface_with_lattice
     }
 
+    /// Whether a thread of the interpolating lighting pass lights four texels
+    /// ([`StageTuning::interpolate_quads`]): the pipelines'.
+    pub fn interpolate_quads(&self) -> bool {
+        self.fixed.interpolate_quads
+    }
+
     /// Whether a mesher thread writes a triangle at a time ([`StageTuning::mesher_triangles`]):
     /// the pipelines'.
     pub fn mesher_triangles(&self) -> bool {
