@@ -8,7 +8,9 @@
 // the first plane that sees rock. That took the density line (which includes the flags) on
 // an H200 from 0.098 to 0.092 ms at 96 x 256 x 96 and from 3.84 to 3.83 ms at 512^3; all 125
 // at once (on an H100) gained less at the small volume and lost 0.15 ms at the large one, where
-// it reads all of every block with rock.
+// it reads all of every block with rock. Each row of the 5 x 5 wrapped once rather than at
+// each load (an integer remainder a lane, which llvmpipe takes a lane at a time): the density
+// line there from 95 / 101 to 91 / 92 ms at 96 x 256 x 96 (least / median of three runs each).
 
 //#import shared/volume
 //#import shared/rock_blocks_out
@@ -38,13 +40,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     var rock = false;
-    // Plane z of the block's 5 x 5 x 5 texels, the next plane only while none saw rock.
+    let first = id * BLOCK;
+    let row0 = first.y % cfg.dims.y;
+    // Plane z of the block's 5 x 5 x 5 texels, the next plane only while none saw rock; the
+    // rows wrapped once a row rather than at every load.
     for (var z = 0u; z < 5u && !rock; z++) {
-        for (var k = 0u; k < 25u; k++) {
-            let o = vec3<u32>(k % 5u, k / 5u, z);
-            let t = id * BLOCK + o;
-            let c = vec3<u32>(min(t.x, cfg.dims.x - 1u), t.y % cfg.dims.y, min(t.z, cfg.dims.z - 1u));
-            rock = rock | (textureLoad(density_tex, vec3<i32>(c), 0).x > 0.0);
+        let tz = min(first.z + z, cfg.dims.z - 1u);
+        var row = row0;
+        for (var y = 0u; y < 5u; y++) {
+            for (var x = 0u; x < 5u; x++) {
+                let tx = min(first.x + x, cfg.dims.x - 1u);
+                rock = rock | (textureLoad(density_tex, vec3<u32>(tx, row, tz), 0).x > 0.0);
+            }
+            row = select(row + 1u, 0u, row + 1u == cfg.dims.y);
         }
     }
     store_rock_block(id, n, select(0u, 1u, rock));
