@@ -149,17 +149,17 @@ fn store_interpolated(id: vec3<u32>, c: vec3<i32>, d: f32, n: FaceNeighbours, a:
     }
 }
 
-// Lattice neighbour k of the texels of a row from c0 (`interpolate`), at lattice X index
-// x + (k & 1).
-fn pair_neighbour(c0: vec3<i32>, between: vec3<i32>, k: i32, x: i32) -> f32 {
+// Lattice neighbour k (its X side left out) of the texels of a row from c0 (`interpolate`),
+// at lattice X index x.
+fn row_neighbour(c0: vec3<i32>, between: vec3<i32>, k: i32, x: i32) -> f32 {
     let q = lattice_neighbour(c0, between, k);
-    return load_lattice(x + (k & 1), q.y, lattice_index(q.z));
+    return load_lattice(x, q.y, lattice_index(q.z));
 }
 
 // The lattice neighbours at lattice X index x of the texels of c0's row and column (Y side,
 // Z side: 00, 10, 01, 11).
 fn lattice_column(c0: vec3<i32>, between: vec3<i32>, x: i32) -> vec4<f32> {
-    return vec4<f32>(pair_neighbour(c0, between, 0, x), pair_neighbour(c0, between, 2, x), pair_neighbour(c0, between, 4, x), pair_neighbour(c0, between, 6, x));
+    return vec4<f32>(row_neighbour(c0, between, 0, x), row_neighbour(c0, between, 2, x), row_neighbour(c0, between, 4, x), row_neighbour(c0, between, 6, x));
 }
 
 // Stores texel t (at c, density d, its row neighbours along X `left` and `right`) if it is in

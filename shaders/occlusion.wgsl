@@ -11,7 +11,7 @@
 // from first - 1 to first + count (the ones the lighting pass reads), gives each fine texel
 // left NOT_MARCHED the trilinear occlusion of the coarse texels around it, once per lattice
 // texel rather than at each of the eight texels around it; or, with LATTICE_FILL_IN_LIGHTING
-// (shared/march_kind), the lighting pass takes it so as it reads such a texel, and `fill` is
+// (shared/march_kind), the lighting pass computes it as it reads such a texel, and `fill` is
 // not dispatched.
 // With SURFACE_WITH_LATTICE (shared/surface_texel) the same dispatch of `main` also marches
 // the air texels face to face with rock of slices [first, first + count) and stores their
