@@ -16,6 +16,8 @@ struct ProbeGrid {
     up: vec4<f32>,
     // Grid width, height, the first row of this dispatch and its row count.
     size: vec4<u32>,
+    // .x: 6, the taps of the material side's surface normal (src/compile/probe.rs).
+    normal_taps: vec4<u32>,
 }
 
 @group(0) @binding(0) var<uniform> grid: ProbeGrid;
@@ -31,5 +33,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let col = id.x % width;
     let row = grid.size.z + id.x / width;
     let p = grid.origin.xyz + f32(col) * grid.across.xyz + f32(row) * grid.up.xyz;
-    graph_probe(p, row * width + col, width * height);
+    graph_probe(p, row * width + col, width * height, grid.normal_taps.x);
 }

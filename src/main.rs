@@ -458,8 +458,8 @@ struct BenchArgs {
     #[arg(long)]
     uniform_params: Option<bool>,
     /// Where the occlusion lattice's unmarched texels get the coarse lattice's occlusion in the
-    /// stage lines (default: the adapter's, in the lighting pass on a GPU and in a pass of
-    /// their own on a CPU adapter): the same volumes, other times.
+    /// stage lines (default: the adapter's, a pass of their own on every adapter so far): the
+    /// same volumes, other times.
     #[arg(long, value_enum)]
     lattice_fill: Option<LatticeFillArg>,
     /// Whether a mesher thread writes a triangle's three vertices at a time in the stage lines

@@ -409,21 +409,25 @@ fn probes_compile_to_one_value_per_node_in_a_valid_probe_stage() {
         .unwrap()
         .id;
     let kind_of = |id| c.probes.iter().find(|p| p.node == id).unwrap().kind;
+    let body = |code: &str, f: &str| {
+        let start = code.find(f).unwrap();
+        code[start..start + code[start..].find("\n}\n").unwrap()].to_owned()
+    };
     assert_eq!(kind_of(material), compile::ProbeKind::Colour);
     assert!(c
         .code
         .contains(&format!("const GRAPH_PROBES: u32 = {}u;", all.len())));
-    // The material side sees a surface normal.
-    assert!(c.code.contains("fn graph_probe_normal"));
+    // The material side sees a surface normal, from one call of density() in a loop whose
+    // count the driver learns at run time (six calls inlined made llvmpipe's compile of a big
+    // graph take minutes).
+    let normal = body(&c.code, "fn graph_probe_normal(");
+    assert_eq!(normal.matches("density(").count(), 1, "{normal}");
+    assert!(normal.contains("i < taps"), "{normal}");
     let stage = c.stage(&lib, "probe").unwrap();
     compile::naga_check(&stage).unwrap_or_else(|(_, m)| panic!("probe stage: {m}"));
     // Every node of the preset feeds an output, so density() and material() are the plain
     // compile's, to the byte: the probes only add code.
     let plain = compile::compile(&g, &reg, &lib).unwrap();
-    let body = |code: &str, f: &str| {
-        let start = code.find(f).unwrap();
-        code[start..start + code[start..].find("\n}\n").unwrap()].to_owned()
-    };
     for f in ["fn density(", "fn material("] {
         assert_eq!(body(&c.code, f), body(&plain.code, f), "{f}");
     }

@@ -1349,3 +1349,85 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         assert!(l["ms"].as_f64().unwrap() > 0.0, "{l}");
     }
 }
+
+/// The node thumbnails' probe stage gives the material side the surface normal of the rock
+/// (minus the density's gradient): a sphere's, radial, read through Slope Moss, against the
+/// formula at every point of the grid away from the centre.
+#[test]
+fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
+    use cascades::gpu::probe::{grid_plane, ProbeJob, PROBE_GRID};
+    let reg = registry();
+    let lib = shaders();
+    let mut g = Graph::new("probe normal");
+    g.settings.dims = [32, 32, 32];
+    let config = SceneConfig::new(g.settings.dims);
+    let (origin, across, up) = grid_plane(&config);
+    let half = (PROBE_GRID - 1) as f32 * 0.5;
+    let centre: [f32; 3] = std::array::from_fn(|i| origin[i] + half * (across[i] + up[i]));
+    let sphere = g.add("sphere");
+    let moss = g.add("slope_moss");
+    let set = |g: &mut Graph, n, k: &str, v: ParamValue| {
+        g.nodes.get_mut(&n).unwrap().params.insert(k.into(), v);
+    };
+    set(
+        &mut g,
+        sphere,
+        "center",
+        ParamValue::Vector(centre.to_vec()),
+    );
+    set(
+        &mut g,
+        moss,
+        "moss",
+        ParamValue::Vector(vec![1.0, 1.0, 1.0]),
+    );
+    set(&mut g, moss, "threshold", ParamValue::Scalar(0.0));
+    set(&mut g, moss, "softness", ParamValue::Scalar(1.0));
+    let out = g.add("density_output");
+    g.connect(PortRef::new(sphere, "d"), PortRef::new(out, "density"));
+    // On the material side, so that it sees the rock's normal.
+    let material = g.add("material_output");
+    g.connect(
+        PortRef::new(moss, "color"),
+        PortRef::new(material, "albedo"),
+    );
+    let opts = compile::CompileOptions {
+        probes: vec![moss],
+        ..Default::default()
+    };
+    let c = compile::compile_with(&g, &reg, &lib, &opts).unwrap();
+    let params = c.layout.fill(&g, &reg, 0.0);
+    let mut probe = ProbeJob::new(ctx(), c, &lib, &config).build().unwrap();
+    probe.write_params(&params).unwrap();
+    probe.run_rows(0, PROBE_GRID);
+    probe.start_read();
+    let values = loop {
+        if let Some(v) = probe.try_read() {
+            break v.unwrap();
+        }
+        std::thread::yield_now();
+    };
+    let smoothstep = |t: f32| {
+        let t = ((t + 1.0) / 2.0).clamp(0.0, 1.0);
+        t * t * (3.0 - 2.0 * t)
+    };
+    let mut checked = 0;
+    for row in 0..PROBE_GRID {
+        for col in 0..PROBE_GRID {
+            let (dx, dy) = (col as f32 - half, row as f32 - half);
+            let r = dx.hypot(dy);
+            if r < 2.0 {
+                continue;
+            }
+            // Base colour (0.5, 0.45, 0.4) to white by smoothstep(-1, 1, n.y), n.y = dy / r.
+            let want = 0.5 + 0.5 * smoothstep(dy / r);
+            let got = values[(row * PROBE_GRID + col) as usize][0];
+            assert!(
+                (got - want).abs() < 2e-3,
+                "at column {col}, row {row}: {got} against {want}"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 2000, "{checked} points checked");
+}

@@ -1,17 +1,20 @@
 //! Probes: the value of chosen nodes at any point, for the editor's node thumbnails. With
 //! [`super::CompileOptions::probes`] the compiler also emits the output buffer
 //! `@group(0) @binding(1) var<storage, read_write> probe_out: array<vec4<f32>>` and
-//! `fn graph_probe(p: vec3<f32>, point: u32, stride: u32)`, which evaluates every probed node
-//! (and what feeds it) at `p` and writes probe `k` (in the order of
+//! `fn graph_probe(p: vec3<f32>, point: u32, stride: u32, normal_taps: u32)`, which evaluates
+//! every probed node (and what feeds it) at `p` and writes probe `k` (in the order of
 //! [`super::CompiledGraph::probes`]) to `probe_out[k * stride + point]`, NaN and infinities as
-//! 0; `const GRAPH_PROBES: u32` is their count. Each value is written where it is computed, so
+//! 0; `const GRAPH_PROBES: u32` is their count. `normal_taps` must be 6, passed at run time
+//! (see the material side below). Each value is written where it is computed, so
 //! a graph of hundreds of probes needs no array of them in the shader (which made llvmpipe's
 //! compile take minutes). `shaders/probe.wgsl` calls it on a grid of points.
 //!
 //! What a probe holds: a node's first output (a scalar in `.x`, a vec2 in `.xy`, a vec3 or a
 //! colour in `.xyz`); for the Density Output, `density(p)`; for the Material Output, the albedo
 //! of `material()`. Nodes of the material side see the density's outward gradient at `p` as
-//! the surface normal (the Surface that the rock's shading would give them there).
+//! the surface normal (the Surface that the rock's shading would give them there), from
+//! `density()` at `normal_taps` points around `p` in a loop: a count the driver only learns at
+//! run time, so that it keeps one copy of the density's code for them rather than six.
 
 use super::emit::{var_name, Scope};
 use super::{SpanOwner, Writer};
@@ -114,24 +117,30 @@ pub(super) fn emit<'a>(
     );
     let normal = if p.material_side {
         w.code.push_str(
-            "// The outward surface normal at p: minus the density's gradient.\n\
-             fn graph_probe_normal(p: vec3<f32>) -> vec3<f32> {\n    \
+            "// The outward surface normal at p: minus the density's gradient, by central\n\
+             // differences. `taps` is 6 (the caller's, from the host): a loop that the driver\n\
+             // cannot unroll holds one copy of density() for the six taps, where six calls of\n\
+             // it inlined made llvmpipe's compile of a 200-node graph take minutes.\n\
+             fn graph_probe_normal(p: vec3<f32>, taps: u32) -> vec3<f32> {\n    \
              let e = 0.01;\n    \
-             let g = vec3<f32>(\n        \
-             density(p + vec3<f32>(e, 0.0, 0.0)) - density(p - vec3<f32>(e, 0.0, 0.0)),\n        \
-             density(p + vec3<f32>(0.0, e, 0.0)) - density(p - vec3<f32>(0.0, e, 0.0)),\n        \
-             density(p + vec3<f32>(0.0, 0.0, e)) - density(p - vec3<f32>(0.0, 0.0, e)),\n    \
-             );\n    \
+             var g = vec3<f32>(0.0);\n    \
+             for (var i = 0u; i < taps; i++) {\n        \
+             let axis = min(i / 2u, 2u);\n        \
+             let s = select(-1.0, 1.0, (i & 1u) == 0u);\n        \
+             var o = vec3<f32>(0.0);\n        \
+             o[axis] = s * e;\n        \
+             g[axis] += s * density(p + o);\n    \
+             }\n    \
              let l = length(g);\n    \
              return select(vec3<f32>(0.0, 1.0, 0.0), -g / l, l > 1e-12);\n}\n\n",
         );
-        "graph_probe_normal(p)"
+        "graph_probe_normal(p, normal_taps)"
     } else {
         "vec3<f32>(0.0)"
     };
     let _ = writeln!(
         w.code,
-        "fn graph_probe(p: vec3<f32>, point: u32, stride: u32) {{\n    let ctx = Surface(p, {normal}, 1.0, 0.0);"
+        "fn graph_probe(p: vec3<f32>, point: u32, stride: u32, normal_taps: u32) {{\n    let ctx = Surface(p, {normal}, 1.0, 0.0);"
     );
     // Output nodes are not calls of their own here: their probe is density() or material().
     let calls: BTreeSet<NodeId> = p

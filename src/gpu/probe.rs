@@ -22,7 +22,13 @@ struct ProbeGrid {
     across: [f32; 4],
     up: [f32; 4],
     size: [u32; 4],
+    /// `.x`: [`NORMAL_TAPS`].
+    normal_taps: [u32; 4],
 }
+
+/// The taps of the material side's surface normal, which the shader only learns at run time
+/// (see [`crate::compile::probe`]).
+const NORMAL_TAPS: u32 = 6;
 
 /// Threads per workgroup of shaders/probe.wgsl.
 const WORKGROUP: u32 = 64;
@@ -152,6 +158,7 @@ impl ProbeJob {
                 across: [across[0], across[1], across[2], 0.0],
                 up: [up[0], up[1], up[2], 0.0],
                 size: [PROBE_GRID, PROBE_GRID, 0, 0],
+                normal_taps: [NORMAL_TAPS, 0, 0, 0],
             },
             reading: None,
             build_ms: 0.0,
