@@ -417,10 +417,18 @@ fn probes_compile_to_one_value_per_node_in_a_valid_probe_stage() {
     assert!(c
         .code
         .contains(&format!("const GRAPH_PROBES: u32 = {}u;", all.len())));
-    // The material side sees a surface normal, from one call of density() in a loop whose
-    // count the driver learns at run time (six calls inlined made llvmpipe's compile of a big
-    // graph take minutes).
+    // The material side sees a surface normal: six calls of density(), or for a density of
+    // many nodes one call in a loop whose count the driver learns at run time (six copies of a
+    // big density took minutes to compile on llvmpipe).
     let normal = body(&c.code, "fn graph_probe_normal(");
+    assert_eq!(normal.matches("density(").count(), 6, "{normal}");
+    let big = graph::generate::random_graph(&reg, 200, 7);
+    let opts = compile::CompileOptions {
+        probes: big.nodes.keys().copied().collect(),
+        ..Default::default()
+    };
+    let code = compile::compile_with(&big, &reg, &lib, &opts).unwrap().code;
+    let normal = body(&code, "fn graph_probe_normal(");
     assert_eq!(normal.matches("density(").count(), 1, "{normal}");
     assert!(normal.contains("i < taps"), "{normal}");
     let stage = c.stage(&lib, "probe").unwrap();

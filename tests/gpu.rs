@@ -1352,9 +1352,16 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
 
 /// The node thumbnails' probe stage gives the material side the surface normal of the rock
 /// (minus the density's gradient): a sphere's, radial, read through Slope Moss, against the
-/// formula at every point of the grid away from the centre.
+/// formula at every point of the grid away from the centre; for a small density (six calls of
+/// it) and a large one (the sphere plus a chain of zeros, one call in a loop).
 #[test]
 fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
+    for zeros in [0, compile::probe::NORMAL_LOOP_FROM_NODES] {
+        check_probe_normal(zeros);
+    }
+}
+
+fn check_probe_normal(zeros: usize) {
     use cascades::gpu::probe::{grid_plane, ProbeJob, PROBE_GRID};
     let reg = registry();
     let lib = shaders();
@@ -1383,8 +1390,14 @@ fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
     );
     set(&mut g, moss, "threshold", ParamValue::Scalar(0.0));
     set(&mut g, moss, "softness", ParamValue::Scalar(1.0));
+    let mut d = PortRef::new(sphere, "d");
+    for _ in 0..zeros {
+        let add = g.add("add");
+        g.connect(d, PortRef::new(add, "a"));
+        d = PortRef::new(add, "sum");
+    }
     let out = g.add("density_output");
-    g.connect(PortRef::new(sphere, "d"), PortRef::new(out, "density"));
+    g.connect(d, PortRef::new(out, "density"));
     // On the material side, so that it sees the rock's normal.
     let material = g.add("material_output");
     g.connect(
@@ -1396,6 +1409,7 @@ fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
         ..Default::default()
     };
     let c = compile::compile_with(&g, &reg, &lib, &opts).unwrap();
+    assert_eq!(c.code.contains("i < taps"), zeros > 0, "the normal's loop");
     let params = c.layout.fill(&g, &reg, 0.0);
     let mut probe = ProbeJob::new(ctx(), c, &lib, &config).build().unwrap();
     probe.write_params(&params).unwrap();
@@ -1424,7 +1438,7 @@ fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
             let got = values[(row * PROBE_GRID + col) as usize][0];
             assert!(
                 (got - want).abs() < 2e-3,
-                "at column {col}, row {row}: {got} against {want}"
+                "{zeros} zeros, at column {col}, row {row}: {got} against {want}"
             );
             checked += 1;
         }
