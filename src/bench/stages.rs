@@ -81,23 +81,26 @@ pub fn rock_stages(
         ),
         (Line::Rebuild, full.clone(), |t| t.total_ms),
     ];
-    let line_of = |ms: f64, timer, wall: f64, scene: &Scene| StageLine {
-        graph: name.to_string(),
-        dims,
-        ms: round3(ms),
-        timer,
-        wall_ms: round3(wall),
-        triangles,
-        adapter: ctx.adapter_name(),
-        gpu_memory_mb: mib(scene.memory_bytes()),
-        gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels(dims)),
-        ray_lanes: scene.ray_lanes(),
-        march: scene.march().name(),
-        surface_with_lattice: scene.surface_with_lattice(),
-        fill_in_lighting: scene.fill_in_lighting(),
-        mesher_triangles: scene.mesher_triangles(),
-        interpolate_quads: scene.interpolate_quads(),
-        params_binding: scene.params_binding_name(),
+    let line_of = |ms: f64, timer, wall: f64, scene: &Scene| {
+        let tuning = scene.pipeline_tuning();
+        StageLine {
+            graph: name.to_string(),
+            dims,
+            ms: round3(ms),
+            timer,
+            wall_ms: round3(wall),
+            triangles,
+            adapter: ctx.adapter_name(),
+            gpu_memory_mb: mib(scene.memory_bytes()),
+            gpu_bytes_per_voxel: round3(scene.rock_bytes() as f64 / voxels(dims)),
+            ray_lanes: scene.ray_lanes(),
+            march: tuning.march.name(),
+            surface_with_lattice: tuning.surface_with_lattice,
+            fill_in_lighting: tuning.fill_in_lighting,
+            mesher_triangles: tuning.mesher_triangles,
+            interpolate_quads: tuning.interpolate_quads,
+            params_binding: scene.params_binding_name(),
+        }
     };
     for (line, work, pick) in &stages {
         let (ms, timer, wall) = time_work(ctx, &scene, work, *pick, opts.runs);

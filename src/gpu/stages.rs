@@ -565,21 +565,11 @@ pub struct FixedPipelines {
     noise_table_storage: wgpu::ComputePipeline,
     pub rock_blocks: wgpu::ComputePipeline,
     pub occlusion: wgpu::ComputePipeline,
-    /// How `occlusion` and `lighting` march their rays ([`StageTuning::march`]).
-    pub march: OcclusionMarch,
-    /// Whether `occlusion` marches the texels beside rock too
-    /// ([`StageTuning::surface_with_lattice`]).
-    pub surface_with_lattice: bool,
-    /// Most cell rows a `mesher` thread classifies ([`StageTuning::mesher_rows`]).
-    pub mesher_rows: u32,
-    /// Whether a `mesher` thread writes a triangle at a time ([`StageTuning::mesher_triangles`]).
-    pub mesher_triangles: bool,
-    /// Whether a thread of `lighting_interpolating` lights four texels along X rather than two
-    /// ([`StageTuning::interpolate_quads`]).
-    pub interpolate_quads: bool,
-    /// Whether `lighting` fills in the lattice as it reads it, so that `occlusion_fill` is
-    /// not dispatched ([`StageTuning::fill_in_lighting`]).
-    pub fill_in_lighting: bool,
+    /// The tuning these pipelines were built with. Its `march`, `surface_with_lattice`,
+    /// `fill_in_lighting` and `interpolate_quads` are the occlusion and lighting pipelines',
+    /// `mesher_rows` and `mesher_triangles` the mesher's (the graph's pipelines make their own
+    /// choices, [`GraphPipelines`]; a scene's ray lanes are its own).
+    pub tuning: StageTuning,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
     pub occlusion_fill: wgpu::ComputePipeline,
     /// The lighting pass where it marches the texels beside rock (`main` in
@@ -796,12 +786,7 @@ impl FixedPipelines {
                 &[Some(&l.occlusion)],
                 "main",
             )?,
-            march,
-            surface_with_lattice,
-            mesher_rows,
-            mesher_triangles,
-            fill_in_lighting,
-            interpolate_quads,
+            tuning: *tuning,
             occlusion_fill: compute_pipeline(
                 ctx,
                 "occlusion fill",
@@ -850,12 +835,12 @@ impl FixedPipelines {
     /// where the pass marches them itself, else `interpolate`, which lights two or four
     /// ([`StageTuning::interpolate_quads`]).
     pub fn lighting(&self, march_surface: bool) -> (&wgpu::ComputePipeline, u32) {
-        if march_surface && !self.surface_with_lattice {
+        if march_surface && !self.tuning.surface_with_lattice {
             (&self.lighting_marching, 1)
         } else {
             (
                 &self.lighting_interpolating,
-                interpolate_texels(self.interpolate_quads),
+                interpolate_texels(self.tuning.interpolate_quads),
             )
         }
     }

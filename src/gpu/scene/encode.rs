@@ -34,8 +34,11 @@ impl Scene {
             vertex_capacity: self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0),
             chunk_rows: self.cfg.chunk_rows,
             slots: self.window.slots,
-            rows_per_thread: self.window.rows_per_thread(self.fixed.mesher_rows),
-            march_surface: match (self.cfg.march_surface, self.fixed.surface_with_lattice) {
+            rows_per_thread: self.window.rows_per_thread(self.fixed.tuning.mesher_rows),
+            march_surface: match (
+                self.cfg.march_surface,
+                self.fixed.tuning.surface_with_lattice,
+            ) {
                 (false, _) => SURFACE_INTERPOLATED,
                 (true, false) => SURFACE_IN_LIGHTING,
                 (true, true) => SURFACE_WITH_LATTICE,
@@ -93,7 +96,7 @@ impl Scene {
         let [dx, _, dz] = self.cfg.dims;
         let ts = self.timestamps.as_ref().filter(|_| timed);
         // Flags no ray reads are not worth a pass (a scene's march never changes).
-        let rock_blocks = self.fixed.march.reads_rock_blocks();
+        let rock_blocks = self.fixed.tuning.march.reads_rock_blocks();
 
         // A sibling's wetness is the other scene's (see `Scene::sibling`).
         if let Some(r) = work.dry.as_ref().filter(|_| self.owns_wetness) {
@@ -153,7 +156,7 @@ impl Scene {
             pass.set_pipeline(&self.fixed.occlusion);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                 let mut groups = count(lattice_groups(r, COARSE_STRIDE));
-                if self.fixed.surface_with_lattice && self.cfg.march_surface {
+                if self.fixed.tuning.surface_with_lattice && self.cfg.march_surface {
                     groups += count(volume_workgroups([dx, (r.end - r.start) as u32, dz]));
                 }
                 let [x, y] = in_rows(groups);
@@ -162,7 +165,7 @@ impl Scene {
             }
             // The fill of the fine lattice slices they read (`FILL_MARGIN`), unless the
             // lighting pass fills them in as it reads them.
-            if !self.fixed.fill_in_lighting {
+            if !self.fixed.tuning.fill_in_lighting {
                 pass.set_pipeline(&self.fixed.occlusion_fill);
                 for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                     let [x, y, z] = lattice_groups(r, 1);
@@ -203,7 +206,7 @@ impl Scene {
             });
             pass.set_pipeline(&self.fixed.mesher);
             let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
-            let k = self.window.rows_per_thread(self.fixed.mesher_rows);
+            let k = self.window.rows_per_thread(self.fixed.tuning.mesher_rows);
             for (i, rows) in runs.iter().enumerate() {
                 pass.set_bind_group(0, &self.mesher_bg, &[ring(1 + LIGHTING_RANGES + i)]);
                 pass.dispatch_workgroups(plane, mesher_blocks(rows, k), 1);

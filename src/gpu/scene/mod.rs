@@ -586,39 +586,17 @@ impl Scene {
         self.ray_lanes
     }
 
-    /// Whether the texels beside rock march in the occlusion stage's dispatch
-    /// ([`StageTuning::surface_with_lattice`]): the pipelines'.
-    pub fn surface_with_lattice(&self) -> bool {
-        self.fixed.surface_with_lattice
-    }
-
-    /// Whether a thread of the interpolating lighting pass lights four texels
-    /// ([`StageTuning::interpolate_quads`]): the pipelines'.
-    pub fn interpolate_quads(&self) -> bool {
-        self.fixed.interpolate_quads
-    }
-
-    /// Whether a mesher thread writes a triangle at a time ([`StageTuning::mesher_triangles`]):
-    /// the pipelines'.
-    pub fn mesher_triangles(&self) -> bool {
-        self.fixed.mesher_triangles
-    }
-
-    /// Whether the lighting pass fills in the lattice as it reads it
-    /// ([`StageTuning::fill_in_lighting`]): the pipelines'.
-    pub fn fill_in_lighting(&self) -> bool {
-        self.fixed.fill_in_lighting
+    /// The tuning the scene's fixed pipelines were built with (their march, where the texels
+    /// beside rock march, the lattice's fill, the interpolating pass's texels, the mesher's
+    /// rows and triangles; see [`super::FixedPipelines::tuning`]).
+    pub fn pipeline_tuning(&self) -> &StageTuning {
+        &self.fixed.tuning
     }
 
     /// How the graph's pipelines bind the parameter buffer ([`StageTuning::uniform_params`]):
     /// `uniform` or `storage`.
     pub fn params_binding_name(&self) -> &'static str {
         self.graph.params.name()
-    }
-
-    /// How the occlusion rays take their samples ([`StageTuning::march`]): the pipelines'.
-    pub fn march(&self) -> super::OcclusionMarch {
-        self.fixed.march
     }
 
     /// Occlusion ray length in texels ([`SceneConfig::ray_length_texels`]).
