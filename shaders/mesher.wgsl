@@ -7,25 +7,32 @@
 // at a time, or a triangle's three: `VERTICES_PER_THREAD`, shared/mesher_rows), so no thread
 // idles while a neighbour loops over its triangles. A vertex is interpolated on its
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
-// lighting volume at the edge's air corner. The slot's counter keeps the true total, so
-// overflow past the slot's capacity is reported, never silent. `finalize` turns counters into
-// indirect draws. Vertices are stored packed (shared/vertex: 16 bytes); keep the tables'
-// layout in sync with mc::gpu_table.
+// lighting volume at the edge's air corner (or, where the mesher runs beside the occlusion
+// march, a code of the edge that shaders/mesher_occlusion.wgsl replaces with that occlusion
+// once the lighting volume is done: shared/mesher_occlusion). The slot's counter keeps the
+// true total, so overflow past the slot's capacity is reported, never silent; its indirect
+// draw's vertex count is the highest end of the vertices its workgroups reserved, clamped to
+// the capacity (an atomic max: no pass after the mesher turns counters into draws; the draw's
+// other fields are the host's, src/gpu/scene/build.rs `slot_draws`). Vertices are stored
+// packed (shared/vertex: 16 bytes); keep the tables' layout in sync with mc::gpu_table.
 
 //#import shared/volume
 //#import shared/vertex
 //#import shared/mesher_rows
+//#import shared/mesh_edge
+//#import shared/mesher_occlusion
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
-@group(0) @binding(2) var lighting_tex: texture_3d<f32>;
-@group(0) @binding(3) var<storage, read> mc_table: array<i32>;
-@group(0) @binding(4) var<storage, read_write> vertices: array<PackedVertex>;
-@group(0) @binding(5) var<storage, read_write> counters: array<atomic<u32>>;
-@group(0) @binding(6) var<storage, read_write> draw_args: array<u32>;
+@group(0) @binding(2) var<storage, read> mc_table: array<i32>;
+@group(0) @binding(3) var<storage, read_write> vertices: array<PackedVertex>;
+@group(0) @binding(4) var<storage, read_write> counters: array<atomic<u32>>;
+// Per slot an indirect draw: vertex count, instance count, first vertex, first instance.
+@group(0) @binding(5) var<storage, read_write> draw_args: array<atomic<u32>>;
 // Per slot: its first vertex in `vertices` and its capacity (slots are sized by the chunks
 // they held, src/gpu/scene/build.rs `fit_mesh`).
-@group(0) @binding(7) var<storage, read> slot_ranges: array<vec2<u32>>;
+@group(0) @binding(6) var<storage, read> slot_ranges: array<vec2<u32>>;
+// The lighting volume (group 1) where the vertices read it, shared/mesher_occlusion.
 
 const TRI_STRIDE: u32 = 24u;
 
@@ -128,6 +135,7 @@ fn main(
         wg_slot_start = slot_ranges[slot].x;
         wg_slot_capacity = slot_ranges[slot].y;
         wg_first = atomicAdd(&counters[slot], total);
+        atomicMax(&draw_args[slot * 4u], min(wg_first + total, wg_slot_capacity));
     }
     workgroupBarrier();
 
@@ -172,26 +180,13 @@ fn main(
             let g = ga + t * (gradient(cb) - ga);
             let len = length(g);
             let normal = select(vec3<f32>(0.0, 1.0, 0.0), -g / len, len > 1e-20);
-            let occlusion = textureLoad(lighting_tex, select(ta, tb, fa > 0.0), 0).w;
+            // Edges 0-3 lie along X, 4-7 along Y, 8-11 along Z, from corner a up to b.
+            let code = edge_code(e / 4u, t, fa > 0.0);
+            let occlusion = vertex_occlusion_byte(select(ta, tb, fa > 0.0), code);
             vertices[wg_slot_start + index] = PackedVertex(
                 texel_world(q.x, q.y, q.z, cfg.voxel_size),
-                pack_normal_occlusion(normal, occlusion),
+                pack_normal(normal) | (occlusion << 24u),
             );
         }
     }
-}
-
-// One thread per slot: the indirect draw (vertex count, instance count, first vertex, first
-// instance) of every slot, clamped to capacity.
-@compute @workgroup_size(64)
-fn finalize(@builtin(global_invocation_id) gid: vec3<u32>) {
-    let slot = gid.x;
-    if slot >= cfg.count {
-        return;
-    }
-    let n = atomicLoad(&counters[slot]);
-    draw_args[slot * 4u + 0u] = min(n, slot_ranges[slot].y);
-    draw_args[slot * 4u + 1u] = 1u;
-    draw_args[slot * 4u + 2u] = slot_ranges[slot].x;
-    draw_args[slot * 4u + 3u] = 0u;
 }

@@ -472,6 +472,11 @@ struct BenchArgs {
     /// GPU): the same volumes, other times.
     #[arg(long)]
     interpolate_quads: Option<bool>,
+    /// Whether the mesher runs beside the occlusion march, its vertices' occlusion stored by a
+    /// pass after the lighting stage, in the stage lines (default: the adapter's, yes on a GPU,
+    /// no on a CPU adapter): the same mesh, other times.
+    #[arg(long)]
+    mesher_beside_march: Option<bool>,
 }
 
 /// `--lattice-fill`, mapped to [`cascades::gpu::StageTuning::fill_in_lighting`].
@@ -942,6 +947,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         fill_in_lighting: args.lattice_fill.map(|f| f == LatticeFillArg::InLighting),
         mesher_triangles: args.mesher_triangles,
         interpolate_quads: args.interpolate_quads,
+        mesher_beside_march: args.mesher_beside_march,
     };
     bench::run(&Library::load()?, &opts, &mut Print)?;
     Ok(ExitCode::SUCCESS)

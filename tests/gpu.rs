@@ -318,21 +318,24 @@ fn the_noise_table_follows_the_seed() {
 }
 
 /// The mesh is the same triangles however many cell rows a mesher thread takes (CPU adapters
-/// take sixteen, GPUs four) and whether it writes a vertex or a triangle at a time, also after
-/// a scroll remeshes the chunks it brings in; a row count out of range is refused.
+/// take sixteen, GPUs four), whether it writes a vertex or a triangle at a time and whether it
+/// runs beside the occlusion march (its vertices' occlusion stored by a pass after the lighting
+/// stage), also after a scroll remeshes the chunks it brings in (a window that does not start
+/// on a chunk's first row); a row count out of range is refused.
 #[test]
 fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let tuned = |mesher_rows, mesher_triangles| SceneConfig {
+    let tuned = |(mesher_rows, mesher_triangles, mesher_beside_march)| SceneConfig {
         tuning: Some(StageTuning {
             mesher_rows,
             mesher_triangles,
+            mesher_beside_march,
             ..StageTuning::for_adapter(ctx().is_software(), 1.0)
         }),
         ..SceneConfig::new(g.settings.dims)
     };
-    let cfg = |mesher_rows| tuned(mesher_rows, false);
+    let cfg = |mesher_rows| tuned((mesher_rows, false, false));
     // Triangles as the bits of their vertices, in order (the order of a mesh's triangles is
     // the order its workgroups reserved them in).
     let triangles = |s: &Scene| {
@@ -349,18 +352,21 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
         t.sort();
         t
     };
-    let mut scenes: Vec<((u32, bool), Scene)> = [
-        (1, false),
-        (1, true),
-        (2, false),
-        (4, false),
-        (4, true),
-        (8, true),
-        (MAX_MESHER_ROWS, false),
-        (MAX_MESHER_ROWS, true),
+    let mut scenes: Vec<((u32, bool, bool), Scene)> = [
+        (1, false, false),
+        (1, true, false),
+        (2, false, false),
+        (4, false, false),
+        (4, true, false),
+        (8, true, false),
+        (MAX_MESHER_ROWS, false, false),
+        (MAX_MESHER_ROWS, true, false),
+        (1, false, true),
+        (4, false, true),
+        (MAX_MESHER_ROWS, true, true),
     ]
     .into_iter()
-    .map(|(rows, triangles)| ((rows, triangles), scene_at(&g, tuned(rows, triangles))))
+    .map(|t| (t, scene_at(&g, tuned(t))))
     .collect();
     let to = scenes[0].1.window_first() + 5;
     for scrolled in [false, true] {
@@ -371,11 +377,17 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
         }
         let want = triangles(&scenes[0].1);
         assert!(want.len() > 1000, "only {} triangles", want.len());
+        // Each chunk's draw: all of its vertices, from its slot's first.
+        let want_draws = scenes[0].1.chunk_draws(ctx()).unwrap();
+        let drawn: usize = want_draws.iter().map(|d| d[0] as usize).sum();
+        assert_eq!(drawn, 3 * want.len(), "{want_draws:?}");
         for (rows, s) in &scenes[1..] {
+            let draws = s.chunk_draws(ctx()).unwrap();
+            assert_eq!(draws, want_draws, "{rows:?} (scrolled {scrolled})");
             let got = triangles(s);
             assert!(
                 got == want,
-                "(rows, triangles) a thread {rows:?} (scrolled {scrolled}): {} triangles against {}",
+                "(rows, triangles, beside the march) {rows:?} (scrolled {scrolled}): {} triangles against {}",
                 got.len(),
                 want.len()
             );
@@ -412,6 +424,7 @@ fn the_preview_interpolates_only_the_texels_beside_rock() {
         mesher_triangles: false,
         fill_in_lighting: true,
         interpolate_quads: false,
+        mesher_beside_march: true,
     };
     for (tuning, dims) in [
         (None, [40, 96, 40]),
@@ -485,6 +498,7 @@ fn the_volumes_are_the_same_however_the_stages_are_tuned() {
                     mesher_triangles: false,
                     fill_in_lighting,
                     interpolate_quads,
+                    mesher_beside_march: false,
                 }),
                 ..SceneConfig::new(g.settings.dims)
             }
@@ -807,6 +821,11 @@ fn overflow_is_reported_not_silent() {
     assert!(stats.needed > stats.vertices);
     assert!(stats.vertices <= stats.capacity);
     assert_eq!(s.read_mesh(ctx()).unwrap().len() as u64, stats.vertices);
+    // The draws stop at each slot's capacity too.
+    let draws = s.chunk_draws(ctx()).unwrap();
+    let drawn: u64 = draws.iter().map(|d| u64::from(d[0])).sum();
+    assert_eq!(drawn, stats.vertices, "{draws:?}");
+    assert!(draws.iter().all(|d| d[0] <= 300 && d[1] == 1), "{draws:?}");
 }
 
 #[test]
@@ -1328,6 +1347,7 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         fill_in_lighting: None,
         mesher_triangles: None,
         interpolate_quads: None,
+        mesher_beside_march: None,
     };
     let mut lines: Vec<cascades::bench::Line> = Vec::new();
     let (_, triangles) = cascades::bench::rock_stages(ctx(), &lib, &g, "basis", &opts, &mut lines)

@@ -2,7 +2,7 @@
 // reference mesher and the exports compare it to 1e-4); the unit normal is octahedral, 12 bits
 // per coordinate, and the occlusion 8 bits (the lighting volume's own precision), packed into
 // one word: bits 0-11 normal u, 12-23 normal v, 24-31 occlusion. The mesher packs
-// (`pack_normal_occlusion`), the rock renderer unpacks. Keep in sync with src/volume/mc.rs
+// (`pack_normal`, `occlusion_byte`), the rock renderer unpacks. Keep in sync with src/volume/mc.rs
 // (PackedVertex).
 
 struct PackedVertex {
@@ -25,10 +25,15 @@ fn oct_decode(e: vec2<f32>) -> vec3<f32> {
     return normalize(n);
 }
 
-fn pack_normal_occlusion(n: vec3<f32>, occlusion: f32) -> u32 {
+// The normal's bits of the packed word (0-23).
+fn pack_normal(n: vec3<f32>) -> u32 {
     let e = vec2<u32>(round((oct_encode(n) * 0.5 + 0.5) * 4095.0));
-    let o = u32(round(clamp(occlusion, 0.0, 1.0) * 255.0));
-    return min(e.x, 4095u) | (min(e.y, 4095u) << 12u) | (o << 24u);
+    return min(e.x, 4095u) | (min(e.y, 4095u) << 12u);
+}
+
+// The occlusion's 8 bits (bits 24-31 of the packed word, shifted down).
+fn occlusion_byte(occlusion: f32) -> u32 {
+    return u32(round(clamp(occlusion, 0.0, 1.0) * 255.0));
 }
 
 fn unpack_normal(packed: u32) -> vec3<f32> {

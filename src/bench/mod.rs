@@ -147,6 +147,9 @@ pub struct StageLine {
     /// Whether a thread of the interpolating lighting pass lit four texels
     /// ([`crate::gpu::StageTuning::interpolate_quads`]).
     pub interpolate_quads: bool,
+    /// Whether the mesher ran beside the occlusion march
+    /// ([`crate::gpu::StageTuning::mesher_beside_march`]).
+    pub mesher_beside_march: bool,
     /// How the graph's stages bound the parameter buffer, `uniform` or `storage`
     /// ([`crate::gpu::StageTuning::uniform_params`]).
     pub params_binding: &'static str,
@@ -337,6 +340,9 @@ pub struct Options {
     /// Whether a thread of the interpolating lighting pass lights four texels, in the stage
     /// lines ([`crate::gpu::StageTuning::interpolate_quads`]; `None`: the adapter's).
     pub interpolate_quads: Option<bool>,
+    /// Whether the mesher runs beside the occlusion march, in the stage lines
+    /// ([`crate::gpu::StageTuning::mesher_beside_march`]; `None`: the adapter's).
+    pub mesher_beside_march: Option<bool>,
 }
 
 /// Runs what `opts` asks for: the editor and/or compile benches (editor lines first) over

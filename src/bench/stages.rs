@@ -48,6 +48,9 @@ pub fn rock_stages(
         fill_in_lighting: opts.fill_in_lighting.unwrap_or(adapters.fill_in_lighting),
         mesher_triangles: opts.mesher_triangles.unwrap_or(adapters.mesher_triangles),
         interpolate_quads: opts.interpolate_quads.unwrap_or(adapters.interpolate_quads),
+        mesher_beside_march: opts
+            .mesher_beside_march
+            .unwrap_or(adapters.mesher_beside_march),
         ..adapters
     });
     let mut scene = Scene::new(ctx, &compiled, &lib.shaders, cfg, &params)?;
@@ -99,6 +102,7 @@ pub fn rock_stages(
             fill_in_lighting: tuning.fill_in_lighting,
             mesher_triangles: tuning.mesher_triangles,
             interpolate_quads: tuning.interpolate_quads,
+            mesher_beside_march: tuning.mesher_beside_march,
             params_binding: scene.params_binding_name(),
         }
     };

@@ -155,6 +155,20 @@ pub struct StageTuning {
     /// 401 / 431 ms against 410 / 447 ms with two (least / median of eight runs each, taking
     /// turns). A choice of the lighting pipeline, so a scene's siblings follow the scene's.
     pub interpolate_quads: bool,
+    /// Whether the mesher runs in the lighting stage's pass, right after the occlusion
+    /// stage's march and before the wait for it, rather than after the lighting stage: it
+    /// reads only the density then, so a GPU runs it beside the march (no barrier between
+    /// the two), and leaves each vertex a code of its edge where the occlusion goes
+    /// (shaders/shared/mesher_occlusion_later.wgsl); a pass after the lighting stage stores
+    /// the occlusion of the edge's air corner there (shaders/mesher_occlusion.wgsl). The same
+    /// vertices. On an H200 at 96 x 256 x 96 it took the rebuild from 0.364-0.365 to
+    /// 0.355-0.357 ms (the extra pass about 0.011 ms of it), at 512^3, where the card is busy
+    /// either way, from 11.65-11.67 to 11.71-11.73 ms: GPUs take it where the rays' samples
+    /// are close (below [`SKIP_BLOCKS_FROM_SPACING`]). A CPU adapter runs its dispatches one
+    /// after the other, so gains nothing and would pay for the extra pass (llvmpipe at 64^3:
+    /// mesh 11.3 against 15.9 ms). A choice of the mesher pipelines, so a scene's siblings
+    /// follow the scene's.
+    pub mesher_beside_march: bool,
 }
 
 /// Most cell rows a mesher thread can be tuned to ([`StageTuning::mesher_rows`]).
@@ -311,6 +325,7 @@ impl StageTuning {
                 mesher_triangles: true,
                 fill_in_lighting: false,
                 interpolate_quads: true,
+                mesher_beside_march: false,
             }
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
@@ -328,6 +343,7 @@ impl StageTuning {
                 mesher_triangles: false,
                 fill_in_lighting: false,
                 interpolate_quads: false,
+                mesher_beside_march: close,
             }
         }
     }
@@ -403,6 +419,9 @@ pub struct Layouts {
     pub occlusion: wgpu::BindGroupLayout,
     pub lighting: wgpu::BindGroupLayout,
     pub mesher: wgpu::BindGroupLayout,
+    /// Group 1 of the mesher where it reads the lighting volume, and of its occlusion pass
+    /// ([`StageTuning::mesher_beside_march`]).
+    pub mesher_lighting: wgpu::BindGroupLayout,
     pub frame: wgpu::BindGroupLayout,
     /// Group 2 of the rock renderer: the wetness volume (shaders/shared/wetness.wgsl).
     pub wetness: wgpu::BindGroupLayout,
@@ -484,7 +503,6 @@ impl Layouts {
                 &[
                     uniform_dynamic(compute),
                     volume(compute),
-                    volume(compute),
                     storage(true, compute),
                     storage(false, compute),
                     storage(false, compute),
@@ -492,6 +510,7 @@ impl Layouts {
                     storage(true, compute),
                 ],
             ),
+            mesher_lighting: layout("mesher lighting", &[volume(compute)]),
             frame: layout("frame", &[uniform(wgpu::ShaderStages::VERTEX_FRAGMENT)]),
             wetness: layout("wetness", &[uniform(fragment), storage(true, fragment)]),
             rock_textures: layout(
@@ -567,7 +586,8 @@ pub struct FixedPipelines {
     pub occlusion: wgpu::ComputePipeline,
     /// The tuning these pipelines were built with. Its `march`, `surface_with_lattice`,
     /// `fill_in_lighting` and `interpolate_quads` are the occlusion and lighting pipelines',
-    /// `mesher_rows` and `mesher_triangles` the mesher's (the graph's pipelines make their own
+    /// `mesher_rows`, `mesher_triangles` and `mesher_beside_march` the mesher's (the graph's
+    /// pipelines make their own
     /// choices, [`GraphPipelines`]; a scene's ray lanes are its own).
     pub tuning: StageTuning,
     /// The occlusion stage's fill pass (`fill` in shaders/occlusion.wgsl).
@@ -578,7 +598,9 @@ pub struct FixedPipelines {
     lighting_marching: wgpu::ComputePipeline,
     lighting_interpolating: wgpu::ComputePipeline,
     pub mesher: wgpu::ComputePipeline,
-    pub finalize: wgpu::ComputePipeline,
+    /// Where the mesher runs beside the occlusion march ([`StageTuning::mesher_beside_march`]):
+    /// the pass that gives its vertices their occlusion (shaders/mesher_occlusion.wgsl).
+    pub mesher_occlusion: Option<wgpu::ComputePipeline>,
     pub sky: wgpu::RenderPipeline,
 }
 
@@ -742,6 +764,7 @@ impl FixedPipelines {
             mesher_triangles,
             fill_in_lighting,
             interpolate_quads,
+            mesher_beside_march,
             ..
         } = *tuning;
         let outputs = volume_imports(ctx, lib)?;
@@ -767,7 +790,31 @@ impl FixedPipelines {
         let occlusion = lib.resolve("occlusion", &marching)?;
         let lighting = lib.resolve("lighting", &marching)?;
         let rows = mesher_rows_source(mesher_rows, mesher_triangles);
-        let mesher = lib.resolve("mesher", &[(MESHER_ROWS_IMPORT, rows.as_str())])?;
+        let mut mesher_imports = vec![(MESHER_ROWS_IMPORT, rows.as_str())];
+        // Where it runs beside the march, the mesher binds no lighting volume (group 1).
+        let mesher_groups: &[Option<&wgpu::BindGroupLayout>] = if mesher_beside_march {
+            mesher_imports.extend(substitute_texts(
+                lib,
+                &[("shared/mesher_occlusion", "shared/mesher_occlusion_later")],
+            )?);
+            &[Some(&l.mesher)]
+        } else {
+            &[Some(&l.mesher), Some(&l.mesher_lighting)]
+        };
+        let mesher = lib.resolve("mesher", &mesher_imports)?;
+        let mesher_occlusion = if mesher_beside_march {
+            let source = lib.resolve("mesher_occlusion", &[])?;
+            let groups = [Some(&l.mesher), Some(&l.mesher_lighting)];
+            Some(compute_pipeline(
+                ctx,
+                "mesher occlusion",
+                &source,
+                &groups,
+                "main",
+            )?)
+        } else {
+            None
+        };
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
             noise_table_uniform: noise_table(ParamsBinding::Uniform)?,
@@ -808,14 +855,8 @@ impl FixedPipelines {
                 &[Some(&l.lighting)],
                 "interpolate",
             )?,
-            mesher: compute_pipeline(ctx, "mesher", &mesher, &[Some(&l.mesher)], "main")?,
-            finalize: compute_pipeline(
-                ctx,
-                "mesher finalize",
-                &mesher,
-                &[Some(&l.mesher)],
-                "finalize",
-            )?,
+            mesher: compute_pipeline(ctx, "mesher", &mesher, mesher_groups, "main")?,
+            mesher_occlusion,
             sky: render_pipeline(
                 ctx,
                 "sky",

@@ -207,7 +207,8 @@ pub struct PackedVertex {
 const OCT_MAX: f32 = 4095.0;
 
 impl PackedVertex {
-    /// Packs a vertex as the mesher does (`pack_normal_occlusion` in shaders/shared/vertex.wgsl).
+    /// Packs a vertex as the mesher does (`pack_normal` and `occlusion_byte` in
+    /// shaders/shared/vertex.wgsl).
     pub fn pack(v: &Vertex) -> Self {
         let [x, y, z] = v.normal;
         let l1 = (x.abs() + y.abs() + z.abs()).max(1e-20);

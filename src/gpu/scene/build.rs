@@ -82,13 +82,13 @@ impl ParamsBuffer {
     }
 }
 
-/// The mesher's bind group: the config ring, the density and lighting volumes, the marching
-/// cubes table, the vertices, the per-slot counters, the indirect draws and the slot ranges.
+/// The mesher's bind group: the config ring, the density volume, the marching cubes table, the
+/// vertices, the per-slot counters, the indirect draws and the slot ranges.
 fn mesher_group(
     ctx: &GpuContext,
     layouts: &Layouts,
     config_ring: &wgpu::Buffer,
-    [density, lighting]: [&wgpu::TextureView; 2],
+    density: &wgpu::TextureView,
     [table, vertices, counters, draws, ranges]: [&wgpu::Buffer; 5],
 ) -> wgpu::BindGroup {
     let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
@@ -103,7 +103,6 @@ fn mesher_group(
         &[
             ring,
             view(density),
-            view(lighting),
             table.as_entire_binding(),
             vertices.as_entire_binding(),
             counters.as_entire_binding(),
@@ -132,6 +131,13 @@ pub(super) fn slot_ranges(capacities: &[u32]) -> Vec<[u32; 2]> {
             r
         })
         .collect()
+}
+
+/// The indirect draws of slots `ranges` with no vertices yet: (vertex count 0, one instance,
+/// the slot's first vertex, first instance 0). The mesher raises a count as it meshes the
+/// slot's chunk (shaders/mesher.wgsl).
+pub(super) fn slot_draws(ranges: &[[u32; 2]]) -> Vec<[u32; 4]> {
+    ranges.iter().map(|[start, _]| [0, 1, *start, 0]).collect()
 }
 
 impl Scene {
@@ -198,11 +204,17 @@ impl Scene {
             0,
             bytemuck::cast_slice(&self.slot_ranges),
         );
+        // The visible chunks are meshed again below; a slot holding none draws nothing.
+        ctx.queue.write_buffer(
+            &self.draw_args_buf,
+            0,
+            bytemuck::cast_slice(&slot_draws(&self.slot_ranges)),
+        );
         self.mesher_bg = mesher_group(
             ctx,
             &self.layouts,
             &self.config_ring,
-            [&self.density_view, &self.lighting_view],
+            &self.density_view,
             [
                 &self.table_buf,
                 &vertex_buf,
@@ -426,12 +438,6 @@ impl Scene {
             u64::from(slots) * 4,
             readable | wgpu::BufferUsages::COPY_DST,
         );
-        let draw_args_buf = buffer(
-            ctx,
-            "mesh draws",
-            u64::from(slots) * 16,
-            readable | wgpu::BufferUsages::INDIRECT,
-        );
         // Every volume stage reads one config of the ring, chosen by a dynamic offset.
         let ring = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
             buffer: &config_ring,
@@ -498,11 +504,16 @@ impl Scene {
             contents: bytemuck::cast_slice(&slot_ranges),
             usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST,
         });
+        let draw_args_buf = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("mesh draws"),
+            contents: bytemuck::cast_slice(&slot_draws(&slot_ranges)),
+            usage: readable | wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+        });
         let mesher_bg = mesher_group(
             ctx,
             &layouts,
             &config_ring,
-            [&density_view, &lighting_view],
+            &density_view,
             [
                 &table_buf,
                 &vertex_buf,
@@ -510,6 +521,12 @@ impl Scene {
                 &draw_args_buf,
                 &slot_ranges_buf,
             ],
+        );
+        let mesher_lighting_bg = bind::group(
+            ctx,
+            "mesher lighting",
+            &layouts.mesher_lighting,
+            &[view(&lighting_view)],
         );
         let frame_buf = buffer(
             ctx,
@@ -592,6 +609,7 @@ impl Scene {
             occlusion_bg,
             lighting_bg,
             mesher_bg,
+            mesher_lighting_bg,
             frame_buf,
             frame_bg,
             wet_dims: wetness.dims,

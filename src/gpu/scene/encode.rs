@@ -49,7 +49,7 @@ impl Scene {
     }
 
     /// Writes the config of every dispatch of `work` into the ring: density at 0, the lighting
-    /// ranges from 1, one per run of chunks after them, finalize last. Returns the runs.
+    /// ranges from 1, one per run of chunks after them. Returns the runs.
     fn write_configs(&self, ctx: &GpuContext, work: &Work) -> Vec<Range<i32>> {
         let base = self.base_config();
         let span = |first: i32, end: i32| VolumeConfig {
@@ -69,10 +69,6 @@ impl Scene {
         for (i, rows) in runs.iter().enumerate() {
             configs[1 + LIGHTING_RANGES + i] = span(rows.start, rows.end);
         }
-        configs[self.ring_slots as usize - 1] = VolumeConfig {
-            count: self.window.slots,
-            ..base
-        };
         let mut bytes = vec![0u8; (CONFIG_STRIDE * u64::from(self.ring_slots)) as usize];
         for (i, c) in configs.iter().enumerate() {
             let at = i * CONFIG_STRIDE as usize;
@@ -102,6 +98,17 @@ impl Scene {
         if let Some(r) = work.dry.as_ref().filter(|_| self.owns_wetness) {
             self.clear_wetness(enc, r);
         }
+        // The counters and draws' vertex counts of the chunks' slots, first, so that the wait
+        // for these clears is the mesher's wait for the stages before.
+        for chunk in &work.chunks {
+            let slot = u64::from(self.window.slot_of(*chunk));
+            enc.clear_buffer(&self.counters_buf, slot * 4, Some(4));
+            enc.clear_buffer(&self.draw_args_buf, slot * 16, Some(4));
+        }
+        // Where the mesher runs beside the occlusion march: in the lighting pass when there is
+        // one, then its occlusion pass after the lighting stage.
+        let occlusion_later = self.fixed.mesher_occlusion.as_ref();
+        let mesh_beside = occlusion_later.is_some() && !work.lighting.is_empty();
         if let Some(r) = &work.density {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("density"),
@@ -163,6 +170,11 @@ impl Scene {
                 pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
                 pass.dispatch_workgroups(x, y, 1);
             }
+            // It shares no resource with the march (it reads only the density), so nothing
+            // waits between them.
+            if mesh_beside {
+                self.dispatch_mesher(&mut pass, &runs, false);
+            }
             // The fill of the fine lattice slices they read (`FILL_MARGIN`), unless the
             // lighting pass fills them in as it reads them.
             if !self.fixed.tuning.fill_in_lighting {
@@ -195,25 +207,28 @@ impl Scene {
                 s.lighting.copy_to(enc, &self.lighting_tex);
             }
         }
-        for chunk in &work.chunks {
-            let slot = u64::from(self.window.slot_of(*chunk));
-            enc.clear_buffer(&self.counters_buf, slot * 4, Some(4));
-        }
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("mesher"),
                 timestamp_writes: ts.map(|t| t.pass(MESHER)),
             });
-            pass.set_pipeline(&self.fixed.mesher);
-            let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
-            let k = self.window.rows_per_thread(self.fixed.tuning.mesher_rows);
-            for (i, rows) in runs.iter().enumerate() {
-                pass.set_bind_group(0, &self.mesher_bg, &[ring(1 + LIGHTING_RANGES + i)]);
-                pass.dispatch_workgroups(plane, mesher_blocks(rows, k), 1);
+            if !mesh_beside {
+                self.dispatch_mesher(&mut pass, &runs, occlusion_later.is_none());
             }
-            pass.set_pipeline(&self.fixed.finalize);
-            pass.set_bind_group(0, &self.mesher_bg, &[ring(self.ring_slots as usize - 1)]);
-            pass.dispatch_workgroups(self.window.slots.div_ceil(64), 1, 1);
+            if let Some(occlusion) = occlusion_later {
+                // Each run's chunks, a workgroup layer each, over their slots' vertices.
+                pass.set_pipeline(occlusion);
+                pass.set_bind_group(1, &self.mesher_lighting_bg, &[]);
+                let most = self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0);
+                let [x, y] = in_rows(most.div_ceil(64));
+                let chunk_rows = self.window.chunk_rows;
+                for (i, rows) in runs.iter().enumerate() {
+                    let first = rows.start.div_euclid(chunk_rows as i32);
+                    let chunks = (rows.end - 1).div_euclid(chunk_rows as i32) - first + 1;
+                    pass.set_bind_group(0, &self.mesher_bg, &[ring(1 + LIGHTING_RANGES + i)]);
+                    pass.dispatch_workgroups(x, y, chunks as u32);
+                }
+            }
         }
         if let Some(t) = ts {
             t.resolve(enc, MESHER..MESHER + 1);
@@ -223,6 +238,28 @@ impl Scene {
             if !work.lighting.is_empty() {
                 t.resolve(enc, LIGHTING..LIGHTING + 1);
             }
+        }
+    }
+
+    /// The mesher's dispatches over the cell rows of `runs` (the configs at their ring slots),
+    /// with the lighting volume bound (group 1) where it `reads_lighting` (shaders/mesher.wgsl).
+    fn dispatch_mesher(
+        &self,
+        pass: &mut wgpu::ComputePass,
+        runs: &[Range<i32>],
+        reads_lighting: bool,
+    ) {
+        let [dx, _, dz] = self.cfg.dims;
+        pass.set_pipeline(&self.fixed.mesher);
+        if reads_lighting {
+            pass.set_bind_group(1, &self.mesher_lighting_bg, &[]);
+        }
+        let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
+        let k = self.window.rows_per_thread(self.fixed.tuning.mesher_rows);
+        for (i, rows) in runs.iter().enumerate() {
+            let at = (1 + LIGHTING_RANGES + i) as u64 * CONFIG_STRIDE;
+            pass.set_bind_group(0, &self.mesher_bg, &[at as u32]);
+            pass.dispatch_workgroups(plane, mesher_blocks(rows, k), 1);
         }
     }
 

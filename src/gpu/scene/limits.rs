@@ -269,8 +269,8 @@ impl SceneConfig {
                     mib(max_storage_buffer(limits))
                 ))
             })?;
-        // Density, the lighting ranges, one per chunk, finalize.
-        let ring_slots = 1 + LIGHTING_RANGES as u32 + slots + 1;
+        // Density, the lighting ranges, one per chunk.
+        let ring_slots = 1 + LIGHTING_RANGES as u32 + slots;
         let fixed_bytes = rock_texture_bytes()
             + mc::gpu_table().len() as u64 * 4
             + NOISE_TABLE_BYTES

@@ -315,9 +315,11 @@ impl MeshStats {
 pub struct StageTimes {
     /// Density stage.
     pub density_ms: f64,
-    /// Lighting stage.
+    /// Lighting stage (where the mesher runs beside the occlusion march,
+    /// [`crate::gpu::StageTuning::mesher_beside_march`], the mesher too).
     pub lighting_ms: f64,
-    /// Mesher (all chunks and the indirect arguments).
+    /// Mesher (all chunks), or only its vertices' occlusion pass where the mesher ran in the
+    /// lighting stage's pass.
     pub mesh_ms: f64,
     /// From the start of the first stage to the end of the last.
     pub total_ms: f64,
@@ -364,6 +366,8 @@ pub struct Scene {
     occlusion_bg: wgpu::BindGroup,
     lighting_bg: wgpu::BindGroup,
     mesher_bg: wgpu::BindGroup,
+    /// Group 1 of the mesher and its occlusion pass: the lighting volume.
+    mesher_lighting_bg: wgpu::BindGroup,
     frame_buf: wgpu::Buffer,
     frame_bg: wgpu::BindGroup,
     wet_dims: [u32; 3],

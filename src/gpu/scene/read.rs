@@ -47,6 +47,24 @@ impl Scene {
         Ok(s)
     }
 
+    /// The indirect draws of the visible chunks' slots as the rock renderer issues them, bottom
+    /// chunk first: (vertex count, instance count, first vertex, first instance) each.
+    pub fn chunk_draws(&self, ctx: &GpuContext) -> Result<Vec<[u32; 4]>, GpuError> {
+        let raw = read_buffer(
+            ctx,
+            &self.draw_args_buf,
+            0,
+            u64::from(self.window.slots) * 16,
+            "mesh draws",
+        )?;
+        let draws: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&raw);
+        Ok(self
+            .window
+            .visible_chunks()
+            .map(|chunk| draws[self.window.slot_of(chunk) as usize])
+            .collect())
+    }
+
     /// The mesh read back: every visible chunk's triangles, bottom chunk first, unpacked.
     pub fn read_mesh(&self, ctx: &GpuContext) -> Result<Vec<Vertex>, GpuError> {
         let counters = self.counters(ctx)?;
