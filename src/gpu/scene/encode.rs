@@ -88,7 +88,6 @@ impl Scene {
         timed: bool,
     ) {
         let runs = self.write_configs(ctx, work);
-        let ring = |i: usize| (i as u64 * CONFIG_STRIDE) as u32;
         let [dx, _, dz] = self.cfg.dims;
         let ts = self.timestamps.as_ref().filter(|_| timed);
         // Flags no ray reads are not worth a pass (a scene's march never changes).
@@ -124,7 +123,7 @@ impl Scene {
                 pass.dispatch_workgroups((NOISE_TABLE_BYTES / 4).div_ceil(64) as u32, 1, 1);
             }
             pass.set_pipeline(&self.graph.density);
-            pass.set_bind_group(0, &self.density_bg, &[ring(0)]);
+            pass.set_bind_group(0, &self.density_bg, &[ring_offset(0)]);
             pass.set_bind_group(1, &self.params.stages_bg, &[]);
             let [x, y, z] = volume_workgroups([dx, (r.end - r.start) as u32, dz]);
             pass.dispatch_workgroups(x, y, z);
@@ -167,7 +166,7 @@ impl Scene {
                     groups += count(volume_workgroups([dx, (r.end - r.start) as u32, dz]));
                 }
                 let [x, y] = in_rows(groups);
-                pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                pass.set_bind_group(0, &self.occlusion_bg, &[ring_offset(1 + i)]);
                 pass.dispatch_workgroups(x, y, 1);
             }
             // It shares no resource with the march (it reads only the density), so nothing
@@ -181,7 +180,7 @@ impl Scene {
                 pass.set_pipeline(&self.fixed.occlusion_fill);
                 for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                     let [x, y, z] = lattice_groups(r, 1);
-                    pass.set_bind_group(0, &self.occlusion_bg, &[ring(1 + i)]);
+                    pass.set_bind_group(0, &self.occlusion_bg, &[ring_offset(1 + i)]);
                     pass.dispatch_workgroups(x, y, z);
                 }
             }
@@ -197,7 +196,7 @@ impl Scene {
             let (lighting, texels_x) = self.fixed.lighting(self.cfg.march_surface);
             pass.set_pipeline(lighting);
             for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
-                pass.set_bind_group(0, &self.lighting_bg, &[ring(1 + i)]);
+                pass.set_bind_group(0, &self.lighting_bg, &[ring_offset(1 + i)]);
                 let threads_x = dx.div_ceil(texels_x);
                 let [x, y, z] = volume_workgroups([threads_x, (r.end - r.start) as u32, dz]);
                 pass.dispatch_workgroups(x, y, z);
@@ -225,7 +224,11 @@ impl Scene {
                 for (i, rows) in runs.iter().enumerate() {
                     let first = rows.start.div_euclid(chunk_rows as i32);
                     let chunks = (rows.end - 1).div_euclid(chunk_rows as i32) - first + 1;
-                    pass.set_bind_group(0, &self.mesher_bg, &[ring(1 + LIGHTING_RANGES + i)]);
+                    pass.set_bind_group(
+                        0,
+                        &self.mesher_bg,
+                        &[ring_offset(1 + LIGHTING_RANGES + i)],
+                    );
                     pass.dispatch_workgroups(x, y, chunks as u32);
                 }
             }
@@ -257,8 +260,7 @@ impl Scene {
         let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
         let k = self.window.rows_per_thread(self.fixed.tuning.mesher_rows);
         for (i, rows) in runs.iter().enumerate() {
-            let at = (1 + LIGHTING_RANGES + i) as u64 * CONFIG_STRIDE;
-            pass.set_bind_group(0, &self.mesher_bg, &[at as u32]);
+            pass.set_bind_group(0, &self.mesher_bg, &[ring_offset(1 + LIGHTING_RANGES + i)]);
             pass.dispatch_workgroups(plane, mesher_blocks(rows, k), 1);
         }
     }
@@ -316,6 +318,11 @@ impl Scene {
     pub fn has_timestamps(&self) -> bool {
         self.timestamps.is_some()
     }
+}
+
+/// The dynamic offset of config ring slot `i`.
+fn ring_offset(i: usize) -> u32 {
+    (i as u64 * CONFIG_STRIDE) as u32
 }
 
 /// Workgroups of a grid.

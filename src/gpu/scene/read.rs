@@ -14,15 +14,21 @@ use crate::volume::Volume;
 use wgpu::util::DeviceExt;
 
 impl Scene {
-    pub(super) fn counters(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
-        let raw = read_buffer(
-            ctx,
-            &self.counters_buf,
-            0,
-            u64::from(self.window.slots) * 4,
-            "mesh counters",
-        )?;
+    /// The slots' words of `buf`, `words` a slot, read back.
+    fn slot_words(
+        &self,
+        ctx: &GpuContext,
+        buf: &wgpu::Buffer,
+        words: u64,
+        what: &str,
+    ) -> Result<Vec<u32>, GpuError> {
+        let bytes = u64::from(self.window.slots) * words * 4;
+        let raw = read_buffer(ctx, buf, 0, bytes, what)?;
         Ok(bytemuck::pod_collect_to_vec(&raw))
+    }
+
+    pub(super) fn counters(&self, ctx: &GpuContext) -> Result<Vec<u32>, GpuError> {
+        self.slot_words(ctx, &self.counters_buf, 1, "mesh counters")
     }
 
     /// Vertex counts of the mesh (reads a few bytes back).
@@ -50,14 +56,8 @@ impl Scene {
     /// The indirect draws of the visible chunks' slots as the rock renderer issues them, bottom
     /// chunk first: (vertex count, instance count, first vertex, first instance) each.
     pub fn chunk_draws(&self, ctx: &GpuContext) -> Result<Vec<[u32; 4]>, GpuError> {
-        let raw = read_buffer(
-            ctx,
-            &self.draw_args_buf,
-            0,
-            u64::from(self.window.slots) * 16,
-            "mesh draws",
-        )?;
-        let draws: Vec<[u32; 4]> = bytemuck::pod_collect_to_vec(&raw);
+        let words = self.slot_words(ctx, &self.draw_args_buf, 4, "mesh draws")?;
+        let draws: &[[u32; 4]] = bytemuck::cast_slice(&words);
         Ok(self
             .window
             .visible_chunks()
