@@ -2,8 +2,8 @@
 // gradient, central differences) and the ambient occlusion, baked into an RGBA8 volume:
 // xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock marches its own
 // rays (shared/surface_texel): here with SURFACE_IN_LIGHTING, before this pass, in the
-// occlusion stage's dispatch, with SURFACE_WITH_LATTICE (this pass then leaves the texel as
-// that stored it). Any other takes its occlusion from the occlusion lattice
+// occlusion stage's dispatch, with SURFACE_WITH_LATTICE (which then stores every texel beside
+// rock, those it marched as lattice texels too, and this pass leaves them as they are). Any other takes its occlusion from the occlusion lattice
 // (shaders/occlusion.wgsl, run just before over the same slices, every texel of it marched or
 // filled in from the coarse lattice, by the fill pass or here as it is read, see
 // `load_lattice`): a lattice texel its own value, the others the mean of
@@ -63,21 +63,6 @@ fn lattice_between(c: vec3<i32>) -> vec3<i32> {
 fn lattice_neighbour(c: vec3<i32>, between: vec3<i32>, k: i32) -> vec3<i32> {
     let side = vec3<i32>(k & 1, (k >> 1) & 1, (k >> 2) & 1) * 2 - vec3<i32>(1);
     return c + side * between;
-}
-
-// The mean of the values that are air (not negative) among the lattice neighbours 0 to 3 (a)
-// and 4 to 7 (b), summed in that order; 0 when every one is rock.
-fn air_mean(a: vec4<f32>, b: vec4<f32>) -> f32 {
-    var sum = 0.0;
-    var n = 0.0;
-    for (var k = 0; k < 8; k++) {
-        let v = select(b[k & 3], a[k & 3], k < 4);
-        if v >= 0.0 {
-            sum += v;
-            n += 1.0;
-        }
-    }
-    return select(0.0, sum / max(n, 1.0), n > 0.0);
 }
 
 // The lattice texel of lattice neighbour q of a texel (`lattice_neighbour`).
@@ -144,7 +129,7 @@ fn main(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index
 fn store_interpolated(id: vec3<u32>, c: vec3<i32>, d: f32, n: FaceNeighbours, a: vec4<f32>, b: vec4<f32>) {
     if d > 0.0 {
         store_texel(id, c, n, 0.0);
-    } else if !marches_itself(c, d, n) {
+    } else if !stored_with_lattice(n) {
         store_texel(id, c, n, air_mean(a, b));
     }
 }

@@ -8,8 +8,8 @@
 // idles while a neighbour loops over its triangles. A vertex is interpolated on its
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
 // lighting volume at the edge's air corner (or, where the mesher runs beside the occlusion
-// march, a code of the edge that shaders/mesher_occlusion.wgsl replaces with that occlusion
-// once the lighting volume is done: shared/mesher_occlusion). The slot's counter keeps the
+// march, a code of the edge that the mesher's occlusion pass, shared/mesh_occlusion, replaces
+// with that occlusion once the texels beside rock are lit: shared/mesher_occlusion). The slot's counter keeps the
 // true total, so overflow past the slot's capacity is reported, never silent; its indirect
 // draw's vertex count is the highest end of the vertices its workgroups reserved, clamped to
 // the capacity (an atomic max: no pass after the mesher turns counters into draws; the draw's

@@ -1,14 +1,8 @@
-// Mesher stage, last pass where the mesher ran beside the occlusion march
-// (`StageTuning::mesher_beside_march` in src/gpu/stages.rs, shared/mesher_occlusion_later):
-// each vertex of the chunks just meshed takes the occlusion of its edge's air corner from the
-// lighting volume, done by now, in place of the edge code the mesher left in its occlusion
-// byte (shared/mesh_edge): the vertex the mesher would have written after the lighting stage.
-// One dispatch per run of chunks (the mesher's config), a chunk per workgroup layer (Z), its
-// slot's vertices over the workgroups of X and Y.
+// Mesher stage, last pass where the mesher ran beside the occlusion march, on its own after the
+// lighting stage (shared/mesh_occlusion): one dispatch per run of chunks (the mesher's config),
+// its workgroups in rows, each a block of 64 vertices of one chunk's slot.
 
-//#import shared/volume
-//#import shared/vertex
-//#import shared/mesh_edge
+//#import shared/mesh_occlusion
 
 // The mesher's bindings (shaders/mesher.wgsl) that this pass reads, and the lighting volume.
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
@@ -23,16 +17,5 @@ fn main(
     @builtin(num_workgroups) groups: vec3<u32>,
     @builtin(local_invocation_index) local: u32,
 ) {
-    let slot = wrap_row(floor_div(cfg.first, cfg.chunk_rows) + i32(group.z), cfg.slots);
-    let range = slot_ranges[slot];
-    let i = (group.x + group.y * groups.x) * 64u + local;
-    // The slot's counter keeps the true total, its vertices stop at its capacity.
-    if i >= min(counters[slot], range.y) {
-        return;
-    }
-    let v = vertices[range.x + i];
-    let c = edge_air_corner(v.position, v.normal_occlusion >> 24u, cfg.voxel_size);
-    let air = vec3<i32>(c.x, i32(wrap_row(c.y, cfg.dims.y)), c.z);
-    let occlusion = occlusion_byte(textureLoad(lighting_tex, air, 0).w);
-    vertices[range.x + i].normal_occlusion = (v.normal_occlusion & 0xffffffu) | (occlusion << 24u);
+    store_vertex_occlusion(cfg, group.x + group.y * groups.x, local, 64u);
 }

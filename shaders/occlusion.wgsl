@@ -16,13 +16,18 @@
 // With SURFACE_WITH_LATTICE (shared/surface_texel) the same dispatch of `main` also marches
 // the air texels face to face with rock of slices [first, first + count) and stores their
 // lighting texels, which the lighting pass then leaves as they are: its workgroups after the
-// lattice's take those slices' texels, so that both marches are in flight together.
+// lattice's take those slices' texels, so that both marches are in flight together; it also
+// stores the lighting of the lattice texels it marches that are beside rock
+// (`stored_with_lattice`), so that every texel beside rock is lit once it is done. Where the
+// mesher ran beside it, the fill's dispatch also gives the mesh its occlusion
+// (`fill_and_mesh_occlusion`).
 
 //#import shared/volume
 //#import shared/occlusion_out
 //#import shared/surface_texel
 //#import shared/march_list
 //#import shared/coarse_occlusion
+//#import shared/mesh_occlusion
 
 @group(0) @binding(0) var<uniform> cfg: VolumeConfig;
 @group(0) @binding(1) var density_tex: texture_3d<f32>;
@@ -146,10 +151,23 @@ fn main(
             let occlusion = f32(total) / f32(max(cfg.rays, 1u));
             if on_lattice {
                 store_lattice(c, occlusion);
+                store_surface_lattice_texel(c, occlusion);
             } else {
                 store_texel(texel, c, window_face_neighbours(c), occlusion);
             }
         }
+    }
+}
+
+// Stores the lighting texel of lattice texel c, just marched to `occlusion`, where it is in
+// the dispatch's lighting slices and beside rock (`stored_with_lattice`, shared/surface_texel).
+fn store_surface_lattice_texel(c: vec3<i32>, occlusion: f32) {
+    if !MARCH_SURFACE_WITH_LATTICE || c.y < cfg.first || c.y >= cfg.first + i32(cfg.count) {
+        return;
+    }
+    let n = window_face_neighbours(c);
+    if stored_with_lattice(n) {
+        store_texel(vec3<u32>(u32(c.x), 0u, u32(c.z)), c, n, air_mean(vec4<f32>(occlusion), vec4<f32>(occlusion)));
     }
 }
 
@@ -162,11 +180,44 @@ fn lattice_value(q: vec3<i32>) -> f32 {
 // occlusion. Only texels off the coarse lattice are written, only coarse ones read.
 @compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
 fn fill(@builtin(workgroup_id) group: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    fill_texel(group, local);
+}
+
+// Thread `local` of workgroup `group` of the fill.
+fn fill_texel(group: vec3<u32>, local: u32) {
     let t = lattice_texel(volume_thread(group, local), FILL_MARGIN);
     if t.w == 1 {
         let c = t.xyz;
         if load_occlusion(lattice_at(c), lattice_dims(cfg.dims)) < -1.5 {
             store_lattice(c, coarse_occlusion(c));
         }
+    }
+}
+
+// Where the mesher ran beside this stage's march with SURFACE_WITH_LATTICE: the mesher's
+// occlusion pass (shared/mesh_occlusion) in the fill's dispatch, whose workgroups after the
+// fill's take the vertices of the chunks of mesher config `mesh_cfg`. It reads only the
+// texels beside rock, all stored by `main` (`stored_with_lattice`), so it needs not wait for
+// the lighting pass, and the two passes wait for `main` together. The fill's bindings (group 0)
+// then hold no lighting volume to write (a stand-in), since this one reads it (group 2).
+@group(1) @binding(0) var<uniform> mesh_cfg: VolumeConfig;
+@group(1) @binding(3) var<storage, read_write> vertices: array<PackedVertex>;
+@group(1) @binding(4) var<storage, read_write> counters: array<u32>;
+@group(1) @binding(6) var<storage, read> slot_ranges: array<vec2<u32>>;
+@group(2) @binding(0) var lighting_tex: texture_3d<f32>;
+
+@compute @workgroup_size(VOLUME_WORKGROUP_X, VOLUME_WORKGROUP_Y, VOLUME_WORKGROUP_Z)
+fn fill_and_mesh_occlusion(
+    @builtin(workgroup_id) id: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+) {
+    let g = id.x + id.y * groups.x;
+    let lattice = workgroups_of(lattice_span(FILL_MARGIN).texels);
+    let fill_groups = lattice.x * lattice.y * lattice.z;
+    if g < fill_groups {
+        fill_texel(grid_group(g, lattice), local);
+    } else {
+        store_vertex_occlusion(mesh_cfg, g - fill_groups, local, VOLUME_WORKGROUP_THREADS);
     }
 }

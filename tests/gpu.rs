@@ -320,22 +320,26 @@ fn the_noise_table_follows_the_seed() {
 /// The mesh is the same triangles however many cell rows a mesher thread takes (CPU adapters
 /// take sixteen, GPUs four), whether it writes a vertex or a triangle at a time and whether it
 /// runs beside the occlusion march (its vertices' occlusion stored by a pass after the lighting
-/// stage), also after a scroll remeshes the chunks it brings in (a window that does not start
-/// on a chunk's first row); a row count out of range is refused.
+/// stage, or, with a GPU's tuning, whose occlusion stage lights the texels beside rock, in the
+/// fill's dispatch), also after a scroll remeshes the chunks it brings in (a window that does
+/// not start on a chunk's first row); a row count out of range is refused.
 #[test]
 fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [40, 96, 40];
-    let tuned = |(mesher_rows, mesher_triangles, mesher_beside_march)| SceneConfig {
-        tuning: Some(StageTuning {
-            mesher_rows,
-            mesher_triangles,
-            mesher_beside_march,
-            ..StageTuning::for_adapter(ctx().is_software(), 1.0)
-        }),
-        ..SceneConfig::new(g.settings.dims)
-    };
-    let cfg = |mesher_rows| tuned((mesher_rows, false, false));
+    let tuned =
+        |(mesher_rows, mesher_triangles, mesher_beside_march, gpu): (u32, bool, bool, bool)| {
+            SceneConfig {
+                tuning: Some(StageTuning {
+                    mesher_rows,
+                    mesher_triangles,
+                    mesher_beside_march,
+                    ..StageTuning::for_adapter(ctx().is_software() && !gpu, 1.0)
+                }),
+                ..SceneConfig::new(g.settings.dims)
+            }
+        };
+    let cfg = |mesher_rows| tuned((mesher_rows, false, false, false));
     // Triangles as the bits of their vertices, in order (the order of a mesh's triangles is
     // the order its workgroups reserved them in).
     let triangles = |s: &Scene| {
@@ -352,18 +356,21 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
         t.sort();
         t
     };
-    let mut scenes: Vec<((u32, bool, bool), Scene)> = [
-        (1, false, false),
-        (1, true, false),
-        (2, false, false),
-        (4, false, false),
-        (4, true, false),
-        (8, true, false),
-        (MAX_MESHER_ROWS, false, false),
-        (MAX_MESHER_ROWS, true, false),
-        (1, false, true),
-        (4, false, true),
-        (MAX_MESHER_ROWS, true, true),
+    // (rows, triangles, beside the march, a GPU's tuning)
+    let mut scenes: Vec<((u32, bool, bool, bool), Scene)> = [
+        (1, false, false, false),
+        (1, true, false, false),
+        (2, false, false, false),
+        (4, false, false, false),
+        (4, true, false, false),
+        (8, true, false, false),
+        (MAX_MESHER_ROWS, false, false, false),
+        (MAX_MESHER_ROWS, true, false, false),
+        (1, false, true, false),
+        (4, false, true, false),
+        (MAX_MESHER_ROWS, true, true, false),
+        (4, false, true, true),
+        (4, false, false, true),
     ]
     .into_iter()
     .map(|t| (t, scene_at(&g, tuned(t))))
@@ -387,7 +394,7 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
             let got = triangles(s);
             assert!(
                 got == want,
-                "(rows, triangles, beside the march) {rows:?} (scrolled {scrolled}): {} triangles against {}",
+                "(rows, triangles, beside the march, GPU) {rows:?} (scrolled {scrolled}): {} triangles against {}",
                 got.len(),
                 want.len()
             );

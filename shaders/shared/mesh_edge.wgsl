@@ -1,8 +1,8 @@
 // Which texel's occlusion a mesh vertex takes, where the mesher writes its vertices before the
 // lighting volume is done (`StageTuning::mesher_beside_march` in src/gpu/stages.rs): the
 // mesher stores, in place of the occlusion's byte of the vertex's packed word (shared/vertex),
-// a code of the cut edge the vertex lies on, and the mesher's last pass
-// (shaders/mesher_occlusion.wgsl) finds from it and the vertex's position the edge's air corner
+// a code of the cut edge the vertex lies on, and the mesher's occlusion pass
+// (shared/mesh_occlusion) finds from it and the vertex's position the edge's air corner
 // and stores that texel's occlusion there: the value the mesher would have read.
 // Bits 0-1: the edge's axis (0 X, 1 Y, 2 Z); bit 2: the vertex lies at least halfway along it
 // (t >= 0.5 from the edge's lower corner); bit 3: the air corner is the upper one.

@@ -62,6 +62,31 @@ fn marches_itself(c: vec3<i32>, d: f32, n: FaceNeighbours) -> bool {
     return cfg.march_surface != SURFACE_INTERPOLATED && next_to_rock(n) && !marched_on_lattice(c, d, n);
 }
 
+// Whether the occlusion stage stores the lighting texel of air texel c (face neighbours n)
+// itself, the lighting pass then leaving it as it is: with SURFACE_WITH_LATTICE every texel
+// beside rock, those it marches as lattice texels too (with the value the lighting pass would
+// give them, `air_mean` of their own lattice value), so that the surface's lighting is done
+// with that stage's march (the mesher's occlusion pass may read it then, shaders/occlusion.wgsl
+// `fill_and_mesh_occlusion`).
+fn stored_with_lattice(n: FaceNeighbours) -> bool {
+    return cfg.march_surface == SURFACE_WITH_LATTICE && next_to_rock(n);
+}
+
+// The mean of the values that are air (not negative) among the lattice neighbours 0 to 3 (a)
+// and 4 to 7 (b), summed in that order; 0 when every one is rock.
+fn air_mean(a: vec4<f32>, b: vec4<f32>) -> f32 {
+    var sum = 0.0;
+    var n = 0.0;
+    for (var k = 0; k < 8; k++) {
+        let v = select(b[k & 3], a[k & 3], k < 4);
+        if v >= 0.0 {
+            sum += v;
+            n += 1.0;
+        }
+    }
+    return select(0.0, sum / max(n, 1.0), n > 0.0);
+}
+
 // The normal from a texel's face neighbours: minus the density gradient (central
 // differences, as `window_gradient`), normalised (straight up where it is 0).
 fn texel_normal(n: FaceNeighbours) -> vec3<f32> {

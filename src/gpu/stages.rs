@@ -159,12 +159,15 @@ pub struct StageTuning {
     /// stage's march and before the wait for it, rather than after the lighting stage: it
     /// reads only the density then, so a GPU runs it beside the march (no barrier between
     /// the two), and leaves each vertex a code of its edge where the occlusion goes
-    /// (shaders/shared/mesher_occlusion_later.wgsl); a pass after the lighting stage stores
-    /// the occlusion of the edge's air corner there (shaders/mesher_occlusion.wgsl). The same
-    /// vertices. On an H200 at 96 x 256 x 96 it took the rebuild from 0.364-0.365 to
-    /// 0.355-0.357 ms (the extra pass about 0.011 ms of it), at 512^3, where the card is busy
-    /// either way, from 11.65-11.67 to 11.71-11.73 ms: GPUs take it where the rays' samples
-    /// are close (below [`SKIP_BLOCKS_FROM_SPACING`]). A CPU adapter runs its dispatches one
+    /// (shaders/shared/mesher_occlusion_later.wgsl); a pass after the march stores the
+    /// occlusion of the edge's air corner there (shaders/shared/mesh_occlusion.wgsl). The same
+    /// vertices. Where the occlusion stage marches the texels beside rock
+    /// (`surface_with_lattice`) it lights them all, so that pass runs in its fill's dispatch
+    /// ([`FixedPipelines::fill_and_mesh_occlusion`]). On an H200 at 96 x 256 x 96 it took the
+    /// rebuild from 0.363-0.365 to 0.346-0.347 ms (0.355-0.357 with the pass on its own after
+    /// the lighting stage), at 512^3, where the card is busy either way, from 11.65-11.67 to
+    /// 11.71-11.73 ms: GPUs take it where the rays' samples are close (below
+    /// [`SKIP_BLOCKS_FROM_SPACING`]). A CPU adapter runs its dispatches one
     /// after the other, so gains nothing and would pay for the extra pass (llvmpipe at 64^3:
     /// mesh 11.3 against 15.9 ms). A choice of the mesher pipelines, so a scene's siblings
     /// follow the scene's.
@@ -599,8 +602,13 @@ pub struct FixedPipelines {
     lighting_interpolating: wgpu::ComputePipeline,
     pub mesher: wgpu::ComputePipeline,
     /// Where the mesher runs beside the occlusion march ([`StageTuning::mesher_beside_march`]):
-    /// the pass that gives its vertices their occlusion (shaders/mesher_occlusion.wgsl).
+    /// the pass that gives its vertices their occlusion, on its own after the lighting stage
+    /// (shaders/mesher_occlusion.wgsl).
     pub mesher_occlusion: Option<wgpu::ComputePipeline>,
+    /// And where the occlusion stage lights the texels beside rock too (its fill pass then
+    /// dispatched, `surface_with_lattice`): that pass in the fill's dispatch
+    /// (`fill_and_mesh_occlusion` in shaders/occlusion.wgsl).
+    pub fill_and_mesh_occlusion: Option<wgpu::ComputePipeline>,
     pub sky: wgpu::RenderPipeline,
 }
 
@@ -815,6 +823,23 @@ impl FixedPipelines {
         } else {
             None
         };
+        let fill_and_mesh_occlusion =
+            if mesher_beside_march && surface_with_lattice && !fill_in_lighting {
+                let groups = [
+                    Some(&l.occlusion),
+                    Some(&l.mesher),
+                    Some(&l.mesher_lighting),
+                ];
+                Some(compute_pipeline(
+                    ctx,
+                    "occlusion fill and mesh occlusion",
+                    &occlusion,
+                    &groups,
+                    "fill_and_mesh_occlusion",
+                )?)
+            } else {
+                None
+            };
         let sky = lib.resolve("sky", &[])?;
         Ok(FixedPipelines {
             noise_table_uniform: noise_table(ParamsBinding::Uniform)?,
@@ -857,6 +882,7 @@ impl FixedPipelines {
             )?,
             mesher: compute_pipeline(ctx, "mesher", &mesher, mesher_groups, "main")?,
             mesher_occlusion,
+            fill_and_mesh_occlusion,
             sky: render_pipeline(
                 ctx,
                 "sky",

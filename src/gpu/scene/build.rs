@@ -484,6 +484,28 @@ impl Scene {
                 rays_buf.as_entire_binding(),
             ],
         );
+        let occlusion_fill_bg = fixed
+            .fill_and_mesh_occlusion
+            .as_ref()
+            .filter(|_| staging.is_none())
+            .map(|_| {
+                let stand_in = texture_3d(ctx, "lighting stand-in", [1, 1, 1], LIGHTING_FORMAT)
+                    .create_view(&Default::default());
+                bind::group(
+                    ctx,
+                    "occlusion fill",
+                    &layouts.occlusion,
+                    &[
+                        ring.clone(),
+                        view(&density_view),
+                        bind::sampler_resource(&sampler),
+                        view(&stand_in),
+                        output(&occlusion_view, |s| &s.occlusion),
+                        view(&rock_blocks_view),
+                        rays_buf.as_entire_binding(),
+                    ],
+                )
+            });
         let lighting_bg = bind::group(
             ctx,
             "lighting",
@@ -610,6 +632,7 @@ impl Scene {
             lighting_bg,
             mesher_bg,
             mesher_lighting_bg,
+            occlusion_fill_bg,
             frame_buf,
             frame_bg,
             wet_dims: wetness.dims,

@@ -7,7 +7,7 @@ use super::work::{
 use super::{Scene, StageTimes};
 use crate::gpu::stages::{
     volume_workgroups, VolumeConfig, CONFIG_STRIDE, NOISE_TABLE_BYTES, SURFACE_INTERPOLATED,
-    SURFACE_IN_LIGHTING, SURFACE_WITH_LATTICE,
+    SURFACE_IN_LIGHTING, SURFACE_WITH_LATTICE, VOLUME_WORKGROUP,
 };
 use crate::gpu::GpuContext;
 use std::ops::Range;
@@ -108,6 +108,20 @@ impl Scene {
         // one, then its occlusion pass after the lighting stage.
         let occlusion_later = self.fixed.mesher_occlusion.as_ref();
         let mesh_beside = occlusion_later.is_some() && !work.lighting.is_empty();
+        // Where the occlusion stage lights every texel beside rock, the first run's occlusion
+        // pass goes in the first lighting range's fill dispatch (the others on their own).
+        let fill_and_mesh = self
+            .fixed
+            .fill_and_mesh_occlusion
+            .as_ref()
+            .zip(self.occlusion_fill_bg.as_ref())
+            .filter(|_| mesh_beside && self.cfg.march_surface && !runs.is_empty());
+        let chunk_rows = self.window.chunk_rows as i32;
+        // Per run: how many chunks it covers.
+        let run_chunks = |rows: &Range<i32>| {
+            ((rows.end - 1).div_euclid(chunk_rows) - rows.start.div_euclid(chunk_rows) + 1) as u32
+        };
+        let most = self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0);
         if let Some(r) = &work.density {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("density"),
@@ -180,8 +194,29 @@ impl Scene {
                 pass.set_pipeline(&self.fixed.occlusion_fill);
                 for (i, r) in work.lighting.iter().enumerate().take(LIGHTING_RANGES) {
                     let [x, y, z] = lattice_groups(r, 1);
-                    pass.set_bind_group(0, &self.occlusion_bg, &[ring_offset(1 + i)]);
-                    pass.dispatch_workgroups(x, y, z);
+                    match fill_and_mesh.filter(|_| i == 0) {
+                        Some((pipeline, fill_bg)) => {
+                            // The fill's workgroups in a row, then 256 vertices of the first
+                            // run's chunks each (`fill_and_mesh_occlusion`).
+                            let threads = VOLUME_WORKGROUP.iter().product::<u32>();
+                            let groups = x * y * z + run_chunks(&runs[0]) * most.div_ceil(threads);
+                            let [gx, gy] = in_rows(groups);
+                            pass.set_pipeline(pipeline);
+                            pass.set_bind_group(0, fill_bg, &[ring_offset(1 + i)]);
+                            pass.set_bind_group(
+                                1,
+                                &self.mesher_bg,
+                                &[ring_offset(1 + LIGHTING_RANGES)],
+                            );
+                            pass.set_bind_group(2, &self.mesher_lighting_bg, &[]);
+                            pass.dispatch_workgroups(gx, gy, 1);
+                            pass.set_pipeline(&self.fixed.occlusion_fill);
+                        }
+                        None => {
+                            pass.set_bind_group(0, &self.occlusion_bg, &[ring_offset(1 + i)]);
+                            pass.dispatch_workgroups(x, y, z);
+                        }
+                    }
                 }
             }
             if let Some(s) = &self.staging {
@@ -215,21 +250,19 @@ impl Scene {
                 self.dispatch_mesher(&mut pass, &runs, occlusion_later.is_none());
             }
             if let Some(occlusion) = occlusion_later {
-                // Each run's chunks, a workgroup layer each, over their slots' vertices.
+                // Each run's chunks' slots in blocks of 64 vertices (the first run's done with
+                // the fill where it could be).
                 pass.set_pipeline(occlusion);
                 pass.set_bind_group(1, &self.mesher_lighting_bg, &[]);
-                let most = self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0);
-                let [x, y] = in_rows(most.div_ceil(64));
-                let chunk_rows = self.window.chunk_rows;
-                for (i, rows) in runs.iter().enumerate() {
-                    let first = rows.start.div_euclid(chunk_rows as i32);
-                    let chunks = (rows.end - 1).div_euclid(chunk_rows as i32) - first + 1;
+                let done = usize::from(fill_and_mesh.is_some());
+                for (i, rows) in runs.iter().enumerate().skip(done) {
+                    let [x, y] = in_rows(run_chunks(rows) * most.div_ceil(64));
                     pass.set_bind_group(
                         0,
                         &self.mesher_bg,
                         &[ring_offset(1 + LIGHTING_RANGES + i)],
                     );
-                    pass.dispatch_workgroups(x, y, chunks as u32);
+                    pass.dispatch_workgroups(x, y, 1);
                 }
             }
         }

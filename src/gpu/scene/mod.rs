@@ -368,6 +368,11 @@ pub struct Scene {
     mesher_bg: wgpu::BindGroup,
     /// Group 1 of the mesher and its occlusion pass: the lighting volume.
     mesher_lighting_bg: wgpu::BindGroup,
+    /// The occlusion stage's group with a stand-in for the lighting volume's storage, for the
+    /// fill's dispatch that also gives the mesh its occlusion, reading that volume
+    /// ([`crate::gpu::stages::FixedPipelines::fill_and_mesh_occlusion`]); where that runs
+    /// (not with volume staging, whose lighting volume is copied in only after the lighting pass).
+    occlusion_fill_bg: Option<wgpu::BindGroup>,
     frame_buf: wgpu::Buffer,
     frame_bg: wgpu::BindGroup,
     wet_dims: [u32; 3],
