@@ -56,6 +56,9 @@ pub struct PreviewStats {
     /// GPU milliseconds of density, lighting and mesher in the last rebuild (when the adapter
     /// has timestamp queries).
     pub stage_ms: Option<[f64; 3]>,
+    /// Whether the mesher ran in the lighting stage's pass (so `stage_ms`'s lighting holds
+    /// most of the mesh's time, [`crate::gpu::StageTuning::mesher_beside_march`]).
+    pub mesh_in_lighting: bool,
     /// Wall milliseconds from the start of the last rebuild until its mesh was done.
     pub rebuild_ms: f64,
     /// Wall milliseconds of the last render into the texture (until the GPU finished).
@@ -918,6 +921,7 @@ impl LiveScene {
             self.stats.rebuild_ms = self.rebuild_started.elapsed().as_secs_f64() * 1e3;
             self.stats.rebuilds += 1;
             self.stats.stage_ms = Some(self.stage_acc_ms);
+            self.stats.mesh_in_lighting = scene.pipeline_tuning().mesher_beside_march;
             let mut mesh = scene.mesh_stats(&self.ctx);
             // A param edit may have grown the surface past a chunk's mesh slot: only then grow
             // the slots and re-mesh, as a fresh scene does (one counter read otherwise).

@@ -580,6 +580,9 @@ impl Preview {
     pub fn status(&self) -> String {
         let stats = &self.stats;
         let stages = match stats.stage_ms {
+            Some([d, l, m]) if stats.mesh_in_lighting => {
+                format!("density {d:.1} · lighting and mesh {:.1} ms", l + m)
+            }
             Some([d, l, m]) => format!("density {d:.1} · lighting {l:.1} · mesh {m:.1} ms"),
             None => format!("rebuild {:.1} ms", stats.rebuild_ms),
         };

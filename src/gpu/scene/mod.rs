@@ -318,8 +318,9 @@ pub struct StageTimes {
     /// Lighting stage (where the mesher runs beside the occlusion march,
     /// [`crate::gpu::StageTuning::mesher_beside_march`], the mesher too).
     pub lighting_ms: f64,
-    /// Mesher (all chunks), or only its vertices' occlusion pass where the mesher ran in the
-    /// lighting stage's pass.
+    /// Mesher (all chunks), or where the mesher ran in the lighting stage's pass what of its
+    /// vertices' occlusion pass did not run there too (nothing, in a rebuild of every chunk
+    /// whose occlusion stage lights the texels beside rock).
     pub mesh_ms: f64,
     /// From the start of the first stage to the end of the last.
     pub total_ms: f64,
