@@ -3,7 +3,8 @@
 // xyz = normal * 0.5 + 0.5, w = occlusion. An air texel face to face with rock marches its own
 // rays (shared/surface_texel): here with SURFACE_IN_LIGHTING, before this pass, in the
 // occlusion stage's dispatch, with SURFACE_WITH_LATTICE (which then stores every texel beside
-// rock, those it marched as lattice texels too, and this pass leaves them as they are). Any other takes its occlusion from the occlusion lattice
+// rock, those it marched as lattice texels too, and this pass leaves them as they are). Any
+// other takes its occlusion from the occlusion lattice
 // (shaders/occlusion.wgsl, run just before over the same slices, every texel of it marched or
 // filled in from the coarse lattice, by the fill pass or here as it is read, see
 // `load_lattice`): a lattice texel its own value, the others the mean of

@@ -9,12 +9,13 @@
 // cut edge, with the normal from the interpolated density gradient and the occlusion of the
 // lighting volume at the edge's air corner (or, where the mesher runs beside the occlusion
 // march, a code of the edge that the mesher's occlusion pass, shared/mesh_occlusion, replaces
-// with that occlusion once the texels beside rock are lit: shared/mesher_occlusion). The slot's counter keeps the
-// true total, so overflow past the slot's capacity is reported, never silent; its indirect
-// draw's vertex count is the highest end of the vertices its workgroups reserved, clamped to
-// the capacity (an atomic max: no pass after the mesher turns counters into draws; the draw's
-// other fields are the host's, src/gpu/scene/build.rs `slot_draws`). Vertices are stored
-// packed (shared/vertex: 16 bytes); keep the tables' layout in sync with mc::gpu_table.
+// with that occlusion once the texels beside rock are lit: shared/mesher_occlusion). The
+// slot's counter keeps the true total, so overflow past the slot's capacity is reported, never
+// silent; its indirect draw's vertex count is the highest end of the vertices its workgroups
+// reserved, clamped to the capacity (an atomic max: no pass after the mesher turns counters
+// into draws; the draw's other fields are the host's, src/gpu/scene/build.rs `slot_draws`).
+// Vertices are stored packed (shared/vertex: 16 bytes); keep the tables' layout in sync with
+// mc::gpu_table.
 
 //#import shared/volume
 //#import shared/vertex

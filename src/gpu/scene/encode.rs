@@ -31,7 +31,7 @@ impl Scene {
             ray_length: self.ray_length(),
             samples: self.cfg.samples,
             rays: self.cfg.rays,
-            vertex_capacity: self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0),
+            vertex_capacity: self.most_slot_capacity(),
             chunk_rows: self.cfg.chunk_rows,
             slots: self.window.slots,
             rows_per_thread: self.window.rows_per_thread(self.fixed.tuning.mesher_rows),
@@ -46,6 +46,11 @@ impl Scene {
             ray_lanes: self.ray_lanes,
             ..Default::default()
         }
+    }
+
+    /// The most vertices a mesh slot holds.
+    fn most_slot_capacity(&self) -> u32 {
+        self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0)
     }
 
     /// Writes the config of every dispatch of `work` into the ring: density at 0, the lighting
@@ -121,7 +126,7 @@ impl Scene {
         let run_chunks = |rows: &Range<i32>| {
             ((rows.end - 1).div_euclid(chunk_rows) - rows.start.div_euclid(chunk_rows) + 1) as u32
         };
-        let most = self.slot_ranges.iter().map(|r| r[1]).max().unwrap_or(0);
+        let most = self.most_slot_capacity();
         if let Some(r) = &work.density {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("density"),
@@ -186,7 +191,7 @@ impl Scene {
             // It shares no resource with the march (it reads only the density), so nothing
             // waits between them.
             if mesh_beside {
-                self.dispatch_mesher(&mut pass, &runs, false);
+                self.dispatch_mesher(&mut pass, &runs);
             }
             // The fill of the fine lattice slices they read (`FILL_MARGIN`), unless the
             // lighting pass fills them in as it reads them.
@@ -247,7 +252,7 @@ impl Scene {
                 timestamp_writes: ts.map(|t| t.pass(MESHER)),
             });
             if !mesh_beside {
-                self.dispatch_mesher(&mut pass, &runs, occlusion_later.is_none());
+                self.dispatch_mesher(&mut pass, &runs);
             }
             if let Some(occlusion) = occlusion_later {
                 // Each run's chunks' slots in blocks of 64 vertices (the first run's done with
@@ -278,16 +283,12 @@ impl Scene {
     }
 
     /// The mesher's dispatches over the cell rows of `runs` (the configs at their ring slots),
-    /// with the lighting volume bound (group 1) where it `reads_lighting` (shaders/mesher.wgsl).
-    fn dispatch_mesher(
-        &self,
-        pass: &mut wgpu::ComputePass,
-        runs: &[Range<i32>],
-        reads_lighting: bool,
-    ) {
+    /// with the lighting volume bound (group 1) where it reads it, having no occlusion pass
+    /// after it (shaders/mesher.wgsl).
+    fn dispatch_mesher(&self, pass: &mut wgpu::ComputePass, runs: &[Range<i32>]) {
         let [dx, _, dz] = self.cfg.dims;
         pass.set_pipeline(&self.fixed.mesher);
-        if reads_lighting {
+        if self.fixed.mesher_occlusion.is_none() {
             pass.set_bind_group(1, &self.mesher_lighting_bg, &[]);
         }
         let plane = ((dx - 1) * (dz - 1)).div_ceil(64);
