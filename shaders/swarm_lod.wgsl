@@ -1,7 +1,8 @@
 // Dragonfly LOD selection on the GPU: each fly's distance to the camera picks one of three
-// levels of detail, and the fly's index is appended (one atomic add) to that level's instance
-// list; the atomics are the instance counts of the three indirect draws, whose other fields the
-// application resets before this pass. No positions go back to the CPU.
+// levels of detail (below the distances at which its body spans 24 and 8.5 pixels of the
+// picture, src/gpu/swarm.rs `lod_distances`), and the fly's index is appended (one atomic add)
+// to that level's instance list; the atomics are the instance counts of the three indirect
+// draws, whose other fields the application resets before this pass. No positions go back to the CPU.
 
 //#import shared/swarm
 

@@ -8,7 +8,7 @@
 mod common;
 
 use cascades::compile;
-use cascades::gpu::swarm::{density_at, Dragonfly, Swarm, LODS};
+use cascades::gpu::swarm::{density_at, lod_distances, Dragonfly, Swarm, LODS};
 use cascades::gpu::{Camera, Layer, RenderTarget, Scene, SceneConfig};
 use cascades::graph::{self, Graph};
 use common::*;
@@ -149,10 +149,10 @@ fn the_same_seed_gives_the_same_flight() {
 }
 
 #[test]
-fn lod_compaction_puts_every_dragonfly_in_exactly_one_list() {
+fn lod_compaction_puts_every_dragonfly_in_exactly_one_list_by_the_pixels_it_spans() {
     let g = rock([32, 40, 32]);
     let scene = scene_for(&g);
-    // Small flies, so the LOD distances (50 and 140 body lengths) fall inside the box.
+    // Small flies, so the LOD distances fall inside the box.
     let mut s = swarm_settings(1000);
     s.size = 0.005;
     let mut swarm = Swarm::new(ctx(), &shaders(), &scene, &s).unwrap();
@@ -162,37 +162,53 @@ fn lod_compaction_puts_every_dragonfly_in_exactly_one_list() {
     let mut camera = Camera::framing(lo, hi);
     let first = pos(&swarm.read_flies(ctx()).unwrap()[0]);
     camera.target += first - camera.eye();
-    let mut enc = ctx().device.create_command_encoder(&Default::default());
-    swarm.prepare(ctx(), &mut enc, &scene, &camera);
-    ctx().queue.submit([enc.finish()]);
-    let lists = swarm.read_lod_lists(ctx()).unwrap();
     let flies = swarm.read_flies(ctx()).unwrap();
-    let mut seen = vec![0u32; flies.len()];
     let eye = camera.eye();
-    for (lod, list) in lists.iter().enumerate() {
-        assert!(
-            !list.is_empty(),
-            "LOD {lod} is empty: {:?}",
-            lists.each_ref().map(Vec::len)
-        );
-        for &i in list {
-            seen[i as usize] += 1;
-            let d = pos(&flies[i as usize]).distance(eye);
-            let want = if d < 0.25 {
-                0
-            } else if d < 0.7 {
-                1
-            } else {
-                2
-            };
-            // Flies within float noise of a threshold may go either way.
-            if (d - 0.25).abs() > 1e-4 && (d - 0.7).abs() > 1e-4 {
-                assert_eq!(lod, want, "fly {i} at distance {d}");
+    // A picture half as high shows each fly at half the pixels: the LOD distances halve.
+    let mut lod0 = Vec::new();
+    for height in [900, 450] {
+        let (near, far) = lod_distances(s.size, camera.fov_y, height);
+        let mut enc = ctx().device.create_command_encoder(&Default::default());
+        swarm.prepare(ctx(), &mut enc, &scene, &camera, [2 * height, height]);
+        ctx().queue.submit([enc.finish()]);
+        let lists = swarm.read_lod_lists(ctx()).unwrap();
+        let mut seen = vec![0u32; flies.len()];
+        for (lod, list) in lists.iter().enumerate() {
+            assert!(
+                !list.is_empty(),
+                "LOD {lod} is empty at {height} px: {:?}",
+                lists.each_ref().map(Vec::len)
+            );
+            for &i in list {
+                seen[i as usize] += 1;
+                let d = pos(&flies[i as usize]).distance(eye);
+                let want = if d < near {
+                    0
+                } else if d < far {
+                    1
+                } else {
+                    2
+                };
+                // Flies within float noise of a threshold may go either way.
+                if (d - near).abs() > 1e-4 && (d - far).abs() > 1e-4 {
+                    assert_eq!(lod, want, "fly {i} at distance {d}, {height} px");
+                }
             }
         }
+        assert_eq!(lists.iter().map(Vec::len).sum::<usize>(), flies.len());
+        assert!(seen.iter().all(|n| *n == 1), "each fly in exactly one list");
+        lod0.push(lists[0].len());
     }
-    assert_eq!(lists.iter().map(Vec::len).sum::<usize>(), flies.len());
-    assert!(seen.iter().all(|n| *n == 1), "each fly in exactly one list");
+    assert!(
+        lod0[1] < lod0[0],
+        "fewer detailed flies in the smaller picture: {lod0:?}"
+    );
+    // The 24 and 8.5 pixels are 50 and 140 body lengths at 870 pixels.
+    let (near, far) = lod_distances(1.0, camera.fov_y, 870);
+    assert!(
+        (near - 50.0).abs() < 0.5 && (far - 140.0).abs() < 1.0,
+        "{near} {far}"
+    );
     assert_eq!(LODS, 3);
 }
 

@@ -237,6 +237,11 @@ pub struct SwarmLine {
     pub timer: Timer,
     /// Median wall-clock milliseconds of a step.
     pub wall_ms: f64,
+    /// Median wall-clock milliseconds of a picture of the rock with the flies (the render
+    /// stage's size and quality, the framing camera), submitted and waited for alone.
+    pub frame_ms: f64,
+    /// The same picture without the flies: `frame_ms` less this is what drawing them costs.
+    pub rock_frame_ms: f64,
     /// The graph file.
     pub graph: String,
     /// Volume samples along X, Y, Z.
@@ -461,12 +466,15 @@ mod tests {
             lod_ms: None,
             timer: Timer::Wall,
             wall_ms: 1.0,
+            frame_ms: 3.0,
+            rock_frame_ms: 2.0,
             graph: String::new(),
             dims: [2; 3],
             adapter: String::new(),
         }))
         .unwrap();
         assert!(swarm["lod_ms"].is_null() && swarm["stage"] == "swarm");
+        assert!(swarm["frame_ms"] == 3.0 && swarm["rock_frame_ms"] == 2.0);
     }
 
     #[test]

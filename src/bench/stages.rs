@@ -223,7 +223,7 @@ pub fn gpu(
                 opts,
             };
             super::water::water(&case, &target, &camera, sink)?;
-            super::swarm::swarm(&case, sink)?;
+            super::swarm::swarm(&case, &target, &camera, sink)?;
         }
     }
     Ok(())

@@ -1,9 +1,10 @@
-//! The dragonfly swarm: a behaviour step and the LOD pass, at the graph's count and at 10 k.
+//! The dragonfly swarm: a behaviour step and the LOD pass, at the graph's count and at 10 k,
+//! and a picture with the flies against one without them.
 
 use super::stages::Case;
-use super::{median, round3, BenchError, Line, Sink, SwarmLine, Timer};
+use super::{median, round3, time_frames, BenchError, Line, Sink, SwarmLine, Timer};
 use crate::gpu::swarm::Swarm;
-use crate::gpu::STEP_S;
+use crate::gpu::{Camera, Layer, RenderTarget, STEP_S};
 use std::time::Instant;
 
 /// The large swarm measured besides the graph's own.
@@ -12,8 +13,16 @@ const LARGE_SWARM: u32 = 10_000;
 /// Steps flown before timing, so the flies have left their start positions.
 const SETTLE_STEPS: u32 = 10;
 
-pub(super) fn swarm(case: &Case, sink: &mut dyn Sink) -> Result<(), BenchError> {
+pub(super) fn swarm(
+    case: &Case,
+    target: &RenderTarget,
+    camera: &Camera,
+    sink: &mut dyn Sink,
+) -> Result<(), BenchError> {
     let ctx = case.ctx;
+    let (rock_frame_ms, _) = time_frames(ctx, case.opts.runs, |enc| {
+        case.scene.render(ctx, enc, target, camera);
+    });
     let settings = case.graph.swarm_or_default();
     let mut counts = vec![settings.count, LARGE_SWARM];
     counts.retain(|c| *c > 0);
@@ -36,6 +45,10 @@ pub(super) fn swarm(case: &Case, sink: &mut dyn Sink) -> Result<(), BenchError> 
             }
         }
         let wall = median(wall_ms);
+        let (frame_ms, _) = time_frames(ctx, case.opts.runs, |enc| {
+            let layers: [&dyn Layer; 1] = [&swarm];
+            case.scene.render_layers(ctx, enc, target, camera, &layers);
+        });
         let (ms, lod, timer) = if step_ms.is_empty() {
             (wall, None, Timer::Wall)
         } else {
@@ -47,6 +60,8 @@ pub(super) fn swarm(case: &Case, sink: &mut dyn Sink) -> Result<(), BenchError> 
             lod_ms: lod,
             timer,
             wall_ms: round3(wall),
+            frame_ms: round3(frame_ms),
+            rock_frame_ms: round3(rock_frame_ms),
             graph: case.name.clone(),
             dims: case.dims,
             adapter: ctx.adapter_name(),

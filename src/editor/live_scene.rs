@@ -82,17 +82,18 @@ pub struct PreviewStats {
 pub const DRAFT_SAMPLES: u64 = 64 * 171 * 64;
 
 /// Milliseconds the coarse rock's rebuild may take in the frame of an edit, when the last picture
-/// took `picture_ms`: [`COARSE_SHARE`] of it. With the coarse rock's own picture, cheaper than
-/// the full one's, the frame of an edit (a topology edit's too) then stays within about one
-/// and a half idle ones. On lavapipe the coarse rock of the default graph takes about a
-/// quarter of a picture; that of the generated 295-node graph about one and a third, so that
-/// graph goes without one.
-fn coarse_budget_ms(picture_ms: f64) -> f64 {
-    COARSE_SHARE * picture_ms
+/// took `picture_ms`: `share` of it ([`COARSE_SHARE`] unless a caller set
+/// [`LiveScene::coarse_share`]). With the coarse rock's own picture, cheaper than the full
+/// one's, the frame of an edit (a topology edit's too) then stays within about one and a half
+/// idle ones. On lavapipe the coarse rock of the default graph takes about a quarter of a
+/// picture; that of the generated 295-node graph about one and a third, so that graph goes
+/// without one.
+fn coarse_budget_ms(share: f64, picture_ms: f64) -> f64 {
+    share * picture_ms
 }
 
 /// See [`coarse_budget_ms`].
-const COARSE_SHARE: f64 = 0.6;
+pub const COARSE_SHARE: f64 = 0.6;
 
 /// The coarse rock has this many times fewer samples than the preview (see [`coarse_config`]).
 const COARSE_DIVISOR: u64 = 27;
@@ -221,12 +222,13 @@ const DEVICE_RETRY_S: f64 = 2.0;
 /// least. A frame of a rebuild neither steps the water nor renders a picture, so its pieces
 /// may also take what the last picture took (the step with it): such a frame costs about what
 /// an idle one does. Either way at least one band.
-const PIECE_BUDGET_MS: f64 = 40.0;
+pub const PIECE_BUDGET_MS: f64 = 40.0;
 
 /// Milliseconds the pieces of a rebuild may take in a frame whose UI took `ui_ms`, when the
-/// last picture took `picture_ms` (see [`PIECE_BUDGET_MS`]).
-fn piece_budget_ms(ui_ms: f64, picture_ms: f64) -> f64 {
-    (PIECE_BUDGET_MS - ui_ms).max(picture_ms)
+/// last picture took `picture_ms`, for a frame that aims at `frame_ms` (see
+/// [`PIECE_BUDGET_MS`]).
+fn piece_budget_ms(frame_ms: f64, ui_ms: f64, picture_ms: f64) -> f64 {
+    (frame_ms - ui_ms).max(picture_ms)
 }
 
 /// Slices a band of density or lighting is a multiple of: the height of the stages' workgroups
@@ -268,7 +270,8 @@ pub struct LiveScene {
     coarse: Option<Scene>,
     /// Whether the picture shows the coarse rock: a rebuild of the scene is under way.
     coarse_shown: bool,
-    /// This frame's param edit rebuilt the coarse rock: the scene's rebuild waits a frame.
+    /// This frame's param edit rebuilt the coarse rock: the scene's rebuild gets what its
+    /// rebuild and picture leave of the frame.
     coarse_rebuilt: bool,
     /// The coarse rock's last rebuild took more than [`coarse_budget_ms`]: not used until the
     /// next recompile.
@@ -300,6 +303,8 @@ pub struct LiveScene {
     /// Wall milliseconds of the last frame that drew a picture, from its water and swarm step
     /// to the drawn picture (0 before the first).
     picture_ms: f64,
+    /// The same for the last picture of the coarse rock (0 before the first).
+    coarse_picture_ms: f64,
     /// Something changed that the last picture does not show.
     stale: bool,
     /// A rebuild spread over frames came in: its picture is the next frame's (a frame either
@@ -313,6 +318,12 @@ pub struct LiveScene {
     pub quality: Quality,
     /// Whether rebuilds run in pieces over several frames (software adapters).
     pub progressive: bool,
+    /// The share of the last picture's time the coarse rock's rebuild may take (see
+    /// [`coarse_budget_ms`]; default [`COARSE_SHARE`]).
+    pub coarse_share: f64,
+    /// What a frame of a rebuild spread over frames aims at, UI and pieces together (see
+    /// [`PIECE_BUDGET_MS`], the default).
+    pub piece_budget_ms: f64,
     /// Whether pictures are supersampled (off on software adapters: a quarter of the shading).
     pub supersample: bool,
     /// Whether the rock's back faces are culled, for scenes made from now on (on software
@@ -355,12 +366,15 @@ impl LiveScene {
             rebuild_started: Instant::now(),
             stage_acc_ms: [0.0; 3],
             picture_ms: 0.0,
+            coarse_picture_ms: 0.0,
             stale: true,
             picture_due: false,
             rendered: None,
             stats: PreviewStats::default(),
             quality: Quality::Medium,
             progressive: false,
+            coarse_share: COARSE_SHARE,
+            piece_budget_ms: PIECE_BUDGET_MS,
             supersample: true,
             cull_back_faces: false,
         }
@@ -676,8 +690,13 @@ impl LiveScene {
             );
         }
         // The coarse rock's pictures are cheaper: they say nothing of the frames to come.
-        if rendered && !self.coarse_shown {
-            self.picture_ms = t.elapsed().as_secs_f64() * 1e3;
+        if rendered {
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            if self.coarse_shown {
+                self.coarse_picture_ms = ms;
+            } else {
+                self.picture_ms = ms;
+            }
         }
     }
 
@@ -875,11 +894,12 @@ impl LiveScene {
             coarse.rebuild_at(&self.ctx, centred_like(scene, coarse));
             self.ctx.wait();
             self.stats.coarse_ms = t.elapsed().as_secs_f64() * 1e3;
-            self.coarse_too_slow = self.stats.coarse_ms > coarse_budget_ms(self.picture_ms);
+            self.coarse_too_slow =
+                self.stats.coarse_ms > coarse_budget_ms(self.coarse_share, self.picture_ms);
             log::debug!(
                 "coarse rock rebuilt in {:.1} ms (may take {:.1} ms)",
                 self.stats.coarse_ms,
-                coarse_budget_ms(self.picture_ms)
+                coarse_budget_ms(self.coarse_share, self.picture_ms)
             );
             self.coarse_shown = true;
             self.coarse_rebuilt = true;
@@ -891,16 +911,24 @@ impl LiveScene {
     /// software adapter pieces of about [`piece_budget_ms`] together, so the window keeps
     /// answering while the rock is rebuilt.
     fn run_pending(&mut self, ui_ms: f64) {
-        // A frame that rebuilt the coarse rock shows it; the scene's pieces start in the next.
-        if std::mem::take(&mut self.coarse_rebuilt)
-            || self.scene.is_none()
-            || self.pending.is_empty()
-        {
+        let coarse_frame = std::mem::take(&mut self.coarse_rebuilt);
+        if self.scene.is_none() || self.pending.is_empty() {
             return;
         }
         let frame = Instant::now();
-        let budget_ms = piece_budget_ms(ui_ms, self.picture_ms);
-        let mut first = true;
+        let mut budget_ms = piece_budget_ms(self.piece_budget_ms, ui_ms, self.picture_ms);
+        // A frame that rebuilt the coarse rock also draws it: the scene's pieces get what that
+        // leaves of the budget (the coarse rock's picture as the last one took, else as a full
+        // one), so the frame of an edit costs about an idle one, and none is forced.
+        if coarse_frame {
+            let picture_ms = if self.coarse_picture_ms > 0.0 {
+                self.coarse_picture_ms
+            } else {
+                self.picture_ms
+            };
+            budget_ms -= self.stats.coarse_ms + picture_ms;
+        }
+        let mut first = !coarse_frame;
         loop {
             let left_ms = budget_ms - frame.elapsed().as_secs_f64() * 1e3;
             let piece = if self.progressive {
@@ -945,8 +973,9 @@ impl LiveScene {
 
     /// The next piece of a rebuild spread over frames, if it fits the `left_ms` of this frame
     /// (the `first` of a frame always does): density and lighting a band of slices sized by
-    /// what a slice cost so far (in steps of [`BAND_SLICES`]), the mesh a chunk. With the
-    /// slices it spans (0 for a chunk).
+    /// what a slice cost so far (in steps of [`BAND_SLICES`]), the mesh as many chunks as fit
+    /// by what a chunk cost (one submission: each of their own cost a wait). With the slices it
+    /// spans (0 for chunks).
     fn next_piece(&mut self, left_ms: f64, first: bool) -> Option<(Work, i32)> {
         let costs = self.costs;
         // The slices of `r` that fit, taken off its front.
@@ -983,10 +1012,22 @@ impl LiveScene {
             };
             (piece, slices, r.end > r.start)
         } else {
-            if !first && costs.chunk_ms.is_none_or(|ms| ms > left_ms) {
+            // As many chunks as fit, in one submission.
+            let fit = match costs.chunk_ms {
+                Some(ms) if ms > 0.0 => (left_ms / ms).floor().clamp(0.0, 1e9) as usize,
+                Some(_) => usize::MAX,
+                None => 0,
+            };
+            let n = if first { fit.max(1) } else { fit }.min(front.chunks.len());
+            if n == 0 {
                 return None;
             }
-            (std::mem::take(front), 0, false)
+            let piece = Work {
+                chunks: front.chunks.drain(..n).collect(),
+                ..Default::default()
+            };
+            let rest = !front.chunks.is_empty();
+            (piece, 0, rest)
         };
         if !rest {
             self.pending.pop_front();
@@ -1004,6 +1045,12 @@ impl LiveScene {
         let times = scene.submit(&self.ctx, work, scene.has_timestamps());
         self.ctx.wait();
         let wall_ms = t.elapsed().as_secs_f64() * 1e3;
+        log::debug!(
+            "rebuild piece: density {:?}, lighting {:?}, {} chunks in {wall_ms:.1} ms",
+            work.density,
+            work.lighting,
+            work.chunks.len()
+        );
         let stage = if work.density.is_some() {
             0
         } else if !work.lighting.is_empty() {
@@ -1026,7 +1073,7 @@ impl LiveScene {
         match stage {
             0 => self.costs.density_ms_per_slice = per_slice,
             1 => self.costs.lighting_ms_per_slice = per_slice,
-            _ => self.costs.chunk_ms = Some(wall_ms),
+            _ => self.costs.chunk_ms = Some(wall_ms / work.chunks.len().max(1) as f64),
         }
     }
 
@@ -1195,8 +1242,8 @@ fn centred_like(scene: &Scene, coarse: &Scene) -> i32 {
 }
 
 /// A rebuild in the entries a software adapter runs it from, one stage each: the density, the
-/// lighting ranges, one mesh chunk each ([`LiveScene::next_piece`] cuts the first two into
-/// bands; each stage reads only what the ones before it wrote, so the pieces run in this
+/// lighting ranges, the mesh chunks ([`LiveScene::next_piece`] cuts them into bands and runs of
+/// chunks; each stage reads only what the ones before it wrote, so the pieces run in this
 /// order).
 fn split_work(full: Work) -> VecDeque<Work> {
     let mut out = VecDeque::new();
@@ -1212,9 +1259,9 @@ fn split_work(full: Work) -> VecDeque<Work> {
             ..Default::default()
         });
     }
-    for chunk in full.chunks {
+    if !full.chunks.is_empty() {
         out.push_back(Work {
-            chunks: vec![chunk],
+            chunks: full.chunks,
             ..Default::default()
         });
     }

@@ -510,6 +510,17 @@ fn coarse_density(live: &LiveScene) -> Vec<f32> {
     coarse.read_density(live.ctx()).unwrap().data
 }
 
+/// A software adapter's live scene (rebuilds spread over frames) after its first frame, which
+/// made the scene of the small graph (revision 1).
+fn progressive_scene(edits: &Edits, ctx: &GpuContext) -> LiveScene {
+    let mut live = LiveScene::new(ctx.clone());
+    live.progressive = true;
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let out = edits.frame(&mut live, &sphere);
+    assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+    live
+}
+
 /// On a software adapter a param edit rebuilds the coarse rock (the same world at a third of the
 /// resolution) in its own frame, whose picture shows it; the full volume follows over the
 /// next frames and takes its place. Each ends up as a fresh scene of its volume computes it,
@@ -525,11 +536,7 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
     assert_eq!(coarse_config.world_box(), edits.config.world_box());
     assert!(live_scene::coarse_config(&SceneConfig::new([33, 33, 33])).is_none());
     let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
-    let mut live = LiveScene::new(ctx.clone());
-    live.progressive = true;
-    let sphere = edits.revision(&small_graph(), 1, 1);
-    let out = edits.frame(&mut live, &sphere);
-    assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+    let mut live = progressive_scene(&edits, &ctx);
     assert_eq!(live.coarse().map(|c| c.config().dims), Some([22, 22, 22]));
     assert_eq!(live.drawn_params(), 1);
     assert!(!live.shows_coarse());
@@ -569,6 +576,40 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
         density(&live) == edits.fresh_density(&ctx, &boxed),
         "the full rock has the recompiled graph"
     );
+}
+
+/// The frame of a param edit on a software adapter rebuilds and draws the coarse rock and gives
+/// what that leaves of its budget to the full rebuild: once the pieces' costs are known (after
+/// a first edit), the frame of the next edit shows it and, with a roomy budget, has begun the
+/// full rock too.
+#[test]
+fn the_frame_of_a_param_edit_begins_the_full_rebuild_in_what_the_coarse_rock_leaves() {
+    let edits = Edits {
+        config: SceneConfig::new([65, 65, 65]),
+        ..Edits::new()
+    };
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = progressive_scene(&edits, &ctx);
+    // The coarse rock is always used, and leaves the frame room, however the machine's load
+    // (or the GL backend's waits) sets its time against the small pictures' here.
+    live.coarse_share = f64::INFINITY;
+    live.piece_budget_ms = 1e6;
+    let first = edits.radius_edit(0.5, 2);
+    let errors = edits.until_idle(&mut live, &first, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    let before = density(&live);
+
+    let second = edits.radius_edit(0.6, 3);
+    let out = edits.frame(&mut live, &second);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.drawn_params(), 3, "the frame of the edit shows it");
+    assert!(
+        density(&live) != before,
+        "the full rebuild began in that frame"
+    );
+    let errors = edits.until_idle(&mut live, &second, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(density(&live) == edits.fresh_density(&ctx, &second));
 }
 
 #[test]

@@ -34,13 +34,14 @@ pub const SUN_DIR: [f32; 3] = [0.8, 0.5, -0.1];
 /// against the rock, with the frame uniforms (camera, lights, time) bound at group 0.
 pub trait Layer {
     /// Records GPU work the draw needs before the render pass begins (e.g. choosing levels of
-    /// detail for this camera). The default does nothing.
+    /// detail for this camera and a picture of `picture_px` pixels). The default does nothing.
     fn prepare(
         &self,
         _ctx: &GpuContext,
         _enc: &mut wgpu::CommandEncoder,
         _scene: &Scene,
         _camera: &Camera,
+        _picture_px: [u32; 2],
     ) {
     }
 
@@ -124,7 +125,7 @@ impl Scene {
             bytemuck::bytes_of(&self.frame_uniform(camera, size)),
         );
         for layer in layers {
-            layer.prepare(ctx, enc, self, camera);
+            layer.prepare(ctx, enc, self, camera, size);
         }
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene"),
