@@ -2,7 +2,8 @@
 // levels of detail (below the distances at which its body spans 24 and 8.5 pixels of the
 // picture, src/gpu/swarm.rs `lod_distances`), and the fly's index is appended (one atomic add)
 // to that level's instance list; the atomics are the instance counts of the three indirect
-// draws, whose other fields the application resets before this pass. No positions go back to the CPU.
+// draws, whose other fields the application resets before this pass. No positions go back to
+// the CPU.
 
 //#import shared/swarm
 

@@ -231,6 +231,16 @@ fn piece_budget_ms(frame_ms: f64, ui_ms: f64, picture_ms: f64) -> f64 {
     (frame_ms - ui_ms).max(picture_ms)
 }
 
+/// How many pieces that cost `ms_each` so far fit in `left_ms`: none while the cost is unknown,
+/// any number when it was nothing.
+fn how_many_fit(left_ms: f64, ms_each: Option<f64>) -> i32 {
+    match ms_each {
+        Some(ms) if ms > 0.0 => (left_ms / ms).floor().clamp(0.0, f64::from(i32::MAX)) as i32,
+        Some(_) => i32::MAX,
+        None => 0,
+    }
+}
+
 /// Slices a band of density or lighting is a multiple of: the height of the stages' workgroups
 /// (shaders/density.wgsl, lighting.wgsl), so no band runs idle threads. Also the first band of
 /// a stage whose cost per slice is not known yet (a new graph's density, a new scene's
@@ -273,6 +283,9 @@ pub struct LiveScene {
     /// This frame's param edit rebuilt the coarse rock: the scene's rebuild gets what its
     /// rebuild and picture leave of the frame.
     coarse_rebuilt: bool,
+    /// The frame before this one rebuilt the coarse rock too: edits come frame after frame (a
+    /// dragged slider), and the next would supersede this one's pieces.
+    coarse_rebuilt_before: bool,
     /// The coarse rock's last rebuild took more than [`coarse_budget_ms`]: not used until the
     /// next recompile.
     coarse_too_slow: bool,
@@ -348,6 +361,7 @@ impl LiveScene {
             coarse: None,
             coarse_shown: false,
             coarse_rebuilt: false,
+            coarse_rebuilt_before: false,
             coarse_too_slow: false,
             drawn_params: u64::MAX,
             built_params: u64::MAX,
@@ -912,14 +926,17 @@ impl LiveScene {
     /// answering while the rock is rebuilt.
     fn run_pending(&mut self, ui_ms: f64) {
         let coarse_frame = std::mem::take(&mut self.coarse_rebuilt);
-        if self.scene.is_none() || self.pending.is_empty() {
+        let dragged = coarse_frame && self.coarse_rebuilt_before;
+        self.coarse_rebuilt_before = coarse_frame;
+        if dragged || self.scene.is_none() || self.pending.is_empty() {
             return;
         }
         let frame = Instant::now();
         let mut budget_ms = piece_budget_ms(self.piece_budget_ms, ui_ms, self.picture_ms);
         // A frame that rebuilt the coarse rock also draws it: the scene's pieces get what that
         // leaves of the budget (the coarse rock's picture as the last one took, else as a full
-        // one), so the frame of an edit costs about an idle one, and none is forced.
+        // one), so the frame of an edit costs about an idle one, and none is forced. While
+        // edits come frame after frame (above) they get nothing: the drag's frames stay short.
         if coarse_frame {
             let picture_ms = if self.coarse_picture_ms > 0.0 {
                 self.coarse_picture_ms
@@ -980,11 +997,7 @@ impl LiveScene {
         let costs = self.costs;
         // The slices of `r` that fit, taken off its front.
         let carve = |r: &mut std::ops::Range<i32>, ms_per_slice: Option<f64>| {
-            let fit = match ms_per_slice {
-                Some(ms) if ms > 0.0 => (left_ms / ms).floor().clamp(0.0, f64::from(i32::MAX)),
-                Some(_) => f64::from(i32::MAX),
-                None => 0.0,
-            } as i32;
+            let fit = how_many_fit(left_ms, ms_per_slice);
             let fit = fit / BAND_SLICES * BAND_SLICES;
             let n = if first { fit.max(BAND_SLICES) } else { fit }.min(r.end - r.start);
             (n > 0).then(|| {
@@ -1013,11 +1026,7 @@ impl LiveScene {
             (piece, slices, r.end > r.start)
         } else {
             // As many chunks as fit, in one submission.
-            let fit = match costs.chunk_ms {
-                Some(ms) if ms > 0.0 => (left_ms / ms).floor().clamp(0.0, 1e9) as usize,
-                Some(_) => usize::MAX,
-                None => 0,
-            };
+            let fit = how_many_fit(left_ms, costs.chunk_ms) as usize;
             let n = if first { fit.max(1) } else { fit }.min(front.chunks.len());
             if n == 0 {
                 return None;

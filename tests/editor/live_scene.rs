@@ -610,6 +610,21 @@ fn the_frame_of_a_param_edit_begins_the_full_rebuild_in_what_the_coarse_rock_lea
     let errors = edits.until_idle(&mut live, &second, |_| {});
     assert!(errors.is_empty(), "{errors:?}");
     assert!(density(&live) == edits.fresh_density(&ctx, &second));
+
+    // Edits frame after frame (a dragged slider): the second one's frame shows it on the
+    // coarse rock and leaves the full rebuild alone, which the next edit would supersede.
+    edits.frame(&mut live, &edits.radius_edit(0.7, 4));
+    let after_third = density(&live);
+    let out = edits.frame(&mut live, &edits.radius_edit(0.8, 5));
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.drawn_params(), 5, "the frame of the edit shows it");
+    assert!(
+        density(&live) == after_third,
+        "no pieces while edits come frame after frame"
+    );
+    let errors = edits.until_idle(&mut live, &edits.radius_edit(0.8, 5), |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(density(&live) == edits.fresh_density(&ctx, &edits.radius_edit(0.8, 5)));
 }
 
 #[test]
