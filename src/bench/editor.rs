@@ -52,6 +52,7 @@ pub fn editor_frames(
                 param_frame_ms: round3(t.param_frame_ms),
                 param_to_mesh_ms: round3(t.param_to_mesh_ms),
                 param_to_first_mesh_ms: round3(t.param_to_first_mesh_ms),
+                drag_frame_ms: round3(t.drag_frame_ms),
                 topology_frame_ms: round3(t.topology_frame_ms),
                 topology_to_mesh_ms: round3(t.topology_to_mesh_ms),
             },

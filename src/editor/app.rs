@@ -148,9 +148,11 @@ impl EditorApp {
         self.handle_close_request(&ctx);
         self.handle_dropped_files(&ctx);
         self.shortcuts(&ctx);
-        if !ctx.input(|i| i.pointer.any_down()) {
+        let held = ctx.input(|i| i.pointer.any_down());
+        if !held {
             self.state.end_gesture();
         }
+        self.preview.pointer_held = held;
 
         egui::Panel::top("menu").show(ui, |ui| {
             egui::MenuBar::new().ui(ui, |ui| self.menu_ui(ui));

@@ -21,13 +21,16 @@
 //! old pipelines' buffer has the old layout). One build runs at a time; a build that a newer
 //! recompile overtook is dropped when it is done, and the newest is built next.
 //!
-//! On a software adapter, where a rebuild of the preview volume takes several frames, a param
-//! edit first rebuilds a coarse twin of the rock (the same world at a 27th of the samples,
-//! [`coarse_config`], a sibling sharing the scene's pipelines) in the frame of the edit, and the
-//! picture shows that mesh until the full rebuild is in: a dragged slider moves the rock every
-//! frame, and the full rock follows once the drag rests. A graph whose coarse rock took longer
-//! than [`coarse_budget_ms`] goes without it until its next recompile (which tries again): its
-//! edits' frames stay as short as the pieces'.
+//! On a software adapter, where a rebuild of the preview volume takes several frames, the edit
+//! of a dragged param ([`GraphInputs::dragging`]) first rebuilds a coarse twin of the rock (the
+//! same world at a 27th of the samples, [`coarse_config`], a sibling sharing the scene's
+//! pipelines) in the frame of the edit, and the picture shows that mesh until the full rebuild
+//! is in: a dragged slider moves the rock every frame, and the full rock follows once the drag
+//! rests. An edit on its own (a typed value, a click, a recompile) goes straight to the full
+//! rebuild: the coarse rock's rebuild and picture would put off the full rock by about a third
+//! of its time, for a blurred rock shown a hundred milliseconds earlier. A graph whose coarse
+//! rock took longer than [`coarse_budget_ms`] goes without it until its next recompile (which
+//! tries again): its edits' frames stay as short as the pieces'.
 
 use super::error::EditorError;
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
@@ -155,6 +158,9 @@ pub struct GraphInputs<'a> {
     pub params_revision: u64,
     /// The volume and shading the scene computes.
     pub config: SceneConfig,
+    /// Whether the pointer is held: a param edit now is a dragged slider's, shown on the coarse
+    /// rock first on a software adapter (see the module doc).
+    pub dragging: bool,
 }
 
 /// The scene's layers over the rock: waterfalls and the swarm, with their revision counters.
@@ -900,7 +906,11 @@ impl LiveScene {
         self.stage_acc_ms = [0.0; 3];
         // A coarse rock of an older edit is not shown over this one.
         self.coarse_shown = false;
-        if let Some(coarse) = self.coarse.as_mut().filter(|_| !self.coarse_too_slow) {
+        let coarse = self
+            .coarse
+            .as_mut()
+            .filter(|_| g.dragging && !self.coarse_too_slow);
+        if let Some(coarse) = coarse {
             let t = Instant::now();
             // All of it with the new params, over the scene's window (the graph's pipelines
             // are the scene's: see `install`).

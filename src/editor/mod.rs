@@ -166,9 +166,12 @@ pub struct FrameTimes {
     /// A param changes: from the edit until the new mesh is drawn (one frame on a GPU; several
     /// on a software adapter, which rebuilds in pieces).
     pub param_to_mesh_ms: f64,
-    /// A param changes: from the edit until a picture first shows the edited rock (on a
-    /// software adapter the coarse rock, in the frame of the edit; else the new mesh).
+    /// A param changes: from the edit until a picture first shows the edited rock (the new
+    /// mesh: the edit is a typed value's, not a drag's).
     pub param_to_first_mesh_ms: f64,
+    /// A param is dragged (the pointer held, an edit every frame as a slider moves it): the
+    /// median frame (on a software adapter each draws the edit on the coarse rock).
+    pub drag_frame_ms: f64,
     /// The compiled graph changes (the preview switches between the Density Output and the node
     /// feeding it: codegen and naga in the frame of the edit, the new pipelines on a thread of
     /// their own while frames go on, then the rebuild): the longest frame until the new mesh is
@@ -185,13 +188,14 @@ pub struct FrameTimes {
 /// `runs`.
 pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> FrameTimes {
     let ctx = egui::Context::default();
-    let input = || egui::RawInput {
+    let input = |events| egui::RawInput {
         screen_rect: Some(egui::Rect::from_min_size(egui::Pos2::ZERO, size.into())),
+        events,
         ..Default::default()
     };
-    let frame = |app: &mut EditorApp| {
+    let frame_with = |app: &mut EditorApp, events: Vec<egui::Event>| {
         let t = std::time::Instant::now();
-        let out = ctx.run_ui(input(), |ui| app.ui(ui));
+        let out = ctx.run_ui(input(events), |ui| app.ui(ui));
         let _ = ctx.tessellate(out.shapes, out.pixels_per_point);
         let ms = t.elapsed().as_secs_f64() * 1e3;
         // Each frame on its own (`RUST_LOG=cascades=debug`), with the thumbnails' share.
@@ -201,6 +205,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         );
         ms
     };
+    let frame = |app: &mut EditorApp| frame_with(app, Vec::new());
     // Frames until the preview is idle (new pipelines built on their thread, every piece of the
     // rebuild run), the first `edit_ms` longer: the edit's own work, done here before the first
     // frame, which in the window is part of it. (Longest frame, total.)
@@ -254,20 +259,47 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         let value = node.param(app.state.registry.get(&node.kind)?, &slot.param)?;
         Some((slot.clone(), value.components().to_vec()))
     });
-    let mut param_runs = Vec::new();
-    if let Some((slot, base)) = param {
-        for i in 0..n {
+    // `base` with `nudge` added to its first component; false when the edit was refused (which
+    // would measure frames without a rebuild: said, and the measurement stops).
+    let edit =
+        |app: &mut EditorApp, (slot, base): &(crate::compile::ParamSlot, Vec<f32>), nudge: f32| {
             let mut v = base.clone();
-            v[0] += if i % 2 == 0 { 1e-3 } else { 0.0 };
+            v[0] += nudge;
             let value = crate::nodes::ParamValue::from_components(&v);
-            // A refused edit would measure frames without a rebuild: say so and stop.
-            if let Err(e) = app.state.set_param(slot.node, &slot.param, value) {
+            let refused = app.state.set_param(slot.node, &slot.param, value).err();
+            if let Some(e) = &refused {
                 log::warn!("bench: the param edit was refused: {e}");
+            }
+            refused.is_none()
+        };
+    let mut param_runs = Vec::new();
+    let mut drag_frames = Vec::new();
+    if let Some(param) = param {
+        for i in 0..n {
+            if !edit(app, &param, if i % 2 == 0 { 1e-3 } else { 0.0 }) {
                 break;
             }
             log::debug!("editor frames: param edit {i}");
             param_runs.push(settle(app, 0.0));
         }
+        // The param dragged: the pointer held (over the status bar's empty end) and an edit
+        // every frame, as a slider moves it; then released, until the full rock is in.
+        let button = |pressed| egui::Event::PointerButton {
+            pos: egui::pos2(size[0] - 2.0, size[1] - 2.0),
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: Default::default(),
+        };
+        frame_with(app, vec![button(true)]);
+        for i in 0..n {
+            if !edit(app, &param, 1e-3 * (i + 1) as f32) {
+                break;
+            }
+            log::debug!("editor frames: param drag {i}");
+            drag_frames.push(frame(app));
+        }
+        frame_with(app, vec![button(false)]);
+        settle(app, 0.0);
     }
     let feeding = app
         .state
@@ -305,6 +337,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         param_frame_ms: pick(&param_runs, 0),
         param_to_mesh_ms: pick(&param_runs, 1),
         param_to_first_mesh_ms: pick(&param_runs, 2),
+        drag_frame_ms: median(drag_frames),
         topology_frame_ms: pick(&topo_runs, 0),
         topology_to_mesh_ms: pick(&topo_runs, 1),
     }

@@ -103,6 +103,9 @@ pub struct Preview {
     /// Whether other pipelines of the window's (the node thumbnails') are being built (see
     /// [`FrameInputs::others_building`]).
     pub others_building: bool,
+    /// Whether the pointer is held this frame, so a param edit is a drag's (see
+    /// [`GraphInputs::dragging`]).
+    pub pointer_held: bool,
     /// "Add waterfall" mode: a click on the rock adds a waterfall (holding W does the same).
     pub placing: bool,
     /// The slice view below the picture.
@@ -132,6 +135,7 @@ impl Preview {
             playing: true,
             show_swarm: true,
             others_building: false,
+            pointer_held: false,
             placing: false,
             slice: slice::SliceView::new(),
             gpu: None,
@@ -464,6 +468,7 @@ impl Preview {
                 params: &st.params,
                 params_revision: st.params_revision,
                 config,
+                dragging: self.pointer_held,
             },
             ui_ms,
             &mut out,

@@ -264,8 +264,8 @@ impl Thumbnails {
             }
             self.rows_done = 0;
         }
-        // On a software adapter the frame of a param edit is the preview's (its coarse rock):
-        // the grid starts in the next one.
+        // On a software adapter the frame of a param edit is the preview's (its first pieces
+        // of the rebuild, or its coarse rock): the grid starts in the next one.
         if !(progressive && edited) {
             self.run_rows(progressive);
         }

@@ -44,6 +44,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
             params,
             params_revision,
             config: draft.clone(),
+            dragging: false,
         };
         let layers = LayerInputs {
             shaders: &lib,
@@ -128,6 +129,7 @@ impl Rock {
             params: &self.params,
             params_revision: 1,
             config,
+            dragging: false,
         };
         let layers = LayerInputs {
             shaders: &self.lib,
@@ -299,6 +301,8 @@ struct Revision {
     params: Vec<[f32; 4]>,
     revision: u64,
     params_revision: u64,
+    /// Whether the edit is a dragged slider's ([`GraphInputs::dragging`]).
+    dragging: bool,
 }
 
 /// The small graph's versions on a small volume, and frames of a live scene that shows them.
@@ -325,6 +329,7 @@ impl Edits {
             params,
             revision,
             params_revision,
+            dragging: false,
         }
     }
 
@@ -338,6 +343,14 @@ impl Edits {
         }
     }
 
+    /// [`Self::radius_edit`] while the slider is dragged.
+    fn radius_drag(&self, radius: f32, params_revision: u64) -> Revision {
+        Revision {
+            dragging: true,
+            ..self.radius_edit(radius, params_revision)
+        }
+    }
+
     /// What a live scene showing `r` is given.
     fn inputs<'a>(&'a self, r: &'a Revision) -> GraphInputs<'a> {
         GraphInputs {
@@ -347,6 +360,7 @@ impl Edits {
             params: &r.params,
             params_revision: r.params_revision,
             config: self.config.clone(),
+            dragging: r.dragging,
         }
     }
 
@@ -521,12 +535,12 @@ fn progressive_scene(edits: &Edits, ctx: &GpuContext) -> LiveScene {
     live
 }
 
-/// On a software adapter a param edit rebuilds the coarse rock (the same world at a third of the
-/// resolution) in its own frame, whose picture shows it; the full volume follows over the
-/// next frames and takes its place. Each ends up as a fresh scene of its volume computes it,
-/// and after a recompile the coarse rock draws with the new graph's pipelines too.
+/// On a software adapter the edit of a dragged param rebuilds the coarse rock (the same world at
+/// a third of the resolution) in its own frame, whose picture shows it; the full volume follows
+/// over the next frames and takes its place. Each ends up as a fresh scene of its volume
+/// computes it, and after a recompile the coarse rock draws with the new graph's pipelines too.
 #[test]
-fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_full_one() {
+fn a_software_preview_shows_a_dragged_param_on_the_coarse_rock_at_once_then_on_the_full_one() {
     let edits = Edits {
         config: SceneConfig::new([65, 65, 65]),
         ..Edits::new()
@@ -541,7 +555,7 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
     assert_eq!(live.drawn_params(), 1);
     assert!(!live.shows_coarse());
 
-    let edited = edits.radius_edit(0.5, 2);
+    let edited = edits.radius_drag(0.5, 2);
     let renders = live.stats.renders;
     let out = edits.frame(&mut live, &edited);
     assert!(out.errors.is_empty(), "{:?}", out.errors);
@@ -563,11 +577,21 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
         "the full rock shows the edit"
     );
 
-    // A recompile (another param layout): the coarse rock takes the new pipelines.
+    // A recompile (another param layout): the coarse rock takes the new pipelines, and a drag
+    // of the new graph's params (here: the same values again) shows on it.
     let boxed = edits.revision(&boxed(small_graph()), 2, 3);
     let errors = edits.until_idle(&mut live, &boxed, |_| {});
     assert!(errors.is_empty(), "{errors:?}");
     assert_eq!(live.pipelines_revision(), Some(2));
+    let boxed = Revision {
+        params_revision: 4,
+        dragging: true,
+        ..boxed
+    };
+    edits.frame(&mut live, &boxed);
+    assert!(live.shows_coarse());
+    let errors = edits.until_idle(&mut live, &boxed, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
     assert!(
         coarse_density(&live) == fresh_scene_density(&ctx, &edits, &boxed, coarse_config),
         "the coarse rock has the recompiled graph"
@@ -578,10 +602,10 @@ fn a_software_preview_shows_a_param_edit_on_the_coarse_rock_at_once_then_on_the_
     );
 }
 
-/// The frame of a param edit on a software adapter rebuilds and draws the coarse rock and gives
-/// what that leaves of its budget to the full rebuild: once the pieces' costs are known (after
-/// a first edit), the frame of the next edit shows it and, with a roomy budget, has begun the
-/// full rock too.
+/// The frame of a dragged param's edit on a software adapter rebuilds and draws the coarse rock
+/// and gives what that leaves of its budget to the full rebuild: once the pieces' costs are
+/// known (after a first edit), the frame of the next edit shows it and, with a roomy budget,
+/// has begun the full rock too.
 #[test]
 fn the_frame_of_a_param_edit_begins_the_full_rebuild_in_what_the_coarse_rock_leaves() {
     let edits = Edits {
@@ -594,12 +618,12 @@ fn the_frame_of_a_param_edit_begins_the_full_rebuild_in_what_the_coarse_rock_lea
     // (or the GL backend's waits) sets its time against the small pictures' here.
     live.coarse_share = f64::INFINITY;
     live.piece_budget_ms = 1e6;
-    let first = edits.radius_edit(0.5, 2);
+    let first = edits.radius_drag(0.5, 2);
     let errors = edits.until_idle(&mut live, &first, |_| {});
     assert!(errors.is_empty(), "{errors:?}");
     let before = density(&live);
 
-    let second = edits.radius_edit(0.6, 3);
+    let second = edits.radius_drag(0.6, 3);
     let out = edits.frame(&mut live, &second);
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     assert_eq!(live.drawn_params(), 3, "the frame of the edit shows it");
@@ -613,18 +637,69 @@ fn the_frame_of_a_param_edit_begins_the_full_rebuild_in_what_the_coarse_rock_lea
 
     // Edits frame after frame (a dragged slider): the second one's frame shows it on the
     // coarse rock and leaves the full rebuild alone, which the next edit would supersede.
-    edits.frame(&mut live, &edits.radius_edit(0.7, 4));
+    edits.frame(&mut live, &edits.radius_drag(0.7, 4));
     let after_third = density(&live);
-    let out = edits.frame(&mut live, &edits.radius_edit(0.8, 5));
+    let out = edits.frame(&mut live, &edits.radius_drag(0.8, 5));
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     assert_eq!(live.drawn_params(), 5, "the frame of the edit shows it");
     assert!(
         density(&live) == after_third,
         "no pieces while edits come frame after frame"
     );
-    let errors = edits.until_idle(&mut live, &edits.radius_edit(0.8, 5), |_| {});
+    let errors = edits.until_idle(&mut live, &edits.radius_drag(0.8, 5), |_| {});
     assert!(errors.is_empty(), "{errors:?}");
     assert!(density(&live) == edits.fresh_density(&ctx, &edits.radius_edit(0.8, 5)));
+}
+
+/// An edit on its own (a typed value, a click: the pointer not held) goes straight to the full
+/// rebuild on a software adapter: the coarse rock is neither rebuilt nor drawn, the frame of
+/// the edit runs pieces of the full rebuild, and the old picture stays until the new mesh is
+/// drawn, once.
+#[test]
+fn a_software_preview_shows_an_edit_on_its_own_with_the_full_rock_only() {
+    let edits = Edits {
+        config: SceneConfig::new([65, 65, 65]),
+        ..Edits::new()
+    };
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = progressive_scene(&edits, &ctx);
+    let coarse_before = coarse_density(&live);
+    let before = density(&live);
+    let renders = live.stats.renders;
+
+    let edited = edits.radius_edit(0.5, 2);
+    let out = edits.frame(&mut live, &edited);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(!live.shows_coarse());
+    assert!(
+        density(&live) != before,
+        "the frame of the edit began the full rebuild"
+    );
+    let mut pictures = Vec::new();
+    let errors = edits.until_idle(&mut live, &edited, |live| {
+        pictures.push((live.stats.renders, live.drawn_params()));
+    });
+    assert!(errors.is_empty(), "{errors:?}");
+    let shown: Vec<u64> = pictures.iter().map(|p| p.1).collect();
+    assert_eq!(
+        shown.last(),
+        Some(&2),
+        "the new mesh is drawn: {pictures:?}"
+    );
+    assert!(
+        shown.iter().all(|p| *p == 1 || *p == 2),
+        "the old picture, then the new one: {pictures:?}"
+    );
+    assert_eq!(
+        live.stats.renders,
+        renders + 1,
+        "one picture, of the new mesh: {pictures:?}"
+    );
+    assert!(
+        coarse_density(&live) == coarse_before,
+        "the coarse rock was not rebuilt"
+    );
+    assert!(density(&live) == edits.fresh_density(&ctx, &edited));
 }
 
 #[test]
