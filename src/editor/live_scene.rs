@@ -23,7 +23,7 @@
 //!
 //! On a software adapter, where a rebuild of the preview volume takes several frames, the edit
 //! of a dragged param ([`GraphInputs::dragging`]) first rebuilds a coarse twin of the rock (the
-//! same world at a 27th of the samples, [`coarse_config`], a sibling sharing the scene's
+//! same world at a 27th of the samples or fewer, [`coarse_config`], a sibling sharing the scene's
 //! pipelines) in the frame of the edit, and the picture shows that mesh until the full rebuild
 //! is in: a dragged slider moves the rock every frame, and the full rock follows once the drag
 //! rests. An edit on its own (a typed value, a click, a recompile) goes straight to the full
@@ -81,8 +81,10 @@ pub struct PreviewStats {
     pub device_resets: u64,
 }
 
-/// Samples of a draft preview volume, at most: the seed's 96 x 256 x 96 box at 64 x 170 x 64.
-pub const DRAFT_SAMPLES: u64 = 64 * 171 * 64;
+/// Samples of a draft preview volume, at most: the seed's 96 x 256 x 96 box at 49 x 130 x 49.
+/// In the editor's half-resolution software pictures, where a cell of 64 x 170 x 64 spanned
+/// about a pixel, the rock looks the same, and llvmpipe sets up about half the triangles.
+pub const DRAFT_SAMPLES: u64 = 48 * 129 * 48;
 
 /// Milliseconds the coarse rock's rebuild may take in the frame of an edit, when the last picture
 /// took `picture_ms`: `share` of it ([`COARSE_SHARE`] unless a caller set
@@ -98,23 +100,30 @@ fn coarse_budget_ms(share: f64, picture_ms: f64) -> f64 {
 /// See [`coarse_budget_ms`].
 pub const COARSE_SHARE: f64 = 0.6;
 
-/// The coarse rock has this many times fewer samples than the preview (see [`coarse_config`]).
+/// The coarse rock has this many times fewer samples than the preview (see [`coarse_config`]),
+/// but no fewer than [`COARSE_SAMPLES`].
 const COARSE_DIVISOR: u64 = 27;
+
+/// Samples of the coarse rock, at least: 22 x 57 x 22 for the seed's box.
+const COARSE_SAMPLES: u64 = 22 * 58 * 22;
 
 /// A preview volume of fewer samples has no coarse rock: it is rebuilt in about a frame.
 const COARSE_MIN_SAMPLES: u64 = 128 * 1024;
 
-/// The coarse rock a software preview of `cfg` shows while a param is edited (see the module
+/// The coarse rock a software preview of `cfg` shows while a param is dragged (see the module
 /// doc): the same world box at a third of the resolution along each axis (a 27th of the
-/// samples: at half, an eighth, its rebuild alone took 55-65 ms of the frame of the edit on
-/// lavapipe for the default graph, at a third 17-26 ms);
-/// `None` for a volume small enough not to need one.
+/// samples: at half, an eighth of 64 x 170 x 64, its rebuild alone took 55-65 ms of the frame of
+/// the edit on lavapipe for the default graph, at a third 17-26 ms), or at [`COARSE_SAMPLES`]
+/// where that is more (the draft's 49 x 130 x 49 at a third would be a blur); `None` for a
+/// volume small enough not to need one.
 pub fn coarse_config(cfg: &SceneConfig) -> Option<SceneConfig> {
     let samples: u64 = cfg.dims.iter().map(|d| u64::from(*d)).product();
     (samples >= COARSE_MIN_SAMPLES).then(|| SceneConfig {
         window_first: None,
         vertex_capacity: None,
-        ..cfg.clone().with_resolution(samples / COARSE_DIVISOR)
+        ..cfg
+            .clone()
+            .with_resolution((samples / COARSE_DIVISOR).max(COARSE_SAMPLES))
     })
 }
 

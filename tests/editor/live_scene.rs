@@ -61,7 +61,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
     let params = compiled.layout.fill(&g, &reg, 0.0);
     let out = update(&mut live, &params, 1);
     assert!(out.new_scene);
-    assert_eq!(live.config().map(|c| c.dims), Some([64, 170, 64]));
+    assert_eq!(live.config().map(|c| c.dims), Some([49, 130, 49]));
     assert!(live.stats.triangles > 1000, "{:?}", live.stats);
     assert_eq!(live.stats.renders, 1, "a picture was rendered");
     assert_eq!(live.target().map(|t| t.size), Some(size_px));
@@ -546,12 +546,22 @@ fn a_software_preview_shows_a_dragged_param_on_the_coarse_rock_at_once_then_on_t
         ..Edits::new()
     };
     let coarse_config = live_scene::coarse_config(&edits.config).expect("a coarse rock");
-    assert_eq!(coarse_config.dims, [22, 22, 22]);
+    // The seed's box: at a third of the graph's resolution, and the draft's as coarse as the
+    // seed's was at 64 x 170 x 64.
+    let seed = SceneConfig::new(cascades::graph::DEFAULT_DIMS);
+    let coarse_seed = live_scene::coarse_config(&seed).expect("a coarse rock");
+    let draft = live_scene::draft_config(cascades::graph::DEFAULT_DIMS);
+    let coarse_draft = live_scene::coarse_config(&draft).expect("a coarse rock");
+    assert_eq!(coarse_seed.dims, [33, 87, 33]);
+    assert_eq!(coarse_draft.dims, [23, 60, 23]);
+    assert_eq!(coarse_seed.world_box(), seed.world_box());
+    // Here, 65^3: a third of it would be fewer samples than the seed's draft had.
+    assert_eq!(coarse_config.dims, [31, 31, 31]);
     assert_eq!(coarse_config.world_box(), edits.config.world_box());
     assert!(live_scene::coarse_config(&SceneConfig::new([33, 33, 33])).is_none());
     let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
     let mut live = progressive_scene(&edits, &ctx);
-    assert_eq!(live.coarse().map(|c| c.config().dims), Some([22, 22, 22]));
+    assert_eq!(live.coarse().map(|c| c.config().dims), Some([31, 31, 31]));
     assert_eq!(live.drawn_params(), 1);
     assert!(!live.shows_coarse());
 
