@@ -161,11 +161,48 @@ fn wing(out: &mut Vec<MeshVertex>, part: f32, side: f32, root_z: f32, length: f3
     }
 }
 
-/// A body profile of `(z, radius)` rings, its sides, and the wings' spanwise strips.
+/// One triangle with the area of the wing [`wing`] makes in `segments` strips: the root chord
+/// widened, the apex at the wing's tip. At the few pixels a fly of LOD 2 spans, what shows of a
+/// wing is how many pixels it covers, which its area sets, not its outline.
+fn wing_triangle(
+    out: &mut Vec<MeshVertex>,
+    part: f32,
+    side: f32,
+    root_z: f32,
+    length: f32,
+    segments: u32,
+) {
+    let mut strips = Vec::new();
+    wing(&mut strips, part, side, root_z, length, segments);
+    let at = |v: &MeshVertex| Vec3::from_slice(&v.position[..3]);
+    let area: f32 = strips
+        .chunks_exact(3)
+        .map(|t| {
+            0.5 * (at(&t[1]) - at(&t[0]))
+                .cross(at(&t[2]) - at(&t[0]))
+                .length()
+        })
+        .sum();
+    // The root edge (the first strip's first and third corners) and the tip (the last
+    // triangle's second), as `wing` lays them out.
+    let (front, back) = (at(&strips[0]), at(&strips[2]));
+    let tip = at(&strips[strips.len() - 2]);
+    let root = 0.5 * (front + back);
+    let chord = (front - back).normalize();
+    // Half the base times the height (the span, across the root edge) is the area.
+    let span = (tip - root).reject_from(chord).length();
+    let half = chord * (area / span);
+    push_tri(out, part, [root + half, tip, root - half], [Vec3::Y; 3]);
+}
+
+/// A body profile of `(z, radius)` rings, its sides, and the wings' spanwise strips (0: one
+/// triangle a wing, with the area of two strips).
 type LodSpec = (&'static [(f32, f32)], u32, u32);
 
 /// The three dragonfly meshes (triangle lists), most detailed first: a tapered body (head,
-/// thorax, long abdomen) and four wings.
+/// thorax, long abdomen) and four wings. LOD 2 draws a fly of a few pixels: 3 body sides and a
+/// triangle a wing, 10 triangles, since llvmpipe's time for a swarm goes to setting up its
+/// triangles, most of which cover no pixel centre.
 pub fn dragonfly_meshes() -> [Vec<MeshVertex>; LODS] {
     let mut lods: [Vec<MeshVertex>; LODS] = Default::default();
     let specs: [LodSpec; LODS] = [
@@ -197,14 +234,19 @@ pub fn dragonfly_meshes() -> [Vec<MeshVertex>; LODS] {
             4,
             2,
         ),
-        // Its wings as LOD 1's: at a few pixels they are most of what a fly shows.
-        (&[(0.5, 0.0), (0.16, 0.06), (-0.5, 0.0)], 3, 2),
+        // Its wings the area of LOD 1's: at a few pixels they are most of what a fly shows.
+        (&[(0.5, 0.0), (0.16, 0.06), (-0.5, 0.0)], 3, 0),
     ];
     for (mesh, (profile, sides, segments)) in lods.iter_mut().zip(specs) {
         body(mesh, profile, sides);
         for side in [-1.0, 1.0] {
-            wing(mesh, 1.0, side, 0.22, 0.48, segments);
-            wing(mesh, 2.0, side, 0.1, 0.44, segments);
+            for (part, root_z, length) in [(1.0, 0.22, 0.48), (2.0, 0.1, 0.44)] {
+                if segments == 0 {
+                    wing_triangle(mesh, part, side, root_z, length, 2);
+                } else {
+                    wing(mesh, part, side, root_z, length, segments);
+                }
+            }
         }
     }
     lods
@@ -681,10 +723,13 @@ mod tests {
     }
 
     #[test]
-    fn simpler_flies_keep_the_wings_of_the_next_level() {
+    fn simpler_flies_keep_the_wing_area_of_the_next_level() {
         let [lod0, lod1, lod2] = dragonfly_meshes().map(|m| triangles_and_wing_area(&m));
-        assert_eq!([lod0.0, lod1.0, lod2.0], [188, 36, 18]);
-        assert_eq!(lod2.1, lod1.1, "the same wings as LOD 1");
+        assert_eq!([lod0.0, lod1.0, lod2.0], [188, 36, 10]);
+        assert!(
+            (lod2.1 / lod1.1 - 1.0).abs() < 1e-4,
+            "wings of LOD 1's area: {lod2:?} {lod1:?}"
+        );
         // Two strips and a tip cut off a quarter of the elliptic wing's six strips and tip.
         assert!((lod1.1 / lod0.1 - 1.0).abs() < 0.25, "{lod1:?} {lod0:?}");
     }
