@@ -161,6 +161,16 @@ fn wing(out: &mut Vec<MeshVertex>, part: f32, side: f32, root_z: f32, length: f3
     }
 }
 
+/// The area of a mesh's triangles.
+fn area(mesh: &[MeshVertex]) -> f32 {
+    mesh.chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [0, 1, 2].map(|i| Vec3::from_slice(&t[i].position[..3]));
+            0.5 * (b - a).cross(c - a).length()
+        })
+        .sum()
+}
+
 /// One triangle with the area of the wing [`wing`] makes in `segments` strips: the root chord
 /// widened, the apex at the wing's tip. At the few pixels a fly of LOD 2 spans, what shows of a
 /// wing is how many pixels it covers, which its area sets, not its outline.
@@ -175,14 +185,6 @@ fn wing_triangle(
     let mut strips = Vec::new();
     wing(&mut strips, part, side, root_z, length, segments);
     let at = |v: &MeshVertex| Vec3::from_slice(&v.position[..3]);
-    let area: f32 = strips
-        .chunks_exact(3)
-        .map(|t| {
-            0.5 * (at(&t[1]) - at(&t[0]))
-                .cross(at(&t[2]) - at(&t[0]))
-                .length()
-        })
-        .sum();
     // The root edge (the first strip's first and third corners) and the tip (the last
     // triangle's second), as `wing` lays them out.
     let (front, back) = (at(&strips[0]), at(&strips[2]));
@@ -191,13 +193,21 @@ fn wing_triangle(
     let chord = (front - back).normalize();
     // Half the base times the height (the span, across the root edge) is the area.
     let span = (tip - root).reject_from(chord).length();
-    let half = chord * (area / span);
+    let half = chord * (area(&strips) / span);
     push_tri(out, part, [root + half, tip, root - half], [Vec3::Y; 3]);
 }
 
-/// A body profile of `(z, radius)` rings, its sides, and the wings' spanwise strips (0: one
-/// triangle a wing, with the area of two strips).
-type LodSpec = (&'static [(f32, f32)], u32, u32);
+/// How a mesh's wings are made.
+#[derive(Clone, Copy)]
+enum Wings {
+    /// [`wing`] in this many spanwise strips.
+    Strips(u32),
+    /// [`wing_triangle`]: one triangle with the area of this many strips.
+    Triangle(u32),
+}
+
+/// A body profile of `(z, radius)` rings, its sides, and its wings.
+type LodSpec = (&'static [(f32, f32)], u32, Wings);
 
 /// The three dragonfly meshes (triangle lists), most detailed first: a tapered body (head,
 /// thorax, long abdomen) and four wings. LOD 2 draws a fly of a few pixels: 3 body sides and a
@@ -221,7 +231,7 @@ pub fn dragonfly_meshes() -> [Vec<MeshVertex>; LODS] {
                 (-0.5, 0.0),
             ],
             8,
-            6,
+            Wings::Strips(6),
         ),
         (
             &[
@@ -232,19 +242,22 @@ pub fn dragonfly_meshes() -> [Vec<MeshVertex>; LODS] {
                 (-0.5, 0.0),
             ],
             4,
-            2,
+            Wings::Strips(2),
         ),
         // Its wings the area of LOD 1's: at a few pixels they are most of what a fly shows.
-        (&[(0.5, 0.0), (0.16, 0.06), (-0.5, 0.0)], 3, 0),
+        (
+            &[(0.5, 0.0), (0.16, 0.06), (-0.5, 0.0)],
+            3,
+            Wings::Triangle(2),
+        ),
     ];
-    for (mesh, (profile, sides, segments)) in lods.iter_mut().zip(specs) {
+    for (mesh, (profile, sides, wings)) in lods.iter_mut().zip(specs) {
         body(mesh, profile, sides);
         for side in [-1.0, 1.0] {
             for (part, root_z, length) in [(1.0, 0.22, 0.48), (2.0, 0.1, 0.44)] {
-                if segments == 0 {
-                    wing_triangle(mesh, part, side, root_z, length, 2);
-                } else {
-                    wing(mesh, part, side, root_z, length, segments);
+                match wings {
+                    Wings::Strips(n) => wing(mesh, part, side, root_z, length, n),
+                    Wings::Triangle(n) => wing_triangle(mesh, part, side, root_z, length, n),
                 }
             }
         }
@@ -711,15 +724,13 @@ mod tests {
 
     /// Triangles of each LOD's mesh, and the area of its wings (parts 1 and 2).
     fn triangles_and_wing_area(mesh: &[MeshVertex]) -> (usize, f32) {
-        let area = mesh
+        let wings: Vec<MeshVertex> = mesh
             .chunks_exact(3)
             .filter(|t| t[0].position[3] > 0.0)
-            .map(|t| {
-                let [a, b, c] = [0, 1, 2].map(|i| Vec3::from_slice(&t[i].position[..3]));
-                0.5 * (b - a).cross(c - a).length()
-            })
-            .sum();
-        (mesh.len() / 3, area)
+            .flatten()
+            .copied()
+            .collect();
+        (mesh.len() / 3, area(&wings))
     }
 
     #[test]
