@@ -20,7 +20,9 @@ struct ProbeGrid {
     normal_taps: vec4<u32>,
 }
 
-@group(0) @binding(0) var<uniform> grid: ProbeGrid;
+// A storage buffer, not a uniform one: lavapipe recompiles a shader at every dispatch whose loop
+// is bounded by a uniform buffer's value (normal_taps bounds graph_probe_normal's).
+@group(0) @binding(0) var<storage, read> grid: ProbeGrid;
 // @binding(1): probe_out, in the generated code.
 
 @compute @workgroup_size(64)

@@ -420,6 +420,10 @@ struct BenchArgs {
     /// validated.
     #[arg(long)]
     load: bool,
+    /// Benchmark the node thumbnails' probe stage (every node that can show a thumbnail):
+    /// its build, its whole grid and one row; including a generated 200-node graph.
+    #[arg(long)]
+    thumbnails: bool,
     /// Print JSON lines (the default and only format; accepted for scripts).
     #[arg(long)]
     json: bool,
@@ -937,6 +941,7 @@ fn run_bench(args: &BenchArgs) -> Result<ExitCode> {
         compile: args.compile,
         editor: args.editor,
         load: args.load,
+        thumbnails: args.thumbnails,
         rock: args.rock,
         ray_lanes: args.ray_lanes,
         march: args.march.map(Into::into),

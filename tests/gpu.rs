@@ -1330,6 +1330,40 @@ fn culling_back_faces_keeps_a_closed_rock_and_opens_one_cut_by_the_volume() {
     assert!(mean_abs_error(&drawn, &culled) > 0.0);
 }
 
+/// `cascades bench --thumbnails`: a line per graph, every node with a thumbnail probed.
+#[test]
+fn the_thumbnails_bench_probes_every_node_that_has_a_thumbnail() {
+    let lib = cascades::Library {
+        nodes: registry(),
+        shaders: shaders(),
+    };
+    let g = basis_graph([32, 48, 32]);
+    let with_thumbnail = g
+        .nodes
+        .values()
+        .filter(|n| {
+            lib.nodes
+                .get(&n.kind)
+                .and_then(compile::probe::probe_kind)
+                .is_some()
+        })
+        .count();
+    let mut lines: Vec<cascades::bench::Line> = Vec::new();
+    cascades::bench::thumbnails(ctx(), &lib, &[("basis".into(), g.clone())], 2, &mut lines)
+        .expect("the probe stage runs");
+    let [line] = &lines[..] else {
+        panic!("{} lines", lines.len())
+    };
+    let l = serde_json::to_value(line).unwrap();
+    assert_eq!(l["stage"], "thumbnails", "{l}");
+    assert_eq!(l["nodes"], g.nodes.len(), "{l}");
+    assert_eq!(l["probes"], with_thumbnail, "{l}");
+    assert!(with_thumbnail > 1 && with_thumbnail <= g.nodes.len());
+    for field in ["build_ms", "grid_ms", "row_ms"] {
+        assert!(l[field].as_f64().unwrap() > 0.0, "{field}: {l}");
+    }
+}
+
 #[test]
 fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
     let lib = cascades::Library {
@@ -1346,6 +1380,7 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
         compile: false,
         editor: false,
         load: false,
+        thumbnails: false,
         rock: false,
         ray_lanes: None,
         march: None,
@@ -1379,11 +1414,11 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
 
 /// The node thumbnails' probe stage gives the material side the surface normal of the rock
 /// (minus the density's gradient): a sphere's, radial, read through Slope Moss, against the
-/// formula at every point of the grid away from the centre; for a small density (six calls of
-/// it) and a large one (the sphere plus a chain of zeros, one call in a loop).
+/// formula at every point of the grid away from the centre; for the sphere alone and for the
+/// sphere plus a chain of zeros.
 #[test]
 fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
-    for zeros in [0, compile::probe::NORMAL_LOOP_FROM_NODES] {
+    for zeros in [0, 60] {
         check_probe_normal(zeros);
     }
 }
@@ -1436,7 +1471,16 @@ fn check_probe_normal(zeros: usize) {
         ..Default::default()
     };
     let c = compile::compile_with(&g, &reg, &lib, &opts).unwrap();
-    assert_eq!(c.code.contains("i < taps"), zeros > 0, "the normal's loop");
+    assert!(c.code.contains("i < taps"), "the normal's loop");
+    // Its bound comes from a storage buffer: lavapipe recompiles, at every dispatch, a shader
+    // with a loop bounded by a uniform buffer's value (see src/compile/probe.rs).
+    let stage = c
+        .stage_with(&lib, "probe", compile::ParamsBinding::Storage.substitutes())
+        .unwrap();
+    assert!(
+        stage.contains("var<storage, read> grid: ProbeGrid"),
+        "the grid's buffer"
+    );
     let params = c.layout.fill(&g, &reg, 0.0);
     let mut probe = ProbeJob::new(ctx(), c, &lib, &config).build().unwrap();
     probe.write_params(&params).unwrap();

@@ -9,12 +9,14 @@ mod editor;
 mod load;
 mod stages;
 mod swarm;
+mod thumbnails;
 mod water;
 
 pub use compile::{compile, graphs};
 pub use editor::editor_frames;
 pub use load::load;
 pub use stages::{gpu, rock_stages};
+pub use thumbnails::thumbnails;
 
 use crate::gpu::{GpuContext, Quality};
 use crate::Library;
@@ -97,6 +99,8 @@ pub enum Line {
     EditorFrame(EditorFrameLine),
     /// Loading and validating a graph file.
     Load(LoadLine),
+    /// The node thumbnails' probe stage.
+    Thumbnails(ThumbnailsLine),
 }
 
 /// How a time was taken.
@@ -278,6 +282,27 @@ pub struct CompileLine {
     pub ms: f64,
 }
 
+/// A node thumbnails measurement: the probe stage of every node that can show one.
+#[derive(Debug, Clone, Serialize)]
+pub struct ThumbnailsLine {
+    /// The graph file, or `generated-200`.
+    pub graph: String,
+    /// Nodes in the graph.
+    pub nodes: usize,
+    /// Nodes probed (those with a thumbnail).
+    pub probes: usize,
+    /// Wall milliseconds to build the stage (codegen, naga, the pipeline and its first
+    /// dispatch, where a software adapter compiles it).
+    pub build_ms: f64,
+    /// Median wall milliseconds of the whole grid, waited for.
+    pub grid_ms: f64,
+    /// Median wall milliseconds of one row of the grid, waited for (the least a software
+    /// adapter's frame runs).
+    pub row_ms: f64,
+    /// The adapter.
+    pub adapter: String,
+}
+
 /// Editor frames, see [`crate::editor::FrameTimes`].
 #[derive(Debug, Clone, Serialize)]
 pub struct EditorFrameLine {
@@ -321,6 +346,8 @@ pub struct Options {
     pub editor: bool,
     /// Measure graph loading (generated chains up to 200k nodes) instead of the GPU stages.
     pub load: bool,
+    /// Measure the node thumbnails' probe stage instead of the GPU stages.
+    pub thumbnails: bool,
     /// Only the rock's stage lines of the GPU bench ([`rock_stages`]): no render, water or
     /// swarm lines.
     pub rock: bool,
@@ -355,6 +382,14 @@ pub struct Options {
 pub fn run(lib: &Library, opts: &Options, sink: &mut dyn Sink) -> Result<(), BenchError> {
     if opts.load {
         load(opts.runs, sink)?;
+        if !(opts.compile || opts.editor) {
+            return Ok(());
+        }
+    }
+    if opts.thumbnails {
+        let ctx = GpuContext::headless()?;
+        sink.adapter(&ctx.adapter_name());
+        thumbnails(&ctx, lib, &graphs(lib, &opts.graphs)?, opts.runs, sink)?;
         if !(opts.compile || opts.editor) {
             return Ok(());
         }

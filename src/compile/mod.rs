@@ -681,7 +681,6 @@ pub fn compile_with(
             order: &order,
             nodes: &probe_nodes,
             material_side,
-            density_nodes: density_nodes.len(),
         };
         probe::emit(&mut w, &scope, &def_of, &inputs);
     }

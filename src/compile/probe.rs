@@ -13,9 +13,14 @@
 //! colour in `.xyz`); for the Density Output, `density(p)`; for the Material Output, the albedo
 //! of `material()`. Nodes of the material side see the density's outward gradient at `p` as
 //! the surface normal (the Surface that the rock's shading would give them there), from
-//! `density()` at six points around `p`: for a density of more than [`NORMAL_LOOP_FROM_NODES`]
-//! nodes in a loop of `normal_taps` turns, a count the driver only learns at run time, so that
-//! it keeps one copy of the density's code for them rather than six.
+//! `density()` at six points around `p`, in a loop of `normal_taps` turns, a count the driver
+//! only learns at run time, so that it keeps one copy of the density's code for them rather
+//! than six. On llvmpipe six copies took 0.75 to 5.6 s to compile for the shipped presets (10
+//! to 54 nodes), a generated graph of 67 nodes 34 s and one of 123 minutes; the loop compiles
+//! the presets in 1.5 to 3 s and runs their grid as fast (`cascades bench --thumbnails`).
+//! The count must come from a storage buffer: lavapipe recompiles a shader at every dispatch
+//! whose loop is bounded by a uniform buffer's value (to unroll it), which took 0.56 s a band
+//! of the grid for a generated graph of 295 nodes (2 ms from a storage buffer).
 
 use super::emit::{var_name, Scope};
 use super::{SpanOwner, Writer};
@@ -97,16 +102,7 @@ pub(super) struct ProbeInputs<'a> {
     pub nodes: &'a BTreeSet<NodeId>,
     /// Whether any of them is on the material side (they then see a surface normal).
     pub material_side: bool,
-    /// How many nodes the density needs (the surface normal evaluates it six times).
-    pub density_nodes: usize,
 }
-
-/// A probe stage whose density needs more nodes than this takes the surface normal's six taps
-/// in a loop (see the module doc). On llvmpipe six copies of the density compile in 0.75 to
-/// 5.6 s for the shipped presets (10 to 54 nodes), against 34 s for a generated graph of 67
-/// and minutes for 123; the loop compiles those in 4.1 and 7.5 s but runs the grid five to
-/// fifteen times slower (2 to 10 ms for a preset's 48 x 48 points, against 30 to 50).
-pub const NORMAL_LOOP_FROM_NODES: usize = 60;
 
 /// Emits `GRAPH_PROBES`, `probe_out` and `graph_probe` (see the module doc).
 pub(super) fn emit<'a>(
@@ -125,12 +121,11 @@ pub(super) fn emit<'a>(
          let finite = v == v & abs(v) < vec4<f32>(3.0e38);\n    \
          probe_out[i] = select(vec4<f32>(0.0), v, finite);\n}}\n"
     );
-    let normal = if p.material_side && p.density_nodes > NORMAL_LOOP_FROM_NODES {
+    let normal = if p.material_side {
         w.code.push_str(
             "// The outward surface normal at p: minus the density's gradient, by central\n\
              // differences. `taps` is 6 (the caller's, from the host): a loop that the driver\n\
-             // cannot unroll holds one copy of density() for the six taps (a large density:\n\
-             // six copies of it would take minutes to compile on llvmpipe).\n\
+             // cannot unroll holds one copy of density() for the six taps.\n\
              fn graph_probe_normal(p: vec3<f32>, taps: u32) -> vec3<f32> {\n    \
              let e = 0.01;\n    \
              var g = vec3<f32>(0.0);\n    \
@@ -145,20 +140,6 @@ pub(super) fn emit<'a>(
              return select(vec3<f32>(0.0, 1.0, 0.0), -g / l, l > 1e-12);\n}\n\n",
         );
         "graph_probe_normal(p, normal_taps)"
-    } else if p.material_side {
-        w.code.push_str(
-            "// The outward surface normal at p: minus the density's gradient.\n\
-             fn graph_probe_normal(p: vec3<f32>) -> vec3<f32> {\n    \
-             let e = 0.01;\n    \
-             let g = vec3<f32>(\n        \
-             density(p + vec3<f32>(e, 0.0, 0.0)) - density(p - vec3<f32>(e, 0.0, 0.0)),\n        \
-             density(p + vec3<f32>(0.0, e, 0.0)) - density(p - vec3<f32>(0.0, e, 0.0)),\n        \
-             density(p + vec3<f32>(0.0, 0.0, e)) - density(p - vec3<f32>(0.0, 0.0, e)),\n    \
-             );\n    \
-             let l = length(g);\n    \
-             return select(vec3<f32>(0.0, 1.0, 0.0), -g / l, l > 1e-12);\n}\n\n",
-        );
-        "graph_probe_normal(p)"
     } else {
         "vec3<f32>(0.0)"
     };

@@ -553,7 +553,7 @@ fn thumbnail_error(message: String) -> EditorError {
 
 /// Compiles `doc` with `nodes` as probes and builds the stage. Nodes whose value depends on
 /// something broken (what would be an error if they fed an output) are left out.
-fn build_probe(
+pub fn build_probe(
     ctx: &GpuContext,
     doc: &Graph,
     reg: &NodeRegistry,

@@ -26,8 +26,8 @@ struct ProbeGrid {
     normal_taps: [u32; 4],
 }
 
-/// The taps of the material side's surface normal, which the shader only learns at run time
-/// (see [`crate::compile::probe`]).
+/// The taps of the material side's surface normal, which the shader only learns at run time,
+/// from the grid's storage buffer (see [`crate::compile::probe`]).
 const NORMAL_TAPS: u32 = 6;
 
 /// Threads per workgroup of shaders/probe.wgsl.
@@ -98,7 +98,7 @@ impl ProbeJob {
         let grid_layout = bind::layout(
             ctx,
             "probe grid",
-            &[bind::uniform(compute), bind::storage(false, compute)],
+            &[bind::storage(true, compute), bind::storage(false, compute)],
         );
         let (params_slot, params_usage) = bind::params(binding, compute);
         let params_layout = bind::layout(ctx, "probe params", &[params_slot]);
@@ -123,7 +123,7 @@ impl ProbeJob {
         let grid = buffer(
             "probe grid",
             std::mem::size_of::<ProbeGrid>() as u64,
-            U::UNIFORM | U::COPY_DST,
+            U::STORAGE | U::COPY_DST,
         );
         let out = buffer("probe values", out_bytes, U::STORAGE | U::COPY_SRC);
         let staging = buffer("probe read-back", out_bytes, U::MAP_READ | U::COPY_DST);
