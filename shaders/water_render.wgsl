@@ -1,5 +1,5 @@
-// Water rendering: one billboard of 6 vertices per particle, built in the vertex shader from
-// vertex_index % 6 into a small corner table (no geometry stage). Sliding water lies parallel to
+// Water rendering: one billboard of 3 vertices per particle, built in the vertex shader from
+// vertex_index % 3 into a small corner table (no geometry stage). Sliding water lies parallel to
 // the rock, falling water and mist face the camera (stretched along their motion), and the
 // particle's blend turns one into the other smoothly. Falling water and mist show their own
 // sub-rectangle of the animated droplet texture; sliding water a window scrolling over a wrapping
@@ -15,10 +15,11 @@
 @group(1) @binding(3) var water_sampler: sampler;
 @group(1) @binding(4) var<uniform> params: WaterParams;
 
-// Corner offsets (xy in [-1, 1]) of the two triangles; the texture coordinate is xy * 0.5 + 0.5.
-const CORNERS = array<vec2<f32>, 6>(
-    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
-    vec2<f32>(-1.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(-1.0, 1.0),
+// Corner offsets of one triangle around the unit disc (the billboard's visible part: the
+// fragment shader drops everything at radius 1 and beyond); the texture coordinate is
+// xy * 0.5 + 0.5. Half the vertices and triangles of a quad, the same pixels drawn.
+const CORNERS = array<vec2<f32>, 3>(
+    vec2<f32>(-1.7320508, -1.0), vec2<f32>(1.7320508, -1.0), vec2<f32>(0.0, 2.0),
 );
 
 struct WaterOut {
@@ -37,8 +38,8 @@ struct WaterOut {
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
     var out: WaterOut;
-    let p = particles[vi / 6u];
-    let corner = CORNERS[vi % 6u];
+    let p = particles[vi / 3u];
+    let corner = CORNERS[vi % 3u];
     let kind = particle_type(p);
     out.kind = kind;
     if kind == EMITTER {

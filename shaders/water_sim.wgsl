@@ -310,7 +310,7 @@ fn simulate(@builtin(global_invocation_id) gid: vec3<u32>) {
 fn finish() {
     let n = min(atomicLoad(&control.appended), params.capacity);
     control.count = n;
-    args[4] = n * 6u;
+    args[4] = n * 3u;
     args[5] = 1u;
     args[6] = 0u;
     args[7] = 0u;
