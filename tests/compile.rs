@@ -417,20 +417,20 @@ fn probes_compile_to_one_value_per_node_in_a_valid_probe_stage() {
     assert!(c
         .code
         .contains(&format!("const GRAPH_PROBES: u32 = {}u;", all.len())));
-    // The material side sees a surface normal: six calls of density(), or for a density of
-    // many nodes one call in a loop whose count the driver learns at run time (six copies of a
-    // big density took minutes to compile on llvmpipe).
-    let normal = body(&c.code, "fn graph_probe_normal(");
-    assert_eq!(normal.matches("density(").count(), 6, "{normal}");
+    // The material side sees a surface normal: one call of density() in a loop whose count the
+    // driver learns at run time (six copies of a big density took minutes to compile on
+    // llvmpipe), for the preset and a generated graph of 200 nodes.
     let big = graph::generate::random_graph(&reg, 200, 7);
     let opts = compile::CompileOptions {
         probes: big.nodes.keys().copied().collect(),
         ..Default::default()
     };
-    let code = compile::compile_with(&big, &reg, &lib, &opts).unwrap().code;
-    let normal = body(&code, "fn graph_probe_normal(");
-    assert_eq!(normal.matches("density(").count(), 1, "{normal}");
-    assert!(normal.contains("i < taps"), "{normal}");
+    let big_code = compile::compile_with(&big, &reg, &lib, &opts).unwrap().code;
+    for code in [&c.code, &big_code] {
+        let normal = body(code, "fn graph_probe_normal(");
+        assert_eq!(normal.matches("density(").count(), 1, "{normal}");
+        assert!(normal.contains("i < taps"), "{normal}");
+    }
     let stage = c.stage(&lib, "probe").unwrap();
     compile::naga_check(&stage).unwrap_or_else(|(_, m)| panic!("probe stage: {m}"));
     // Every node of the preset feeds an output, so density() and material() are the plain

@@ -1414,8 +1414,8 @@ fn the_stage_bench_times_the_editor_previews_rebuild_on_a_software_adapter() {
 
 /// The node thumbnails' probe stage gives the material side the surface normal of the rock
 /// (minus the density's gradient): a sphere's, radial, read through Slope Moss, against the
-/// formula at every point of the grid away from the centre; for the sphere alone and for the
-/// sphere plus a chain of zeros.
+/// formula at every point of the grid away from the centre, and the Density Output's probe
+/// the sphere's density; for the sphere alone and for the sphere plus a chain of zeros.
 #[test]
 fn the_probe_stages_surface_normal_is_the_densitys_outward_gradient() {
     for zeros in [0, 60] {
@@ -1467,7 +1467,7 @@ fn check_probe_normal(zeros: usize) {
         PortRef::new(material, "albedo"),
     );
     let opts = compile::CompileOptions {
-        probes: vec![moss],
+        probes: vec![moss, out],
         ..Default::default()
     };
     let c = compile::compile_with(&g, &reg, &lib, &opts).unwrap();
@@ -1496,6 +1496,7 @@ fn check_probe_normal(zeros: usize) {
         let t = ((t + 1.0) / 2.0).clamp(0.0, 1.0);
         t * t * (3.0 - 2.0 * t)
     };
+    let cells = PROBE_GRID * PROBE_GRID;
     let mut checked = 0;
     for row in 0..PROBE_GRID {
         for col in 0..PROBE_GRID {
@@ -1510,6 +1511,14 @@ fn check_probe_normal(zeros: usize) {
             assert!(
                 (got - want).abs() < 2e-3,
                 "{zeros} zeros, at column {col}, row {row}: {got} against {want}"
+            );
+            // The Density Output's probe: the sphere's radius (0.8) less the distance.
+            let offset: [f32; 3] = std::array::from_fn(|i| dx * across[i] + dy * up[i]);
+            let want = 0.8 - offset.iter().map(|v| v * v).sum::<f32>().sqrt();
+            let got = values[(cells + row * PROBE_GRID + col) as usize][0];
+            assert!(
+                (got - want).abs() < 1e-4,
+                "{zeros} zeros, the density at column {col}, row {row}: {got} against {want}"
             );
             checked += 1;
         }
