@@ -103,7 +103,11 @@ fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
     if cut_away(v.world) {
         discard;
     }
+    // The billboard's triangle around the disc: nothing of it shows outside (its edge is 0).
     let r = length(v.uv * 2.0 - 1.0);
+    if r >= 1.0 {
+        discard;
+    }
     let edge = saturate(1.0 - r * r);
     // Each billboard its own sub-rectangle of the droplets.
     let sub = vec2<f32>(fract(v.rand * 7.31), fract(v.rand * 13.17)) * 0.75;
