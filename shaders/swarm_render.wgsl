@@ -3,19 +3,18 @@
 // looked up in that LOD's list. Each fly is oriented along its velocity and scaled to its body
 // length; the wings flap about the body axis on the fly's own phase (hind wings lag the fore
 // wings). Lit like the rock: three lights and the sky, darkened by the occlusion of the
-// lighting volume (.w, manual trilinear, wrapped on Y) at the fly. Keep Frame in sync with
-// src/gpu/stages.rs.
+// lighting volume at the fly, which the LOD pass put beside its index in the list. Keep Frame
+// in sync with src/gpu/stages.rs.
 
 //#import shared/frame
-//#import shared/volume
 //#import shared/hash
 //#import shared/swarm
 
 @group(1) @binding(0) var<uniform> cfg: SwarmConfig;
 @group(1) @binding(1) var<storage, read> flies: array<Dragonfly>;
-@group(1) @binding(2) var<storage, read> lists: array<u32>;
+// Per entry: the fly's index, the bits of its occlusion (shaders/swarm_lod.wgsl).
+@group(1) @binding(2) var<storage, read> lists: array<vec2<u32>>;
 @group(1) @binding(3) var<storage, read> mesh: array<MeshVertex>;
-@group(1) @binding(4) var lighting_tex: texture_3d<f32>;
 
 struct FlyOut {
     @builtin(position) clip: vec4<f32>,
@@ -26,14 +25,11 @@ struct FlyOut {
     @location(4) shine: f32,
 }
 
-fn occlusion_at(p: vec3<f32>) -> f32 {
-    return window_trilinear(lighting_tex, swarm_texel(p, cfg.lo), cfg.dims, cfg.window_first).w;
-}
-
 @vertex
 fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> FlyOut {
     let lod = select(select(2u, 1u, vi < cfg.lod_vertices.y), 0u, vi < cfg.lod_vertices.x);
-    let fly = flies[lists[lod * cfg.list_capacity + ii]];
+    let entry = lists[lod * cfg.list_capacity + ii];
+    let fly = flies[entry.x];
     let mv = mesh[vi];
     var local = mv.position.xyz;
     var n = mv.normal.xyz;
@@ -62,7 +58,7 @@ fn vs_main(@builtin(vertex_index) vi: u32, @builtin(instance_index) ii: u32) -> 
     let body = mix(vec3<f32>(0.05, 0.22, 0.42), vec3<f32>(0.12, 0.40, 0.16), tint);
     out.albedo = select(body, vec3<f32>(0.78, 0.82, 0.86), part > 0u);
     out.shine = select(0.6, 0.25, part > 0u);
-    out.occlusion = saturate(occlusion_at(fly.position));
+    out.occlusion = bitcast<f32>(entry.y);
     return out;
 }
 

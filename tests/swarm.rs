@@ -287,3 +287,43 @@ fn bench_reports_the_swarm_at_the_default_count_and_at_10k() {
         eprintln!("{v}");
     }
 }
+
+/// Each fly is drawn with the occlusion of the lighting volume at it, which the LOD pass takes
+/// once a fly: against the CPU's trilinear of the volume read back, at every fly.
+#[test]
+fn the_lod_pass_gives_each_fly_the_lighting_volumes_occlusion_at_it() {
+    let g = rock([40, 48, 40]);
+    let scene = scene_for(&g);
+    let mut swarm = Swarm::new(ctx(), &shaders(), &scene, &swarm_settings(600)).unwrap();
+    swarm.run(ctx(), &scene, 60, DT);
+    let (lo, hi) = scene.bounds();
+    let camera = Camera::framing(lo, hi);
+    let mut enc = ctx().device.create_command_encoder(&Default::default());
+    swarm.prepare(ctx(), &mut enc, &scene, &camera, [640, 360]);
+    ctx().queue.submit([enc.finish()]);
+    // The occlusion (.w) as a volume on the density's grid.
+    let mut occlusion = scene.read_density(ctx()).unwrap();
+    occlusion.data = scene
+        .read_lighting(ctx())
+        .unwrap()
+        .iter()
+        .map(|t| f32::from(t[3]) / 255.0)
+        .collect();
+    let flies = swarm.read_flies(ctx()).unwrap();
+    let entries = swarm.read_lod_entries(ctx()).unwrap();
+    let mut checked = 0;
+    let mut shaded = 0;
+    for (i, got) in entries.iter().flatten() {
+        let want = occlusion
+            .trilinear(pos(&flies[*i as usize]))
+            .clamp(0.0, 1.0);
+        assert!(
+            (got - want).abs() < 1e-4,
+            "fly {i}: occlusion {got} against {want}"
+        );
+        checked += 1;
+        shaded += usize::from(want < 0.95);
+    }
+    assert_eq!(checked, flies.len(), "every fly listed once");
+    assert!(shaded > 0, "no fly in the rock's shade: not a test");
+}
