@@ -19,16 +19,7 @@ pub fn thumbnails(
 ) -> Result<(), BenchError> {
     for (name, g) in graphs {
         let reg = g.registry(&lib.nodes);
-        let nodes: Vec<_> = g
-            .nodes
-            .values()
-            .filter(|n| {
-                reg.get(&n.kind)
-                    .and_then(crate::compile::probe::probe_kind)
-                    .is_some()
-            })
-            .map(|n| n.id)
-            .collect();
+        let nodes: Vec<_> = crate::compile::probe::probeable_nodes(g, &reg).collect();
         let config = SceneConfig::new(g.settings.dims);
         let probe = crate::editor::thumbnails::build_probe(
             ctx,

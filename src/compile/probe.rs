@@ -24,8 +24,8 @@
 
 use super::emit::{var_name, Scope};
 use super::{SpanOwner, Writer};
-use crate::graph::NodeId;
-use crate::nodes::{NodeDef, NodeRole, PortType};
+use crate::graph::{Graph, NodeId};
+use crate::nodes::{NodeDef, NodeRegistry, NodeRole, PortType};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 
@@ -59,6 +59,19 @@ pub fn probe_kind(def: &NodeDef) -> Option<ProbeKind> {
         NodeRole::Function => def.outputs.first().map(|o| kind_of(o.ty)),
         _ => None,
     }
+}
+
+/// The nodes of `graph` (its own, not those inside groups) that can have a probe, by id; `reg`
+/// is the graph's registry (with its local groups).
+pub fn probeable_nodes<'a>(
+    graph: &'a Graph,
+    reg: &'a NodeRegistry,
+) -> impl Iterator<Item = NodeId> + 'a {
+    graph
+        .nodes
+        .values()
+        .filter(|n| reg.get(&n.kind).and_then(probe_kind).is_some())
+        .map(|n| n.id)
 }
 
 fn kind_of(ty: PortType) -> ProbeKind {

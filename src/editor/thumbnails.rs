@@ -143,17 +143,8 @@ impl Thumbnails {
         if !st.levels().is_empty() {
             return Vec::new();
         }
-        st.graph
-            .nodes
-            .values()
-            .filter(|n| self.shown(n.id))
-            .filter(|n| {
-                st.registry
-                    .get(&n.kind)
-                    .and_then(compile::probe::probe_kind)
-                    .is_some()
-            })
-            .map(|n| n.id)
+        compile::probe::probeable_nodes(&st.graph, &st.registry)
+            .filter(|id| self.shown(*id))
             .collect()
     }
 
