@@ -22,17 +22,21 @@ const CORNERS = array<vec2<f32>, 3>(
     vec2<f32>(-1.7320508, -1.0), vec2<f32>(1.7320508, -1.0), vec2<f32>(0.0, 2.0),
 );
 
+// Packed into five varyings (of ten values): a software rasteriser sets up each varying of each
+// triangle on its own, and its clipper copies whole vertices (every billboard whose triangle
+// crosses the picture's edge is clipped), so fewer, fuller varyings cost it less; the values
+// are interpolated the same either way.
 struct WaterOut {
     @builtin(position) clip: vec4<f32>,
-    @location(0) uv: vec2<f32>,
-    @location(1) @interpolate(flat) kind: u32,
-    @location(2) @interpolate(flat) rand: f32,
-    @location(3) blend: f32,
-    @location(4) right: vec3<f32>,
-    @location(5) up: vec3<f32>,
-    @location(6) normal: vec3<f32>,
-    @location(7) world: vec3<f32>,
-    @location(8) fade: f32,
+    // The billboard's texture coordinate, its blend from falling to sliding, its fade.
+    @location(0) uv_blend_fade: vec4<f32>,
+    // The particle's kind and its random value's bits.
+    @location(1) @interpolate(flat) kind_rand: vec2<u32>,
+    // The billboard's right, up and normal vectors, each with one coordinate of the world
+    // position in w.
+    @location(2) right_x: vec4<f32>,
+    @location(3) up_y: vec4<f32>,
+    @location(4) normal_z: vec4<f32>,
 }
 
 @vertex
@@ -41,13 +45,11 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
     let p = particles[vi / 3u];
     let corner = CORNERS[vi % 3u];
     let kind = particle_type(p);
-    out.kind = kind;
     if kind == EMITTER {
         out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0); // outside the view: emitters are not drawn
         return out;
     }
     let rand = particle_rand(p.id, 7u);
-    out.rand = rand;
     let fwd = normalize(p.position - frame.eye.xyz);
     var cam_right = cross(fwd, vec3<f32>(0.0, 1.0, 0.0));
     cam_right = select(vec3<f32>(1.0, 0.0, 0.0), normalize(cam_right), length(cam_right) > 1e-4);
@@ -88,45 +90,51 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
     let world = p.position + right * corner.x * size + up * corner.y * size * stretch
         + n * (0.006 * b);
     out.clip = frame.view_proj * vec4<f32>(world, 1.0);
-    out.uv = corner * 0.5 + 0.5;
-    out.blend = b;
-    out.right = right;
-    out.up = up;
-    out.normal = normalize(mix(-fwd, n, b));
-    out.world = world;
-    out.fade = saturate(p.age * 8.0) * saturate((p.life - p.age) * 2.0);
+    let fade = saturate(p.age * 8.0) * saturate((p.life - p.age) * 2.0);
+    out.uv_blend_fade = vec4<f32>(corner * 0.5 + 0.5, b, fade);
+    out.kind_rand = vec2<u32>(kind, bitcast<u32>(rand));
+    out.right_x = vec4<f32>(right, world.x);
+    out.up_y = vec4<f32>(up, world.y);
+    out.normal_z = vec4<f32>(normalize(mix(-fwd, n, b)), world.z);
     return out;
 }
 
 @fragment
 fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
-    if cut_away(v.world) {
+    let uv = v.uv_blend_fade.xy;
+    let blend = v.uv_blend_fade.z;
+    let fade = v.uv_blend_fade.w;
+    let kind = v.kind_rand.x;
+    let rand = bitcast<f32>(v.kind_rand.y);
+    let right = v.right_x.xyz;
+    let up = v.up_y.xyz;
+    let normal = v.normal_z.xyz;
+    let world = vec3<f32>(v.right_x.w, v.up_y.w, v.normal_z.w);
+    if cut_away(world) {
         discard;
     }
     // The billboard's triangle around the disc: nothing of it shows outside (its edge is 0).
-    let r = length(v.uv * 2.0 - 1.0);
+    let r = length(uv * 2.0 - 1.0);
     if r >= 1.0 {
         discard;
     }
     let edge = saturate(1.0 - r * r);
     // Each billboard its own sub-rectangle of the droplets.
-    let sub = vec2<f32>(fract(v.rand * 7.31), fract(v.rand * 13.17)) * 0.75;
-    let drops = textureSample(droplets, water_sampler, sub + v.uv * 0.25).r;
+    let sub = vec2<f32>(fract(rand * 7.31), fract(rand * 13.17)) * 0.75;
+    let drops = textureSample(droplets, water_sampler, sub + uv * 0.25).r;
     // Sliding water: a window scrolling down a wrapping sheet, faster than the particle moves.
     let time = params.time;
-    let suv = vec2<f32>(v.rand * 0.8 + v.uv.x * 0.2, v.uv.y * 0.3 - time * 0.9);
+    let suv = vec2<f32>(rand * 0.8 + uv.x * 0.2, uv.y * 0.3 - time * 0.9);
     let sheet_texel = textureSample(sheet, water_sampler, suv);
-    let drop_normal = textureSample(sheet, water_sampler, sub * 2.0 + v.uv * 0.5).xyz * 2.0 - 1.0;
-    let bump = mix(drop_normal, sheet_texel.xyz * 2.0 - 1.0, v.blend);
-    let fwd = cross(v.right, v.up);
-    var n = normalize(v.normal * bump.z * 1.5 + v.right * bump.x + v.up * bump.y);
-    let eye_dir = normalize(frame.eye.xyz - v.world);
+    let drop_normal = textureSample(sheet, water_sampler, sub * 2.0 + uv * 0.5).xyz * 2.0 - 1.0;
+    let bump = mix(drop_normal, sheet_texel.xyz * 2.0 - 1.0, blend);
+    var n = normalize(normal * bump.z * 1.5 + right * bump.x + up * bump.y);
+    let eye_dir = normalize(frame.eye.xyz - world);
     if dot(n, eye_dir) < 0.0 {
         n = reflect(n, eye_dir);
     }
-    let _f = fwd;
-    let spec_mask = mix(drops, sheet_texel.a, v.blend);
-    var coverage = mix(drops, sheet_texel.a, v.blend) * edge;
+    let spec_mask = mix(drops, sheet_texel.a, blend);
+    var coverage = mix(drops, sheet_texel.a, blend) * edge;
     var diffuse = vec3<f32>(0.0);
     var spec = vec3<f32>(0.0);
     for (var i = 0; i < 3; i++) {
@@ -138,14 +146,14 @@ fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
     let ambient = sky_dome(reflect(-eye_dir, n)) * 0.6;
     var color = vec3<f32>(0.50, 0.60, 0.66) * (diffuse * 0.5 + ambient) + spec * spec_mask * 1.6;
     var alpha = coverage * 0.9;
-    if v.kind >= FALLING_MIST {
+    if kind >= FALLING_MIST {
         color = vec3<f32>(0.85, 0.88, 0.9) * (diffuse * 0.5 + sky_ambient(vec3<f32>(0.0, 1.0, 0.0)) * 0.8);
         alpha = edge * edge * (0.25 + 0.35 * drops) * 0.5;
     }
-    alpha *= v.fade;
+    alpha *= fade;
     if alpha < 0.01 {
         discard;
     }
-    color = apply_fog(color, v.world);
+    color = apply_fog(color, world);
     return vec4<f32>(present(color, v.clip.xy), saturate(alpha));
 }

@@ -546,6 +546,22 @@ fn quiet_device_select() {
     }
 }
 
+/// Keeps freed heap memory in the process rather than handing it back to the kernel at once.
+/// The software adapter (llvmpipe) allocates its vertex outputs afresh for every draw (15 MB for
+/// the preview's rock) and frees them after; glibc returned a thread's freed heap top above
+/// its trim threshold with `madvise(MADV_DONTNEED)`, so every picture faulted those pages in and
+/// cleared them again (a third of the software renderer's own thread). Large blocks then come
+/// from the heap up to 32 MiB (glibc's most for a thread's heap) and the heap is trimmed once
+/// 64 MiB at its top are free. Nothing else changes; other C libraries keep their defaults.
+fn keep_freed_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets allocator parameters; called before any other thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 64 << 20);
+    }
+}
+
 /// The error and its causes on one line, each cause left out where the text before it already
 /// says it (library errors often quote their source).
 fn message(e: &anyhow::Error) -> String {
@@ -561,6 +577,7 @@ fn message(e: &anyhow::Error) -> String {
 }
 
 fn main() -> ExitCode {
+    keep_freed_heap();
     init_logging();
     quiet_device_select();
     let cli = match Cli::try_parse() {

@@ -890,7 +890,7 @@ impl FixedPipelines {
                 &[Some(&l.frame)],
                 &[],
                 Output {
-                    depth: Depth::Ignore,
+                    depth: Depth::Background,
                     ..Output::OPAQUE
                 },
             )?,
@@ -989,8 +989,10 @@ impl GraphPipelines {
 pub(super) enum Depth {
     /// No depth attachment at all (offscreen passes).
     None,
-    /// Drawn behind everything: depth is neither tested nor written (the sky).
-    Ignore,
+    /// Drawn where nothing is yet, after the opaque geometry: at the far plane, tested
+    /// `LessEqual` against the cleared depth, not written (the sky; its pixels behind the rock
+    /// are never shaded).
+    Background,
     /// Tested against what is drawn, not written (transparent layers).
     Test,
     /// Tested and written (opaque geometry).
@@ -1052,7 +1054,7 @@ pub(super) fn render_pipeline_with(
     };
     let depth = match output.depth {
         Depth::None => None,
-        Depth::Ignore => Some(depth_stencil(false, wgpu::CompareFunction::Always)),
+        Depth::Background => Some(depth_stencil(false, wgpu::CompareFunction::LessEqual)),
         Depth::Test => Some(depth_stencil(false, wgpu::CompareFunction::Less)),
         Depth::TestWrite => Some(depth_stencil(true, wgpu::CompareFunction::Less)),
     };

@@ -150,9 +150,6 @@ impl Scene {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&self.fixed.sky);
-        pass.set_bind_group(0, &self.frame_bg, &[]);
-        pass.draw(0..3, 0..1);
         pass.set_pipeline(
             self.graph
                 .rock(ctx, &self.layouts, self.quality, self.cull_back_faces),
@@ -168,6 +165,10 @@ impl Scene {
                 u64::from(rock.window.slot_of(chunk)) * 16,
             );
         }
+        // The sky after the rock, at the far plane: only the pixels the rock left are shaded.
+        pass.set_pipeline(&self.fixed.sky);
+        pass.set_bind_group(0, &self.frame_bg, &[]);
+        pass.draw(0..3, 0..1);
         for layer in layers {
             layer.draw(&mut pass, &self.frame_bg);
         }
