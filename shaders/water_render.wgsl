@@ -46,7 +46,10 @@ fn vs_main(@builtin(vertex_index) vi: u32) -> WaterOut {
     let corner = CORNERS[vi % 3u];
     let kind = particle_type(p);
     if kind == EMITTER {
-        out.clip = vec4<f32>(2.0, 2.0, 2.0, 1.0); // outside the view: emitters are not drawn
+        // Emitters are not drawn: a triangle of no area inside the view (one outside it would
+        // send its vertices' group through a software rasteriser's clipper, see GUARD_BAND in
+        // src/gpu/scene/render.rs).
+        out.clip = vec4<f32>(0.0, 0.0, 0.5, 1.0);
         return out;
     }
     let rand = particle_rand(p.id, 7u);

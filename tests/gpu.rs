@@ -10,7 +10,7 @@ mod common;
 
 use cascades::compile;
 use cascades::gpu::{
-    poisson_directions, OcclusionMarch, RenderTarget, Scene, SceneConfig, StageTuning,
+    poisson_directions, Drawing, OcclusionMarch, RenderTarget, Scene, SceneConfig, StageTuning,
     MAX_MESHER_ROWS,
 };
 use cascades::graph::{self, Graph, PortRef};
@@ -788,6 +788,45 @@ fn golden_picture_of_the_cascades_preset() {
         .filter(|p| p.0.iter().zip(corner.0).any(|(a, b)| a.abs_diff(b) > 30))
         .count();
     assert!(rock > img.pixels().len() / 10, "only {rock} rock pixels");
+}
+
+#[test]
+fn a_picture_drawn_in_a_guard_band_is_the_picture_drawn_directly() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [32, 64, 32];
+    let s = scene_for(&g);
+    // Close enough that the rock runs past the picture's sides, where the band matters.
+    let mut camera = s.framing_camera();
+    camera.distance *= 0.4;
+    let size = [96, 72];
+    let direct = RenderTarget::with_drawing(ctx(), size, Drawing::Direct).unwrap();
+    let banded = RenderTarget::with_drawing(ctx(), size, Drawing::DirectInGuardBand).unwrap();
+    assert_eq!(direct.guard_band_px(), [0, 0]);
+    assert_eq!(banded.guard_band_px(), [48, 36]);
+    let a = direct.render_image(ctx(), &s, &camera).unwrap();
+    let b = banded.render_image(ctx(), &s, &camera).unwrap();
+    let sky = |img: &image::RgbaImage| {
+        let corner = *img.get_pixel(0, 0);
+        img.pixels()
+            .filter(|p| p.0.iter().zip(corner.0).all(|(x, y)| x.abs_diff(y) <= 30))
+            .count()
+    };
+    assert!(
+        sky(&a) < a.pixels().len() / 2,
+        "the rock must fill most of the picture"
+    );
+    // The same view and pixels: only rounding (a triangle clipped at the picture's edge, or
+    // not) may tell them apart.
+    let differing = a
+        .pixels()
+        .zip(b.pixels())
+        .filter(|(p, q)| p.0.iter().zip(q.0).any(|(x, y)| x.abs_diff(y) > 3))
+        .count();
+    let err = mean_abs_error(&a, &b);
+    assert!(
+        differing * 100 < a.pixels().len() && err < 0.5,
+        "{differing} pixels differ, mean {err:.3} / 255"
+    );
 }
 
 #[test]

@@ -37,8 +37,8 @@ use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig, WaterStats};
 use crate::gpu::{
-    BuiltGraph, Camera, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene, SceneConfig,
-    Work,
+    BuiltGraph, Camera, Drawing, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene,
+    SceneConfig, Work,
 };
 use crate::graph::{Swarm as SwarmSettings, Waterfall};
 use crate::volume::Volume;
@@ -352,8 +352,9 @@ pub struct LiveScene {
     /// What a frame of a rebuild spread over frames aims at, UI and pieces together (see
     /// [`PIECE_BUDGET_MS`], the default).
     pub piece_budget_ms: f64,
-    /// Whether pictures are supersampled (off on software adapters: a quarter of the shading).
-    pub supersample: bool,
+    /// How pictures are drawn (supersampled; on software adapters directly, a quarter of the
+    /// shading, inside a guard band).
+    pub drawing: Drawing,
     /// Whether the rock's back faces are culled, for scenes made from now on (on software
     /// adapters: see `Scene::cull_back_faces`).
     pub cull_back_faces: bool,
@@ -404,7 +405,7 @@ impl LiveScene {
             progressive: false,
             coarse_share: COARSE_SHARE,
             piece_budget_ms: PIECE_BUDGET_MS,
-            supersample: true,
+            drawing: Drawing::Supersampled,
             cull_back_faces: false,
         }
     }
@@ -496,7 +497,7 @@ impl LiveScene {
             return Err(GpuError::Lost("a new device is being made".into()));
         }
         self.target = Some(self.ctx.guarded("preview picture", || {
-            RenderTarget::with_supersampling(&self.ctx, size_px, self.supersample)
+            RenderTarget::with_drawing(&self.ctx, size_px, self.drawing)
         })?);
         self.rendered = None;
         Ok(true)

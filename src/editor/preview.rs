@@ -33,7 +33,7 @@ use super::error::EditorError;
 use super::live_scene::{self, FrameInputs, GraphInputs, LayerInputs, LiveScene, Outcome};
 use super::state::EditorState;
 use crate::gpu::water::WaterStats;
-use crate::gpu::{Camera, GpuContext, Quality, SceneConfig};
+use crate::gpu::{Camera, Drawing, GpuContext, Quality, SceneConfig};
 use crate::graph::ViewCamera;
 use eframe::egui;
 use eframe::egui_wgpu;
@@ -161,13 +161,13 @@ impl Preview {
             let mut live = LiveScene::new(ctx);
             if software {
                 // Interactive on a software adapter: a small volume, half-resolution pictures
-                // drawn without supersampling or the rock's back faces, plain shading, and
-                // rebuilds spread over frames.
+                // drawn without supersampling (inside a guard band) or the rock's back faces,
+                // plain shading, and rebuilds spread over frames.
                 p.volume = PreviewVolume::Draft;
                 p.render_scale = 0.5;
                 live.quality = Quality::Low;
                 live.progressive = true;
-                live.supersample = false;
+                live.drawing = Drawing::DirectInGuardBand;
                 live.cull_back_faces = true;
             }
             p.unavailable = None;

@@ -34,8 +34,8 @@ pub mod water;
 
 pub use camera::Camera;
 pub use scene::{
-    wetness_dims, Cut, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget, Scene,
-    SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
+    wetness_dims, Cut, Drawing, Footprint, Layer, MemoryBudget, MeshStats, Quality, RenderTarget,
+    Scene, SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
     MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
 pub use scene::{BuiltGraph, GraphJob};

@@ -32,7 +32,7 @@ pub use limits::{
     Footprint, MemoryBudget, BUDGET_ENV, DEFAULT_BUDGET_BYTES, MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
 pub use pipeline_job::{BuiltGraph, GraphJob};
-pub use render::{Layer, RenderTarget};
+pub use render::{Drawing, Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
 use super::rock_textures::RockTextures;

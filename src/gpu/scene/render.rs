@@ -5,7 +5,8 @@
 //! averages each block into the picture, so every edge (rock, water, dragonflies) is smoothed
 //! the same way on every backend (the renderers' pipelines are single-sampled; GL and lavapipe
 //! need no multisample support). Every renderer tone-maps (ACES) and dithers its own output
-//! (`shaders/shared/frame.wgsl`); the resolve dithers again.
+//! (`shaders/shared/frame.wgsl`); the resolve dithers again. Software adapters draw pictures
+//! directly (one sample a pixel), inside a guard band: see [`Drawing`].
 
 use super::Scene;
 use crate::gpu::readback::read_texture;
@@ -13,10 +14,31 @@ use crate::gpu::stages::{
     render_pipeline, Depth, FrameUniform, Output, COLOR_FORMAT, DEPTH_FORMAT,
 };
 use crate::gpu::{Camera, GpuContext, GpuError};
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 /// Samples per axis of one picture pixel (keep in sync with `FACTOR` in shaders/resolve.wgsl).
 pub const SUPERSAMPLE: u32 = 2;
+
+/// How a [`RenderTarget`] draws its picture.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Drawing {
+    /// At [`SUPERSAMPLE`] times the size per axis, averaged down (drawn directly where the
+    /// adapter cannot hold the larger picture).
+    Supersampled,
+    /// One sample a pixel: a quarter of the shading.
+    Direct,
+    /// One sample a pixel, inside a guard band (see [`GUARD_BAND`]): for software adapters.
+    DirectInGuardBand,
+}
+
+/// A picture drawn [`Drawing::DirectInGuardBand`] is drawn in the middle of a larger one, this
+/// share of its width and height beyond each of its sides (the guard band), the pass scissored
+/// to the picture, and copied out. llvmpipe has no guard band of its own: it sends every group
+/// of a draw's vertices (1024) with one vertex beyond the picture through its clipper, a
+/// vertex at a time, and the preview's rock and waterfalls run past the picture's edges in
+/// most of their groups. With the band they lie inside the clip volume; the pixels shaded, and
+/// their values, are the same.
+pub const GUARD_BAND: f32 = 0.5;
 
 /// Linear light is multiplied by this before the tone map (ACES maps mid-grey 0.18 to about
 /// 0.1; the lights are set for an albedo near 0.4 to sit in the middle of the curve).
@@ -50,8 +72,9 @@ pub trait Layer {
 }
 
 impl Scene {
-    fn frame_uniform(&self, camera: &Camera, size: [u32; 2]) -> FrameUniform {
-        let vp = camera.view_proj(size[0] as f32 / size[1].max(1) as f32);
+    fn frame_uniform(&self, camera: &Camera, target: &RenderTarget) -> FrameUniform {
+        let [w, h] = target.size;
+        let vp = target.band_scale() * camera.view_proj(w as f32 / h.max(1) as f32);
         let eye = camera.eye();
         let dir = |x: f32, y: f32, z: f32| {
             let v = Vec3::new(x, y, z).normalize();
@@ -122,7 +145,7 @@ impl Scene {
         ctx.queue.write_buffer(
             &self.frame_buf,
             0,
-            bytemuck::bytes_of(&self.frame_uniform(camera, size)),
+            bytemuck::bytes_of(&self.frame_uniform(camera, target)),
         );
         for layer in layers {
             layer.prepare(ctx, enc, self, camera, size);
@@ -150,6 +173,9 @@ impl Scene {
             occlusion_query_set: None,
             multiview_mask: None,
         });
+        if let Some([x, y, w, h]) = target.scissor() {
+            pass.set_scissor_rect(x, y, w, h);
+        }
         pass.set_pipeline(
             self.graph
                 .rock(ctx, &self.layouts, self.quality, self.cull_back_faces),
@@ -191,32 +217,58 @@ pub struct RenderTarget {
     pub color: wgpu::Texture,
     /// Its view.
     pub color_view: wgpu::TextureView,
-    /// Depth of the drawn (supersampled) picture.
+    /// Depth of the drawn (supersampled, or guard-banded) picture.
     pub depth_view: wgpu::TextureView,
     /// Width, height of the picture.
     pub size: [u32; 2],
     /// `None` where the picture is drawn directly (asked so, or a size the adapter cannot
     /// double).
     supersampled: Option<Supersampled>,
+    /// Where the picture is drawn [`Drawing::DirectInGuardBand`]: the larger picture with the
+    /// guard band around it (`None` where the adapter's textures have no room for one).
+    guarded: Option<Guarded>,
+}
+
+/// What the pass of a directly drawn picture draws into: the picture inside its guard band.
+struct Guarded {
+    texture: wgpu::Texture,
+    view: wgpu::TextureView,
+    /// Pixels of band beyond the picture's left and right, top and bottom sides.
+    band: [u32; 2],
+}
+
+/// Pixels of guard band on each side of a picture of `size` where textures take
+/// `max` pixels a side: [`GUARD_BAND`] of the picture's, as much as fits, and even (so the
+/// renderers' 2 x 2 dither falls on the picture's pixels as without a band).
+fn guard_band(size: [u32; 2], max: u32) -> [u32; 2] {
+    size.map(|s| {
+        let want = (s as f32 * GUARD_BAND).ceil() as u32;
+        want.min(max.saturating_sub(s) / 2) & !1
+    })
 }
 
 impl RenderTarget {
     /// A supersampled target of `size`; a size beyond the adapter's 2D limit (or of 0 pixels)
     /// is refused.
     pub fn new(ctx: &GpuContext, size: [u32; 2]) -> Result<Self, GpuError> {
-        Self::with_supersampling(ctx, size, true)
+        Self::with_drawing(ctx, size, Drawing::Supersampled)
     }
 
-    /// [`Self::new`], drawn directly (one sample a pixel, a quarter of the shading) unless
-    /// `supersample`.
-    pub fn with_supersampling(
+    /// [`Self::new`], drawn as `drawing` says.
+    pub fn with_drawing(
         ctx: &GpuContext,
         size: [u32; 2],
-        supersample: bool,
+        drawing: Drawing,
     ) -> Result<Self, GpuError> {
         Self::check_size(&ctx.device.limits(), size)?;
         let what = format!("a {}x{} picture", size[0], size[1]);
-        ctx.guarded(&what, || Self::allocate(ctx, size, supersample))
+        ctx.guarded(&what, || Self::allocate(ctx, size, drawing))
+    }
+
+    /// Pixels of guard band beyond the picture's left and right, top and bottom sides (zero
+    /// unless drawn [`Drawing::DirectInGuardBand`] and the adapter's textures have room).
+    pub fn guard_band_px(&self) -> [u32; 2] {
+        self.guarded.as_ref().map_or([0, 0], |g| g.band)
     }
 
     /// Whether an adapter with `limits` renders pictures of `size` (call it before any GPU
@@ -242,16 +294,27 @@ impl RenderTarget {
         }
     }
 
-    fn allocate(ctx: &GpuContext, size: [u32; 2], supersample: bool) -> Result<Self, GpuError> {
+    fn allocate(ctx: &GpuContext, size: [u32; 2], drawing: Drawing) -> Result<Self, GpuError> {
         let max = ctx.device.limits().max_texture_dimension_2d;
         let fits = size.iter().all(|s| s.saturating_mul(SUPERSAMPLE) <= max);
-        let factor = if supersample && fits { SUPERSAMPLE } else { 1 };
-        let tex = |format, usage, label, factor: u32| {
+        let factor = if drawing == Drawing::Supersampled && fits {
+            SUPERSAMPLE
+        } else {
+            1
+        };
+        let band = if drawing == Drawing::DirectInGuardBand {
+            guard_band(size, max)
+        } else {
+            [0, 0]
+        };
+        // The pass's targets: the picture supersampled, or inside its guard band.
+        let drawn = [0, 1].map(|i| size[i] * factor + 2 * band[i]);
+        let tex = |format, usage, label, extent: [u32; 2]| {
             ctx.device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(label),
                 size: wgpu::Extent3d {
-                    width: size[0] * factor,
-                    height: size[1] * factor,
+                    width: extent[0],
+                    height: extent[1],
                     depth_or_array_layers: 1,
                 },
                 mip_level_count: 1,
@@ -266,33 +329,48 @@ impl RenderTarget {
             COLOR_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::COPY_DST
                 | wgpu::TextureUsages::TEXTURE_BINDING,
             "colour target",
-            1,
+            size,
         );
         let depth = tex(
             DEPTH_FORMAT,
             wgpu::TextureUsages::RENDER_ATTACHMENT,
             "depth target",
-            factor,
+            drawn,
         );
         let supersampled = if factor > 1 {
             let drawn = tex(
                 COLOR_FORMAT,
                 wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
                 "supersampled colour",
-                factor,
+                drawn,
             );
             Some(Self::resolver(ctx, drawn.create_view(&Default::default()))?)
         } else {
             None
         };
+        let guarded = (band != [0, 0]).then(|| {
+            let texture = tex(
+                COLOR_FORMAT,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                "guard-banded colour",
+                drawn,
+            );
+            Guarded {
+                view: texture.create_view(&Default::default()),
+                texture,
+                band,
+            }
+        });
         Ok(RenderTarget {
             color_view: color.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
             color,
             size,
             supersampled,
+            guarded,
         })
     }
 
@@ -343,13 +421,53 @@ impl RenderTarget {
 
     /// The view the scene's pass draws into.
     fn drawn_view(&self) -> &wgpu::TextureView {
-        self.supersampled
-            .as_ref()
-            .map_or(&self.color_view, |s| &s.view)
+        match (&self.supersampled, &self.guarded) {
+            (Some(s), _) => &s.view,
+            (None, Some(g)) => &g.view,
+            (None, None) => &self.color_view,
+        }
     }
 
-    /// Averages the drawn picture into [`Self::color`] (nothing to do when drawn directly).
+    /// The clip-space scale that puts the camera's view of the picture into its part of the
+    /// drawn target: the identity unless a guard band surrounds the picture.
+    fn band_scale(&self) -> Mat4 {
+        let Some(g) = &self.guarded else {
+            return Mat4::IDENTITY;
+        };
+        let [sx, sy] = [0, 1].map(|i| {
+            let s = self.size[i] as f32;
+            s / (s + 2.0 * g.band[i] as f32)
+        });
+        Mat4::from_scale(Vec3::new(sx, sy, 1.0))
+    }
+
+    /// The picture's rectangle (x, y, width, height) in the drawn target, where a guard band
+    /// surrounds it: the pass shades nothing beyond it.
+    fn scissor(&self) -> Option<[u32; 4]> {
+        let g = self.guarded.as_ref()?;
+        Some([g.band[0], g.band[1], self.size[0], self.size[1]])
+    }
+
+    /// Averages the drawn picture into [`Self::color`], or copies it out of its guard band
+    /// (nothing to do when drawn into it directly).
     fn resolve(&self, enc: &mut wgpu::CommandEncoder) {
+        if let Some(g) = &self.guarded {
+            let at = |texture, x, y| wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x, y, z: 0 },
+                aspect: wgpu::TextureAspect::All,
+            };
+            enc.copy_texture_to_texture(
+                at(&g.texture, g.band[0], g.band[1]),
+                at(&self.color, 0, 0),
+                wgpu::Extent3d {
+                    width: self.size[0],
+                    height: self.size[1],
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
         let Some(s) = &self.supersampled else {
             return;
         };
