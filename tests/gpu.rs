@@ -11,7 +11,7 @@ mod common;
 use cascades::compile;
 use cascades::gpu::{
     poisson_directions, Drawing, OcclusionMarch, RenderTarget, Scene, SceneConfig, StageTuning,
-    MAX_MESHER_ROWS,
+    Work, MAX_MESHER_ROWS,
 };
 use cascades::graph::{self, Graph, PortRef};
 use cascades::nodes::ParamValue;
@@ -409,6 +409,100 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
             .expect("a row count out of range is refused")
             .to_string();
         assert!(e.contains("cell rows"), "{e}");
+    }
+}
+
+/// A param edit's rebuild in pieces, one submission each (the density and the lighting in two
+/// bands, the mesh's chunks in two runs: how a software adapter's preview runs every rebuild
+/// and a card's one after a long one), gives the density and mesh of the rebuild in one, on a
+/// CPU adapter's tuning and on a GPU's.
+#[test]
+fn a_rebuild_in_pieces_is_the_rebuild_in_one() {
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    g.settings.dims = [40, 96, 40];
+    let mut edited = g.clone();
+    let helix = edited
+        .nodes
+        .iter()
+        .find(|(_, n)| n.kind == "helix")
+        .map(|(id, _)| *id)
+        .expect("the preset has a helix");
+    edited
+        .apply(graph::Command::SetParam {
+            node: helix,
+            name: "strength".into(),
+            value: Some(ParamValue::Scalar(0.5)),
+        })
+        .unwrap();
+    let reg = registry();
+    let lib = shaders();
+    let params = compile::compile(&edited, &reg, &lib)
+        .unwrap()
+        .layout
+        .fill(&edited, &reg, 0.0);
+    // Halves of a range of slices, at a multiple of four (the stages' workgroup height).
+    let halves = |r: std::ops::Range<i32>| {
+        let mid = r.start + (r.end - r.start) / 8 * 4;
+        [r.start..mid, mid..r.end]
+    };
+    for gpu in [false, true] {
+        let cfg = SceneConfig {
+            tuning: Some(StageTuning::for_adapter(ctx().is_software() && !gpu, 1.0)),
+            ..SceneConfig::new(g.settings.dims)
+        };
+        let whole = scene_at(&g, cfg.clone());
+        let pieces = scene_at(&g, cfg);
+        whole.write_params(ctx(), &params);
+        pieces.write_params(ctx(), &params);
+        whole.submit(ctx(), &whole.full_work(), false);
+        let full = pieces.full_work();
+        let mut works = Vec::new();
+        for d in halves(full.density.clone().unwrap()) {
+            works.push(Work {
+                density: Some(d),
+                ..Default::default()
+            });
+        }
+        for r in &full.lighting {
+            for l in halves(r.clone()) {
+                works.push(Work {
+                    lighting: vec![l],
+                    ..Default::default()
+                });
+            }
+        }
+        let (a, b) = full.chunks.split_at(full.chunks.len() / 2);
+        for chunks in [a, b] {
+            works.push(Work {
+                chunks: chunks.to_vec(),
+                ..Default::default()
+            });
+        }
+        for w in &works {
+            pieces.submit(ctx(), w, false);
+        }
+        assert!(
+            pieces.read_density(ctx()).unwrap().data == whole.read_density(ctx()).unwrap().data,
+            "GPU tuning {gpu}: the density"
+        );
+        let sorted = |s: &Scene| {
+            let mut t: Vec<Vec<u32>> = s
+                .read_mesh(ctx())
+                .unwrap()
+                .chunks(3)
+                .map(|tri| {
+                    tri.iter()
+                        .flat_map(|v| v.position.iter().chain(&v.normal).chain([&v.occlusion]))
+                        .map(|f| f.to_bits())
+                        .collect()
+                })
+                .collect();
+            t.sort();
+            t
+        };
+        let want = sorted(&whole);
+        assert!(want.len() > 1000, "only {} triangles", want.len());
+        assert!(sorted(&pieces) == want, "GPU tuning {gpu}: the mesh");
     }
 }
 

@@ -239,6 +239,12 @@ const DEVICE_RETRY_S: f64 = 2.0;
 /// an idle one does. Either way at least one band.
 pub const PIECE_BUDGET_MS: f64 = 40.0;
 
+/// The editor's [`LiveScene::spread_ms`] on a GPU: a rebuild after one that took longer than
+/// this goes over frames in pieces of about this much, so that with a large graph's UI (about
+/// 12 ms at 300 nodes) and the picture a frame stays within two of a 60 Hz display's (a card
+/// at its idle clock took 16-25 ms for the 295-node graph's rebuild, 6-7 ms at full clock).
+pub const GPU_SPREAD_MS: f64 = 12.0;
+
 /// Milliseconds the pieces of a rebuild may take in a frame whose UI took `ui_ms`, when the
 /// last picture took `picture_ms`, for a frame that aims at `frame_ms` (see
 /// [`PIECE_BUDGET_MS`]).
@@ -326,6 +332,12 @@ pub struct LiveScene {
     pending: VecDeque<Work>,
     /// What its pieces cost so far.
     costs: PieceCosts,
+    /// On a GPU, whether the rebuild under way is spread over frames ([`Self::spread_ms`]).
+    spreading: bool,
+    /// Wall milliseconds of the pieces of the rebuild under way so far, and of the last whole
+    /// rebuild (0 before the first).
+    work_ms: f64,
+    last_work_ms: f64,
     rebuild_started: Instant,
     stage_acc_ms: [f64; 3],
     /// Wall milliseconds of the last frame that drew a picture, from its water and swarm step
@@ -352,6 +364,11 @@ pub struct LiveScene {
     /// What a frame of a rebuild spread over frames aims at, UI and pieces together (see
     /// [`PIECE_BUDGET_MS`], the default).
     pub piece_budget_ms: f64,
+    /// On a GPU (not [`Self::progressive`]), the most a frame's share of a rebuild may take: a
+    /// rebuild queued after one that took longer (a card at its idle clock, a slow one, a large
+    /// graph) is spread over frames in pieces of about this much; `None`: every rebuild in the
+    /// frame of its edit.
+    pub spread_ms: Option<f64>,
     /// How pictures are drawn (supersampled; on software adapters directly, a quarter of the
     /// shading, inside a guard band).
     pub drawing: Drawing,
@@ -393,6 +410,9 @@ impl LiveScene {
             seen_swarm: u64::MAX,
             pending: VecDeque::new(),
             costs: PieceCosts::default(),
+            spreading: false,
+            work_ms: 0.0,
+            last_work_ms: 0.0,
             rebuild_started: Instant::now(),
             stage_acc_ms: [0.0; 3],
             picture_ms: 0.0,
@@ -405,6 +425,7 @@ impl LiveScene {
             progressive: false,
             coarse_share: COARSE_SHARE,
             piece_budget_ms: PIECE_BUDGET_MS,
+            spread_ms: None,
             drawing: Drawing::Supersampled,
             cull_back_faces: false,
         }
@@ -907,11 +928,14 @@ impl LiveScene {
         scene.write_params(&self.ctx, g.params);
         // A new edit supersedes whatever of the previous rebuild is left.
         let full = scene.full_work();
-        self.pending = if self.progressive {
+        self.spreading =
+            !self.progressive && self.spread_ms.is_some_and(|most| self.last_work_ms > most);
+        self.pending = if self.progressive || self.spreading {
             split_work(full)
         } else {
             vec![full].into()
         };
+        self.work_ms = 0.0;
         self.rebuild_started = Instant::now();
         self.stage_acc_ms = [0.0; 3];
         // A coarse rock of an older edit is not shown over this one.
@@ -941,9 +965,10 @@ impl LiveScene {
         }
     }
 
-    /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame), on a
-    /// software adapter pieces of about [`piece_budget_ms`] together, so the window keeps
-    /// answering while the rock is rebuilt.
+    /// Runs this frame's share of the queued rebuild: all of it on a real GPU (same frame; in
+    /// pieces of about [`Self::spread_ms`] when the last rebuild took longer), on a software
+    /// adapter pieces of about [`piece_budget_ms`] together, so the window keeps answering
+    /// while the rock is rebuilt.
     fn run_pending(&mut self, ui_ms: f64) {
         let coarse_frame = std::mem::take(&mut self.coarse_rebuilt);
         let dragged = coarse_frame && self.coarse_rebuilt_before;
@@ -952,7 +977,10 @@ impl LiveScene {
             return;
         }
         let frame = Instant::now();
-        let mut budget_ms = piece_budget_ms(self.piece_budget_ms, ui_ms, self.picture_ms);
+        let mut budget_ms = match self.spread_ms.filter(|_| self.spreading) {
+            Some(most) => most,
+            None => piece_budget_ms(self.piece_budget_ms, ui_ms, self.picture_ms),
+        };
         // A frame that rebuilt the coarse rock also draws it: the scene's pieces get what that
         // leaves of the budget (the coarse rock's picture as the last one took, else as a full
         // one), so the frame of an edit costs about an idle one, and none is forced. While
@@ -968,7 +996,7 @@ impl LiveScene {
         let mut first = !coarse_frame;
         loop {
             let left_ms = budget_ms - frame.elapsed().as_secs_f64() * 1e3;
-            let piece = if self.progressive {
+            let piece = if self.progressive || self.spreading {
                 self.next_piece(left_ms, first)
             } else {
                 self.pending.pop_front().map(|w| (w, 0))
@@ -983,6 +1011,7 @@ impl LiveScene {
             return;
         };
         if self.pending.is_empty() {
+            self.last_work_ms = self.work_ms;
             self.stats.rebuild_ms = self.rebuild_started.elapsed().as_secs_f64() * 1e3;
             self.stats.rebuilds += 1;
             self.stats.stage_ms = Some(self.stage_acc_ms);
@@ -1074,6 +1103,7 @@ impl LiveScene {
         let times = scene.submit(&self.ctx, work, scene.has_timestamps());
         self.ctx.wait();
         let wall_ms = t.elapsed().as_secs_f64() * 1e3;
+        self.work_ms += wall_ms;
         log::debug!(
             "rebuild piece: density {:?}, lighting {:?}, {} chunks in {wall_ms:.1} ms",
             work.density,
@@ -1095,7 +1125,7 @@ impl LiveScene {
             }
             None => self.stage_acc_ms[stage] += wall_ms,
         }
-        if !self.progressive {
+        if !self.progressive && !self.spreading {
             return;
         }
         let per_slice = (slices > 0).then(|| wall_ms / f64::from(slices));

@@ -169,6 +169,9 @@ impl Preview {
                 live.progressive = true;
                 live.drawing = Drawing::DirectInGuardBand;
                 live.cull_back_faces = true;
+            } else {
+                // A card at its idle clock, or a slow one, spreads a long rebuild over frames.
+                live.spread_ms = Some(live_scene::GPU_SPREAD_MS);
             }
             p.unavailable = None;
             p.gpu = Some(Gpu {

@@ -712,6 +712,51 @@ fn a_software_preview_shows_an_edit_on_its_own_with_the_full_rock_only() {
     assert!(density(&live) == edits.fresh_density(&ctx, &edited));
 }
 
+/// On a GPU (rebuilds in the frame of their edit) a rebuild queued after one that took longer
+/// than `spread_ms` (a card at its idle clock) goes over frames in pieces of about that much:
+/// the frame of the edit runs part of it, the picture keeps the old rock until the rest is in,
+/// and it ends as a fresh scene computes it.
+#[test]
+fn a_gpu_preview_spreads_a_rebuild_after_a_long_one_over_frames() {
+    let edits = Edits {
+        config: SceneConfig::new([65, 65, 65]),
+        ..Edits::new()
+    };
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = LiveScene::new(ctx.clone());
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let out = edits.frame(&mut live, &sphere);
+    assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+    // No rebuild took longer than this: each is all in the frame of its edit.
+    live.spread_ms = Some(1e6);
+    let first = edits.radius_edit(0.5, 2);
+    let out = edits.frame(&mut live, &first);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(!live.busy(), "the whole rebuild in the frame of the edit");
+    assert_eq!(live.drawn_params(), 2);
+
+    // That rebuild took longer than this (lavapipe's of 65^3 does): the next is spread.
+    live.spread_ms = Some(0.5);
+    let second = edits.radius_edit(0.6, 3);
+    let out = edits.frame(&mut live, &second);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(
+        live.busy(),
+        "part of the rebuild is left to the next frames"
+    );
+    assert_eq!(
+        live.drawn_params(),
+        2,
+        "the old rock stays until the new one is in"
+    );
+    let mut frames = 1;
+    let errors = edits.until_idle(&mut live, &second, |_| frames += 1);
+    assert!(errors.is_empty(), "{errors:?}");
+    assert!(frames > 2, "{frames} frames");
+    assert_eq!(live.drawn_params(), 3);
+    assert!(density(&live) == edits.fresh_density(&ctx, &second));
+}
+
 #[test]
 fn a_topology_edit_returns_at_once_and_its_pipelines_and_params_come_in_a_later_frame() {
     let edits = Edits::new();
