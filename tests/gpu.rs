@@ -317,6 +317,23 @@ fn the_noise_table_follows_the_seed() {
     }
 }
 
+/// A scene's triangles as the bits of their vertices, sorted (the order of a mesh's triangles
+/// is the order its workgroups reserved them in).
+fn sorted_triangles(s: &Scene) -> Vec<Vec<u32>> {
+    let mesh = s.read_mesh(ctx()).unwrap();
+    let mut t: Vec<Vec<u32>> = mesh
+        .chunks(3)
+        .map(|tri| {
+            tri.iter()
+                .flat_map(|v| v.position.iter().chain(&v.normal).chain([&v.occlusion]))
+                .map(|f| f.to_bits())
+                .collect()
+        })
+        .collect();
+    t.sort();
+    t
+}
+
 /// The mesh is the same triangles however many cell rows a mesher thread takes (CPU adapters
 /// take sixteen, GPUs four), whether it writes a vertex or a triangle at a time and whether it
 /// runs beside the occlusion march (its vertices' occlusion stored by a pass after the lighting
@@ -340,22 +357,6 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
             }
         };
     let cfg = |mesher_rows| tuned((mesher_rows, false, false, false));
-    // Triangles as the bits of their vertices, in order (the order of a mesh's triangles is
-    // the order its workgroups reserved them in).
-    let triangles = |s: &Scene| {
-        let mesh = s.read_mesh(ctx()).unwrap();
-        let mut t: Vec<Vec<u32>> = mesh
-            .chunks(3)
-            .map(|tri| {
-                tri.iter()
-                    .flat_map(|v| v.position.iter().chain(&v.normal).chain([&v.occlusion]))
-                    .map(|f| f.to_bits())
-                    .collect()
-            })
-            .collect();
-        t.sort();
-        t
-    };
     // (rows, triangles, beside the march, a GPU's tuning)
     let mut scenes: Vec<((u32, bool, bool, bool), Scene)> = [
         (1, false, false, false),
@@ -382,7 +383,7 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
                 s.scroll_to(ctx(), to);
             }
         }
-        let want = triangles(&scenes[0].1);
+        let want = sorted_triangles(&scenes[0].1);
         assert!(want.len() > 1000, "only {} triangles", want.len());
         // Each chunk's draw: all of its vertices, from its slot's first.
         let want_draws = scenes[0].1.chunk_draws(ctx()).unwrap();
@@ -391,7 +392,7 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
         for (rows, s) in &scenes[1..] {
             let draws = s.chunk_draws(ctx()).unwrap();
             assert_eq!(draws, want_draws, "{rows:?} (scrolled {scrolled})");
-            let got = triangles(s);
+            let got = sorted_triangles(s);
             assert!(
                 got == want,
                 "(rows, triangles, beside the march, GPU) {rows:?} (scrolled {scrolled}): {} triangles against {}",
@@ -485,24 +486,12 @@ fn a_rebuild_in_pieces_is_the_rebuild_in_one() {
             pieces.read_density(ctx()).unwrap().data == whole.read_density(ctx()).unwrap().data,
             "GPU tuning {gpu}: the density"
         );
-        let sorted = |s: &Scene| {
-            let mut t: Vec<Vec<u32>> = s
-                .read_mesh(ctx())
-                .unwrap()
-                .chunks(3)
-                .map(|tri| {
-                    tri.iter()
-                        .flat_map(|v| v.position.iter().chain(&v.normal).chain([&v.occlusion]))
-                        .map(|f| f.to_bits())
-                        .collect()
-                })
-                .collect();
-            t.sort();
-            t
-        };
-        let want = sorted(&whole);
+        let want = sorted_triangles(&whole);
         assert!(want.len() > 1000, "only {} triangles", want.len());
-        assert!(sorted(&pieces) == want, "GPU tuning {gpu}: the mesh");
+        assert!(
+            sorted_triangles(&pieces) == want,
+            "GPU tuning {gpu}: the mesh"
+        );
     }
 }
 
