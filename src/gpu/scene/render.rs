@@ -221,12 +221,19 @@ pub struct RenderTarget {
     pub depth_view: wgpu::TextureView,
     /// Width, height of the picture.
     pub size: [u32; 2],
-    /// `None` where the picture is drawn directly (asked so, or a size the adapter cannot
-    /// double).
-    supersampled: Option<Supersampled>,
-    /// Where the picture is drawn [`Drawing::DirectInGuardBand`]: the larger picture with the
-    /// guard band around it (`None` where the adapter's textures have no room for one).
-    guarded: Option<Guarded>,
+    /// What the scene's pass draws into.
+    drawn: Drawn,
+}
+
+/// What the scene's pass of a [`RenderTarget`] draws into.
+enum Drawn {
+    /// The picture itself ([`Drawing::Direct`], or a band or supersampled picture the adapter's
+    /// textures have no room for).
+    Picture,
+    /// The supersampled picture, resolved into the picture.
+    Supersampled(Supersampled),
+    /// The picture inside its guard band ([`Drawing::DirectInGuardBand`]), copied out.
+    Guarded(Guarded),
 }
 
 /// What the pass of a directly drawn picture draws into: the picture inside its guard band.
@@ -268,7 +275,10 @@ impl RenderTarget {
     /// Pixels of guard band beyond the picture's left and right, top and bottom sides (zero
     /// unless drawn [`Drawing::DirectInGuardBand`] and the adapter's textures have room).
     pub fn guard_band_px(&self) -> [u32; 2] {
-        self.guarded.as_ref().map_or([0, 0], |g| g.band)
+        match &self.drawn {
+            Drawn::Guarded(g) => g.band,
+            _ => [0, 0],
+        }
     }
 
     /// Whether an adapter with `limits` renders pictures of `size` (call it before any GPU
@@ -287,10 +297,9 @@ impl RenderTarget {
     /// Samples per axis of one picture pixel: [`SUPERSAMPLE`], or 1 where the adapter cannot
     /// hold the larger picture.
     pub fn samples_per_axis(&self) -> u32 {
-        if self.supersampled.is_some() {
-            SUPERSAMPLE
-        } else {
-            1
+        match self.drawn {
+            Drawn::Supersampled(_) => SUPERSAMPLE,
+            _ => 1,
         }
     }
 
@@ -340,37 +349,35 @@ impl RenderTarget {
             "depth target",
             drawn,
         );
-        let supersampled = if factor > 1 {
+        let drawn = if factor > 1 {
             let drawn = tex(
                 COLOR_FORMAT,
                 wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
                 "supersampled colour",
                 drawn,
             );
-            Some(Self::resolver(ctx, drawn.create_view(&Default::default()))?)
-        } else {
-            None
-        };
-        let guarded = (band != [0, 0]).then(|| {
+            Drawn::Supersampled(Self::resolver(ctx, drawn.create_view(&Default::default()))?)
+        } else if band != [0, 0] {
             let texture = tex(
                 COLOR_FORMAT,
                 wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
                 "guard-banded colour",
                 drawn,
             );
-            Guarded {
+            Drawn::Guarded(Guarded {
                 view: texture.create_view(&Default::default()),
                 texture,
                 band,
-            }
-        });
+            })
+        } else {
+            Drawn::Picture
+        };
         Ok(RenderTarget {
             color_view: color.create_view(&Default::default()),
             depth_view: depth.create_view(&Default::default()),
             color,
             size,
-            supersampled,
-            guarded,
+            drawn,
         })
     }
 
@@ -421,17 +428,17 @@ impl RenderTarget {
 
     /// The view the scene's pass draws into.
     fn drawn_view(&self) -> &wgpu::TextureView {
-        match (&self.supersampled, &self.guarded) {
-            (Some(s), _) => &s.view,
-            (None, Some(g)) => &g.view,
-            (None, None) => &self.color_view,
+        match &self.drawn {
+            Drawn::Picture => &self.color_view,
+            Drawn::Supersampled(s) => &s.view,
+            Drawn::Guarded(g) => &g.view,
         }
     }
 
     /// The clip-space scale that puts the camera's view of the picture into its part of the
     /// drawn target: the identity unless a guard band surrounds the picture.
     fn band_scale(&self) -> Mat4 {
-        let Some(g) = &self.guarded else {
+        let Drawn::Guarded(g) = &self.drawn else {
             return Mat4::IDENTITY;
         };
         let [sx, sy] = [0, 1].map(|i| {
@@ -444,32 +451,38 @@ impl RenderTarget {
     /// The picture's rectangle (x, y, width, height) in the drawn target, where a guard band
     /// surrounds it: the pass shades nothing beyond it.
     fn scissor(&self) -> Option<[u32; 4]> {
-        let g = self.guarded.as_ref()?;
+        let Drawn::Guarded(g) = &self.drawn else {
+            return None;
+        };
         Some([g.band[0], g.band[1], self.size[0], self.size[1]])
+    }
+
+    /// Copies the picture out of its guard band into [`Self::color`].
+    fn copy_out(&self, enc: &mut wgpu::CommandEncoder, g: &Guarded) {
+        let at = |texture, x, y| wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d { x, y, z: 0 },
+            aspect: wgpu::TextureAspect::All,
+        };
+        enc.copy_texture_to_texture(
+            at(&g.texture, g.band[0], g.band[1]),
+            at(&self.color, 0, 0),
+            wgpu::Extent3d {
+                width: self.size[0],
+                height: self.size[1],
+                depth_or_array_layers: 1,
+            },
+        );
     }
 
     /// Averages the drawn picture into [`Self::color`], or copies it out of its guard band
     /// (nothing to do when drawn into it directly).
     fn resolve(&self, enc: &mut wgpu::CommandEncoder) {
-        if let Some(g) = &self.guarded {
-            let at = |texture, x, y| wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x, y, z: 0 },
-                aspect: wgpu::TextureAspect::All,
-            };
-            enc.copy_texture_to_texture(
-                at(&g.texture, g.band[0], g.band[1]),
-                at(&self.color, 0, 0),
-                wgpu::Extent3d {
-                    width: self.size[0],
-                    height: self.size[1],
-                    depth_or_array_layers: 1,
-                },
-            );
-        }
-        let Some(s) = &self.supersampled else {
-            return;
+        let s = match &self.drawn {
+            Drawn::Picture => return,
+            Drawn::Supersampled(s) => s,
+            Drawn::Guarded(g) => return self.copy_out(enc, g),
         };
         let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("resolve"),
