@@ -137,7 +137,7 @@ fn fs_main(v: WaterOut) -> @location(0) vec4<f32> {
         n = reflect(n, eye_dir);
     }
     let spec_mask = mix(drops, sheet_texel.a, blend);
-    var coverage = mix(drops, sheet_texel.a, blend) * edge;
+    let coverage = spec_mask * edge;
     var diffuse = vec3<f32>(0.0);
     var spec = vec3<f32>(0.0);
     for (var i = 0; i < 3; i++) {
