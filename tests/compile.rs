@@ -129,6 +129,65 @@ fn output_is_deterministic_and_params_live_in_the_buffer() {
     assert_eq!(after[0][0], g.settings.seed as f32);
 }
 
+/// The slots `density` reads are the globals (the seed) and the params of the nodes feeding the
+/// Density Output (a group node's whole block), none of the material's: an edit of the
+/// material's params gives the same density, one of the density's does not.
+#[test]
+fn the_density_reads_the_globals_and_its_own_nodes_params_only() {
+    let reg = registry();
+    let lib = shaders();
+    let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let c = compile::compile(&g, &reg, &lib).unwrap();
+    let read = |slot: u32| c.density_slots.iter().any(|r| r.contains(&slot));
+    let of_kind = |kind: &str| g.nodes.values().find(|n| n.kind == kind).unwrap().id;
+    let (helix, octaves, rock) = (
+        of_kind("helix"),
+        of_kind("rotated_octaves"),
+        of_kind("wet_moss_rock"),
+    );
+    assert!(read(0), "the seed");
+    assert!(read(c.layout.slot_of(helix, "freq").unwrap()));
+    let inside = |group| {
+        c.layout
+            .slots
+            .iter()
+            .filter(move |s| s.path.first() == Some(&group))
+    };
+    assert!(inside(octaves).count() > 0 && inside(octaves).all(|s| read(s.slot)));
+    assert!(inside(rock).count() > 0 && inside(rock).all(|s| !read(s.slot)));
+    // Sorted, apart and within the buffer.
+    assert!(c.density_slots.windows(2).all(|w| w[0].end < w[1].start));
+    assert!(c
+        .density_slots
+        .iter()
+        .all(|r| r.start < r.end && r.end <= c.layout.slot_count));
+
+    let before = c.layout.fill(&g, &reg, 0.0);
+    let moss = &reg.get("wet_moss_rock").unwrap().params[0];
+    let value = g.nodes[&rock]
+        .param(reg.get("wet_moss_rock").unwrap(), &moss.name)
+        .unwrap();
+    let mut moved = value.components().to_vec();
+    moved[0] += 0.25;
+    g.apply(graph::Command::SetParam {
+        node: rock,
+        name: moss.name.clone(),
+        value: Some(ParamValue::from_components(&moved)),
+    })
+    .unwrap();
+    let shaded = c.layout.fill(&g, &reg, 0.0);
+    assert_ne!(before, shaded);
+    assert!(c.same_density(&before, &shaded));
+    g.apply(graph::Command::SetParam {
+        node: helix,
+        name: "freq".into(),
+        value: Some(ParamValue::Scalar(0.9)),
+    })
+    .unwrap();
+    assert!(!c.same_density(&before, &c.layout.fill(&g, &reg, 0.0)));
+    assert!(!c.same_density(&before, &before[1..]), "another layout");
+}
+
 #[test]
 fn only_nodes_feeding_an_output_are_emitted() {
     let reg = registry();

@@ -844,6 +844,62 @@ fn a_param_edit_rewrites_the_buffer_and_changes_the_rock() {
     assert!((d0 - (-1.2 * (y * 2.5).cos())).abs() < 1e-4, "{d0}");
 }
 
+/// Only the slots `density_slots` names reach the density: in every preset each other slot (the
+/// material's params) rewritten leaves the volume bit for bit, and the same rewrite of the
+/// slots it names changes it. So the preview may leave the rock as it is after an edit of the
+/// others.
+#[test]
+fn the_density_reads_only_the_slots_it_names() {
+    let reg = registry();
+    let lib = shaders();
+    let mut shading_slots = 0;
+    for path in presets() {
+        let g = graph::load(&path).unwrap();
+        let c = compile::compile(&g, &reg, &lib).unwrap();
+        let params = c.layout.fill(&g, &reg, 0.0);
+        let read = |slot: usize| c.density_slots.iter().any(|r| r.contains(&(slot as u32)));
+        // The slots the density reads (or all the others) moved, every component.
+        let moved = |density: bool| -> Vec<[f32; 4]> {
+            let enumerated = params.iter().enumerate();
+            enumerated
+                .map(|(i, v)| match read(i) == density {
+                    true => v.map(|x| x * 1.37 + 0.11),
+                    false => *v,
+                })
+                .collect()
+        };
+        shading_slots += (0..params.len()).filter(|i| !read(*i)).count();
+        let cfg = SceneConfig::new(g.settings.dims).with_resolution(32 * 48 * 32);
+        let mut s = Scene::new(ctx(), &c, &lib, cfg, &params).unwrap();
+        let before = s.read_density(ctx()).unwrap().data;
+        s.write_params(ctx(), &moved(false));
+        s.rebuild(ctx());
+        let shaded = s.read_density(ctx()).unwrap().data;
+        let differ = before
+            .iter()
+            .zip(&shaded)
+            .filter(|(a, b)| a.to_bits() != b.to_bits());
+        assert_eq!(
+            differ.count(),
+            0,
+            "{}: the material's params",
+            path.display()
+        );
+        s.write_params(ctx(), &moved(true));
+        s.rebuild(ctx());
+        let reshaped = s.read_density(ctx()).unwrap().data;
+        assert!(
+            reshaped != before,
+            "{}: the density's params",
+            path.display()
+        );
+    }
+    assert!(
+        shading_slots > 10,
+        "{shading_slots} slots of the material's in the presets"
+    );
+}
+
 #[test]
 fn golden_picture_of_the_cascades_preset() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();

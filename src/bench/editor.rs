@@ -52,6 +52,8 @@ pub fn editor_frames(
                 param_frame_ms: round3(t.param_frame_ms),
                 param_to_mesh_ms: round3(t.param_to_mesh_ms),
                 param_to_first_mesh_ms: round3(t.param_to_first_mesh_ms),
+                shading_param_frame_ms: t.shading_param_frame_ms.map(round3),
+                shading_param_to_picture_ms: t.shading_param_to_picture_ms.map(round3),
                 drag_frame_ms: round3(t.drag_frame_ms),
                 topology_frame_ms: round3(t.topology_frame_ms),
                 topology_to_mesh_ms: round3(t.topology_to_mesh_ms),

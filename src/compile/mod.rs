@@ -227,9 +227,25 @@ pub struct CompiledGraph {
     pub has_material: bool,
     /// The probes `graph_probe` returns, in order (empty without [`CompileOptions::probes`]).
     pub probes: Vec<Probe>,
+    /// The parameter slots `density` reads, sorted and merged: the globals and the params of
+    /// every node feeding the density (a group node's whole block). An edit of any other
+    /// param changes only the material (see [`CompiledGraph::same_density`]).
+    pub density_slots: Vec<Range<u32>>,
 }
 
 impl CompiledGraph {
+    /// Whether parameter buffers `a` and `b` of this graph's layout give the same density: the
+    /// same length and the same bits in every slot of [`Self::density_slots`]. Then the volume
+    /// and mesh of one are those of the other, and only the rock's shading can differ.
+    pub fn same_density(&self, a: &[[f32; 4]], b: &[[f32; 4]]) -> bool {
+        let bits = |v: &[f32; 4]| v.map(f32::to_bits);
+        a.len() == b.len()
+            && self.density_slots.iter().all(|r| {
+                let r = (r.start as usize).min(a.len())..(r.end as usize).min(a.len());
+                a[r.clone()].iter().map(bits).eq(b[r].iter().map(bits))
+            })
+    }
+
     /// The text that `//#import graph` expands to: the helper imports then the code.
     pub fn module_text(&self) -> String {
         let mut t = String::new();
@@ -706,6 +722,23 @@ pub fn compile_with(
         }
     }
 
+    // What `density` reads: the globals (the seed) and each of its nodes' params.
+    let mut density_slots: Vec<Range<u32>> = Vec::new();
+    density_slots.push(GLOBALS_SLOT..GLOBALS_SLOT + 1);
+    for &id in &density_nodes {
+        match (bases.get(&id), subs.layouts.get(&def_of(id).id)) {
+            (Some(&base), Some(sub)) => density_slots.push(base..base + sub.size),
+            _ => density_slots.extend(
+                layout
+                    .slots
+                    .iter()
+                    .filter(|s| s.path.is_empty() && s.node == id)
+                    .map(|s| s.slot..s.slot + 1),
+            ),
+        }
+    }
+    let density_slots = merge_ranges(density_slots);
+
     let mut header = String::new();
     for i in &imports {
         let _ = writeln!(header, "//#import {i}");
@@ -727,6 +760,7 @@ pub fn compile_with(
         warnings: diags,
         has_material: material_out.is_some(),
         probes,
+        density_slots,
     };
     if let Err((offset, message)) = naga_check(&compiled.library) {
         let node = offset
@@ -769,6 +803,20 @@ pub fn compile_with(
         });
     }
     Ok(compiled)
+}
+
+/// `ranges` sorted, overlapping and touching ones merged, empty ones dropped.
+fn merge_ranges(mut ranges: Vec<Range<u32>>) -> Vec<Range<u32>> {
+    ranges.retain(|r| r.start < r.end);
+    ranges.sort_by_key(|r| r.start);
+    let mut out: Vec<Range<u32>> = Vec::with_capacity(ranges.len());
+    for r in ranges {
+        match out.last_mut() {
+            Some(last) if r.start <= last.end => last.end = last.end.max(r.end),
+            _ => out.push(r),
+        }
+    }
+    out
 }
 
 /// The first node of type `kind` inside subgraph `group` or the subgraphs it uses: that

@@ -14,6 +14,11 @@
 //! ([`GpuContext::guarded`]), so a failed allocation is a message; a scene that failed is not
 //! tried again until its inputs change.
 //!
+//! A param edit that only the material reads (every slot the graph's `density` reads is the
+//! same, [`CompiledGraph::same_density`]: a colour, the moss, the shine) rebuilds nothing: the
+//! volume and mesh stand, a rebuild under way goes on (it computes the same density), and the
+//! next picture shades the rock with the new params.
+//!
 //! A recompile never holds a frame for its pipelines: they are built on a thread of their own
 //! ([`Scene::prepare_graph`]) while the last good pipelines keep drawing, and swapped in by the
 //! first update that finds them done, together with the parameter buffer of the new layout and
@@ -326,6 +331,10 @@ pub struct LiveScene {
     /// Pipelines being built for a newer compiled graph than the drawn one.
     building: Option<PipelineBuild>,
     seen_params: u64,
+    /// The params the scene's last rebuild (done or under way) computes the rock from: an edit
+    /// that leaves the density's slots of them as they are rebuilds nothing (see the module
+    /// doc). Empty when the next edit must rebuild (new pipelines).
+    queued_params: Vec<[f32; 4]>,
     seen_waterfalls: u64,
     seen_swarm: u64,
     /// The rest of a rebuild spread over frames.
@@ -406,6 +415,7 @@ impl LiveScene {
             drawn_compiled: u64::MAX,
             building: None,
             seen_params: u64::MAX,
+            queued_params: Vec::new(),
             seen_waterfalls: u64::MAX,
             seen_swarm: u64::MAX,
             pending: VecDeque::new(),
@@ -782,6 +792,7 @@ impl LiveScene {
                 // Built for the old scene's layouts, and the new scene has the newest graph.
                 self.building = None;
                 self.seen_params = g.params_revision;
+                self.queued_params = g.params.to_vec();
                 self.pending.clear();
                 self.costs = PieceCosts::default();
                 self.stale = true;
@@ -909,13 +920,15 @@ impl LiveScene {
                 self.stats.pipeline_builds += 1;
                 self.drawn_compiled = revision;
                 self.seen_params = u64::MAX; // the buffer may be new, and has a new layout: write it
+                self.queued_params.clear(); // and the new graph's density is another: rebuild
                 self.costs.density_ms_per_slice = None; // another graph, another cost
             }
             Err(e) => out.gpu("preview pipelines", e),
         }
     }
 
-    /// Writes new params and queues a rebuild of the whole volume. Params of a graph whose
+    /// Writes new params and queues a rebuild of the whole volume, unless only the material
+    /// reads what changed (then the next picture shows them). Params of a graph whose
     /// pipelines are not in use yet wait for them: their slots are another layout's.
     fn sync_params(&mut self, g: &GraphInputs) {
         let Some(scene) = self.scene.as_mut() else {
@@ -926,6 +939,17 @@ impl LiveScene {
         }
         self.seen_params = g.params_revision;
         scene.write_params(&self.ctx, g.params);
+        if g.compiled.same_density(&self.queued_params, g.params) {
+            // The rock stands (or the rebuild under way brings the same one); the new shading
+            // is the next picture's.
+            if self.pending.is_empty() {
+                self.built_params = self.seen_params;
+            }
+            self.stale = true;
+            return;
+        }
+        self.queued_params.clear();
+        self.queued_params.extend_from_slice(g.params);
         // A new edit supersedes whatever of the previous rebuild is left.
         let full = scene.full_work();
         self.spreading =

@@ -169,6 +169,12 @@ pub struct FrameTimes {
     /// A param changes: from the edit until a picture first shows the edited rock (the new
     /// mesh: the edit is a typed value's, not a drag's).
     pub param_to_first_mesh_ms: f64,
+    /// A param that only the material reads changes (the first of a node of the graph that
+    /// does not feed the density; null where there is none): the longest frame until a
+    /// picture shows it. Nothing is rebuilt, so one frame.
+    pub shading_param_frame_ms: Option<f64>,
+    /// The same: from the edit until a picture shows it.
+    pub shading_param_to_picture_ms: Option<f64>,
     /// A param is dragged (the pointer held, an edit every frame as a slider moves it): the
     /// median frame (on a software adapter each draws the edit on the coarse rock).
     pub drag_frame_ms: f64,
@@ -252,26 +258,42 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     app.preview.playing = false;
     let (paused_ms, paused_orbit_ms) = still_and_orbiting(app);
     app.preview.playing = playing;
+    // A param of a node of the graph itself and its value (the node, the param's name, its
+    // components).
+    let param_of = |app: &EditorApp, id: crate::graph::NodeId, name: &str| {
+        let node = app.state.graph.nodes.get(&id)?;
+        let value = node.param(app.state.registry.get(&node.kind)?, name)?;
+        Some((id, name.to_owned(), value.components().to_vec()))
+    };
     // The first param of the first emitted node of the graph itself, nudged back and forth.
     let param = app.state.compiled.as_ref().and_then(|c| {
         let slot = c.layout.slots.iter().find(|s| s.path.is_empty())?;
-        let node = app.state.graph.nodes.get(&slot.node)?;
-        let value = node.param(app.state.registry.get(&node.kind)?, &slot.param)?;
-        Some((slot.clone(), value.components().to_vec()))
+        param_of(app, slot.node, &slot.param)
+    });
+    // The first param of the first node of the graph whose slots the density does not read (a
+    // slot of a group node's block stands for the group node and its first param).
+    let shading = app.state.compiled.as_ref().and_then(|c| {
+        let read = |slot: u32| c.density_slots.iter().any(|r| r.contains(&slot));
+        let slot = c.layout.slots.iter().find(|s| !read(s.slot))?;
+        let id = slot.path.first().copied().unwrap_or(slot.node);
+        let node = app.state.graph.nodes.get(&id)?;
+        let first = app.state.registry.get(&node.kind)?.params.first()?;
+        param_of(app, id, &first.name)
     });
     // `base` with `nudge` added to its first component; false when the edit was refused (which
     // would measure frames without a rebuild: said, and the measurement stops).
-    let edit =
-        |app: &mut EditorApp, (slot, base): &(crate::compile::ParamSlot, Vec<f32>), nudge: f32| {
-            let mut v = base.clone();
-            v[0] += nudge;
-            let value = crate::nodes::ParamValue::from_components(&v);
-            let refused = app.state.set_param(slot.node, &slot.param, value).err();
-            if let Some(e) = &refused {
-                log::warn!("bench: the param edit was refused: {e}");
-            }
-            refused.is_none()
-        };
+    let edit = |app: &mut EditorApp,
+                (node, name, base): &(crate::graph::NodeId, String, Vec<f32>),
+                nudge: f32| {
+        let mut v = base.clone();
+        v[0] += nudge;
+        let value = crate::nodes::ParamValue::from_components(&v);
+        let refused = app.state.set_param(*node, name, value).err();
+        if let Some(e) = &refused {
+            log::warn!("bench: the param edit was refused: {e}");
+        }
+        refused.is_none()
+    };
     let mut param_runs = Vec::new();
     let mut drag_frames = Vec::new();
     if let Some(param) = param {
@@ -300,6 +322,16 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         }
         frame_with(app, vec![button(false)]);
         settle(app, 0.0);
+    }
+    let mut shading_runs = Vec::new();
+    if let Some(param) = shading {
+        for i in 0..n {
+            if !edit(app, &param, if i % 2 == 0 { 1e-3 } else { 0.0 }) {
+                break;
+            }
+            log::debug!("editor frames: shading param edit {i}");
+            shading_runs.push(settle(app, 0.0));
+        }
     }
     let feeding = app
         .state
@@ -337,6 +369,8 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         param_frame_ms: pick(&param_runs, 0),
         param_to_mesh_ms: pick(&param_runs, 1),
         param_to_first_mesh_ms: pick(&param_runs, 2),
+        shading_param_frame_ms: (!shading_runs.is_empty()).then(|| pick(&shading_runs, 0)),
+        shading_param_to_picture_ms: (!shading_runs.is_empty()).then(|| pick(&shading_runs, 1)),
         drag_frame_ms: median(drag_frames),
         topology_frame_ms: pick(&topo_runs, 0),
         topology_to_mesh_ms: pick(&topo_runs, 1),

@@ -588,15 +588,17 @@ fn a_software_preview_shows_a_dragged_param_on_the_coarse_rock_at_once_then_on_t
     );
 
     // A recompile (another param layout): the coarse rock takes the new pipelines, and a drag
-    // of the new graph's params (here: the same values again) shows on it.
-    let boxed = edits.revision(&boxed(small_graph()), 2, 3);
+    // of the new graph's params (the box rounded) shows on it.
+    let mut rounded = boxed(small_graph());
+    let boxed = edits.revision(&rounded, 2, 3);
     let errors = edits.until_idle(&mut live, &boxed, |_| {});
     assert!(errors.is_empty(), "{errors:?}");
     assert_eq!(live.pipelines_revision(), Some(2));
+    set(&mut rounded, BOX, "rounding", 0.2);
     let boxed = Revision {
         params_revision: 4,
         dragging: true,
-        ..boxed
+        ..edits.revision(&rounded, 2, 3)
     };
     edits.frame(&mut live, &boxed);
     assert!(live.shows_coarse());
@@ -923,4 +925,96 @@ fn a_failing_pipeline_build_keeps_the_last_good_pipelines_and_their_params() {
         density(&live) == edits.fresh_density(&ctx, &fixed),
         "the box, whole"
     );
+}
+
+/// The small graph with a Colour node of `rgb` as its material's albedo and the sphere's
+/// radius `radius`.
+fn coloured(rgb: [f32; 3], radius: f32) -> Graph {
+    let mut g = small_graph();
+    let colour = g.add("color");
+    let material = g.add("material_output");
+    g.connect(
+        PortRef::new(colour, "color_out"),
+        PortRef::new(material, "albedo"),
+    );
+    g.apply(Command::SetParam {
+        node: colour,
+        name: "color".into(),
+        value: Some(ParamValue::Vector(rgb.to_vec())),
+    })
+    .unwrap();
+    set(&mut g, SPHERE, "radius", radius);
+    g
+}
+
+/// An edit of a param that only the material reads (the albedo's colour) rebuilds nothing:
+/// the frame of the edit draws the rock it had in the new colour. An edit of the density's
+/// params rebuilds as before, and a colour edit while that rebuild is under way (a software
+/// adapter's, over frames) lets it go on to the rock a fresh scene computes, drawn in the
+/// newest colour.
+#[test]
+fn an_edit_only_the_material_reads_draws_the_rock_anew_and_rebuilds_nothing() {
+    let edits = Edits::new();
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let grey = [0.5, 0.5, 0.5];
+    let red = [0.9, 0.1, 0.1];
+    let picture = |live: &LiveScene| live.read_picture().unwrap().unwrap();
+    let mut live = LiveScene::new(ctx.clone());
+    let first = edits.revision(&coloured(grey, 0.6), 1, 1);
+    let out = edits.frame(&mut live, &first);
+    assert!(out.new_scene && out.errors.is_empty(), "{:?}", out.errors);
+    let (rebuilds, renders) = (live.stats.rebuilds, live.stats.renders);
+    let (grey_density, grey_picture) = (density(&live), picture(&live));
+
+    let reddened = Revision {
+        params_revision: 2,
+        ..edits.revision(&coloured(red, 0.6), 1, 1)
+    };
+    let out = edits.frame(&mut live, &reddened);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.stats.rebuilds, rebuilds, "the colour rebuilt the rock");
+    assert_eq!(live.stats.renders, renders + 1);
+    assert_eq!(live.drawn_params(), 2);
+    assert!(!live.busy());
+    assert!(density(&live) == grey_density);
+    let red_picture = picture(&live);
+    let redder = red_picture
+        .pixels()
+        .zip(grey_picture.pixels())
+        .filter(|(r, g)| r[0] > g[0] && r[1] < g[1])
+        .count();
+    assert!(redder > 20, "{redder} pixels turned red");
+
+    // The radius is the density's: rebuilt.
+    let grown = Revision {
+        params_revision: 3,
+        ..edits.revision(&coloured(red, 0.7), 1, 1)
+    };
+    let out = edits.frame(&mut live, &grown);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.stats.rebuilds, rebuilds + 1);
+    assert!(density(&live) != grey_density);
+
+    // Over frames: the colour edit comes while the radius's rebuild is under way.
+    live.progressive = true;
+    let shrunk = Revision {
+        params_revision: 4,
+        ..edits.revision(&coloured(red, 0.5), 1, 1)
+    };
+    let out = edits.frame(&mut live, &shrunk);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert!(live.busy(), "the rebuild goes over frames");
+    let greyed = Revision {
+        params_revision: 5,
+        ..edits.revision(&coloured(grey, 0.5), 1, 1)
+    };
+    let errors = edits.until_idle(&mut live, &greyed, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(
+        live.stats.rebuilds,
+        rebuilds + 2,
+        "one rebuild more: the radius's"
+    );
+    assert_eq!(live.drawn_params(), 5);
+    assert!(density(&live) == edits.fresh_density(&ctx, &greyed));
 }
