@@ -294,16 +294,23 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         }
         refused.is_none()
     };
+    // `n` typed edits of `param`, nudged back and forth, each until the preview is idle.
+    let typed_edits =
+        |app: &mut EditorApp, param: &(crate::graph::NodeId, String, Vec<f32>), what| {
+            let mut runs = Vec::new();
+            for i in 0..n {
+                if !edit(app, param, if i % 2 == 0 { 1e-3 } else { 0.0 }) {
+                    break;
+                }
+                log::debug!("editor frames: {what} {i}");
+                runs.push(settle(app, 0.0));
+            }
+            runs
+        };
     let mut param_runs = Vec::new();
     let mut drag_frames = Vec::new();
     if let Some(param) = param {
-        for i in 0..n {
-            if !edit(app, &param, if i % 2 == 0 { 1e-3 } else { 0.0 }) {
-                break;
-            }
-            log::debug!("editor frames: param edit {i}");
-            param_runs.push(settle(app, 0.0));
-        }
+        param_runs = typed_edits(app, &param, "param edit");
         // The param dragged: the pointer held (over the status bar's empty end) and an edit
         // every frame, as a slider moves it; then released, until the full rock is in.
         let button = |pressed| egui::Event::PointerButton {
@@ -323,16 +330,9 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         frame_with(app, vec![button(false)]);
         settle(app, 0.0);
     }
-    let mut shading_runs = Vec::new();
-    if let Some(param) = shading {
-        for i in 0..n {
-            if !edit(app, &param, if i % 2 == 0 { 1e-3 } else { 0.0 }) {
-                break;
-            }
-            log::debug!("editor frames: shading param edit {i}");
-            shading_runs.push(settle(app, 0.0));
-        }
-    }
+    let shading_runs = shading.map_or_else(Vec::new, |param| {
+        typed_edits(app, &param, "shading param edit")
+    });
     let feeding = app
         .state
         .graph

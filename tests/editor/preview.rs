@@ -369,11 +369,38 @@ fn frame_measurements_cover_the_paused_preview_and_leave_it_playing() {
         t.topology_to_mesh_ms,
     ];
     assert!(all.iter().all(|ms| ms.is_finite() && *ms > 0.0), "{t:?}");
+    assert_eq!(
+        t.shading_param_frame_ms, None,
+        "no material: no shading param"
+    );
     assert!(app.preview.playing, "the preview plays again afterwards");
     // Every orbit, paused or not, drew a new picture.
     assert!(
         app.preview.stats.renders >= renders + 4,
         "{:?}",
         app.preview.stats
+    );
+}
+
+/// With a material, the bench also times an edit of its param (which rebuilds nothing, see
+/// the live scene's tests).
+#[test]
+fn frame_measurements_time_an_edit_of_the_materials_params() {
+    let render_state = cascades::editor::headless_render_state().expect("a headless adapter");
+    let mut g = small_graph();
+    let colour = g.add("color");
+    let material = g.add("material_output");
+    g.connect(
+        PortRef::new(colour, "color_out"),
+        PortRef::new(material, "albedo"),
+    );
+    let mut app = EditorApp::new(state_with("frame-times-material", g), Some(render_state));
+    let t = cascades::editor::measure_frames(&mut app, [900.0, 600.0], 2);
+    let shading = [t.shading_param_frame_ms, t.shading_param_to_picture_ms];
+    assert!(
+        shading
+            .iter()
+            .all(|ms| ms.is_some_and(|ms| ms.is_finite() && ms > 0.0)),
+        "{t:?}"
     );
 }
