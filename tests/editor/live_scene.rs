@@ -930,13 +930,7 @@ fn a_failing_pipeline_build_keeps_the_last_good_pipelines_and_their_params() {
 /// The small graph with a Colour node of `rgb` as its material's albedo and the sphere's
 /// radius `radius`.
 fn coloured(rgb: [f32; 3], radius: f32) -> Graph {
-    let mut g = small_graph();
-    let colour = g.add("color");
-    let material = g.add("material_output");
-    g.connect(
-        PortRef::new(colour, "color_out"),
-        PortRef::new(material, "albedo"),
-    );
+    let (mut g, colour) = small_graph_coloured();
     g.apply(Command::SetParam {
         node: colour,
         name: "color".into(),

@@ -43,6 +43,18 @@ fn small_graph() -> Graph {
     g
 }
 
+/// The small graph with a material: a Colour node (returned) as its albedo.
+fn small_graph_coloured() -> (Graph, NodeId) {
+    let mut g = small_graph();
+    let colour = g.add("color");
+    let material = g.add("material_output");
+    g.connect(
+        PortRef::new(colour, "color_out"),
+        PortRef::new(material, "albedo"),
+    );
+    (g, colour)
+}
+
 const SPHERE: NodeId = NodeId(0);
 
 const BOX: NodeId = NodeId(1);

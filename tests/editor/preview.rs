@@ -387,13 +387,7 @@ fn frame_measurements_cover_the_paused_preview_and_leave_it_playing() {
 #[test]
 fn frame_measurements_time_an_edit_of_the_materials_params() {
     let render_state = cascades::editor::headless_render_state().expect("a headless adapter");
-    let mut g = small_graph();
-    let colour = g.add("color");
-    let material = g.add("material_output");
-    g.connect(
-        PortRef::new(colour, "color_out"),
-        PortRef::new(material, "albedo"),
-    );
+    let (g, _) = small_graph_coloured();
     let mut app = EditorApp::new(state_with("frame-times-material", g), Some(render_state));
     let t = cascades::editor::measure_frames(&mut app, [900.0, 600.0], 2);
     let shading = [t.shading_param_frame_ms, t.shading_param_to_picture_ms];
