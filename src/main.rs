@@ -546,6 +546,18 @@ fn quiet_device_select() {
     }
 }
 
+/// Turns Mesa's shader cache off for this process (unless the user set it either way), so a
+/// measurement compiles every shader as a new graph's would: on lavapipe the bench's recompiles
+/// switch between two graphs, whose shaders would otherwise come from the cache after the
+/// first time, hiding what compiling them costs (the rock's fragment shader, 230-270 ms there).
+/// Other drivers ignore it.
+fn compile_shaders_afresh() {
+    if std::env::var_os("MESA_SHADER_CACHE_DISABLE").is_none() {
+        // No other thread has started: only the command line was parsed.
+        std::env::set_var("MESA_SHADER_CACHE_DISABLE", "true");
+    }
+}
+
 /// Keeps freed heap memory in the process rather than handing it back to the kernel at once.
 /// The software adapter (llvmpipe) allocates its vertex outputs afresh for every draw (15 MB for
 /// the preview's rock) and frees them after; glibc returned a thread's freed heap top above
@@ -609,7 +621,10 @@ fn main() -> ExitCode {
             volume,
             slabs,
         } => bake(&graph, &out, &volume, &slabs, BakeKind::Volume),
-        Command::Bench(args) => run_bench(&args),
+        Command::Bench(args) => {
+            compile_shaders_afresh();
+            run_bench(&args)
+        }
         Command::Fmt { check, files } => cascades::graph::fmt::main(&files, check)
             .map(ExitCode::from)
             .map_err(anyhow::Error::from),

@@ -256,8 +256,11 @@ fn occlusion_is_within_the_seeds_at_every_texel_class() {
 /// A topology edit's pipelines, built away from the frame with the density stage run once
 /// (as the editor's software preview asks), are built and warmed without a validation error,
 /// the noise table bound either way; on GL (staging buffers) the warm-up is not run.
+/// New pipelines built for a software adapter's scene run their density stage and draw their
+/// rock renderer once (as the scene draws: here with back faces culled) before they are handed
+/// over; where volumes go through staging buffers (GL) they do not.
 #[test]
-fn new_pipelines_warm_up_their_density_stage() {
+fn new_pipelines_warm_up_their_density_stage_and_rock_renderer() {
     let mut g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
     g.settings.dims = [24, 40, 24];
     let reg = registry();
@@ -271,7 +274,8 @@ fn new_pipelines_warm_up_their_density_stage() {
             }),
             ..SceneConfig::new(g.settings.dims)
         };
-        let s = scene_at(&g, cfg);
+        let mut s = scene_at(&g, cfg);
+        s.cull_back_faces = noise_table;
         let built = s
             .prepare_graph(ctx(), &compiled, &lib)
             .warmed()

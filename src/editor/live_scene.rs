@@ -867,8 +867,8 @@ impl LiveScene {
             return;
         };
         let job = scene.prepare_graph(&self.ctx, g.compiled, g.shaders);
-        // On a software adapter the shader is compiled at its first dispatch, which would be
-        // a frame's.
+        // On a software adapter a shader is compiled at its first dispatch or draw, which
+        // would be a frame's (the rock's fragment shader took 230-270 ms there).
         let job = if self.progressive { job.warmed() } else { job };
         let (send, done) = mpsc::channel();
         let spawned = if self.ctx.one_thread() {

@@ -12,8 +12,8 @@ use super::{build, Quality, Scene};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind;
 use crate::gpu::stages::{
-    stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
-    NOISE_TABLE_BYTES,
+    stage_texture, GraphPipelines, Layouts, VolumeConfig, COLOR_FORMAT, CONFIG_STRIDE,
+    DENSITY_FORMAT, DEPTH_FORMAT, NOISE_TABLE_BYTES,
 };
 use crate::gpu::volume_staging;
 use crate::gpu::{GpuContext, GpuError};
@@ -33,6 +33,9 @@ pub struct GraphJob {
     params: ParamsBinding,
     /// The scene's volume dims, for [`GraphJob::warmed`].
     dims: [u32; 3],
+    /// The scene's bind groups the rock renderer draws with besides the params (the frame,
+    /// the wetness, the rock textures), for [`GraphJob::warmed`].
+    rock_groups: [wgpu::BindGroup; 3],
     warm: bool,
 }
 
@@ -45,9 +48,9 @@ pub struct BuiltGraph {
     params_layout: wgpu::BindGroupLayout,
     /// Wall milliseconds the build took.
     pub build_ms: f64,
-    /// Whether the density stage ran once as [`GraphJob::warmed`] asks (not on devices whose
-    /// volume stages write through staging buffers, nor where that dispatch failed: then the
-    /// first frame compiles what it would have).
+    /// Whether the density stage ran and the rock renderer drew once as [`GraphJob::warmed`]
+    /// asks (not on devices whose volume stages write through staging buffers, nor where that
+    /// work failed: then the first frames compile what it would have).
     pub warmed: bool,
 }
 
@@ -60,9 +63,12 @@ const _: () = {
 
 impl GraphJob {
     /// The same job, which also runs the new density stage once, on scratch resources and with
-    /// no slices to compute, before it hands the pipelines over: a driver that compiles a
-    /// shader for the machine only at its first dispatch (llvmpipe) does that here, not in the
-    /// first frame that uses them.
+    /// no slices to compute, and draws a triangle of no area with the new rock renderer into a
+    /// scratch target of the picture's formats, with the scene's textures, before it hands the
+    /// pipelines over: a driver that compiles a shader for the machine only at its first
+    /// dispatch or draw, for the textures and targets it is bound to (llvmpipe), does that
+    /// here, not in the first frames that use them (on lavapipe the rock's fragment shader
+    /// took 10-25 ms of the first picture after a recompile).
     pub fn warmed(self) -> Self {
         GraphJob { warm: true, ..self }
     }
@@ -88,10 +94,17 @@ impl GraphJob {
         // write textures.
         let mut warmed = false;
         if self.warm && !volume_staging::needed(&self.ctx) {
-            match self
-                .ctx
-                .scoped("density warm-up", || self.run_density_once(&graph))
-            {
+            let warm_up = || {
+                let t = Instant::now();
+                self.run_density_once(&graph);
+                let density_ms = t.elapsed().as_secs_f64() * 1e3;
+                self.draw_rock_once(&graph);
+                log::debug!(
+                    "new pipelines warmed up: density {density_ms:.1} ms, rock {:.1} ms",
+                    t.elapsed().as_secs_f64() * 1e3 - density_ms
+                );
+            };
+            match self.ctx.scoped("warm-up of the new pipelines", warm_up) {
                 Ok(()) => warmed = true,
                 // The pipelines are fine; the first frame compiles what this did not.
                 Err(e) => log::warn!("{e}"),
@@ -170,6 +183,81 @@ impl GraphJob {
     }
 }
 
+impl GraphJob {
+    /// One draw of the rock renderer the scene uses (its quality, its culling), three zeroed
+    /// vertices, into an 8 x 8 target of the picture's colour and depth formats, with the
+    /// scene's frame, wetness and rock-texture bind groups and scratch params; waited for.
+    fn draw_rock_once(&self, graph: &GraphPipelines) {
+        let ctx = &self.ctx;
+        let target = |format, label| {
+            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width: 8,
+                    height: 8,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            });
+            texture.create_view(&Default::default())
+        };
+        let color = target(COLOR_FORMAT, "rock warm-up colour");
+        let depth = target(DEPTH_FORMAT, "rock warm-up depth");
+        let vertices = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("rock warm-up vertices"),
+            size: 3 * std::mem::size_of::<crate::volume::mc::PackedVertex>() as u64,
+            usage: wgpu::BufferUsages::VERTEX,
+            mapped_at_creation: false,
+        });
+        let slots = self.compiled.layout.slot_count;
+        let params = build::ParamsBuffer::new(ctx, &self.layouts, slots, graph.params);
+        let [frame, wet, textures] = &self.rock_groups;
+        let mut enc = ctx.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("rock warm-up"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &color,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                        store: wgpu::StoreOp::Discard,
+                    },
+                })],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &depth,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Discard,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(graph.rock(ctx, &self.layouts, self.quality, self.cull_back_faces));
+            pass.set_bind_group(0, frame, &[]);
+            pass.set_bind_group(1, &params.rock_bg, &[]);
+            pass.set_bind_group(2, wet, &[]);
+            pass.set_bind_group(3, textures, &[]);
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.draw(0..3, 0..1);
+        }
+        let index = ctx.queue.submit([enc.finish()]);
+        let _ = ctx.device.poll(wgpu::PollType::Wait {
+            submission_index: Some(index),
+            timeout: None,
+        });
+    }
+}
+
 impl Scene {
     /// What building the pipelines of `compiled` for this scene needs (cheap: clones of
     /// handles, the graph and the library); see the module doc.
@@ -189,6 +277,11 @@ impl Scene {
             noise_table: self.graph.noise_table,
             params: self.params_binding(ctx, compiled),
             dims: self.cfg.dims,
+            rock_groups: [
+                self.frame_bg.clone(),
+                self.wet_bg.clone(),
+                self.rock_textures.bind_group.clone(),
+            ],
             warm: false,
         }
     }
