@@ -67,8 +67,9 @@ impl GraphJob {
     /// scratch target of the picture's formats, with the scene's textures, before it hands the
     /// pipelines over: a driver that compiles a shader for the machine only at its first
     /// dispatch or draw, for the textures and targets it is bound to (llvmpipe), does that
-    /// here, not in the first frames that use them (on lavapipe the rock's fragment shader
-    /// took 10-25 ms of the first picture after a recompile).
+    /// here, not in the first frames that use them (on lavapipe the rock's fragment shader,
+    /// when not in Mesa's shader cache, took 230-270 ms of the first picture after a
+    /// recompile).
     pub fn warmed(self) -> Self {
         GraphJob { warm: true, ..self }
     }
@@ -181,9 +182,7 @@ impl GraphJob {
             timeout: None,
         });
     }
-}
 
-impl GraphJob {
     /// One draw of the rock renderer the scene uses (its quality, its culling), three zeroed
     /// vertices, into an 8 x 8 target of the picture's colour and depth formats, with the
     /// scene's frame, wetness and rock-texture bind groups and scratch params; waited for.
