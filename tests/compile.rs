@@ -188,6 +188,81 @@ fn the_density_reads_the_globals_and_its_own_nodes_params_only() {
     assert!(!c.same_density(&before, &before[1..]), "another layout");
 }
 
+/// The probes read the globals and the params of the probed nodes and what feeds them, and a
+/// probe of the material side the density's too (its thumbnail is shaded by the surface
+/// normal): a probe of the density's nodes alone reads none of the material's.
+#[test]
+fn the_probes_read_their_nodes_params_and_the_density_for_the_material_side() {
+    let reg = registry();
+    let lib = shaders();
+    let g = graph::load(&root().join("graphs/cascades.ron")).unwrap();
+    let of_kind = |kind: &str| g.nodes.values().find(|n| n.kind == kind).unwrap().id;
+    let (helix, rock) = (of_kind("helix"), of_kind("wet_moss_rock"));
+    let probing = |probes: Vec<NodeId>| {
+        let opts = compile::CompileOptions {
+            probes,
+            ..Default::default()
+        };
+        compile::compile_with(&g, &reg, &lib, &opts).unwrap()
+    };
+    let none = probing(Vec::new());
+    assert!(none.probe_slots.is_empty());
+    let c = probing(vec![helix]);
+    let read = |slot: u32| c.probe_slots.iter().any(|r| r.contains(&slot));
+    let helix_freq = c.layout.slot_of(helix, "freq").unwrap();
+    let inside = |group| {
+        c.layout
+            .slots
+            .iter()
+            .filter(move |s| s.path.first() == Some(&group))
+    };
+    assert!(read(0) && read(helix_freq));
+    assert!(inside(rock).all(|s| !read(s.slot)), "the material's");
+    let mut others = c
+        .layout
+        .slots
+        .iter()
+        .filter(|s| s.node != helix && s.path.is_empty());
+    assert!(
+        others.clone().count() > 0 && others.all(|s| !read(s.slot)),
+        "other nodes'"
+    );
+
+    let c = probing(vec![rock]);
+    let read = |slot: u32| c.probe_slots.iter().any(|r| r.contains(&slot));
+    assert!(inside(rock).all(|s| read(s.slot)));
+    assert!(
+        read(c.layout.slot_of(helix, "freq").unwrap()),
+        "the normal's density"
+    );
+    assert_eq!(
+        c.probe_slots,
+        merge(
+            &c.density_slots,
+            &inside(rock).map(|s| s.slot).collect::<Vec<_>>()
+        )
+    );
+}
+
+/// `ranges` with `slots` added, as the compiler merges them.
+fn merge(ranges: &[std::ops::Range<u32>], slots: &[u32]) -> Vec<std::ops::Range<u32>> {
+    let mut all: Vec<u32> = ranges
+        .iter()
+        .flat_map(|r| r.clone())
+        .chain(slots.iter().copied())
+        .collect();
+    all.sort_unstable();
+    all.dedup();
+    let mut out: Vec<std::ops::Range<u32>> = Vec::new();
+    for s in all {
+        match out.last_mut() {
+            Some(r) if r.end == s => r.end += 1,
+            _ => out.push(s..s + 1),
+        }
+    }
+    out
+}
+
 #[test]
 fn only_nodes_feeding_an_output_are_emitted() {
     let reg = registry();

@@ -231,6 +231,10 @@ pub struct CompiledGraph {
     /// every node feeding the density (a group node's whole block). An edit of any other
     /// param changes only the material (see [`CompiledGraph::same_density`]).
     pub density_slots: Vec<Range<u32>>,
+    /// The same for `graph_probe` (empty without probes): the globals and the params of the
+    /// probed nodes and every node feeding them, and the density's where it shades the
+    /// material side by the surface normal (see [`CompiledGraph::same_probes`]).
+    pub probe_slots: Vec<Range<u32>>,
 }
 
 impl CompiledGraph {
@@ -238,12 +242,13 @@ impl CompiledGraph {
     /// same length and the same bits in every slot of [`Self::density_slots`]. Then the volume
     /// and mesh of one are those of the other, and only the rock's shading can differ.
     pub fn same_density(&self, a: &[[f32; 4]], b: &[[f32; 4]]) -> bool {
-        let bits = |v: &[f32; 4]| v.map(f32::to_bits);
-        a.len() == b.len()
-            && self.density_slots.iter().all(|r| {
-                let r = (r.start as usize).min(a.len())..(r.end as usize).min(a.len());
-                a[r.clone()].iter().map(bits).eq(b[r].iter().map(bits))
-            })
+        same_in(&self.density_slots, a, b)
+    }
+
+    /// The same as [`Self::same_density`] for the probes ([`Self::probe_slots`]): then
+    /// `graph_probe` gives the same values with either buffer.
+    pub fn same_probes(&self, a: &[[f32; 4]], b: &[[f32; 4]]) -> bool {
+        same_in(&self.probe_slots, a, b)
     }
 
     /// The text that `//#import graph` expands to: the helper imports then the code.
@@ -688,10 +693,11 @@ pub fn compile_with(
         .iter()
         .filter_map(|&id| probe::probe_kind(def_of(id)).map(|kind| Probe { node: id, kind }))
         .collect();
+    // A probe of the material side is shaded by the density's surface normal.
+    let material_side = probe_nodes
+        .iter()
+        .any(|id| material_nodes.contains(id) && !density_nodes.contains(id));
     if !probes.is_empty() {
-        let material_side = probe_nodes
-            .iter()
-            .any(|id| material_nodes.contains(id) && !density_nodes.contains(id));
         let inputs = probe::ProbeInputs {
             probes: &probes,
             order: &order,
@@ -722,22 +728,32 @@ pub fn compile_with(
         }
     }
 
-    // What `density` reads: the globals (the seed) and each of its nodes' params.
-    let mut density_slots: Vec<Range<u32>> = Vec::new();
-    density_slots.push(GLOBALS_SLOT..GLOBALS_SLOT + 1);
-    for &id in &density_nodes {
-        match (bases.get(&id), subs.layouts.get(&def_of(id).id)) {
-            (Some(&base), Some(sub)) => density_slots.push(base..base + sub.size),
-            _ => density_slots.extend(
-                layout
-                    .slots
-                    .iter()
-                    .filter(|s| s.path.is_empty() && s.node == id)
-                    .map(|s| s.slot..s.slot + 1),
-            ),
+    // What code evaluating `nodes` reads: the globals (the seed) and each node's params (a
+    // group node's whole block).
+    let slots_read = |nodes: &mut dyn Iterator<Item = NodeId>| {
+        let mut read: Vec<Range<u32>> = Vec::new();
+        read.push(GLOBALS_SLOT..GLOBALS_SLOT + 1);
+        for id in nodes {
+            match (bases.get(&id), subs.layouts.get(&def_of(id).id)) {
+                (Some(&base), Some(sub)) => read.push(base..base + sub.size),
+                _ => read.extend(
+                    layout
+                        .slots
+                        .iter()
+                        .filter(|s| s.path.is_empty() && s.node == id)
+                        .map(|s| s.slot..s.slot + 1),
+                ),
+            }
         }
-    }
-    let density_slots = merge_ranges(density_slots);
+        merge_ranges(read)
+    };
+    let density_slots = slots_read(&mut density_nodes.iter().copied());
+    let probe_slots = if probes.is_empty() {
+        Vec::new()
+    } else {
+        let normal = density_nodes.iter().filter(|_| material_side);
+        slots_read(&mut probe_nodes.iter().chain(normal).copied())
+    };
 
     let mut header = String::new();
     for i in &imports {
@@ -761,6 +777,7 @@ pub fn compile_with(
         has_material: material_out.is_some(),
         probes,
         density_slots,
+        probe_slots,
     };
     if let Err((offset, message)) = naga_check(&compiled.library) {
         let node = offset
@@ -803,6 +820,16 @@ pub fn compile_with(
         });
     }
     Ok(compiled)
+}
+
+/// Whether `a` and `b` have the same length and the same bits in every slot of `slots`.
+fn same_in(slots: &[Range<u32>], a: &[[f32; 4]], b: &[[f32; 4]]) -> bool {
+    let bits = |v: &[f32; 4]| v.map(f32::to_bits);
+    a.len() == b.len()
+        && slots.iter().all(|r| {
+            let r = (r.start as usize).min(a.len())..(r.end as usize).min(a.len());
+            a[r.clone()].iter().map(bits).eq(b[r].iter().map(bits))
+        })
 }
 
 /// `ranges` sorted, overlapping and touching ones merged, empty ones dropped.

@@ -98,6 +98,9 @@ pub struct Thumbnails {
     /// Whether making the own device failed (told once).
     own_failed: bool,
     seen_params: Option<u64>,
+    /// The params the probe's grid last ran with (empty before a new stage's first run): an
+    /// edit that leaves every slot the probes read as it was runs nothing again.
+    probed_params: Vec<[f32; 4]>,
     /// Rows of the grid run since the params last changed.
     rows_done: u32,
     /// All rows ran: the values are to be read back.
@@ -243,17 +246,24 @@ impl Thumbnails {
         let Some(probe) = self.probe.as_mut() else {
             return;
         };
-        let edited = self.seen_params != Some(st.params_revision);
+        let mut edited = self.seen_params != Some(st.params_revision);
         if edited {
             self.seen_params = Some(st.params_revision);
             let (doc, reg) = st.compile_input();
             let params = probe.compiled().layout.fill(&doc, reg, 0.0);
-            if let Err(e) = probe.write_params(&params) {
-                st.report(thumbnail_error(e.to_string()));
-                self.probe = None;
-                return;
+            // A param no probe reads (the material's, with only density nodes shown): the
+            // values and pictures stand.
+            if probe.compiled().same_probes(&self.probed_params, &params) {
+                edited = false;
+            } else {
+                if let Err(e) = probe.write_params(&params) {
+                    st.report(thumbnail_error(e.to_string()));
+                    self.probe = None;
+                    return;
+                }
+                self.probed_params = params;
+                self.rows_done = 0;
             }
-            self.rows_done = 0;
         }
         // On a software adapter the frame of a param edit is the preview's (its first pieces
         // of the rebuild, or its coarse rock): the grid starts in the next one.
@@ -352,6 +362,7 @@ impl Thumbnails {
                         self.probe = Some(probe);
                         self.built = Some(key.clone());
                         self.seen_params = None;
+                        self.probed_params.clear();
                         self.ms_per_row = None;
                     }
                     Err(e) => {

@@ -179,3 +179,48 @@ fn on_a_software_adapter_thumbnails_and_preview_take_turns_after_a_topology_edit
         assert!(h.state().preview.stats.renders > renders);
     }
 }
+
+/// A param edit that no shown thumbnail reads (the albedo's colour, with only the sphere's
+/// thumbnail shown) runs nothing again; one of the sphere's does, and with the colour's own
+/// thumbnail shown the colour's edit does too.
+#[test]
+fn an_edit_no_shown_thumbnail_reads_runs_nothing_again() {
+    let (g, colour) = small_graph_coloured();
+    let mut h = gpu_harness(
+        state_with("thumbnails-unread", g),
+        egui::vec2(1000.0, 600.0),
+    );
+    settle_all(&mut h);
+    let pictures = |h: &Harness<'_, EditorApp>| h.state().view.thumbnails.stats.pictures;
+    let edit = |h: &mut Harness<'_, EditorApp>, node, name: &str, value| {
+        h.state_mut().state.set_param(node, name, value).unwrap();
+        h.step();
+        settle_all(h);
+    };
+    press_t(&mut h, SPHERE);
+    settle_all(&mut h);
+    let shown = pictures(&h);
+    assert!(shown >= 1);
+    edit(
+        &mut h,
+        colour,
+        "color",
+        ParamValue::Vector(vec![0.9, 0.1, 0.1]),
+    );
+    assert_eq!(pictures(&h), shown, "the colour is no probe's");
+    edit(&mut h, SPHERE, "radius", ParamValue::Scalar(0.3));
+    assert!(pictures(&h) > shown, "the radius is the sphere's");
+
+    let before = pictures(&h);
+    press_t(&mut h, colour);
+    settle_all(&mut h);
+    let both = pictures(&h);
+    assert!(both > before);
+    edit(
+        &mut h,
+        colour,
+        "color",
+        ParamValue::Vector(vec![0.1, 0.9, 0.1]),
+    );
+    assert!(pictures(&h) > both, "the colour is its own thumbnail's");
+}
