@@ -12,11 +12,11 @@ use super::{build, Quality, Scene};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind;
 use crate::gpu::stages::{
-    stage_texture, GraphPipelines, Layouts, VolumeConfig, COLOR_FORMAT, CONFIG_STRIDE,
-    DENSITY_FORMAT, DEPTH_FORMAT, NOISE_TABLE_BYTES,
+    stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
+    NOISE_TABLE_BYTES,
 };
 use crate::gpu::volume_staging;
-use crate::gpu::{GpuContext, GpuError};
+use crate::gpu::{Drawing, GpuContext, GpuError, RenderTarget};
 use std::time::Instant;
 
 /// What building a graph's pipelines needs, owned, so the build can run on any thread.
@@ -99,16 +99,17 @@ impl GraphJob {
                 let t = Instant::now();
                 self.run_density_once(&graph);
                 let density_ms = t.elapsed().as_secs_f64() * 1e3;
-                self.draw_rock_once(&graph);
+                self.draw_rock_once(&graph)?;
                 log::debug!(
                     "new pipelines warmed up: density {density_ms:.1} ms, rock {:.1} ms",
                     t.elapsed().as_secs_f64() * 1e3 - density_ms
                 );
+                Ok(())
             };
             match self.ctx.scoped("warm-up of the new pipelines", warm_up) {
-                Ok(()) => warmed = true,
+                Ok(Ok(())) => warmed = true,
                 // The pipelines are fine; the first frame compiles what this did not.
-                Err(e) => log::warn!("{e}"),
+                Ok(Err(e)) | Err(e) => log::warn!("{e}"),
             }
         }
         Ok(BuiltGraph {
@@ -184,29 +185,11 @@ impl GraphJob {
     }
 
     /// One draw of the rock renderer the scene uses (its quality, its culling), three zeroed
-    /// vertices, into an 8 x 8 target of the picture's colour and depth formats, with the
-    /// scene's frame, wetness and rock-texture bind groups and scratch params; waited for.
-    fn draw_rock_once(&self, graph: &GraphPipelines) {
+    /// vertices, into an 8 x 8 picture's target (the pictures' formats), with the scene's
+    /// frame, wetness and rock-texture bind groups and scratch params; waited for.
+    fn draw_rock_once(&self, graph: &GraphPipelines) -> Result<(), GpuError> {
         let ctx = &self.ctx;
-        let target = |format, label| {
-            let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: 8,
-                    height: 8,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            });
-            texture.create_view(&Default::default())
-        };
-        let color = target(COLOR_FORMAT, "rock warm-up colour");
-        let depth = target(DEPTH_FORMAT, "rock warm-up depth");
+        let target = RenderTarget::with_drawing(ctx, [8, 8], Drawing::Direct)?;
         let vertices = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("rock warm-up vertices"),
             size: 3 * std::mem::size_of::<crate::volume::mc::PackedVertex>() as u64,
@@ -221,7 +204,7 @@ impl GraphJob {
             let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: Some("rock warm-up"),
                 color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &color,
+                    view: target.drawn_view(),
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
@@ -230,7 +213,7 @@ impl GraphJob {
                     },
                 })],
                 depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &depth,
+                    view: &target.depth_view,
                     depth_ops: Some(wgpu::Operations {
                         load: wgpu::LoadOp::Clear(1.0),
                         store: wgpu::StoreOp::Discard,
@@ -254,6 +237,7 @@ impl GraphJob {
             submission_index: Some(index),
             timeout: None,
         });
+        Ok(())
     }
 }
 

@@ -427,7 +427,7 @@ impl RenderTarget {
     }
 
     /// The view the scene's pass draws into.
-    fn drawn_view(&self) -> &wgpu::TextureView {
+    pub(super) fn drawn_view(&self) -> &wgpu::TextureView {
         match &self.drawn {
             Drawn::Picture => &self.color_view,
             Drawn::Supersampled(s) => &s.view,
