@@ -444,7 +444,8 @@ struct BenchArgs {
     #[arg(long, value_enum, default_value_t = QualityArg::Medium)]
     quality: QualityArg,
     /// Threads that march one texel's occlusion rays in the stage lines, 1 to 256 (default:
-    /// the adapter's, 16 on a GPU and 1 on a CPU adapter): the same volumes, other times.
+    /// the adapter's: on a GPU 32 where a ray's samples are less than 2 texels apart, else 16;
+    /// 1 on a CPU adapter): the same volumes, other times.
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=256))]
     ray_lanes: Option<u32>,
     /// How occlusion rays take their samples in the stage lines (default: the adapter's and

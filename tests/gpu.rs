@@ -270,7 +270,7 @@ fn new_pipelines_warm_up_their_density_stage_and_rock_renderer() {
         let cfg = SceneConfig {
             tuning: Some(StageTuning {
                 noise_table,
-                ..StageTuning::for_adapter(ctx().is_software(), 1.0)
+                ..StageTuning::for_adapter(ctx().is_software(), ctx().float32_filterable, 1.0)
             }),
             ..SceneConfig::new(g.settings.dims)
         };
@@ -293,7 +293,7 @@ fn the_noise_table_follows_the_seed() {
     let cfg = SceneConfig {
         tuning: Some(StageTuning {
             noise_table: true,
-            ..StageTuning::for_adapter(false, 1.0)
+            ..StageTuning::for_adapter(false, true, 1.0)
         }),
         ..SceneConfig::new(g.settings.dims)
     };
@@ -355,7 +355,11 @@ fn the_mesh_is_the_same_however_many_rows_a_mesher_thread_takes() {
                     mesher_rows,
                     mesher_triangles,
                     mesher_beside_march,
-                    ..StageTuning::for_adapter(ctx().is_software() && !gpu, 1.0)
+                    ..StageTuning::for_adapter(
+                        ctx().is_software() && !gpu,
+                        ctx().float32_filterable,
+                        1.0,
+                    )
                 }),
                 ..SceneConfig::new(g.settings.dims)
             }
@@ -452,7 +456,11 @@ fn a_rebuild_in_pieces_is_the_rebuild_in_one() {
     };
     for gpu in [false, true] {
         let cfg = SceneConfig {
-            tuning: Some(StageTuning::for_adapter(ctx().is_software() && !gpu, 1.0)),
+            tuning: Some(StageTuning::for_adapter(
+                ctx().is_software() && !gpu,
+                ctx().float32_filterable,
+                1.0,
+            )),
             ..SceneConfig::new(g.settings.dims)
         };
         let whole = scene_at(&g, cfg.clone());

@@ -80,7 +80,12 @@ pub struct StageTuning {
     /// at 512^3). Since adjacent threads take the same lane of adjacent texels (one ray
     /// direction a warp), sixteen do: lighting on an H200 0.265 / 0.247-0.248 / 0.243-0.244 /
     /// 0.240 ms for 4 / 8 / 16 / 32 at 96 x 256 x 96, 7.15 / 6.80-6.81 / 6.73-6.74 / 6.81 ms at
-    /// 512^3. A CPU adapter's vectors gain nothing from shorter marches: one lane, the plain
+    /// 512^3. Where a ray's samples are close ([`OcclusionMarch::Batches`]) thirty-two do
+    /// better still: rebuild on an H100 at 64 x 170 x 64 0.179-0.180 against 0.182-0.183 ms,
+    /// 96 x 256 x 96 0.350 against 0.351-0.353, 128^3 0.307-0.308 against 0.311-0.312, 160^3
+    /// 0.594 against 0.605 (H200 at 96 x 256 x 96: 0.345 against 0.346-0.347), but at 192^3
+    /// 0.940-0.942 against 0.934-0.936 ms and at 512^3 lighting 6.81 against 6.73-6.74 ms on an
+    /// H200. A CPU adapter's vectors gain nothing from shorter marches: one lane, the plain
     /// march.
     pub ray_lanes: u32,
     /// Whether the density stage reads the first [`NOISE_TABLE_VOLUMES`] noise volumes from a
@@ -250,10 +255,17 @@ pub const SURFACE_WITH_LATTICE: u32 = 2;
 /// Where samples are close a ray's are few blocks apart and the density is small enough to
 /// stay in the card's cache, so taking them all at once wins over waiting for each in turn;
 /// where they are far apart most fall in clear blocks, which are worth looking up first. On
-/// llvmpipe (the 2-core development machine, Mesa 22.3.6) at 96 x 256 x 96 block exits took
-/// the lighting stage 836 ms, batches 844 ms and the build before them 820 ms (one process
-/// each, taking turns), the batches that skip blocks about twice as long: CPU adapters keep
-/// block exits.
+/// lavapipe (llvmpipe through Vulkan on the 2-core development machine, Mesa 22.3.6) batches
+/// win at every spacing measured, and spare the density stage the rock-block flags: rebuild / `preview_rebuild`
+/// at 49 x 130 x 49 91-119 / 53-65 ms against 105-135 / 60-72 ms with block exits (density
+/// 9-11 against 13-20 ms), at 96 x 256 x 96 424-438 / 264-274 against 460-550 / 298-311 ms,
+/// at 192^3 1103-1121 against 1321-1322 ms, at 256^3 (3.19 texels apart) 2634-2715 against
+/// 3028-4562 ms (one process each, taking turns); in the editor's draft the density piece of
+/// a param edit 10-17 against 19-28 ms. (Before the lighting pass's march list and the
+/// interpolating pass, block exits had taken the lighting stage 836 ms at 96 x 256 x 96 and
+/// batches 844.) The batches that skip blocks take about twice as long there. Through wgpu's
+/// GL backend, where a sample is eight texel loads, block exits stay faster (see
+/// [`StageTuning::for_adapter`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum OcclusionMarch {
     /// One sample at a time; a clear block is crossed in one step (a lookup per block entered).
@@ -315,13 +327,22 @@ pub const NOISE_TABLE_BYTES: u64 = NOISE_TABLE_VOLUMES * 4096 * 4;
 
 impl StageTuning {
     /// The fastest measured on this kind of adapter, for occlusion rays whose samples are
-    /// `sample_spacing` texels apart.
-    pub fn for_adapter(software: bool, sample_spacing: f32) -> Self {
+    /// `sample_spacing` texels apart and are filtered by the texture unit or not
+    /// (`filters_density`: r32float filterable, see `GpuContext::float32_filterable`; else
+    /// each sample is eight texel loads).
+    pub fn for_adapter(software: bool, filters_density: bool, sample_spacing: f32) -> Self {
         if software {
             StageTuning {
                 ray_lanes: 1,
                 noise_table: false,
-                march: OcclusionMarch::BlockExits,
+                // Where a sample is eight loads (llvmpipe through wgpu's GL backend) a ray
+                // does better to skip clear blocks than to take every sample: lighting at
+                // 49 x 130 x 49 289-358 ms with block exits against 365-440 ms with batches.
+                march: if filters_density {
+                    OcclusionMarch::Batches
+                } else {
+                    OcclusionMarch::BlockExits
+                },
                 surface_with_lattice: false,
                 uniform_params: true,
                 mesher_rows: 16,
@@ -333,7 +354,7 @@ impl StageTuning {
         } else {
             let close = sample_spacing < SKIP_BLOCKS_FROM_SPACING;
             StageTuning {
-                ray_lanes: 16,
+                ray_lanes: if close { 32 } else { 16 },
                 noise_table: true,
                 march: if close {
                     OcclusionMarch::Batches

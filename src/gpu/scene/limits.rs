@@ -566,7 +566,7 @@ mod tests {
         let tuned = |mesher_rows| SceneConfig {
             tuning: Some(StageTuning {
                 mesher_rows,
-                ..StageTuning::for_adapter(true, 1.0)
+                ..StageTuning::for_adapter(true, true, 1.0)
             }),
             ..SceneConfig::new([33, 33, 33])
         };

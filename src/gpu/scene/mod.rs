@@ -170,7 +170,11 @@ impl SceneConfig {
     /// adapter's workgroup memory holds).
     pub fn tuning_on(&self, ctx: &GpuContext) -> StageTuning {
         self.tuning.unwrap_or_else(|| {
-            let t = StageTuning::for_adapter(ctx.is_software(), self.occlusion_sample_spacing());
+            let t = StageTuning::for_adapter(
+                ctx.is_software(),
+                ctx.float32_filterable,
+                self.occlusion_sample_spacing(),
+            );
             let limit = ctx.device.limits().max_compute_workgroup_storage_size;
             StageTuning {
                 mesher_rows: mesher_rows_within(t.mesher_rows, limit),
