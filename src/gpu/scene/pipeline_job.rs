@@ -201,29 +201,7 @@ impl GraphJob {
         let [frame, wet, textures] = &self.rock_groups;
         let mut enc = ctx.device.create_command_encoder(&Default::default());
         {
-            let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("rock warm-up"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target.drawn_view(),
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                        store: wgpu::StoreOp::Discard,
-                    },
-                })],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &target.depth_view,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let mut pass = target.begin_pass(&mut enc, "rock warm-up", wgpu::StoreOp::Discard);
             pass.set_pipeline(graph.rock(ctx, &self.layouts, self.quality, self.cull_back_faces));
             pass.set_bind_group(0, frame, &[]);
             pass.set_bind_group(1, &params.rock_bg, &[]);

@@ -150,29 +150,7 @@ impl Scene {
         for layer in layers {
             layer.prepare(ctx, enc, self, camera, size);
         }
-        let mut pass = enc.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("scene"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: target.drawn_view(),
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &target.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = target.begin_pass(enc, "scene", wgpu::StoreOp::Store);
         if let Some([x, y, w, h]) = target.scissor() {
             pass.set_scissor_rect(x, y, w, h);
         }
@@ -427,12 +405,45 @@ impl RenderTarget {
     }
 
     /// The view the scene's pass draws into.
-    pub(super) fn drawn_view(&self) -> &wgpu::TextureView {
+    fn drawn_view(&self) -> &wgpu::TextureView {
         match &self.drawn {
             Drawn::Picture => &self.color_view,
             Drawn::Supersampled(s) => &s.view,
             Drawn::Guarded(g) => &g.view,
         }
+    }
+
+    /// A render pass into the drawn view and the depth, both cleared (to black and the far
+    /// plane), their contents kept or discarded at its end as `store` says.
+    pub(super) fn begin_pass<'e>(
+        &'e self,
+        enc: &'e mut wgpu::CommandEncoder,
+        label: &str,
+        store: wgpu::StoreOp,
+    ) -> wgpu::RenderPass<'e> {
+        enc.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: self.drawn_view(),
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
     }
 
     /// The clip-space scale that puts the camera's view of the picture into its part of the
