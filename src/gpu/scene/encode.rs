@@ -84,14 +84,16 @@ impl Scene {
         runs
     }
 
-    /// Encodes `work` into `enc`, with timestamps around each stage if `timed`.
-    pub fn encode(
+    /// Encodes `work` into `enc`, with timestamps around each stage if `timed`. Returns
+    /// whether the mesher's pass ran: where the mesher and its vertices' occlusion all went in
+    /// the lighting stage's pass, there is none (its time is the lighting stage's).
+    fn encode(
         &self,
         ctx: &GpuContext,
         enc: &mut wgpu::CommandEncoder,
         work: &Work,
         timed: bool,
-    ) {
+    ) -> bool {
         let runs = self.write_configs(ctx, work);
         let [dx, _, dz] = self.cfg.dims;
         let ts = self.timestamps.as_ref().filter(|_| timed);
@@ -246,7 +248,11 @@ impl Scene {
                 s.lighting.copy_to(enc, &self.lighting_tex);
             }
         }
-        {
+        // Each run's chunks' vertices take their occlusion in the mesher's pass, but the first
+        // run's where the fill's dispatch gave it.
+        let done = usize::from(fill_and_mesh.is_some());
+        let mesher_pass = !mesh_beside || (occlusion_later.is_some() && runs.len() > done);
+        if mesher_pass {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some("mesher"),
                 timestamp_writes: ts.map(|t| t.pass(MESHER)),
@@ -255,11 +261,9 @@ impl Scene {
                 self.dispatch_mesher(&mut pass, &runs);
             }
             if let Some(occlusion) = occlusion_later {
-                // Each run's chunks' slots in blocks of 64 vertices (the first run's done with
-                // the fill where it could be).
+                // Each run's chunks' slots in blocks of 64 vertices.
                 pass.set_pipeline(occlusion);
                 pass.set_bind_group(1, &self.mesher_lighting_bg, &[]);
-                let done = usize::from(fill_and_mesh.is_some());
                 for (i, rows) in runs.iter().enumerate().skip(done) {
                     let [x, y] = in_rows(run_chunks(rows) * most.div_ceil(64));
                     pass.set_bind_group(
@@ -272,7 +276,9 @@ impl Scene {
             }
         }
         if let Some(t) = ts {
-            t.resolve(enc, MESHER..MESHER + 1);
+            if mesher_pass {
+                t.resolve(enc, MESHER..MESHER + 1);
+            }
             if work.density.is_some() {
                 t.resolve(enc, DENSITY..DENSITY + 1);
             }
@@ -280,6 +286,7 @@ impl Scene {
                 t.resolve(enc, LIGHTING..LIGHTING + 1);
             }
         }
+        mesher_pass
     }
 
     /// The mesher's dispatches over the cell rows of `runs` (the configs at their ring slots),
@@ -326,25 +333,23 @@ impl Scene {
     /// (where the adapter has timestamp queries).
     pub fn submit(&self, ctx: &GpuContext, work: &Work, timed: bool) -> Option<StageTimes> {
         let mut enc = ctx.device.create_command_encoder(&Default::default());
-        self.encode(ctx, &mut enc, work, timed);
+        let mesher = self.encode(ctx, &mut enc, work, timed);
         ctx.queue.submit([enc.finish()]);
         let t = self.timestamps.as_ref().filter(|_| timed)?;
         let ticks = t.read(ctx, "timestamps")?;
         let ms = |pair: u32, ran: bool| ran.then(|| ticks.pair_ms(pair)).flatten().unwrap_or(0.0);
-        let density = work.density.is_some();
-        let lighting = !work.lighting.is_empty();
-        let first = if density {
-            DENSITY
-        } else if lighting {
-            LIGHTING
-        } else {
-            MESHER
-        };
+        let ran = [work.density.is_some(), !work.lighting.is_empty(), mesher];
+        let first = (DENSITY..=MESHER)
+            .find(|&p| ran[p as usize])
+            .unwrap_or(MESHER);
+        let last = (DENSITY..=MESHER)
+            .rfind(|&p| ran[p as usize])
+            .unwrap_or(MESHER);
         Some(StageTimes {
-            density_ms: ms(DENSITY, density),
-            lighting_ms: ms(LIGHTING, lighting),
-            mesh_ms: ms(MESHER, true),
-            total_ms: ticks.span_ms(2 * first, 2 * MESHER + 1).unwrap_or(0.0),
+            density_ms: ms(DENSITY, ran[0]),
+            lighting_ms: ms(LIGHTING, ran[1]),
+            mesh_ms: ms(MESHER, ran[2]),
+            total_ms: ticks.span_ms(2 * first, 2 * last + 1).unwrap_or(0.0),
         })
     }
 

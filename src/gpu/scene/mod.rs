@@ -323,8 +323,8 @@ pub struct StageTimes {
     /// [`crate::gpu::StageTuning::mesher_beside_march`], the mesher too).
     pub lighting_ms: f64,
     /// Mesher (all chunks), or where the mesher ran in the lighting stage's pass what of its
-    /// vertices' occlusion pass did not run there too (nothing, in a rebuild of every chunk
-    /// whose occlusion stage lights the texels beside rock).
+    /// vertices' occlusion pass did not run there too (0, and no pass of its own, in a rebuild
+    /// of every chunk whose occlusion stage lights the texels beside rock).
     pub mesh_ms: f64,
     /// From the start of the first stage to the end of the last.
     pub total_ms: f64,
