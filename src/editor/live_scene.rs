@@ -315,6 +315,12 @@ pub struct LiveScene {
     /// The coarse rock's last rebuild took more than [`coarse_budget_ms`]: not used until the
     /// next recompile.
     coarse_too_slow: bool,
+    /// New pipelines went in since the last rebuild was queued: the next one is a recompile's.
+    recompiled: bool,
+    /// The queued rebuild is a recompile's: its pieces take about what a picture does rather
+    /// than [`Self::piece_budget_ms`], so that its frames cost about an idle one (a recompile
+    /// already waits seconds for the compiler; a param edit wants its mesh soon).
+    recompile_rebuild: bool,
     /// The params revision of the rock the last picture showed, and of the scene's last
     /// finished rebuild (the coarse rock, while shown, has `seen_params`).
     drawn_params: u64,
@@ -405,6 +411,8 @@ impl LiveScene {
             coarse_rebuilt: false,
             coarse_rebuilt_before: false,
             coarse_too_slow: false,
+            recompiled: false,
+            recompile_rebuild: false,
             drawn_params: u64::MAX,
             built_params: u64::MAX,
             target: None,
@@ -918,6 +926,7 @@ impl LiveScene {
                 }
                 self.stats.pipelines_ms = build_ms;
                 self.stats.pipeline_builds += 1;
+                self.recompiled = true;
                 self.drawn_compiled = revision;
                 self.seen_params = u64::MAX; // the buffer may be new, and has a new layout: write it
                 self.queued_params.clear(); // and the new graph's density is another: rebuild
@@ -951,6 +960,7 @@ impl LiveScene {
         self.queued_params.clear();
         self.queued_params.extend_from_slice(g.params);
         // A new edit supersedes whatever of the previous rebuild is left.
+        self.recompile_rebuild = std::mem::take(&mut self.recompiled);
         let full = scene.full_work();
         self.spreading =
             !self.progressive && self.spread_ms.is_some_and(|most| self.last_work_ms > most);
@@ -1003,6 +1013,7 @@ impl LiveScene {
         let frame = Instant::now();
         let mut budget_ms = match self.spread_ms.filter(|_| self.spreading) {
             Some(most) => most,
+            None if self.recompile_rebuild => self.picture_ms,
             None => piece_budget_ms(self.piece_budget_ms, ui_ms, self.picture_ms),
         };
         // A frame that rebuilt the coarse rock also draws it: the scene's pieces get what that

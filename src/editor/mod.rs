@@ -188,6 +188,45 @@ pub struct FrameTimes {
     pub topology_to_mesh_ms: f64,
 }
 
+/// A param the bench edits (see [`measure_frames`]).
+struct Nudged {
+    node: crate::graph::NodeId,
+    name: String,
+    base: Vec<f32>,
+    /// What one step of an edit adds to the first component.
+    step: f32,
+}
+
+/// The node whose muting the bench's topology edit toggles: of the nodes the density reads
+/// (not an output), the one whose muting leaves the most nodes in the density and still
+/// changes its code, so that the edit recompiles a density of about the graph's size (muting
+/// the last Add of a sum drops one term; previewing the port feeding the Density Output, as
+/// the bench did before, compiles the same shader where that node passes its input on).
+fn node_to_mute(state: &state::EditorState) -> Option<crate::graph::NodeId> {
+    let base = state.compiled.as_ref()?;
+    let (doc, reg) = state.compile_input();
+    let mut best: Option<(usize, crate::graph::NodeId)> = None;
+    for id in &base.live {
+        let Some(node) = doc.nodes.get(id) else {
+            continue;
+        };
+        if node.muted || reg.get(&node.kind).is_none_or(|d| d.role.is_output()) {
+            continue;
+        }
+        let mut g = (*doc).clone();
+        if let Some(n) = g.nodes.get_mut(id) {
+            n.muted = true;
+        }
+        let Ok(c) = crate::compile::compile(&g, reg, &state.shaders) else {
+            continue;
+        };
+        if c.code != base.code && best.is_none_or(|(live, _)| c.live.len() > live) {
+            best = Some((c.live.len(), *id));
+        }
+    }
+    best.map(|(_, id)| id)
+}
+
 /// Runs frames of the whole window at `size` points without a window (UI, tessellation and the
 /// preview's GPU work, waited for; egui's own painting is not included). The first frames, which
 /// lay out the graph and build the GPU scene, are not counted; each measurement is the median of
@@ -258,12 +297,31 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     app.preview.playing = false;
     let (paused_ms, paused_orbit_ms) = still_and_orbiting(app);
     app.preview.playing = playing;
-    // A param of a node of the graph itself and its value (the node, the param's name, its
-    // components).
+    // A param of a node of the graph itself: the node, the param's name, its value's
+    // components and the step of a nudge of its first (a thousandth, or one for a whole
+    // number, downwards where upwards would leave its range).
     let param_of = |app: &EditorApp, id: crate::graph::NodeId, name: &str| {
         let node = app.state.graph.nodes.get(&id)?;
-        let value = node.param(app.state.registry.get(&node.kind)?, name)?;
-        Some((id, name.to_owned(), value.components().to_vec()))
+        let def = app.state.registry.get(&node.kind)?;
+        let value = node.param(def, name)?;
+        let p = def.param(name)?;
+        let step = if p.ty == crate::nodes::ParamType::Int {
+            1.0
+        } else {
+            1e-3
+        };
+        let components = value.components().to_vec();
+        let step = if components[0] + 2.0 * step > p.max {
+            -step
+        } else {
+            step
+        };
+        Some(Nudged {
+            node: id,
+            name: name.to_owned(),
+            base: components,
+            step,
+        })
     };
     // The first param of the first emitted node of the graph itself, nudged back and forth.
     let param = app.state.compiled.as_ref().and_then(|c| {
@@ -280,33 +338,31 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         let first = app.state.registry.get(&node.kind)?.params.first()?;
         param_of(app, id, &first.name)
     });
-    // `base` with `nudge` added to its first component; false when the edit was refused (which
-    // would measure frames without a rebuild: said, and the measurement stops).
-    let edit = |app: &mut EditorApp,
-                (node, name, base): &(crate::graph::NodeId, String, Vec<f32>),
-                nudge: f32| {
-        let mut v = base.clone();
-        v[0] += nudge;
+    // The param at its base value with `steps` of its nudge added to its first component;
+    // false when the edit was refused (which would measure frames without a rebuild: said,
+    // and the measurement stops).
+    let edit = |app: &mut EditorApp, param: &Nudged, steps: f32| {
+        let mut v = param.base.clone();
+        v[0] += steps * param.step;
         let value = crate::nodes::ParamValue::from_components(&v);
-        let refused = app.state.set_param(*node, name, value).err();
+        let refused = app.state.set_param(param.node, &param.name, value).err();
         if let Some(e) = &refused {
             log::warn!("bench: the param edit was refused: {e}");
         }
         refused.is_none()
     };
     // `n` typed edits of `param`, nudged back and forth, each until the preview is idle.
-    let typed_edits =
-        |app: &mut EditorApp, param: &(crate::graph::NodeId, String, Vec<f32>), what| {
-            let mut runs = Vec::new();
-            for i in 0..n {
-                if !edit(app, param, if i % 2 == 0 { 1e-3 } else { 0.0 }) {
-                    break;
-                }
-                log::debug!("editor frames: {what} {i}");
-                runs.push(settle(app, 0.0));
+    let typed_edits = |app: &mut EditorApp, param: &Nudged, what| {
+        let mut runs = Vec::new();
+        for i in 0..n {
+            if !edit(app, param, if i % 2 == 0 { 1.0 } else { 0.0 }) {
+                break;
             }
-            runs
-        };
+            log::debug!("editor frames: {what} {i}");
+            runs.push(settle(app, 0.0));
+        }
+        runs
+    };
     let mut param_runs = Vec::new();
     let mut drag_frames = Vec::new();
     if let Some(param) = param {
@@ -321,7 +377,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         };
         frame_with(app, vec![button(true)]);
         for i in 0..n {
-            if !edit(app, &param, 1e-3 * (i + 1) as f32) {
+            if !edit(app, &param, (i % 2 + 1) as f32) {
                 break;
             }
             log::debug!("editor frames: param drag {i}");
@@ -329,34 +385,37 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         }
         frame_with(app, vec![button(false)]);
         settle(app, 0.0);
+        // Back where it was, so that the graph compiles as it did (for the topology edit).
+        if edit(app, &param, 0.0) {
+            settle(app, 0.0);
+        }
     }
     let shading_runs = shading.map_or_else(Vec::new, |param| {
         typed_edits(app, &param, "shading param edit")
     });
-    let feeding = app
-        .state
-        .graph
-        .edges
-        .iter()
-        .find(|e| {
-            app.state
-                .graph
-                .nodes
-                .get(&e.to.node)
-                .and_then(|n| app.state.registry.get(&n.kind))
-                .is_some_and(|d| d.role == crate::nodes::NodeRole::DensityOutput)
-        })
-        .map(|e| e.from.clone());
+    // A topology edit: a node the density depends on muted, then unmuted, in turn.
     let mut topo_runs = Vec::new();
-    if let Some(port) = feeding {
+    if let Some(node) = node_to_mute(&app.state) {
         for i in 0..n {
             let t = std::time::Instant::now();
-            app.state.set_preview((i % 2 == 0).then(|| port.clone()));
+            let muted = i % 2 == 0;
+            if let Err(e) = app
+                .state
+                .apply(crate::graph::Command::SetMuted { node, muted })
+            {
+                log::warn!("bench: the topology edit failed: {e}");
+                break;
+            }
             let compile_ms = t.elapsed().as_secs_f64() * 1e3;
             log::debug!("editor frames: topology edit {i} (compiled in {compile_ms:.2} ms)");
             topo_runs.push(settle(app, compile_ms));
         }
-        app.state.set_preview(None);
+        if let Err(e) = app
+            .state
+            .apply(crate::graph::Command::SetMuted { node, muted: false })
+        {
+            log::warn!("bench: unmuting the topology edit's node failed: {e}");
+        }
     }
     let pick = |v: &[(f64, f64, f64)], field: usize| {
         median(v.iter().map(|r| [r.0, r.1, r.2][field]).collect())

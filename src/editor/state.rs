@@ -705,7 +705,8 @@ impl EditorState {
     }
 
     /// Sets a param. Successive calls for the same param without [`Self::end_gesture`] in
-    /// between are one undo step (a slider drag). Values are clamped to the param's range.
+    /// between are one undo step (a slider drag). Values are clamped to the param's range, and
+    /// a whole-number param's rounded.
     pub fn set_param(
         &mut self,
         node: NodeId,
@@ -722,10 +723,15 @@ impl EditorState {
             title: def.title.clone(),
             param: name.to_owned(),
         })?;
+        // Within its range, and whole where it must be (as the file format checks).
+        let whole = p.ty == crate::nodes::ParamType::Int;
         let clamped: Vec<f32> = value
             .components()
             .iter()
-            .map(|v| v.clamp(p.min, p.max))
+            .map(|v| {
+                let v = if whole { v.round() } else { *v };
+                v.clamp(p.min, p.max)
+            })
             .collect();
         let value = ParamValue::from_components(&clamped);
         let key = Gesture::Param(node, name.to_owned());

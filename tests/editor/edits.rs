@@ -100,3 +100,24 @@ fn previewing_a_node_compiles_its_field_as_the_density() {
     st.set_preview(None);
     assert!(st.compiled.as_ref().unwrap().code.contains("node_sphere"));
 }
+
+#[test]
+fn a_whole_number_param_is_set_to_a_whole_number_within_its_range() {
+    let mut st = state_with("whole", small_graph());
+    let f = st.add_node("fbm", [600.0, 400.0]).unwrap();
+    st.connect(PortRef::new(f, "d"), PortRef::new(OUTPUT, "density"))
+        .unwrap();
+    for (typed, kept) in [(2.6, 3.0), (4.001, 4.0), (0.2, 1.0), (99.0, 10.0)] {
+        st.set_param(f, "octaves", ParamValue::Scalar(typed))
+            .unwrap();
+        st.end_gesture();
+        assert_eq!(
+            st.graph.nodes[&f].params.get("octaves"),
+            Some(&ParamValue::Scalar(kept)),
+            "{typed}"
+        );
+    }
+    // The graph stays one the file format accepts: the next recompile succeeds.
+    st.set_preview(Some(PortRef::new(f, "d")));
+    assert!(st.compile_error.is_none(), "{:?}", st.compile_error);
+}

@@ -356,8 +356,23 @@ fn frame_measurements_cover_the_paused_preview_and_leave_it_playing() {
     let st = state_with("frame-times", small_graph());
     let mut app = EditorApp::new(st, Some(render_state));
     assert!(app.preview.playing);
-    let renders = app.preview.stats.renders;
+    let before = app.preview.stats.clone();
+    let renders = before.renders;
     let t = cascades::editor::measure_frames(&mut app, [900.0, 600.0], 2);
+    // The graph's pipelines, then those of each of its two topology edits (a node muted, then
+    // unmuted); and its param edits rebuilt the rock.
+    let after = &app.preview.stats;
+    assert_eq!(
+        after.pipeline_builds,
+        before.pipeline_builds + 3,
+        "{after:?}"
+    );
+    assert!(after.rebuilds >= before.rebuilds + 4, "{after:?}");
+    assert!(
+        app.state.compile_error.is_none(),
+        "{:?}",
+        app.state.compile_error
+    );
     let all = [
         t.idle_ms,
         t.orbit_ms,
@@ -389,7 +404,11 @@ fn frame_measurements_time_an_edit_of_the_materials_params() {
     let render_state = cascades::editor::headless_render_state().expect("a headless adapter");
     let (g, _) = small_graph_coloured();
     let mut app = EditorApp::new(state_with("frame-times-material", g), Some(render_state));
+    let builds = app.preview.stats.pipeline_builds;
     let t = cascades::editor::measure_frames(&mut app, [900.0, 600.0], 2);
+    // The graph's pipelines and those of each topology edit.
+    let after = &app.preview.stats;
+    assert_eq!(after.pipeline_builds, builds + 3, "{after:?}");
     let shading = [t.shading_param_frame_ms, t.shading_param_to_picture_ms];
     assert!(
         shading
