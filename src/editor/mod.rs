@@ -31,6 +31,7 @@ pub use state::{EditorConfig, EditorState, GroupLevel, NodeError, PortEdit, Stat
 
 use eframe::egui;
 use eframe::egui_wgpu;
+use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -203,14 +204,35 @@ struct Nudged {
 /// the last Add of a sum drops one term; previewing the port feeding the Density Output, as
 /// the bench did before, compiles the same shader where that node passes its input on).
 fn node_to_mute(state: &state::EditorState) -> Option<crate::graph::NodeId> {
+    use crate::nodes::NodeRole;
     let base = state.compiled.as_ref()?;
     let (doc, reg) = state.compile_input();
+    // What the Density Output reads, through the wires (not the material's nodes).
+    let role = |id: &crate::graph::NodeId| {
+        doc.nodes
+            .get(id)
+            .and_then(|n| reg.get(&n.kind))
+            .map(|d| d.role)
+    };
+    let mut density: BTreeSet<_> = (doc.nodes.keys())
+        .filter(|id| role(id) == Some(NodeRole::DensityOutput))
+        .copied()
+        .collect();
+    let mut grown = true;
+    while grown {
+        grown = false;
+        for e in &doc.edges {
+            if density.contains(&e.to.node) {
+                grown |= density.insert(e.from.node);
+            }
+        }
+    }
     let mut best: Option<(usize, crate::graph::NodeId)> = None;
-    for id in &base.live {
+    for id in base.live.intersection(&density) {
         let Some(node) = doc.nodes.get(id) else {
             continue;
         };
-        if node.muted || reg.get(&node.kind).is_none_or(|d| d.role.is_output()) {
+        if node.muted || role(id).is_none_or(NodeRole::is_output) {
             continue;
         }
         let mut g = (*doc).clone();
@@ -224,7 +246,9 @@ fn node_to_mute(state: &state::EditorState) -> Option<crate::graph::NodeId> {
             best = Some((c.live.len(), *id));
         }
     }
-    best.map(|(_, id)| id)
+    let (_, id) = best?;
+    log::debug!("editor frames: the topology edit mutes node {id:?}");
+    Some(id)
 }
 
 /// Runs frames of the whole window at `size` points without a window (UI, tessellation and the
