@@ -31,7 +31,6 @@ pub use state::{EditorConfig, EditorState, GroupLevel, NodeError, PortEdit, Stat
 
 use eframe::egui;
 use eframe::egui_wgpu;
-use std::collections::BTreeSet;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -214,19 +213,11 @@ fn node_to_mute(state: &state::EditorState) -> Option<crate::graph::NodeId> {
             .and_then(|n| reg.get(&n.kind))
             .map(|d| d.role)
     };
-    let mut density: BTreeSet<_> = (doc.nodes.keys())
-        .filter(|id| role(id) == Some(NodeRole::DensityOutput))
-        .copied()
-        .collect();
-    let mut grown = true;
-    while grown {
-        grown = false;
-        for e in &doc.edges {
-            if density.contains(&e.to.node) {
-                grown |= density.insert(e.from.node);
-            }
-        }
-    }
+    let outputs = doc.nodes.keys().copied();
+    let density = crate::graph::upstream(
+        &doc,
+        outputs.filter(|id| role(id) == Some(NodeRole::DensityOutput)),
+    );
     let mut best: Option<(usize, crate::graph::NodeId)> = None;
     for id in base.live.intersection(&density) {
         let Some(node) = doc.nodes.get(id) else {
