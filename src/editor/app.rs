@@ -145,6 +145,7 @@ impl EditorApp {
         let t0 = Instant::now();
         let ctx = ui.ctx().clone();
         self.background_work(&ctx);
+        self.preview.start_builds(&mut self.state);
         self.handle_close_request(&ctx);
         self.handle_dropped_files(&ctx);
         self.shortcuts(&ctx);

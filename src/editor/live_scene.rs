@@ -42,8 +42,8 @@ use crate::compile::{shaders::ShaderLibrary, CompiledGraph};
 use crate::gpu::swarm::Swarm;
 use crate::gpu::water::{Water, WaterConfig, WaterStats};
 use crate::gpu::{
-    BuiltGraph, Camera, Drawing, GpuContext, GpuError, Layer, Quality, RenderTarget, Scene,
-    SceneConfig, Work,
+    BuiltGraph, Camera, Drawing, GpuContext, GpuError, Layer, Quality, RenderTarget, Retired,
+    Scene, SceneConfig, Work,
 };
 use crate::graph::{Swarm as SwarmSettings, Waterfall};
 use crate::volume::Volume;
@@ -234,6 +234,9 @@ impl Outcome {
     }
 }
 
+/// Replaced pipelines [`LiveScene`] holds at most, waiting for their release.
+const MAX_RETIRED: usize = 4;
+
 /// Seconds between attempts to make a new device when the last one failed.
 const DEVICE_RETRY_S: f64 = 2.0;
 
@@ -336,6 +339,9 @@ pub struct LiveScene {
     drawn_compiled: u64,
     /// Pipelines being built for a newer compiled graph than the drawn one.
     building: Option<PipelineBuild>,
+    /// Pipelines replaced by newer ones, released before a frame's UI once their successors'
+    /// rebuild is done (see [`Retired`] and [`Self::sync_builds`]).
+    retired: Vec<Retired>,
     seen_params: u64,
     /// The params the scene's last rebuild (done or under way) computes the rock from: an edit
     /// that leaves the density's slots of them as they are rebuilds nothing (see the module
@@ -422,6 +428,7 @@ impl LiveScene {
             seen_compiled: u64::MAX,
             drawn_compiled: u64::MAX,
             building: None,
+            retired: Vec::new(),
             seen_params: u64::MAX,
             queued_params: Vec::new(),
             seen_waterfalls: u64::MAX,
@@ -494,6 +501,11 @@ impl LiveScene {
     /// until the new pipelines are built); `None` before the first scene.
     pub fn pipelines_revision(&self) -> Option<u64> {
         self.scene.as_ref().map(|_| self.drawn_compiled)
+    }
+
+    /// How many replaced pipeline sets wait for their release (see [`Self::sync_builds`]).
+    pub fn retired_pipelines(&self) -> usize {
+        self.retired.len()
     }
 
     /// The compiled revision whose pipelines are being built, if any.
@@ -838,6 +850,24 @@ impl LiveScene {
         }
     }
 
+    /// Starts building the pipelines of a recompile, or puts finished ones in use, before the
+    /// frame's UI (see [`Self::sync_pipelines`]): a recompile made between frames need not
+    /// wait for the UI to start its build, and a build finished meanwhile is in use for the
+    /// UI's edits. Nothing happens unless the scene is the one `g` asks for.
+    ///
+    /// Pipelines replaced earlier are released here too, once the rebuild that followed is
+    /// done: a driver that destroys them on its queue's thread (lavapipe) does that beside the
+    /// UI, not before a piece of that rebuild or a picture.
+    pub fn sync_builds(&mut self, g: &GraphInputs, out: &mut Outcome) {
+        if self.pending.is_empty() {
+            Retired::release(self.retired.drain(..), &self.ctx);
+        }
+        if self.needs_device || self.config.as_ref() != Some(&g.config) {
+            return;
+        }
+        self.sync_pipelines(g, out);
+    }
+
     /// New pipelines after a recompile, built on a thread of their own: a finished build is put
     /// in use if its graph is still the newest (else dropped), then the newest graph is built
     /// if nothing is. A failure keeps the last good pipelines.
@@ -915,12 +945,18 @@ impl LiveScene {
         };
         let installed = built.and_then(|b| {
             let build_ms = b.build_ms;
-            scene.install_graph(&self.ctx, b).map(|()| build_ms)
+            scene.install_graph(&self.ctx, b).map(|old| (build_ms, old))
         });
         match installed {
-            Ok(build_ms) => {
+            Ok((build_ms, old)) => {
+                log::debug!("preview: new pipelines in use (built in {build_ms:.1} ms)");
+                self.retired.push(old);
+                // Where `sync_builds` is not called, a few at most wait.
+                if self.retired.len() > MAX_RETIRED {
+                    Retired::release(self.retired.drain(..), &self.ctx);
+                }
                 if let Some(coarse) = self.coarse.as_mut() {
-                    coarse.share_graph(&self.ctx, scene);
+                    self.retired.push(coarse.share_graph(&self.ctx, scene));
                     // Another graph, another cost: tried again.
                     self.coarse_too_slow = false;
                 }

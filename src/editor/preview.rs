@@ -444,6 +444,40 @@ impl Preview {
         }
     }
 
+    /// Before the frame's UI: starts building the pipelines of a recompile made since the last
+    /// frame, and puts finished ones in use (see [`LiveScene::sync_builds`]).
+    pub fn start_builds(&mut self, st: &mut EditorState) {
+        let Some(inputs) = self.graph_inputs(st) else {
+            return;
+        };
+        let Some(gpu) = self.gpu.as_mut() else {
+            return;
+        };
+        let mut out = Outcome::default();
+        gpu.live.sync_builds(&inputs, &mut out);
+        for e in out.errors {
+            st.report(e);
+        }
+    }
+
+    /// What the live scene is to show of the state: its compiled graph (none: nothing to show)
+    /// and params, in the volume the preview shows for its dims.
+    fn graph_inputs<'a>(&self, st: &'a EditorState) -> Option<GraphInputs<'a>> {
+        let mut config = self.volume.config(st.graph.settings.dims);
+        if self.progressive() {
+            config = super::live_scene::software_preview_config(config);
+        }
+        Some(GraphInputs {
+            compiled: st.compiled.as_ref()?,
+            compiled_revision: st.compiled_revision,
+            shaders: &st.shaders,
+            params: &st.params,
+            params_revision: st.params_revision,
+            config,
+            dragging: self.pointer_held,
+        })
+    }
+
     /// Brings the live scene up to date with the state (new pipelines after a recompile, the
     /// parameter buffer after a param edit, the window after a move along Y), applies this
     /// frame's waterfall clicks and drags, and renders the picture. Call once per frame after
@@ -452,30 +486,14 @@ impl Preview {
     pub fn update(&mut self, st: &mut EditorState, ui_ms: f64) {
         self.apply_marker_edits(st);
         self.check_window(st);
-        let mut config = self.volume.config(st.graph.settings.dims);
-        if self.progressive() {
-            config = super::live_scene::software_preview_config(config);
-        }
+        let Some(inputs) = self.graph_inputs(st) else {
+            return;
+        };
         let Some(gpu) = self.gpu.as_mut() else {
             return;
         };
-        let Some(compiled) = st.compiled.as_ref() else {
-            return;
-        };
         let mut out = Outcome::default();
-        gpu.live.sync_graph(
-            &GraphInputs {
-                compiled,
-                compiled_revision: st.compiled_revision,
-                shaders: &st.shaders,
-                params: &st.params,
-                params_revision: st.params_revision,
-                config,
-                dragging: self.pointer_held,
-            },
-            ui_ms,
-            &mut out,
-        );
+        gpu.live.sync_graph(&inputs, ui_ms, &mut out);
         self.after_sync(&out, st.graph.camera.as_ref());
         // The panel sets the size while it is laid out; before that there is nothing to draw into.
         let sized = self.size_px.iter().all(|s| *s > 0);

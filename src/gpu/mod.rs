@@ -38,7 +38,7 @@ pub use scene::{
     Scene, SceneConfig, StageTimes, VolumeBox, Work, BUDGET_ENV, DEFAULT_BUDGET_BYTES,
     MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
-pub use scene::{BuiltGraph, GraphJob};
+pub use scene::{BuiltGraph, GraphJob, Retired};
 pub use stages::{
     poisson_directions, OcclusionMarch, StageTuning, MAX_MESHER_ROWS, VOLUME_WORKGROUP,
 };

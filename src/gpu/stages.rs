@@ -655,6 +655,24 @@ pub struct GraphPipelines {
     rock_source: String,
 }
 
+/// `a` on a thread of its own while `b` runs on this one (one after the other here where no
+/// thread can be started); a panic in `a` goes on in this thread.
+fn at_once<A: Send, B>(a: impl FnOnce() -> A + Send + Copy, b: impl FnOnce() -> B) -> (A, B) {
+    std::thread::scope(|s| {
+        let thread = std::thread::Builder::new()
+            .name("pipeline build".into())
+            .spawn_scoped(s, a);
+        let b = b();
+        let a = match thread {
+            Ok(t) => t
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            Err(_) => a(),
+        };
+        (a, b)
+    })
+}
+
 /// The rock renderer's vertex layout: the mesher's packed vertices (position, and the word of
 /// normal and occlusion that shaders/shared/vertex.wgsl unpacks).
 pub(super) const ROCK_VERTEX: wgpu::VertexBufferLayout<'static> = wgpu::VertexBufferLayout {
@@ -949,21 +967,40 @@ impl GraphPipelines {
         if noise_table {
             subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
         }
-        let density = compiled.stage_with(lib, "density", &subs)?;
-        let rock_source =
-            compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
         let params_layout = l.params(params);
+        let density = || {
+            let t = std::time::Instant::now();
+            let source = compiled.stage_with(lib, "density", &subs)?;
+            let layouts = [Some(&l.density), Some(params_layout)];
+            let p = compute_pipeline(ctx, "density", &source, &layouts, "main")?;
+            Ok::<_, GpuError>((p, t.elapsed().as_secs_f64() * 1e3))
+        };
+        let rock = || {
+            let t = std::time::Instant::now();
+            let source =
+                compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
+            let p = rock_pipeline(ctx, l, &source, false, false)?;
+            Ok::<_, GpuError>((p, source, t.elapsed().as_secs_f64() * 1e3))
+        };
+        // Two drivers' compilers at once on a card's host; a software adapter's threads are
+        // the cores the UI and the drawing need.
+        let parallel = !ctx.one_thread() && !ctx.is_software();
+        let (density, rock) = if parallel {
+            at_once(density, rock)
+        } else {
+            (density(), rock())
+        };
+        let (density, density_ms) = density?;
+        let (rock, rock_source, rock_ms) = rock?;
+        log::debug!(
+            "graph pipelines: density {density_ms:.1} ms, rock {rock_ms:.1} ms{}",
+            if parallel { ", at once" } else { "" }
+        );
         Ok(GraphPipelines {
-            density: compute_pipeline(
-                ctx,
-                "density",
-                &density,
-                &[Some(&l.density), Some(params_layout)],
-                "main",
-            )?,
+            density,
             noise_table,
             params,
-            rock: rock_pipeline(ctx, l, &rock_source, false, false)?,
+            rock,
             rock_high: Default::default(),
             rock_culled: Default::default(),
             rock_source,
@@ -1140,4 +1177,22 @@ pub fn poisson_directions(count: usize) -> Vec<[f32; 4]> {
         }
     }
     dirs.into_iter().map(|d| [d[0], d[1], d[2], 0.0]).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::at_once;
+
+    #[test]
+    fn at_once_runs_the_first_on_another_thread_and_hands_its_panic_back() {
+        let here = std::thread::current().id();
+        let (a, b) = at_once(
+            || std::thread::current().id(),
+            || std::thread::current().id(),
+        );
+        assert_ne!(a, here);
+        assert_eq!(b, here);
+        let panicked = std::panic::catch_unwind(|| at_once(|| -> u32 { panic!("a's own") }, || 1));
+        assert!(panicked.is_err());
+    }
 }

@@ -831,6 +831,74 @@ fn a_topology_edit_returns_at_once_and_its_pipelines_and_params_come_in_a_later_
 }
 
 #[test]
+fn builds_start_before_a_frame_and_replaced_pipelines_go_once_the_rebuild_is_done() {
+    // A rebuild spread over frames (a software adapter's), so that there are frames of it.
+    let edits = Edits {
+        config: SceneConfig::new([65, 65, 65]),
+        ..Edits::new()
+    };
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = progressive_scene(&edits, &ctx);
+    let boxed = edits.revision(&boxed(small_graph()), 2, 2);
+    let before_frame = |live: &mut LiveScene, r: &Revision| {
+        let mut out = live_scene::Outcome::default();
+        live.sync_builds(&edits.inputs(r), &mut out);
+        assert!(out.errors.is_empty(), "{:?}", out.errors);
+    };
+
+    // The recompile's build starts before the frame's UI, not at the frame's end.
+    before_frame(&mut live, &boxed);
+    let started = live.building_revision() == Some(2);
+    // (Where the device cannot be shared, GL, the build ran right there.)
+    assert!(
+        started || live.pipelines_revision() == Some(2),
+        "no build started"
+    );
+    assert_eq!(live.stats.rebuilds, 1, "nothing rebuilt before the frame");
+
+    // Frames as the editor runs them: the start, then the frame's own update. The old
+    // pipelines wait while the new ones rebuild the rock, then go before a frame's UI, never
+    // within a frame's update.
+    let start = std::time::Instant::now();
+    let mut rebuilding = 0;
+    while live.pipelines_revision() != Some(2) || live.busy() {
+        before_frame(&mut live, &boxed);
+        let held = live.retired_pipelines();
+        let out = edits.frame(&mut live, &boxed);
+        assert!(out.errors.is_empty(), "{:?}", out.errors);
+        assert!(live.retired_pipelines() >= held, "released within a frame");
+        if live.pipelines_revision() == Some(2) && live.busy() {
+            rebuilding += 1;
+            assert!(
+                live.retired_pipelines() > 0,
+                "released while the rebuild they were replaced for runs"
+            );
+        }
+        assert!(start.elapsed().as_secs() < 300, "the pipelines never came");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(rebuilding > 1, "{rebuilding} frames of the rebuild");
+    before_frame(&mut live, &boxed);
+    assert_eq!(live.retired_pipelines(), 0, "released before the frame");
+    assert_eq!(live.stats.pipeline_builds, 2);
+    assert!(
+        density(&live) == edits.fresh_density(&ctx, &boxed),
+        "the box, whole"
+    );
+
+    // Another volume: the scene it needs is made in the frame, so nothing starts before it.
+    let other = Edits {
+        config: SceneConfig::new([24, 24, 24]),
+        ..Edits::new()
+    };
+    let sphere_again = other.revision(&small_graph(), 3, 3);
+    let mut out = live_scene::Outcome::default();
+    live.sync_builds(&other.inputs(&sphere_again), &mut out);
+    assert_eq!(live.building_revision(), None);
+    assert_eq!(live.pipelines_revision(), Some(2));
+}
+
+#[test]
 fn a_second_recompile_during_a_build_wins_and_only_its_pipelines_are_used() {
     let edits = Edits::new();
     let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");

@@ -334,9 +334,9 @@ impl Scene {
     }
 
     /// Uses `other`'s pipelines (a sibling's, after a topology change), with a parameter buffer
-    /// of their layout's size (write the params next).
-    pub fn share_graph(&mut self, ctx: &GpuContext, other: &Scene) {
-        self.use_graph(ctx, other.graph.clone(), other.params.slots);
+    /// of their layout's size (write the params next). With the pipelines it used before.
+    pub fn share_graph(&mut self, ctx: &GpuContext, other: &Scene) -> super::Retired {
+        self.use_graph(ctx, other.graph.clone(), other.params.slots)
     }
 
     fn first_rebuild(&mut self, ctx: &GpuContext, params: &[[f32; 4]]) -> Result<(), GpuError> {

@@ -31,7 +31,7 @@ mod work;
 pub use limits::{
     Footprint, MemoryBudget, BUDGET_ENV, DEFAULT_BUDGET_BYTES, MAX_AXIS_ANY_ADAPTER, VERTEX_BYTES,
 };
-pub use pipeline_job::{BuiltGraph, GraphJob};
+pub use pipeline_job::{BuiltGraph, GraphJob, Retired};
 pub use render::{Drawing, Layer, RenderTarget};
 pub use work::{wetness_dims, Work};
 
@@ -498,7 +498,8 @@ impl Scene {
             self.graph.noise_table,
             self.params_binding(ctx, compiled),
         )?;
-        self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count);
+        // The command line's: nothing to wait for.
+        drop(self.use_graph(ctx, std::sync::Arc::new(graph), compiled.layout.slot_count));
         Ok(())
     }
 
@@ -510,12 +511,18 @@ impl Scene {
     /// Draws and computes with `graph`, whose parameter layout has `slots` slots: a parameter
     /// buffer of that size and binding when the current one differs (its contents are then
     /// undefined: write the params next).
-    fn use_graph(&mut self, ctx: &GpuContext, graph: std::sync::Arc<GraphPipelines>, slots: u32) {
-        self.graph = graph;
+    fn use_graph(
+        &mut self,
+        ctx: &GpuContext,
+        graph: std::sync::Arc<GraphPipelines>,
+        slots: u32,
+    ) -> Retired {
+        let old = std::mem::replace(&mut self.graph, graph);
         if slots != self.params.slots || self.graph.params != self.params.binding {
             self.params = build::ParamsBuffer::new(ctx, &self.layouts, slots, self.graph.params);
             self.params_seed.set(None);
         }
+        Retired(old)
     }
 
     /// Writes the parameter buffer (a param edit: no new WGSL, no new pipelines). Extra or

@@ -54,6 +54,30 @@ pub struct BuiltGraph {
     pub warmed: bool,
 }
 
+/// Pipelines a scene stopped using ([`Scene::install_graph`], [`Scene::share_graph`]), held
+/// until a moment that suits their release ([`Retired::release`]). lavapipe destroys a
+/// pipeline on its queue's thread, before the work of the next submission: a large graph's
+/// (295 nodes) took 14 ms there, which the first piece of the rebuild that followed its
+/// recompile waited for (25-28 ms against 11-13 for the same piece otherwise).
+#[must_use = "pipelines are released by `Retired::release` or by dropping them"]
+pub struct Retired(pub(super) std::sync::Arc<GraphPipelines>);
+
+impl Retired {
+    /// Lets go of the pipelines (those no other scene shares are destroyed) and submits
+    /// nothing, so that a driver that destroys them on its queue's thread does that now, beside
+    /// whatever this thread does next, rather than before the next submission's work.
+    pub fn release(retired: impl IntoIterator<Item = Retired>, ctx: &GpuContext) {
+        let mut any = false;
+        for r in retired {
+            any = true;
+            drop(r.0);
+        }
+        if any {
+            ctx.queue.submit([]);
+        }
+    }
+}
+
 // The point of a job is to cross to another thread and back.
 const _: () = {
     const fn send<T: Send>() {}
@@ -249,16 +273,20 @@ impl Scene {
 
     /// Swaps in pipelines built by [`Self::prepare_graph`]'s job, and a parameter buffer of
     /// their layout's size when it differs (its contents are then undefined: write the
-    /// params next). Pipelines built for another scene are refused and nothing changes.
-    pub fn install_graph(&mut self, ctx: &GpuContext, built: BuiltGraph) -> Result<(), GpuError> {
+    /// params next). Pipelines built for another scene are refused and nothing changes. With
+    /// the pipelines the scene used before.
+    pub fn install_graph(
+        &mut self,
+        ctx: &GpuContext,
+        built: BuiltGraph,
+    ) -> Result<Retired, GpuError> {
         if built.params_layout != *self.layouts.params(built.graph.params) {
             return Err(GpuError::Pipeline {
                 stage: "graph pipelines".into(),
                 message: "built for another scene".into(),
             });
         }
-        self.use_graph(ctx, std::sync::Arc::new(built.graph), built.slot_count);
-        Ok(())
+        Ok(self.use_graph(ctx, std::sync::Arc::new(built.graph), built.slot_count))
     }
 
     /// Parameter slots the scene's buffer holds (the installed graph's layout).
