@@ -178,9 +178,11 @@ impl EditorApp {
             // Every edit of this frame is in: bring the GPU up to date and redraw the picture
             // before egui paints the frame. On a software adapter the preview and the node
             // thumbnails take turns with the cores: a new thumbnail stage is built once the
-            // preview has its new rock, and the preview's water and swarm wait meanwhile.
+            // preview has its new rock, and the preview's water and swarm wait while the
+            // thumbnails build, run their grid or make their pictures (a frame of the grid with
+            // a picture beside it took 1.5-2 times an idle one).
             let progressive = self.preview.progressive();
-            self.preview.others_building = self.view.thumbnails.building();
+            self.preview.others_busy = self.view.thumbnails.busy();
             self.preview
                 .update(&mut self.state, t0.elapsed().as_secs_f64() * 1e3);
             let gpu = self

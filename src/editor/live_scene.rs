@@ -200,9 +200,10 @@ pub struct FrameInputs {
     pub step_dt_s: Option<f32>,
     /// Whether the swarm is stepped and drawn.
     pub show_swarm: bool,
-    /// Whether other pipelines of the window's (the node thumbnails') are being built: on a
-    /// software adapter the water and swarm then wait as they do for the scene's own.
-    pub others_building: bool,
+    /// Whether the window's other GPU work (the node thumbnails': a stage built, the grid run,
+    /// its pictures made) is under way: on a software adapter the water and swarm then wait as
+    /// they do for the scene's own rebuild.
+    pub others_busy: bool,
     /// Remove every water particle first (the waterfalls start again).
     pub reset_water: bool,
     /// A cut-away: the axis (0 X, 1 Y, 2 Z) and where the plane crosses it, 0 to 1 across the
@@ -754,7 +755,7 @@ impl LiveScene {
         let t = Instant::now();
         let renders = self.stats.renders;
         if let Some(dt_s) = frame.step_dt_s {
-            self.step(dt_s, frame.show_swarm, frame.others_building);
+            self.step(dt_s, frame.show_swarm, frame.others_busy);
         }
         self.follow(&frame.camera);
         self.render(&frame.camera, frame.show_swarm, frame.cut);
@@ -1263,17 +1264,16 @@ impl LiveScene {
 
     /// Moves the water and the swarm on by `dt_s`. On a software adapter a rebuild spread over
     /// frames holds them until it is in, so each of its frames costs only its own piece, and so
-    /// do new pipelines being built, the scene's or (`others_building`) the window's others:
-    /// the build has the cores that a new picture every frame would take (the last picture
-    /// stays; moving the camera still draws).
-    fn step(&mut self, dt_s: f32, show_swarm: bool, others_building: bool) {
+    /// do new pipelines being built, the scene's, and (`others_busy`) the window's other GPU
+    /// work: that work has the cores that a new picture every frame would take (the last
+    /// picture stays; moving the camera or a new rock still draws).
+    fn step(&mut self, dt_s: f32, show_swarm: bool, others_busy: bool) {
         let Some(scene) = self.scene.as_mut() else {
             return;
         };
         // Nor in the frame a rebuild spread over frames ends: its picture is the next frame's.
         if !self.pending.is_empty()
-            || (self.progressive
-                && (self.building.is_some() || others_building || self.picture_due))
+            || (self.progressive && (self.building.is_some() || others_busy || self.picture_due))
         {
             return;
         }

@@ -100,9 +100,9 @@ pub struct Preview {
     pub playing: bool,
     /// Whether the swarm is drawn and stepped (the header's Swarm toggle).
     pub show_swarm: bool,
-    /// Whether other pipelines of the window's (the node thumbnails') are being built (see
-    /// [`FrameInputs::others_building`]).
-    pub others_building: bool,
+    /// Whether the window's other GPU work (the node thumbnails') is under way (see
+    /// [`FrameInputs::others_busy`]).
+    pub others_busy: bool,
     /// Whether the pointer is held this frame, so a param edit is a drag's (see
     /// [`GraphInputs::dragging`]).
     pub pointer_held: bool,
@@ -134,7 +134,7 @@ impl Preview {
             render_scale: 1.0,
             playing: true,
             show_swarm: true,
-            others_building: false,
+            others_busy: false,
             pointer_held: false,
             placing: false,
             slice: slice::SliceView::new(),
@@ -512,7 +512,7 @@ impl Preview {
                 camera: self.camera,
                 step_dt_s: self.playing.then_some(crate::gpu::STEP_S),
                 show_swarm: self.show_swarm,
-                others_building: self.others_building,
+                others_busy: self.others_busy,
                 reset_water: std::mem::take(&mut self.reset_water),
                 cut: (self.slice.open && self.slice.cut)
                     .then(|| (self.slice.axis.index(), self.slice.position)),

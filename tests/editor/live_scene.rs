@@ -30,7 +30,7 @@ fn the_live_scene_meshes_the_default_graph_and_follows_a_param_edit() {
         camera,
         step_dt_s: None,
         show_swarm: false,
-        others_building: false,
+        others_busy: false,
         reset_water: false,
         cut: None,
     };
@@ -142,7 +142,7 @@ impl Rock {
             camera: Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)),
             step_dt_s: None,
             show_swarm: false,
-            others_building: false,
+            others_busy: false,
             reset_water: false,
             cut: None,
         };
@@ -392,7 +392,7 @@ impl Edits {
             camera: Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)),
             step_dt_s: None,
             show_swarm: false,
-            others_building: false,
+            others_busy: false,
             reset_water: false,
             cut: None,
         };

@@ -146,7 +146,8 @@ fn on_a_software_adapter_thumbnails_and_preview_take_turns_after_a_topology_edit
     let mut first = true;
     while std::mem::take(&mut first) || h.state().busy() {
         assert!(start.elapsed().as_secs() < 300, "the edit never settled");
-        let thumbs_building = h.state().view.thumbnails.building();
+        // Building their stage, running its grid or making their pictures.
+        let thumbs_busy = h.state().view.thumbnails.busy();
         let renders = h.state().preview.stats.renders;
         h.step();
         let app = h.state();
@@ -159,11 +160,12 @@ fn on_a_software_adapter_thumbnails_and_preview_take_turns_after_a_topology_edit
                 );
                 preview_first = true;
             }
-            // ...and while it is, the water and the swarm wait: no new picture.
-            if thumbs_building {
+            // ...and while the thumbnails are at work, the water and the swarm wait: no new
+            // picture beside their grid's bands.
+            if thumbs_busy {
                 assert_eq!(
                     app.preview.stats.renders, renders,
-                    "a picture during the build"
+                    "a picture while the thumbnails were at work"
                 );
                 held_frames += 1;
             }
