@@ -57,6 +57,7 @@ pub fn editor_frames(
                 drag_frame_ms: round3(t.drag_frame_ms),
                 topology_frame_ms: round3(t.topology_frame_ms),
                 topology_to_mesh_ms: round3(t.topology_to_mesh_ms),
+                topology_back_to_mesh_ms: t.topology_back_to_mesh_ms.map(round3),
             },
         }));
     }

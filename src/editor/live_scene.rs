@@ -80,6 +80,9 @@ pub struct PreviewStats {
     pub pipeline_builds: u64,
     /// Pipeline sets built but dropped, because a newer recompile came while they were built.
     pub pipelines_dropped: u64,
+    /// Pipelines of a graph shown before put back in use instead of built (see
+    /// [`LiveScene::forget_recent`]).
+    pub pipelines_reused: u64,
     /// Pictures rendered so far.
     pub renders: u64,
     /// Devices made after the one before was lost.
@@ -238,6 +241,11 @@ impl Outcome {
 /// Replaced pipelines [`LiveScene`] holds at most, waiting for their release.
 const MAX_RETIRED: usize = 4;
 
+/// Graphs shown before whose pipelines [`LiveScene`] keeps, to put back in use when one comes
+/// back (an undo, a node muted and unmuted): on lavapipe a 295-node graph's took 5.9-6.1 s to
+/// build, on an NVIDIA H200 without the driver's shader cache 5.6-7.2 s.
+const MAX_RECENT: usize = 3;
+
 /// Seconds between attempts to make a new device when the last one failed.
 const DEVICE_RETRY_S: f64 = 2.0;
 
@@ -343,6 +351,9 @@ pub struct LiveScene {
     /// Pipelines replaced by newer ones, released before a frame's UI once their successors'
     /// rebuild is done (see [`Retired`] and [`Self::sync_builds`]).
     retired: Vec<Retired>,
+    /// The pipelines of the last graphs shown before the current one, oldest first, put back
+    /// in use when the graph comes back (see [`Self::reuse_recent`]).
+    recent: Vec<Retired>,
     seen_params: u64,
     /// The params the scene's last rebuild (done or under way) computes the rock from: an edit
     /// that leaves the density's slots of them as they are rebuilds nothing (see the module
@@ -430,6 +441,7 @@ impl LiveScene {
             drawn_compiled: u64::MAX,
             building: None,
             retired: Vec::new(),
+            recent: Vec::new(),
             seen_params: u64::MAX,
             queued_params: Vec::new(),
             seen_waterfalls: u64::MAX,
@@ -618,6 +630,8 @@ impl LiveScene {
     /// allocation's scene is not to be trusted.
     fn drop_gpu_state(&mut self) {
         self.scene = None;
+        self.recent.clear();
+        self.retired.clear();
         self.coarse = None;
         self.coarse_shown = false;
         self.water = None;
@@ -807,6 +821,8 @@ impl LiveScene {
                 self.coarse_too_slow = false;
                 self.coarse_shown = false;
                 self.built_params = g.params_revision;
+                // Built for the old scene's layouts.
+                self.recent.clear();
                 self.scene = Some(scene);
                 self.seen_compiled = g.compiled_revision;
                 self.drawn_compiled = g.compiled_revision;
@@ -893,6 +909,10 @@ impl LiveScene {
                 self.stats.pipelines_dropped += 1;
             }
         }
+        if self.seen_compiled != g.compiled_revision && self.reuse_recent(g) {
+            // A build in flight is for an older graph now: its result will be dropped.
+            self.seen_compiled = g.compiled_revision;
+        }
         if self.building.is_none() && self.seen_compiled != g.compiled_revision {
             self.seen_compiled = g.compiled_revision;
             self.start_build(g, out);
@@ -951,26 +971,71 @@ impl LiveScene {
         match installed {
             Ok((build_ms, old)) => {
                 log::debug!("preview: new pipelines in use (built in {build_ms:.1} ms)");
-                self.retired.push(old);
-                // Where `sync_builds` is not called, a few at most wait.
-                if self.retired.len() > MAX_RETIRED {
-                    Retired::release(self.retired.drain(..), &self.ctx);
-                }
-                if let Some(coarse) = self.coarse.as_mut() {
-                    self.retired.push(coarse.share_graph(&self.ctx, scene));
-                    // Another graph, another cost: tried again.
-                    self.coarse_too_slow = false;
-                }
                 self.stats.pipelines_ms = build_ms;
                 self.stats.pipeline_builds += 1;
-                self.recompiled = true;
-                self.drawn_compiled = revision;
-                self.seen_params = u64::MAX; // the buffer may be new, and has a new layout: write it
-                self.queued_params.clear(); // and the new graph's density is another: rebuild
-                self.costs.density_ms_per_slice = None; // another graph, another cost
+                self.swapped_in(revision, old);
             }
             Err(e) => out.gpu("preview pipelines", e),
         }
+    }
+
+    /// Puts the pipelines of a graph shown before back in use, if `g.compiled` is one whose
+    /// pipelines are still kept (see [`MAX_RECENT`]): an undo of a topology edit, or a node
+    /// muted and unmuted again, then builds nothing. Whether it did.
+    fn reuse_recent(&mut self, g: &GraphInputs) -> bool {
+        let Some(scene) = self.scene.as_mut() else {
+            return false;
+        };
+        if self.recent.is_empty() {
+            return false;
+        }
+        let Ok(sources) = scene.graph_sources(&self.ctx, g.compiled, g.shaders) else {
+            return false;
+        };
+        let Some(i) = self.recent.iter().position(|r| r.built_from(&sources)) else {
+            return false;
+        };
+        let kept = self.recent.remove(i);
+        let old = scene.reuse_graph(&self.ctx, kept, g.compiled.layout.slot_count);
+        log::debug!("preview: the pipelines of a graph shown before are in use again");
+        self.stats.pipelines_ms = 0.0;
+        self.stats.pipelines_reused += 1;
+        self.swapped_in(g.compiled_revision, old);
+        true
+    }
+
+    /// What putting another graph's pipelines in use asks of the rest: the coarse rock shares
+    /// them, the pipelines they replaced are kept for a while, and the params are written and
+    /// the rock rebuilt by the next [`Self::sync_params`].
+    fn swapped_in(&mut self, revision: u64, old: Retired) {
+        let Some(scene) = self.scene.as_ref() else {
+            return;
+        };
+        self.recent.push(old);
+        if self.recent.len() > MAX_RECENT {
+            self.retired.push(self.recent.remove(0));
+        }
+        if let Some(coarse) = self.coarse.as_mut() {
+            // The same pipelines as the scene's old ones: nothing of its own to keep.
+            self.retired.push(coarse.share_graph(&self.ctx, scene));
+            // Another graph, another cost: tried again.
+            self.coarse_too_slow = false;
+        }
+        // Where `sync_builds` is not called, a few at most wait.
+        if self.retired.len() > MAX_RETIRED {
+            Retired::release(self.retired.drain(..), &self.ctx);
+        }
+        self.recompiled = true;
+        self.drawn_compiled = revision;
+        self.seen_params = u64::MAX; // the buffer may be new, and has a new layout: write it
+        self.queued_params.clear(); // and the new graph's density is another: rebuild
+        self.costs.density_ms_per_slice = None; // another graph, another cost
+    }
+
+    /// Lets go of the pipelines kept of graphs shown before (the next return to one of them
+    /// builds its pipelines again; the bench measures builds so).
+    pub fn forget_recent(&mut self) {
+        self.retired.append(&mut self.recent);
     }
 
     /// Writes new params and queues a rebuild of the whole volume, unless only the material

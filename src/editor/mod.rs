@@ -178,14 +178,19 @@ pub struct FrameTimes {
     /// A param is dragged (the pointer held, an edit every frame as a slider moves it): the
     /// median frame (on a software adapter each draws the edit on the coarse rock).
     pub drag_frame_ms: f64,
-    /// The compiled graph changes (the preview switches between the Density Output and the node
-    /// feeding it: codegen and naga in the frame of the edit, the new pipelines on a thread of
-    /// their own while frames go on, then the rebuild): the longest frame until the new mesh is
-    /// drawn.
+    /// The compiled graph changes (a node the density reads muted, then unmuted: codegen and
+    /// naga in the frame of the edit, the new pipelines built on a thread of their own while
+    /// frames go on, then the rebuild): the longest frame until the new mesh is drawn. The
+    /// preview's kept pipelines of graphs shown before are let go before each edit, so that
+    /// each builds its pipelines.
     pub topology_frame_ms: f64,
     /// The compiled graph changes: from the edit until the new mesh is drawn (every frame until
     /// the new pipelines are in and the rebuild is done).
     pub topology_to_mesh_ms: f64,
+    /// The same edit back to a graph shown just before (the node unmuted again, as an undo
+    /// does), whose pipelines the preview kept: from the edit until its mesh is drawn (null
+    /// where the graph has no node to mute).
+    pub topology_back_to_mesh_ms: Option<f64>,
 }
 
 /// A param the bench edits (see [`measure_frames`]).
@@ -408,22 +413,36 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
     let shading_runs = shading.map_or_else(Vec::new, |param| {
         typed_edits(app, &param, "shading param edit")
     });
-    // A topology edit: a node the density depends on muted, then unmuted, in turn.
+    // A topology edit: a node the density depends on muted, then unmuted, in turn, each
+    // building its pipelines; then one back to the graph before, with its pipelines kept.
     let mut topo_runs = Vec::new();
+    let mut back_runs = Vec::new();
     if let Some(node) = node_to_mute(&app.state) {
-        for i in 0..n {
+        let mute = |app: &mut EditorApp, muted: bool, what: &str| {
             let t = std::time::Instant::now();
-            let muted = i % 2 == 0;
             if let Err(e) = app
                 .state
                 .apply(crate::graph::Command::SetMuted { node, muted })
             {
                 log::warn!("bench: the topology edit failed: {e}");
-                break;
+                return None;
             }
             let compile_ms = t.elapsed().as_secs_f64() * 1e3;
-            log::debug!("editor frames: topology edit {i} (compiled in {compile_ms:.2} ms)");
-            topo_runs.push(settle(app, compile_ms));
+            log::debug!("editor frames: {what} (compiled in {compile_ms:.2} ms)");
+            Some(settle(app, compile_ms))
+        };
+        for i in 0..n {
+            app.preview.forget_recent_pipelines();
+            let Some(run) = mute(app, i % 2 == 0, &format!("topology edit {i}")) else {
+                break;
+            };
+            topo_runs.push(run);
+        }
+        // Three edits back and forth between the last two graphs, whose pipelines are kept.
+        let muted_now = n % 2 == 1;
+        for k in 0..3 {
+            let what = format!("topology edit back {k}");
+            back_runs.extend(mute(app, (k % 2 == 0) != muted_now, &what));
         }
         if let Err(e) = app
             .state
@@ -448,6 +467,7 @@ pub fn measure_frames(app: &mut EditorApp, size: [f32; 2], runs: usize) -> Frame
         drag_frame_ms: median(drag_frames),
         topology_frame_ms: pick(&topo_runs, 0),
         topology_to_mesh_ms: pick(&topo_runs, 1),
+        topology_back_to_mesh_ms: (!back_runs.is_empty()).then(|| pick(&back_runs, 1)),
     }
 }
 

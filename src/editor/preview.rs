@@ -370,6 +370,14 @@ impl Preview {
         self.gpu.as_ref().map(|g| &g.live)
     }
 
+    /// Lets go of the pipelines the live scene keeps of graphs shown before (see
+    /// [`LiveScene::forget_recent`]).
+    pub fn forget_recent_pipelines(&mut self) {
+        if let Some(gpu) = self.gpu.as_mut() {
+            gpu.live.forget_recent();
+        }
+    }
+
     /// The water's counters (reads a few bytes back), once there is water.
     pub fn water_stats(&self) -> Option<WaterStats> {
         self.live()?.water_stats()

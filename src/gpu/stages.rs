@@ -652,7 +652,14 @@ pub struct GraphPipelines {
     /// At low and medium quality with back faces culled (the software preview's: about half
     /// the triangles set up); built on first use.
     rock_culled: std::sync::OnceLock<Option<wgpu::RenderPipeline>>,
-    rock_source: String,
+    sources: GraphSources,
+}
+
+/// The WGSL a graph's pipelines are built from ([`GraphPipelines::sources`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GraphSources {
+    pub density: String,
+    pub rock: String,
 }
 
 /// `a` on a thread of its own while `b` runs on this one (one after the other here where no
@@ -962,25 +969,18 @@ impl GraphPipelines {
         params: ParamsBinding,
     ) -> Result<Self, GpuError> {
         debug_assert_eq!(PARAMS_GROUP, 1);
-        let mut subs = volume_substitutes(ctx);
-        subs.extend_from_slice(params.substitutes());
-        if noise_table {
-            subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
-        }
+        let sources = Self::sources(ctx, lib, compiled, noise_table, params)?;
         let params_layout = l.params(params);
         let density = || {
             let t = std::time::Instant::now();
-            let source = compiled.stage_with(lib, "density", &subs)?;
             let layouts = [Some(&l.density), Some(params_layout)];
-            let p = compute_pipeline(ctx, "density", &source, &layouts, "main")?;
+            let p = compute_pipeline(ctx, "density", &sources.density, &layouts, "main")?;
             Ok::<_, GpuError>((p, t.elapsed().as_secs_f64() * 1e3))
         };
         let rock = || {
             let t = std::time::Instant::now();
-            let source =
-                compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?;
-            let p = rock_pipeline(ctx, l, &source, false, false)?;
-            Ok::<_, GpuError>((p, source, t.elapsed().as_secs_f64() * 1e3))
+            let p = rock_pipeline(ctx, l, &sources.rock, false, false)?;
+            Ok::<_, GpuError>((p, t.elapsed().as_secs_f64() * 1e3))
         };
         // Two drivers' compilers at once on a card's host; a software adapter's threads are
         // the cores the UI and the drawing need.
@@ -991,7 +991,7 @@ impl GraphPipelines {
             (density(), rock())
         };
         let (density, density_ms) = density?;
-        let (rock, rock_source, rock_ms) = rock?;
+        let (rock, rock_ms) = rock?;
         log::debug!(
             "graph pipelines: density {density_ms:.1} ms, rock {rock_ms:.1} ms{}",
             if parallel { ", at once" } else { "" }
@@ -1003,8 +1003,33 @@ impl GraphPipelines {
             rock,
             rock_high: Default::default(),
             rock_culled: Default::default(),
-            rock_source,
+            sources,
         })
+    }
+
+    /// The WGSL of the density stage and the rock renderer for `compiled` on this device
+    /// (what [`Self::new`] builds; see [`Self::built_from`]).
+    pub fn sources(
+        ctx: &GpuContext,
+        lib: &ShaderLibrary,
+        compiled: &CompiledGraph,
+        noise_table: bool,
+        params: ParamsBinding,
+    ) -> Result<GraphSources, GpuError> {
+        let mut subs = volume_substitutes(ctx);
+        subs.extend_from_slice(params.substitutes());
+        if noise_table {
+            subs.push(("shared/noise_lattice", "shared/noise_lattice_table"));
+        }
+        Ok(GraphSources {
+            density: compiled.stage_with(lib, "density", &subs)?,
+            rock: compiled.stage_with(lib, "rock", &[("shared/rock", "shared/rock_sampled")])?,
+        })
+    }
+
+    /// Whether these pipelines are those of `sources`.
+    pub fn built_from(&self, sources: &GraphSources) -> bool {
+        self.sources == *sources
     }
 
     /// The rock renderer for `quality`, with back faces culled if `cull_back_faces` (at low
@@ -1029,7 +1054,7 @@ impl GraphPipelines {
             (_, false) => return &self.rock,
         };
         cell.get_or_init(
-            || match rock_pipeline(ctx, l, &self.rock_source, displacement, cull) {
+            || match rock_pipeline(ctx, l, &self.sources.rock, displacement, cull) {
                 Ok(p) => Some(p),
                 Err(e) => {
                     log::warn!("{what} rock renderer: {e}; drawing {instead}");

@@ -898,6 +898,56 @@ fn builds_start_before_a_frame_and_replaced_pipelines_go_once_the_rebuild_is_don
     assert_eq!(live.pipelines_revision(), Some(2));
 }
 
+/// A live scene on the headless adapter showing the small graph (compiled revision 1).
+fn showing_the_sphere(edits: &Edits) -> (GpuContext, LiveScene, Revision) {
+    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
+    let mut live = LiveScene::new(ctx.clone());
+    let sphere = edits.revision(&small_graph(), 1, 1);
+    let out = edits.frame(&mut live, &sphere);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    (ctx, live, sphere)
+}
+
+#[test]
+fn a_graph_shown_before_comes_back_with_its_kept_pipelines_at_once() {
+    let edits = Edits::new();
+    let (ctx, mut live, sphere) = showing_the_sphere(&edits);
+    let box_rev = edits.revision(&boxed(small_graph()), 2, 2);
+    let errors = edits.until_idle(&mut live, &box_rev, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.pipelines_revision(), Some(2));
+    let builds = live.stats.pipeline_builds;
+
+    // Back to the sphere (an undo): in use in the frame of the edit, nothing built.
+    let sphere_again = edits.revision(&small_graph(), 3, 3);
+    let out = edits.frame(&mut live, &sphere_again);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    assert_eq!(live.pipelines_revision(), Some(3), "in use at once");
+    assert_eq!(live.building_revision(), None);
+    let errors = edits.until_idle(&mut live, &sphere_again, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.stats.pipeline_builds, builds, "nothing built");
+    assert_eq!(live.stats.pipelines_reused, 1);
+    assert_eq!(
+        live.scene().unwrap().params_slots(),
+        sphere.compiled.layout.slot_count
+    );
+    assert!(
+        density(&live) == edits.fresh_density(&ctx, &sphere_again),
+        "the sphere, whole"
+    );
+
+    // And the box again, once forgotten, is built again.
+    live.forget_recent();
+    let boxed_again = edits.revision(&boxed(small_graph()), 4, 4);
+    let errors = edits.until_idle(&mut live, &boxed_again, |_| {});
+    assert!(errors.is_empty(), "{errors:?}");
+    assert_eq!(live.pipelines_revision(), Some(4));
+    assert_eq!(live.stats.pipeline_builds, builds + 1);
+    assert_eq!(live.stats.pipelines_reused, 1);
+    assert!(density(&live) == edits.fresh_density(&ctx, &boxed_again));
+}
+
 #[test]
 fn a_second_recompile_during_a_build_wins_and_only_its_pipelines_are_used() {
     let edits = Edits::new();
@@ -949,11 +999,7 @@ fn a_second_recompile_during_a_build_wins_and_only_its_pipelines_are_used() {
 #[test]
 fn a_failing_pipeline_build_keeps_the_last_good_pipelines_and_their_params() {
     let edits = Edits::new();
-    let ctx = GpuContext::headless().expect("a headless adapter (lavapipe)");
-    let mut live = LiveScene::new(ctx.clone());
-    let sphere = edits.revision(&small_graph(), 1, 1);
-    let out = edits.frame(&mut live, &sphere);
-    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    let (ctx, mut live, _) = showing_the_sphere(&edits);
     let old = density(&live);
     let stats = live.stats.clone();
 

@@ -360,11 +360,17 @@ fn frame_measurements_cover_the_paused_preview_and_leave_it_playing() {
     let renders = before.renders;
     let t = cascades::editor::measure_frames(&mut app, [900.0, 600.0], 2);
     // The graph's pipelines, then those of each of its two topology edits (a node muted, then
-    // unmuted); and its param edits rebuilt the rock.
+    // unmuted), each built; then three edits back and forth, with the pipelines kept; and its
+    // param edits rebuilt the rock.
     let after = &app.preview.stats;
     assert_eq!(
         after.pipeline_builds,
         before.pipeline_builds + 3,
+        "{after:?}"
+    );
+    assert_eq!(
+        after.pipelines_reused,
+        before.pipelines_reused + 3,
         "{after:?}"
     );
     assert!(after.rebuilds >= before.rebuilds + 4, "{after:?}");
@@ -382,6 +388,7 @@ fn frame_measurements_cover_the_paused_preview_and_leave_it_playing() {
         t.param_to_mesh_ms,
         t.topology_frame_ms,
         t.topology_to_mesh_ms,
+        t.topology_back_to_mesh_ms.unwrap_or(f64::NAN),
     ];
     assert!(all.iter().all(|ms| ms.is_finite() && *ms > 0.0), "{t:?}");
     assert_eq!(

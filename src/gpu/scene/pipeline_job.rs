@@ -12,8 +12,8 @@ use super::{build, Quality, Scene};
 use crate::compile::{shaders::ShaderLibrary, CompiledGraph, ParamsBinding};
 use crate::gpu::bind;
 use crate::gpu::stages::{
-    stage_texture, GraphPipelines, Layouts, VolumeConfig, CONFIG_STRIDE, DENSITY_FORMAT,
-    NOISE_TABLE_BYTES,
+    stage_texture, GraphPipelines, GraphSources, Layouts, VolumeConfig, CONFIG_STRIDE,
+    DENSITY_FORMAT, NOISE_TABLE_BYTES,
 };
 use crate::gpu::volume_staging;
 use crate::gpu::{Drawing, GpuContext, GpuError, RenderTarget};
@@ -54,8 +54,10 @@ pub struct BuiltGraph {
     pub warmed: bool,
 }
 
-/// Pipelines a scene stopped using ([`Scene::install_graph`], [`Scene::share_graph`]), held
-/// until a moment that suits their release ([`Retired::release`]). lavapipe destroys a
+/// Pipelines a scene stopped using ([`Scene::install_graph`], [`Scene::share_graph`],
+/// [`Scene::reuse_graph`]): kept to be put back in use by [`Scene::reuse_graph`] should their
+/// graph come back, or held until a moment that suits their release ([`Retired::release`]).
+/// lavapipe destroys a
 /// pipeline on its queue's thread, before the work of the next submission: a large graph's
 /// (295 nodes) took 14 ms there, which the first piece of the rebuild that followed its
 /// recompile waited for (25-28 ms against 11-13 for the same piece otherwise).
@@ -63,6 +65,11 @@ pub struct BuiltGraph {
 pub struct Retired(pub(super) std::sync::Arc<GraphPipelines>);
 
 impl Retired {
+    /// Whether these are the pipelines of `sources` (see [`Scene::graph_sources`]).
+    pub fn built_from(&self, sources: &GraphSources) -> bool {
+        self.0.built_from(sources)
+    }
+
     /// Lets go of the pipelines (those no other scene shares are destroyed) and submits
     /// nothing, so that a driver that destroys them on its queue's thread does that now, beside
     /// whatever this thread does next, rather than before the next submission's work.
@@ -287,6 +294,30 @@ impl Scene {
             });
         }
         Ok(self.use_graph(ctx, std::sync::Arc::new(built.graph), built.slot_count))
+    }
+
+    /// The WGSL its pipelines for `compiled` would be built from (see [`Retired::built_from`]).
+    pub fn graph_sources(
+        &self,
+        ctx: &GpuContext,
+        compiled: &CompiledGraph,
+        lib: &ShaderLibrary,
+    ) -> Result<GraphSources, GpuError> {
+        GraphPipelines::sources(
+            ctx,
+            lib,
+            compiled,
+            self.graph.noise_table,
+            self.params_binding(ctx, compiled),
+        )
+    }
+
+    /// Puts pipelines this scene used before back in use ([`Self::install_graph`]'s or
+    /// [`Self::reuse_graph`]'s replaced ones, of the graph whose layout has `slots` slots),
+    /// with a parameter buffer of that size (write the params next). With the pipelines it
+    /// used until now.
+    pub fn reuse_graph(&mut self, ctx: &GpuContext, kept: Retired, slots: u32) -> Retired {
+        self.use_graph(ctx, kept.0, slots)
     }
 
     /// Parameter slots the scene's buffer holds (the installed graph's layout).
