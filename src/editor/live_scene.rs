@@ -1361,8 +1361,15 @@ impl LiveScene {
         let rows = scene.config().dims[1] as i32;
         let want = (camera.target.y / scene.voxel_size()).floor() as i32 - rows / 2;
         if want != scene.window_first() && self.pending.is_empty() {
-            scene.scroll_to(&self.ctx, want);
+            let work = scene.scroll_to(&self.ctx, want);
             self.stale = true;
+            // Other rock in the window: the status bar's count follows (the scroll read the
+            // counters already, so nothing waits for long).
+            if !work.chunks.is_empty() {
+                if let Ok(m) = scene.mesh_stats(&self.ctx) {
+                    self.stats.triangles = m.triangles();
+                }
+            }
         }
     }
 

@@ -376,6 +376,18 @@ impl Edits {
         r: &Revision,
         size_px: [u32; 2],
     ) -> live_scene::Outcome {
+        let camera = Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0));
+        self.frame_seen(live, r, size_px, camera)
+    }
+
+    /// [`Self::frame_at`] from `camera`.
+    fn frame_seen(
+        &self,
+        live: &mut LiveScene,
+        r: &Revision,
+        size_px: [u32; 2],
+        camera: Camera,
+    ) -> live_scene::Outcome {
         let graph = self.inputs(r);
         let layers = LayerInputs {
             shaders: &self.lib,
@@ -389,7 +401,7 @@ impl Edits {
             swarm_revision: 1,
         };
         let frame = FrameInputs {
-            camera: Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0)),
+            camera,
             step_dt_s: None,
             show_swarm: false,
             others_busy: false,
@@ -397,6 +409,13 @@ impl Edits {
             cut: None,
         };
         live.update(&graph, &layers, &frame, size_px)
+    }
+
+    /// [`Self::frame`] with the camera's target moved by `dy` along Y (the window roams).
+    fn frame_looking(&self, live: &mut LiveScene, r: &Revision, dy: f32) -> live_scene::Outcome {
+        let mut camera = Camera::framing(glam::Vec3::splat(-1.0), glam::Vec3::splat(1.0));
+        camera.target.y += dy;
+        self.frame_seen(live, r, [32, 24], camera)
     }
 
     /// Frames showing `r` until the live scene is idle, `each` looking at it after every frame;
@@ -906,6 +925,23 @@ fn showing_the_sphere(edits: &Edits) -> (GpuContext, LiveScene, Revision) {
     let out = edits.frame(&mut live, &sphere);
     assert!(out.errors.is_empty(), "{:?}", out.errors);
     (ctx, live, sphere)
+}
+
+#[test]
+fn the_triangle_count_follows_the_window_as_it_roams() {
+    let edits = Edits::new();
+    let (ctx, mut live, sphere) = showing_the_sphere(&edits);
+    let before = live.stats.triangles;
+    assert!(before > 0);
+    let first = live.scene().unwrap().window_first();
+    // Half the sphere out of the window.
+    let out = edits.frame_looking(&mut live, &sphere, 1.0);
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    let scene = live.scene().unwrap();
+    assert_ne!(scene.window_first(), first, "the window roamed");
+    let now = scene.mesh_stats(&ctx).unwrap().triangles();
+    assert_ne!(now, before, "other rock in the window");
+    assert_eq!(live.stats.triangles, now);
 }
 
 #[test]
