@@ -57,10 +57,9 @@ pub struct BuiltGraph {
 /// Pipelines a scene stopped using ([`Scene::install_graph`], [`Scene::share_graph`],
 /// [`Scene::reuse_graph`]): kept to be put back in use by [`Scene::reuse_graph`] should their
 /// graph come back, or held until a moment that suits their release ([`Retired::release`]).
-/// lavapipe destroys a
-/// pipeline on its queue's thread, before the work of the next submission: a large graph's
-/// (295 nodes) took 14 ms there, which the first piece of the rebuild that followed its
-/// recompile waited for (25-28 ms against 11-13 for the same piece otherwise).
+/// lavapipe destroys a pipeline on its queue's thread, before the work of the next
+/// submission: a large graph's (295 nodes) took 14 ms there, which the first piece of the
+/// rebuild that followed its recompile waited for (25-28 ms against 11-13 otherwise).
 #[must_use = "pipelines are released by `Retired::release` or by dropping them"]
 pub struct Retired(pub(super) std::sync::Arc<GraphPipelines>);
 
